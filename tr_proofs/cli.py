@@ -1,0 +1,141 @@
+"""tr-prove: the command line.  Parse arguments, call the library, print, exit.
+
+Each command lives in its own module under :mod:`tr_proofs.commands` with two
+functions, ``add_arguments(parser)`` and ``run(args, out) -> int``; this module
+only dispatches, so start-up imports nothing heavy (z3 and sympy load when a
+command needs them).
+
+Exit status: 0 everything asked holds; 1 something was refuted, failed or left
+unknown (or the program failed while running); 2 bad input or usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from typing import Optional, Sequence
+
+from .diagnostics import Diagnostic, InputError, RuntimeEvalError, TrProofsError, UnsupportedError
+
+COMMANDS = {
+    "check": ("replay a proof script, with a status per step", "check"),
+    "explain": ("render a checked proof as a derivation a student can follow", "explain"),
+    "lint": ("parse, type and mode check a program or theory and summarise it", "lint"),
+    "simulate": ("run a program on a sequence of percept batches", "simulate"),
+    "verify": ("prove or refute one LTL property of a theory", "verify"),
+    "obligations": ("generate and discharge the per-rule proof obligations", "obligations"),
+}
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that exits with status 2 and a one-line message on bad usage."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(EXIT_USAGE)
+
+
+class Output:
+    """Where a command writes: stdout for results (or one JSON document), stderr
+    for diagnostics.  Passed explicitly; no module-level state."""
+
+    def __init__(self, json_mode: bool, stdout=None, stderr=None):
+        self.json_mode = json_mode
+        self.stdout = stdout or sys.stdout
+        self.stderr = stderr or sys.stderr
+
+    def print(self, text: str = "") -> None:
+        if not self.json_mode:
+            self.stdout.write(text + "\n")
+
+    def json(self, data) -> None:
+        self.stdout.write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+
+    def diagnostic(self, d: Diagnostic) -> None:
+        self.stderr.write(d.render() + "\n")
+
+    @property
+    def is_terminal(self) -> bool:
+        return hasattr(self.stdout, "isatty") and self.stdout.isatty() and not self.json_mode
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="tr-prove",
+        description="tr-proofs: a proof assistant for TeleoR robot programs. "
+        "`tr-prove FILE.trp` is `tr-prove check FILE.trp`.",
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"tr-proofs {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, (help_text, module) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--json", action="store_true", help="print one JSON document on stdout and nothing else there")
+        mod = _command_module(module)
+        if mod is not None:
+            mod.add_arguments(p)
+    return parser
+
+
+def _command_module(name: str):
+    try:
+        return importlib.import_module(f".commands.{name}", __package__)
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.endswith(f"commands.{name}"):
+            return None
+        raise
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0].endswith(".trp") and not argv[0].startswith("-"):
+        argv = ["check"] + argv
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    if not args.command:
+        parser.print_help()
+        return EXIT_USAGE
+    out = Output(getattr(args, "json", False))
+    mod = _command_module(COMMANDS[args.command][1])
+    if mod is None:
+        sys.stderr.write(f"tr-prove: error: the {args.command} command is not available in this version\n")
+        return EXIT_USAGE
+    try:
+        return int(mod.run(args, out))
+    except InputError as exc:
+        _report(out, exc.diagnostics, "input")
+        return EXIT_USAGE
+    except UnsupportedError as exc:
+        _report(out, [exc.diagnostic()], "unsupported")
+        return EXIT_USAGE
+    except RuntimeEvalError as exc:
+        _report(out, [exc.diagnostic()], "runtime")
+        return EXIT_FAILED
+    except TrProofsError as exc:
+        _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        sys.stderr.write("tr-prove: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        return EXIT_FAILED
+
+
+def _report(out: Output, diagnostics: list[Diagnostic], kind: str) -> None:
+    for d in diagnostics:
+        out.diagnostic(d)
+    if out.json_mode:
+        out.json({"error": kind, "diagnostics": [d.to_json() for d in diagnostics]})
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

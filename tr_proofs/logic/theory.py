@@ -1,0 +1,165 @@
+"""Theories: a TeleoR program plus its environment and assumptions.
+
+A theory file (``.tr``) holds program items and ``import``, ``env``,
+``actuated``, ``init``, ``assume`` and ``task`` items.  :func:`load_theory`
+reads one (or a plain ``.qlg`` program, a theory without environment), follows
+its imports (relative to the importing file, each file once, cycles rejected),
+builds the program model, runs the static checks and resolves the formulas:
+after loading, every environment variable in a formula is an
+:class:`~tr_proofs.logic.formula.EnvRef` and every quantified variable has a
+type.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..diagnostics import Diagnostic, DiagnosticSink, InputError, Span
+from ..lang import ast as A
+from ..lang.model import Program, build_program
+from ..syntax.parser import parse_module_file
+from . import formula as L
+
+
+@dataclass(frozen=True)
+class Assumption:
+    """One ``assume (label) kind: formula`` after resolution."""
+
+    label: str
+    kind: str  # sensor | action | physics | system
+    formula: L.Formula
+    span: Optional[Span] = field(default=None, compare=False)
+
+    @property
+    def tag(self) -> str:
+        return f"({self.label})"
+
+
+FRAME = "(frame)"
+ACTION = "(Action)"
+
+
+@dataclass
+class Theory:
+    path: str
+    modules: list[A.Module]
+    program: Program
+    env: dict[str, A.EnvVar] = field(default_factory=dict)
+    actuated: tuple[str, ...] = ()
+    actuated_declared: bool = False
+    init: list[L.Formula] = field(default_factory=list)
+    assumptions: list[Assumption] = field(default_factory=list)
+    task: Optional[A.Term] = None
+    task_span: Optional[Span] = None
+    warnings: list[Diagnostic] = field(default_factory=list)
+
+    def assumption(self, label: str) -> Optional[Assumption]:
+        label = label.strip("()")
+        for a in self.assumptions:
+            if a.label == label:
+                return a
+        return None
+
+    def labels(self) -> list[str]:
+        return [a.tag for a in self.assumptions]
+
+    def of_kind(self, kind: str) -> list[Assumption]:
+        return [a for a in self.assumptions if a.kind == kind]
+
+    def env_type(self, name: str) -> Optional[A.TypeExpr]:
+        var = self.env.get(name)
+        return var.type if var is not None else None
+
+
+def load_modules(path: str) -> list[A.Module]:
+    """``path`` and everything it imports, imports first, each file once."""
+    order: list[A.Module] = []
+    done: set[str] = set()
+    active: list[str] = []
+
+    def visit(p: str, span: Optional[Span]) -> None:
+        real = os.path.realpath(p)
+        if real in done:
+            return
+        if real in active:
+            chain = " -> ".join(os.path.basename(x) for x in active + [real])
+            raise InputError(Diagnostic("error", f"import cycle: {chain}", span))
+        active.append(real)
+        try:
+            module = parse_module_file(p)
+        except InputError as exc:
+            if span is not None and any(d.span is None for d in exc.diagnostics):
+                raise InputError([Diagnostic(d.severity, d.message, d.span or span, d.hint) for d in exc.diagnostics]) from None
+            raise
+        base = os.path.dirname(p)
+        for item in module.items:
+            if isinstance(item, A.Import):
+                visit(os.path.join(base, item.path), item.span)
+        active.pop()
+        done.add(real)
+        order.append(module)
+
+    visit(path, None)
+    return order
+
+
+def load_theory(path: str, *, check: bool = True) -> Theory:
+    """Load, check and resolve a theory or program file.  Errors (all of them
+    that the checks find) raise :class:`InputError`; warnings are kept in
+    ``Theory.warnings``."""
+    modules = load_modules(path)
+    return theory_from_modules(path, modules, check=check)
+
+
+def theory_from_modules(path: str, modules: list[A.Module], *, check: bool = True) -> Theory:
+    sink = DiagnosticSink()
+    program = build_program(modules, sink)
+    theory = Theory(path, modules, program)
+    _collect_theory_items(theory, modules, sink)
+    if check:
+        from ..lang.check import check_program
+        from .resolve import resolve_theory
+
+        check_program(program, sink)
+        resolve_theory(theory, sink)
+    sink.raise_if_errors()
+    theory.warnings = sink.warnings
+    return theory
+
+
+def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: DiagnosticSink) -> None:
+    labels: dict[str, Optional[Span]] = {}
+    actuated: list[str] = []
+    for module in modules:
+        tasks_here = [i for i in module.items if isinstance(i, A.Task)]
+        for extra in tasks_here[1:]:
+            sink.error(extra.span, "a theory file has one task", f"the first is at {tasks_here[0].span}")
+        for item in module.items:
+            if isinstance(item, A.EnvDecl):
+                for var in item.vars:
+                    if var.name in theory.env:
+                        sink.error(var.span, f"environment variable {var.name} is declared twice (first at {theory.env[var.name].span})")
+                    else:
+                        theory.env[var.name] = var
+            elif isinstance(item, A.Actuated):
+                theory.actuated_declared = True
+                for name in item.names:
+                    if name not in actuated:
+                        actuated.append(name)
+            elif isinstance(item, A.Init):
+                theory.init.append(item.formula)
+            elif isinstance(item, A.Assume):
+                if item.label in A.RESERVED_LABELS:
+                    sink.error(item.span, f"({item.label}) is reserved", "(frame) and (Action) name the frame and the Action formula; choose another label")
+                    continue
+                if item.label in labels:
+                    sink.error(item.span, f"duplicate label ({item.label}) (first at {labels[item.label]})")
+                    continue
+                labels[item.label] = item.span
+                theory.assumptions.append(Assumption(item.label, item.kind, item.formula, item.span))
+            elif isinstance(item, A.Task):
+                if tasks_here and item is tasks_here[0]:
+                    theory.task, theory.task_span = item.call, item.span
+    theory.actuated = tuple(actuated)
