@@ -215,7 +215,7 @@ class ToAst(Transformer):
     def _op(self, meta, *toks):
         return " ".join(str(t) for t in toks)
 
-    concat_op = add_op = mul_op = pow_op = test_op = qeq_op = f_mul_op = send_op = assign_op = _op
+    concat_op = add_op = mul_op = pow_op = test_op = qeq_op = f_add_op = f_mul_op = send_op = assign_op = _op
     decl_kw = fun_kw = while_kw = mode = _op
 
     def f_cmp(self, meta, tok):
@@ -509,6 +509,9 @@ class ToAst(Transformer):
     def action_seq(self, meta, *actions):
         return A.ActionSeq(tuple(actions), span=self._s(meta))
 
+    def q_empty_block(self, meta):
+        return A.QBlock(None, span=self._s(meta))
+
     def q_block(self, meta, seq):
         return A.QBlock(seq, span=self._s(meta))
 
@@ -619,11 +622,15 @@ class ToAst(Transformer):
     def f_compare(self, meta, left, op, right):
         return L.Compare(op, left, right, span=self._s(meta))
 
-    def f_prop(self, meta, tok):
-        return L.Prop(atom_name(tok), False, span=self._s(meta))
-
-    def f_prop_primed(self, meta, tok):
-        return L.Prop(str(tok)[:-1], True, span=self._s(meta))
+    def f_bare(self, meta, expr):
+        # a lone expression is a formula only when it names a boolean env variable
+        if isinstance(expr, A.Atom):
+            return L.Prop(expr.name, False, span=self._s(meta))
+        if isinstance(expr, L.EnvRef):
+            return L.Prop(expr.name, expr.primed, span=self._s(meta))
+        if isinstance(expr, A.Var):
+            raise _Reject(self._s(meta), f"the variable {expr.name} is not a formula", "compare it, e.g. " + expr.name + " = 0.5, or quantify over a condition with bel")
+        raise _Reject(self._s(meta), "an arithmetic expression is not a formula", "compare it with =, \\=, <, >, =< or >=")
 
     def env_primed(self, meta, tok):
         return L.EnvRef(str(tok)[:-1], True, span=self._s(meta))
@@ -668,7 +675,10 @@ def _type_as_term(t: A.TypeExpr) -> A.Term:
     if isinstance(t, A.TupleType):
         return A.TupleTerm(tuple(_type_as_term(a) for a in t.items), span=t.span)
     if isinstance(t, A.CodeType):
-        return A.Compound(t.kind, tuple(_type_as_term(a) for a in t.args), span=t.span)
+        code = A.Compound(t.kind, tuple(_type_as_term(a) for a in t.args), span=t.span)
+        if t.result is None:
+            return code
+        return A.Compound("->", (code, _type_as_term(t.result)), span=t.span)
     raise _Reject(t.span, "unsupported constructor argument type")
 
 
