@@ -43,6 +43,8 @@ from .modes import (
 
 __all__ = [
     "check_program",
+    "called_procedures",
+    "reachable_procedures",
     "check_ground_call",
     "term_fits_type",
     "ground_action_violations",
@@ -127,6 +129,34 @@ def check_ground_call(program: Program, term: A.Term, sink: DiagnosticSink, what
             problem = types.problem(arg, param.base_type)
             if problem:
                 sink.error(arg.span or term.span, f"argument {i} of {name}: {problem}")
+
+
+def called_procedures(program: Program, name: str) -> list[str]:
+    """The procedures that the rules of procedure ``name`` call in their actions
+    (in a rule's action or a timed sequence), in order, each once."""
+    info = program.procedures.get(name)
+    out: list[str] = []
+    for rule in info.rules if info is not None else ():
+        if rule.action is None:
+            continue
+        items = list(rule.action.items) + [item for item, _ in rule.action.timed or ()]
+        for item in items:
+            if isinstance(item, (A.Compound, A.Atom)):
+                callee = A.call_key(item)[0]
+                if callee in program.procedures and callee not in out:
+                    out.append(callee)
+    return out
+
+
+def reachable_procedures(program: Program, root: str) -> list[str]:
+    """The procedures a call of ``root`` may reach, ``root`` first, in
+    breadth-first order of the call graph."""
+    order = [root]
+    for name in order:
+        for callee in called_procedures(program, name):
+            if callee not in order:
+                order.append(callee)
+    return order
 
 
 def _procedures_hint(program: Program) -> Optional[str]:

@@ -83,7 +83,10 @@ def _check_actuated(theory, sink: DiagnosticSink) -> None:
                 if isinstance(item, A.Actuated):
                     for name in item.names:
                         if name not in theory.env:
-                            sink.error(item.span, f"actuated names {name}, which is not a declared environment variable")
+                            from .theory import word_span
+
+                            sink.error(word_span(item.span, name), f"actuated names {name}, which is not a declared environment variable",
+                                       f"the environment variables are {', '.join(theory.env)}" if theory.env else "declare it with env NAME : TYPE")
         return
     inferred: list[str] = []
     for a in theory.assumptions:
@@ -207,19 +210,20 @@ class Resolver:
                 self.sink.error(v.span or f.span, f"a quantified variable may not be named {v.name}: in formulas {v.name} is a temporal operator",
                                 f"rename it, e.g. {v.name}1 or {v.name.lower()}{v.name}")
             names[v.name] = v
+        errors_before = len(self.sink.errors)
         self.scope.append(names)
         try:
             body = inner(f.body)
         finally:
             self.scope.pop()
+        if body is None or len(self.sink.errors) > errors_before:
+            return None  # the body's errors are reported; inferring would only add noise
         new_vars = []
         for v in f.vars:
             t = v.type if v.type is not None else self._infer(v, f.span)
             if t is None:
                 return None
             new_vars.append(replace(v, type=t))
-        if body is None:
-            return None
         return replace(f, vars=tuple(new_vars), body=body)
 
     def _infer(self, v: L.QVar, span) -> Optional[A.TypeExpr]:
@@ -425,7 +429,9 @@ class Resolver:
         term = f.action
         if isinstance(term, A.TupleTerm) and not term.items:
             return
-        self._typed_call(term, ("action", "procedure"), f.span, local_ok=False)
+        info = self._typed_call(term, ("action", "procedure"), f.span, local_ok=False)
+        if info is not None and A.head_name(term) in self.program.procedures:
+            self._reachable(term, f.span)
 
     def _active(self, f: L.Active) -> None:
         call = f.call
@@ -435,6 +441,23 @@ class Resolver:
         n = len(info.rules)
         if not 1 <= f.rule <= n:
             self.sink.error(f.span, f"{A.head_name(call)} has {n} rule{'s' if n != 1 else ''}; there is no rule {f.rule}")
+            return
+        self._reachable(call, f.span)
+
+    def _reachable(self, call: A.Term, span) -> None:
+        """A procedure call that the task can never reach makes active(C, N) and
+        do C false: worth a warning, since it is likely a mistake."""
+        from ..lang.check import reachable_procedures
+
+        task = self.theory.task
+        if not isinstance(task, (A.Compound, A.Atom)):
+            return
+        root = A.call_key(task)[0]
+        if root not in self.program.procedures:
+            return
+        name = A.head_name(call)
+        if name not in reachable_procedures(self.program, root):
+            self.sink.warning(call.span or span, f"{name} is not reachable from the task {root}, so this is always false")
 
     def _typed_call(self, term: A.Term, kinds, span, *, local_ok: bool):
         if not isinstance(term, (A.Compound, A.Atom)):
@@ -443,9 +466,19 @@ class Resolver:
         name, arity = A.call_key(term)
         kind = self.program.kind_of(name)
         if kind not in kinds:
+            from ..lang.builtins import builtin_relation
+
             what = " or ".join(kinds)
-            found = f"a {kind}" if kind else "not declared"
-            self.sink.error(term.span or span, f"{name} is {found}; expected a {what}")
+            builtin = builtin_relation(name) if "relation" in kinds and kind is None else None
+            if builtin is not None:
+                if arity not in builtin.arities:
+                    shown = " or ".join(str(a) for a in builtin.arities)
+                    self.sink.error(term.span or span, f"built-in relation {name} takes {shown} arguments, not {arity}")
+                return None
+            if kind is None:
+                self.sink.error(term.span or span, f"undefined {what} {name}/{arity}", self._names_hint(kinds))
+            else:
+                self.sink.error(term.span or span, f"{name} is a{'n' if kind[0] in 'aeiou' else ''} {kind}; expected a {what}")
             return None
         table = {"percept": self.program.percepts, "relation": self.program.relations, "action": self.program.actions,
                  "procedure": self.program.procedures}[kind]
@@ -470,6 +503,15 @@ class Resolver:
                 if problem:
                     self.sink.error(arg.span or span, problem)
         return info
+
+
+    def _names_hint(self, kinds) -> Optional[str]:
+        tables = {"percept": self.program.percepts, "relation": self.program.relations,
+                  "action": self.program.actions, "procedure": self.program.procedures}
+        names = [n for k in kinds for n in tables[k]]
+        if not names:
+            return None
+        return f"the {' and '.join(k + 's' for k in kinds)} are {', '.join(names)}"
 
 
 def _queries(cond: A.Condition) -> Iterator[A.Query]:

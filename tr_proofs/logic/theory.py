@@ -113,8 +113,14 @@ def load_theory(path: str, *, check: bool = True) -> Theory:
     return theory_from_modules(path, modules, check=check)
 
 
-def theory_from_modules(path: str, modules: list[A.Module], *, check: bool = True) -> Theory:
-    sink = DiagnosticSink()
+def theory_from_modules(path: str, modules: list[A.Module], *, check: bool = True,
+                        sink: Optional[DiagnosticSink] = None) -> Theory:
+    """Build, check and resolve a theory from parsed modules.  Without ``sink``
+    errors raise :class:`InputError`; with one, every error and warning goes
+    there and the theory is returned as far as it could be resolved (an
+    assumption that does not resolve is left out of ``Theory.assumptions``)."""
+    collect = sink is not None
+    sink = sink if sink is not None else DiagnosticSink()
     program = build_program(modules, sink)
     theory = Theory(path, modules, program)
     _collect_theory_items(theory, modules, sink)
@@ -124,9 +130,45 @@ def theory_from_modules(path: str, modules: list[A.Module], *, check: bool = Tru
 
         check_program(program, sink)
         resolve_theory(theory, sink)
-    sink.raise_if_errors()
+    if not collect:
+        sink.raise_if_errors()
     theory.warnings = sink.warnings
     return theory
+
+
+@dataclass
+class CheckedTheory:
+    """What :func:`check_theory_file` found: the theory (None when a file does
+    not parse) and every diagnostic, errors and warnings, in source order."""
+
+    theory: Optional[Theory]
+    diagnostics: list[Diagnostic]
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.severity == "error"]
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.severity == "warning"]
+
+
+def check_theory_file(path: str) -> CheckedTheory:
+    """Parse and check a theory or program file without raising on bad input
+    (``tr-prove lint``): all the errors and warnings the checks find."""
+    try:
+        modules = load_modules(path)
+    except InputError as exc:
+        return CheckedTheory(None, list(exc.diagnostics))
+    sink = DiagnosticSink()
+    theory = theory_from_modules(path, modules, sink=sink)
+    return CheckedTheory(theory, sorted(sink.items, key=_position))
+
+
+def _position(d: Diagnostic) -> tuple:
+    if d.span is None:
+        return ("", 0, 0, 0)
+    return (d.span.path, d.span.line, d.span.column, 0 if d.severity == "error" else 1)
 
 
 def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: DiagnosticSink) -> None:
@@ -151,11 +193,12 @@ def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: Diagnos
             elif isinstance(item, A.Init):
                 theory.init.append(item.formula)
             elif isinstance(item, A.Assume):
+                label_span = word_span(item.span, f"({item.label})")
                 if item.label in A.RESERVED_LABELS:
-                    sink.error(item.span, f"({item.label}) is reserved", "(frame) and (Action) name the frame and the Action formula; choose another label")
+                    sink.error(label_span, f"({item.label}) is reserved", "(frame) and (Action) name the frame and the Action formula; choose another label")
                     continue
                 if item.label in labels:
-                    sink.error(item.span, f"duplicate label ({item.label}) (first at {labels[item.label]})")
+                    sink.error(label_span, f"duplicate label ({item.label}) (first at {labels[item.label]})")
                     continue
                 labels[item.label] = item.span
                 theory.assumptions.append(Assumption(item.label, item.kind, item.formula, item.span))
@@ -163,3 +206,32 @@ def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: Diagnos
                 if tasks_here and item is tasks_here[0]:
                     theory.task, theory.task_span = item.call, item.span
     theory.actuated = tuple(actuated)
+
+
+def word_span(span: Optional[Span], word: str) -> Optional[Span]:
+    """The span of the first occurrence of ``word`` inside ``span`` (for items
+    whose parts keep no span of their own, such as labels and actuated names);
+    ``span`` itself when it is not found."""
+    if span is None:
+        return None
+    lines = span.source.text.splitlines()
+    for number in range(span.line, min(span.end_line, len(lines)) + 1):
+        text = lines[number - 1]
+        start = span.column - 1 if number == span.line else 0
+        end = span.end_column - 1 if number == span.end_line else len(text)
+        at = _find_word(text, word, start, end)
+        if at >= 0:
+            return Span(span.source, number, at + 1, number, at + 1 + len(word))
+    return span
+
+
+def _find_word(text: str, word: str, start: int, end: int) -> int:
+    at = text.find(word, start, end)
+    while at >= 0:
+        before = text[at - 1] if at > 0 else " "
+        after = text[at + len(word)] if at + len(word) < len(text) else " "
+        if not (word[0].isalnum() and (before.isalnum() or before == "_")) and \
+                not (word[-1].isalnum() and (after.isalnum() or after in "_'")):
+            return at
+        at = text.find(word, at + 1, end)
+    return -1
