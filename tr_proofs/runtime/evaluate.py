@@ -1,0 +1,330 @@
+"""Procedure call evaluation: from a ground task call down to the primitive
+action tuple (DESIGN.md, Semantics: procedure call evaluation).
+
+For a ground call C = p(a1..ak), the rules of p are instantiated with the
+arguments; the *active rule* of C is the first rule whose guard has a solution
+θ (the first inferable instance, in Prolog order):
+
+    do C    bel Gi θ    ¬∃θ'. bel Gj θ'  for all j < i
+    ----------------------------------------------------- (Action)
+                          do Ai θ
+
+If Ai θ is a procedure call, evaluation continues in it; otherwise it is a
+tuple of primitive actions (possibly ``()``).  The ``do`` facts are exactly the
+task call, every call on the chain, and the primitive actions of the last
+fired rule (the closed world of ``do``).
+
+A call whose guards all fail is an incompleteness: a
+:class:`~tr_proofs.diagnostics.RuntimeEvalError` naming the call and showing the
+belief store, or, with ``allow_incomplete=True``, an :class:`Evaluation` with
+``complete=False`` whose ``do`` facts are the task and the chain down to that
+call.
+
+Across re-evaluations (``previous``), a rule fired with ``commit_while`` or
+``or_while`` may stay the active rule, as the manual's Semantics of TeleoR
+Procedures defines:
+
+* ``G commit_while C``: the rule, with the same bindings, is continued while
+  C has a solution, even if an earlier guard has become true;
+* ``G or_while O`` (and the older ``while``): the rule, with the same bindings,
+  is continued while G or O has a solution, unless an earlier rule can fire.
+
+``min_time``, timed action sequences and ``++`` QuLog actions need a clock or
+effects that the runtime does not model: a rule using one raises
+:class:`~tr_proofs.diagnostics.UnsupportedError` when it fires.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..diagnostics import InputError, RuntimeEvalError, UnsupportedError
+from ..lang import ast as A
+from ..lang.model import Program
+from ..lang.printer import print_term
+from .solve import Solver, node_text
+from .store import BeliefStore
+from .terms import Bindings, is_ground, resolve, term_key, unify
+from .types import value_has_type
+
+DEFAULT_CHAIN_LIMIT = 500
+
+
+@dataclass(frozen=True)
+class Firing:
+    """One link of the chain: ``call``'s active rule is number ``rule``
+    (1-based) with ``bindings`` (the procedure's parameters and the guard's
+    variables).  ``held`` is ``"commit_while"`` or ``"or_while"`` when the rule
+    stayed active because of its while condition rather than being chosen
+    afresh."""
+
+    call: A.Term
+    rule: int
+    bindings: dict = field(default_factory=dict)
+    held: Optional[str] = None
+
+    def __str__(self) -> str:
+        return f"{print_term(self.call)}#{self.rule}"
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The result of evaluating a task call against one belief store."""
+
+    firings: tuple[Firing, ...]
+    actions: tuple[A.Term, ...]
+    complete: bool
+    stuck_call: Optional[A.Term]
+    do_facts: frozenset
+
+    @property
+    def calls(self) -> tuple[A.Term, ...]:
+        """The calls that are executing: the task, its chain, and the stuck
+        call if there is one."""
+        calls = tuple(f.call for f in self.firings)
+        return calls + ((self.stuck_call,) if self.stuck_call is not None else ())
+
+    @property
+    def chain(self) -> str:
+        """``get_close_to(bottle)#3 > approach_until(near, bottle, 4.5, 0.5)#3``;
+        an incomplete evaluation ends with the stuck call marked ``#none``."""
+        parts = [str(f) for f in self.firings]
+        if self.stuck_call is not None:
+            parts.append(f"{print_term(self.stuck_call)}#none")
+        return " > ".join(parts)
+
+    def active_rule(self, call: A.Term) -> Optional[int]:
+        """The active rule of ``call`` (compared by value), or None if the call
+        is not executing or has no active rule."""
+        key = term_key(call)
+        for f in self.firings:
+            if term_key(f.call) == key:
+                return f.rule
+        return None
+
+    def does(self, action: A.Term) -> bool:
+        key = term_key(action)
+        return any(term_key(t) == key for t in self.do_facts)
+
+    def firing(self, call: A.Term) -> Optional[Firing]:
+        key = term_key(call)
+        for f in self.firings:
+            if term_key(f.call) == key:
+                return f
+        return None
+
+
+def evaluate_call(
+    program: Program,
+    call: A.Term,
+    store: BeliefStore,
+    solver: Optional[Solver] = None,
+    *,
+    allow_incomplete: bool = False,
+    previous: Optional[Evaluation] = None,
+    chain_limit: int = DEFAULT_CHAIN_LIMIT,
+) -> Evaluation:
+    """Evaluate the ground task ``call`` against ``store`` (see the module
+    docstring).  ``previous`` is the evaluation of the step before, for
+    ``commit_while``/``or_while``; without it every call chooses its active
+    rule afresh, which is the pinned semantics of one belief store."""
+    solver = solver or Solver(program)
+    task = _check_call(program, call, solver, store, "task", InputError.at)
+    firings: list[Firing] = []
+    seen: dict[tuple, int] = {}
+    current = task
+    while True:
+        key = term_key(current)
+        if key in seen:
+            cycle = " > ".join(str(f) for f in firings[seen[key]:]) + f" > {print_term(current)}"
+            raise RuntimeEvalError(
+                f"call cycle: {print_term(current)} calls itself with the same arguments while it is evaluated ({cycle})",
+                current.span,
+            )
+        if len(firings) >= chain_limit:
+            raise RuntimeEvalError(
+                f"the call chain from {print_term(task)} is deeper than {chain_limit} calls (runaway recursion?)", current.span
+            )
+        seen[key] = len(firings)
+        info = program.procedures[A.call_key(current)[0]]
+        chosen = _active_rule(program, info, current, store, solver, previous)
+        if chosen is None:
+            if allow_incomplete:
+                calls = [f.call for f in firings] + [current]
+                return Evaluation(tuple(firings), (), False, current, frozenset(calls))
+            raise _no_fireable_rule(info, current, store, firings)
+        index, bindings, held = chosen
+        rule = info.rules[index - 1]
+        _reject_unmodelled(rule, index, current)
+        firings.append(Firing(current, index, bindings, held))
+        items = _instantiate_action(program, rule, index, current, bindings, store, solver)
+        if len(items) == 1 and A.call_key(items[0])[0] in program.procedures:
+            current = _check_call(program, items[0], solver, store, f"call in rule {index} of {print_term(current)}")
+            continue
+        calls = [f.call for f in firings]
+        return Evaluation(tuple(firings), items, True, None, frozenset(calls) | frozenset(items))
+
+
+# ------------------------------------------------------------- active rule
+
+
+def call_bindings(proc: A.Procedure, call: A.Term) -> Optional[dict[str, A.Term]]:
+    """The procedure's parameters bound to the call's arguments, or None when
+    the call does not match the head."""
+    args = A.head_args(call)
+    if len(args) != len(proc.params):
+        return None
+    if all(isinstance(p, A.Var) and not p.anonymous for p in proc.params) and len({p.name for p in proc.params}) == len(proc.params):
+        return {p.name: a for p, a in zip(proc.params, args)}
+    b = Bindings()
+    for p, a in zip(proc.params, args):
+        if not unify(p, a, b):
+            return None
+    names = [n for p in proc.params for n in A.term_vars(p)]
+    return {n: resolve(A.Var(n), b) for n in dict.fromkeys(names)}
+
+
+def _active_rule(program, info, call, store, solver, previous) -> Optional[tuple[int, dict, Optional[str]]]:
+    proc = info.definition
+    params = call_bindings(proc, call)
+    if params is None:
+        raise RuntimeEvalError(f"{print_term(call)} does not match the head of procedure {proc.name}", call.span)
+    rules = proc.rules
+    start = 0
+    before = previous.firing(call) if previous is not None else None
+    if before is not None and 1 <= before.rule <= len(rules):
+        rule = rules[before.rule - 1]
+        kind = rule.while_kind
+        theta = before.bindings
+        if kind == "commit_while" and rule.while_cond is not None:
+            if solver.first(rule.while_cond, store, theta) is not None:
+                return before.rule, theta, "commit_while"
+        elif kind in ("or_while", "while"):
+            for i, earlier in enumerate(rules[: before.rule - 1], start=1):
+                solution = solver.first(earlier.guard, store, params)
+                if solution is not None:
+                    return i, solution, None
+            still = solver.first(rule.guard, store, theta) is not None
+            if not still and rule.while_cond is not None:
+                still = solver.first(rule.while_cond, store, theta) is not None
+            if still:
+                return before.rule, theta, "or_while"
+            start = before.rule - 1  # the earlier rules were just found not to fire
+    for i in range(start, len(rules)):
+        solution = solver.first(rules[i].guard, store, params)
+        if solution is not None:
+            return i + 1, solution, None
+    return None
+
+
+def _reject_unmodelled(rule: A.TelRule, index: int, call: A.Term) -> None:
+    where = f"rule {index} of {print_term(call)}"
+    if rule.min_time is not None:
+        raise UnsupportedError("min_time", rule.min_time.span or rule.span, f"{where} needs a clock, which percept batches do not carry")
+    if rule.action is not None and rule.action.timed is not None:
+        raise UnsupportedError(
+            "timed action sequence", rule.action.span or rule.span, f"{where} needs a clock, which percept batches do not carry"
+        )
+    if rule.pp:
+        span = getattr(rule.pp[0], "span", None) or rule.span
+        raise UnsupportedError(
+            "QuLog actions after ++ or ~+>", span, f"{where} updates beliefs or sends messages, which the runtime does not model"
+        )
+
+
+# -------------------------------------------------------------- the action
+
+
+def _instantiate_action(program, rule, index, call, bindings, store, solver) -> tuple[A.Term, ...]:
+    where = f"rule {index} of {print_term(call)}" + (f" (line {rule.span.line})" if rule.span is not None else "")
+    items: list[A.Term] = []
+    action = rule.action
+    for item in (action.items if action is not None else ()):
+        value = solver.evaluate(item, store, bindings)
+        if not is_ground(value):
+            unbound = sorted(set(n.split("#", 1)[0] for n in A.term_vars(value))) or ["_"]
+            raise RuntimeEvalError(
+                f"{where}: its action {node_text(item)} is not ground: "
+                f"{', '.join(unbound)} {'is' if len(unbound) == 1 else 'are'} not bound by the guard",
+                item.span or rule.span,
+            )
+        if isinstance(value, A.Atom):
+            value = A.Compound(value.name, (), span=value.span)
+        if not isinstance(value, A.Compound):
+            raise RuntimeEvalError(f"{where}: {print_term(value)} is not an action", item.span or rule.span)
+        items.append(value)
+    procedures = [t for t in items if t.functor in program.procedures]
+    if procedures and len(items) > 1:
+        raise RuntimeEvalError(
+            f"{where}: the procedure call {print_term(procedures[0])} must be the only action of its rule", rule.span
+        )
+    if procedures:
+        return tuple(items)
+    seen: dict[tuple[str, int], A.Term] = {}
+    for t in items:
+        info = program.actions.get(t.functor)
+        if info is None:
+            raise RuntimeEvalError(f"{where}: {t.functor} is neither a procedure nor a declared primitive action", t.span or rule.span)
+        if info.arity != len(t.args):
+            raise RuntimeEvalError(f"{where}: action {t.functor} takes {info.arity} arguments, not {len(t.args)}", t.span or rule.span)
+        key = (t.functor, len(t.args))
+        if key in seen:
+            raise RuntimeEvalError(
+                f"{where}: its action tuple holds {t.functor} twice ({print_term(seen[key])} and {print_term(t)})",
+                rule.action.span if rule.action is not None else rule.span,
+            )
+        seen[key] = t
+    return tuple(items)
+
+
+def check_task(program: Program, call: A.Term, solver: Optional[Solver] = None, store: Optional[BeliefStore] = None) -> A.Term:
+    """The task call, evaluated and checked: a ground call of a defined
+    procedure with the declared number and types of arguments.  Anything else
+    is an :class:`~tr_proofs.diagnostics.InputError`."""
+    solver = solver or Solver(program)
+    return _check_call(program, call, solver, store or BeliefStore(program, ()), "task", InputError.at)
+
+
+def _runtime_error(span, message: str) -> RuntimeEvalError:
+    return RuntimeEvalError(message, span)
+
+
+def _check_call(program: Program, call: A.Term, solver: Solver, store: BeliefStore, what: str, error=None) -> A.Term:
+    """A call checked before it is evaluated; a bad task is bad input
+    (``InputError``), a bad call made by a rule fails the run
+    (``RuntimeEvalError``)."""
+    error = error or _runtime_error
+    if not isinstance(call, (A.Compound, A.Atom)):
+        raise error(call.span, f"the {what} must be a procedure call such as get_close_to(bottle), not {node_text(call)}")
+    name, arity = A.call_key(call)
+    info = program.procedures.get(name)
+    if info is None or info.definition is None:
+        raise error(call.span, f"the {what} {name} is not a defined TeleoR procedure")
+    if info.definition.arity != arity:
+        expected = info.definition.arity
+        raise error(call.span, f"the {what} {print_term(call)}: {name} takes {expected} argument{'s' if expected != 1 else ''}, not {arity}")
+    value = solver.evaluate(call, store, {})
+    if isinstance(value, A.Atom):
+        value = A.Compound(value.name, (), span=call.span)
+    if not is_ground(value):
+        raise error(call.span, f"the {what} {print_term(call)} must be ground")
+    if info.sig is not None:
+        for arg, param in zip(A.head_args(value), info.sig.params):
+            problem = value_has_type(program, arg, param.base_type)
+            if problem:
+                raise error(arg.span or call.span, f"the {what} {print_term(value)}: {problem}")
+    return value
+
+
+def _no_fireable_rule(info, call, store: BeliefStore, firings: list[Firing]) -> RuntimeEvalError:
+    chain = " > ".join(str(f) for f in firings)
+    detail = ["belief store:"] + ["    " + line for line in store.show().splitlines()]
+    if chain:
+        detail.append(f"called from: {chain}")
+    span = info.definition.span if info.definition is not None else None
+    return RuntimeEvalError(
+        f"no rule of {print_term(call)} can fire: none of its {len(info.rules)} guards is inferable",
+        span,
+        "\n".join(detail),
+    )

@@ -1,0 +1,183 @@
+"""Percept files (``.percepts``): a sequence of percept batches.
+
+DESIGN.md (Files): one batch per line, a QuLog list of ground percept facts,
+``[see(bottle, near, centre)]``, ``[]`` for none; ``%`` starts a comment; blank
+lines are skipped.  A saved lasso counterexample marks its loop with the
+comment line ``% loop from batch N`` (batches count from 1): the batches from N
+on repeat for ever.
+
+    % the paper's walk-through of Example 1
+    [see(bottle, near, centre)]
+    [see(bottle, far, right)]
+    % loop from batch 3
+    [see(bottle, close, centre)]
+
+Each batch is the percept handler's comprehensive view at one step: it
+replaces the percept facts of the step before.  Errors are
+:class:`~tr_proofs.diagnostics.InputError` diagnostics at FILE:LINE:COL.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Iterable, Optional, Sequence
+
+from ..diagnostics import Diagnostic, InputError, Source, Span
+from ..lang import ast as A
+from ..lang.model import Program
+from ..lang.printer import print_term
+from ..syntax.parser import parse_source, read_source
+from .store import check_percept_fact
+from .terms import is_ground
+
+_LOOP = re.compile(r"^%\s*loop\s+from\s+batch\s+(\d+)\s*$")
+_LOOPISH = re.compile(r"^%\s*loop\s+from\b")
+
+
+@dataclass(frozen=True)
+class PerceptTrace:
+    """The batches of a percept file, in order, and the 1-based batch at
+    which the loop of a lasso starts (None for a finite run)."""
+
+    path: str
+    batches: tuple[tuple[A.Term, ...], ...]
+    loop_start: Optional[int] = None
+    lines: tuple[int, ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.batches)
+
+    @property
+    def is_lasso(self) -> bool:
+        return self.loop_start is not None
+
+
+def read_percepts(path: str, program: Optional[Program] = None) -> PerceptTrace:
+    """Read a percept file; with ``program``, check every fact against its
+    percept declarations."""
+    source = read_source(path)
+    return _parse(source, program)
+
+
+def parse_percepts(text: str, path: str = "<percepts>", program: Optional[Program] = None) -> PerceptTrace:
+    return _parse(Source(path, text), program)
+
+
+def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
+    batches: list[tuple[A.Term, ...]] = []
+    lines: list[int] = []
+    loop: Optional[tuple[int, Span]] = None
+    problems: list[Diagnostic] = []
+    for number, line in enumerate(source.text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("%"):
+            column = line.index("%") + 1
+            span = Span(source, number, column, number, len(line) + 1)
+            match = _LOOP.match(stripped)
+            if match:
+                if loop is not None:
+                    problems.append(Diagnostic("error", "a second loop marker (a percept file has at most one)", span,
+                                               f"the first is at line {loop[1].line}"))
+                else:
+                    loop = (int(match.group(1)), span)
+            elif _LOOPISH.match(stripped):
+                problems.append(Diagnostic("error", "malformed loop marker", span, "write it as `% loop from batch N`, N counting batches from 1"))
+            continue
+        try:
+            batch = _parse_batch(source, number, line)
+        except InputError as exc:
+            problems.extend(exc.diagnostics)
+            continue
+        checked: list[A.Term] = []
+        for fact in batch:
+            if program is not None:
+                fact, problem = check_percept_fact(program, fact)
+                if problem is not None:
+                    problems.append(problem)
+                    continue
+            elif not is_ground(fact):
+                problems.append(Diagnostic("error", f"{print_term(fact)} is not ground: a percept fact has no variables", fact.span))
+                continue
+            checked.append(fact)
+        batches.append(tuple(checked))
+        lines.append(number)
+    loop_start = None
+    if loop is not None:
+        n, span = loop
+        if not 1 <= n <= len(batches):
+            problems.append(Diagnostic("error", f"the loop starts at batch {n}, but the file has {len(batches)} batch{'es' if len(batches) != 1 else ''}", span))
+        else:
+            loop_start = n
+    if problems:
+        raise InputError(problems)
+    return PerceptTrace(source.path, tuple(batches), loop_start, tuple(lines))
+
+
+def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
+    # Parse the line where it stands, so spans (and the caret) point into the file.
+    padded = Source(source.path, "\n" * (number - 1) + line)
+    term = parse_source(padded, "term_top")
+    # Re-home the spans on the real file so messages show the right source line.
+    term = _rehome(term, source)
+    if not isinstance(term, A.ListTerm) or term.tail is not None:
+        raise InputError.at(
+            term.span or Span.point(source, number, 1),
+            "a percept batch is a list of percept facts",
+            "write one batch per line, like [see(bottle, near, centre)], or [] for none",
+        )
+    return term.items
+
+
+def _rehome(term: A.Term, source: Source) -> A.Term:
+    """The same term with spans on ``source`` (the parse used a padded copy)."""
+    import dataclasses
+
+    def span_of(node):
+        s = node.span
+        return None if s is None else Span(source, s.line, s.column, s.end_line, s.end_column)
+
+    def walk(t):
+        if not dataclasses.is_dataclass(t) or not isinstance(t, A.Node):
+            return t
+        changes = {}
+        for f in dataclasses.fields(t):
+            if f.name == "span":
+                continue
+            value = getattr(t, f.name)
+            if isinstance(value, A.Node):
+                changes[f.name] = walk(value)
+            elif isinstance(value, tuple):
+                changes[f.name] = tuple(walk(v) if isinstance(v, A.Node) else v for v in value)
+        return dataclasses.replace(t, span=span_of(t), **changes)
+
+    return walk(term)
+
+
+def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None) -> str:
+    """The text of a percept file: one batch per line, the loop marker on the
+    line before the batch where the loop starts.  ``read`` gives back the same
+    batches and loop start."""
+    batches = [tuple(b) for b in batches]
+    if loop_start is not None and not 1 <= loop_start <= len(batches):
+        raise ValueError(f"loop start {loop_start} is not a batch number (1..{len(batches)})")
+    out: list[str] = []
+    if header:
+        for line in header.splitlines():
+            comment = ("% " + line) if line else "%"
+            if _LOOPISH.match(comment):
+                raise ValueError(f"a header line would read as a loop marker: {line!r}")
+            out.append(comment)
+    for i, batch in enumerate(batches, start=1):
+        if loop_start == i:
+            out.append(f"% loop from batch {i}")
+        out.append("[" + ", ".join(print_term(f) for f in batch) + "]")
+    return "\n".join(out) + "\n"
+
+
+def write_percepts(path: str, batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None) -> None:
+    text = format_percepts(batches, loop_start, header)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
