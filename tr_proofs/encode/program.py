@@ -1,0 +1,230 @@
+"""The program side of the encoding: reachable call instances and their rules.
+
+From the task call, every ground call instance the program can reach is found
+statically: a rule's procedure-call action is instantiated with the call's
+arguments and, where it uses variables the guard binds, with every value those
+variables can take (the guard is surveyed over all possible belief stores).
+Each instance's rules are instantiated with its arguments; for each rule the
+possible *outcomes* (distinct action tuples, with the guard solutions that
+produce them) are what the Action formula chooses among.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import z3
+
+from ..diagnostics import Span, UnsupportedError
+from ..lang import ast as A
+from ..lang.model import Program, ProcedureInfo
+from ..lang.printer import print_term
+from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, condition_vars, terms_equal
+
+MAX_INSTANCES = 400
+
+
+@dataclass(frozen=True)
+class CallInstance:
+    """A ground call of a TeleoR procedure, e.g. ``approach_until(near, bottle, 4.5, 0.5)``."""
+
+    call: A.Term
+    proc: ProcedureInfo
+    bindings: tuple[tuple[str, A.Term], ...]  # parameter -> argument
+
+    @property
+    def key(self) -> str:
+        return print_term(self.call)
+
+    @property
+    def rules(self) -> tuple[A.TelRule, ...]:
+        return self.proc.rules
+
+    def params(self) -> dict[str, A.Term]:
+        return dict(self.bindings)
+
+
+@dataclass
+class Outcome:
+    """One possible action of a rule: its items after the guard's bindings."""
+
+    items: tuple[A.Term | "SymbolicItem", ...]
+    child: Optional[CallInstance] = None
+    is_call: bool = False
+
+
+@dataclass(frozen=True)
+class SymbolicItem:
+    """A primitive action whose arguments include values from percept slots."""
+
+    functor: str
+    args: tuple[SVal, ...]
+
+
+def instantiate_call(program: Program, call: A.Term, span: Optional[Span] = None) -> CallInstance:
+    if not isinstance(call, (A.Compound, A.Atom)):
+        raise UnsupportedError("a call that is not name(args)", span)
+    name, arity = A.call_key(call)
+    info = program.procedures.get(name)
+    if info is None or info.definition is None:
+        raise UnsupportedError(f"a call of {name}, which is not a defined procedure", span)
+    params = info.definition.params
+    args = A.head_args(call)
+    if len(params) != len(args):
+        raise UnsupportedError(f"{name} called with {len(args)} arguments", span)
+    bindings = []
+    for p, a in zip(params, args):
+        if isinstance(p, A.Var):
+            bindings.append((p.name, a))
+        elif not terms_equal(p, a):
+            raise UnsupportedError(f"procedure {name} with a non-variable parameter", info.definition.span)
+    return CallInstance(call, info, tuple(bindings))
+
+
+class SurveySource(PerceptSource):
+    """Every fact any belief store could hold, used to find what a guard can bind."""
+
+    def __init__(self, table):
+        self.table = table
+
+    def query(self, name, args, span):
+        return [(TRUE, vals) for vals in self.table.all_values(name, args, span)]
+
+
+def action_vars(rule: A.TelRule) -> frozenset[str]:
+    if rule.action is None:
+        return frozenset()
+    names: set[str] = set()
+    for item in rule.action.items:
+        names |= set(A.term_vars(item))
+    if rule.action.timed is not None:
+        for item, _ in rule.action.timed:
+            names |= set(A.term_vars(item))
+    return frozenset(names)
+
+
+def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span) -> Outcome:
+    """The action of ``rule`` under guard solution ``bindings``."""
+    action = rule.action
+    if rule.pp_only or action is None:
+        return Outcome(())
+    if action.timed is not None:
+        raise UnsupportedError("timed action sequences", action.span or rule.span,
+                               "they need a clock that TeleoR traces do not carry")
+    items = []
+    for item in action.items:
+        items.append(_substitute(item, bindings, rule))
+    if len(items) == 1 and isinstance(items[0], A.Compound | A.Atom) and A.call_key(items[0])[0] in program.procedures:
+        return Outcome(tuple(items), None, True)
+    for it in items:
+        name = it.functor if isinstance(it, SymbolicItem) else A.call_key(it)[0]
+        if name in program.procedures:
+            raise UnsupportedError("a procedure call in a tuple with other actions", rule.span)
+    return Outcome(tuple(items))
+
+
+def _substitute(term: A.Term, bindings: dict, rule: A.TelRule):
+    if isinstance(term, A.Var):
+        if term.name not in bindings:
+            raise UnsupportedError(f"the action variable {term.name} that the guard does not bind", rule.span)
+        return bindings[term.name]
+    if isinstance(term, A.Compound):
+        args = tuple(_substitute(a, bindings, rule) for a in term.args)
+        if any(isinstance(a, ZVal) for a in args):
+            return SymbolicItem(term.functor, args)
+        return A.Compound(term.functor, args)
+    if isinstance(term, A.BinOp) or isinstance(term, A.UnOp):
+        raise UnsupportedError("arithmetic in an action", rule.span)
+    if isinstance(term, A.ListTerm):
+        return A.ListTerm(tuple(_substitute(a, bindings, rule) for a in term.items),
+                          _substitute(term.tail, bindings, rule) if term.tail is not None else None)
+    return term
+
+
+def outcome_key(o: Outcome):
+    parts = []
+    for it in o.items:
+        if isinstance(it, SymbolicItem):
+            return None  # symbolic values: not grouped
+        parts.append(print_term(it))
+    return tuple(parts)
+
+
+@dataclass
+class RuleSchema:
+    """Rule j of a call instance, surveyed: its guard and possible outcomes."""
+
+    instance: CallInstance
+    index: int  # 1-based
+    rule: A.TelRule
+    outcomes: list[Outcome] = field(default_factory=list)
+    keep: frozenset[str] = frozenset()
+
+
+def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, table, span=None) -> tuple[list[CallInstance], dict[str, list[RuleSchema]], dict[str, list[tuple[str, int]]]]:
+    """All call instances reachable from ``task`` (task first), their rule
+    schemas, and for each instance the (parent key, rule) pairs that call it."""
+    survey = SurveySource(table)
+    root = instantiate_call(program, task, span)
+    order: list[CallInstance] = [root]
+    seen: dict[str, CallInstance] = {root.key: root}
+    schemas: dict[str, list[RuleSchema]] = {}
+    callers: dict[str, list[tuple[str, int]]] = {root.key: []}
+    i = 0
+    while i < len(order):
+        inst = order[i]
+        i += 1
+        rules = []
+        for j, rule in enumerate(inst.rules, start=1):
+            if rule.while_kind is not None:
+                pass  # commit_while/or_while are rejected where traces are built
+            schema = RuleSchema(inst, j, rule, keep=action_vars(rule))
+            sols = evaluator.solve(rule.guard, survey, inst.params(), keep=schema.keep)
+            seen_outcomes: set = set()
+            for s in sols:
+                o = rule_outcome(program, rule, s.bindings, rule.span)
+                k = outcome_key(o)
+                if k is not None and k in seen_outcomes:
+                    continue
+                if k is not None:
+                    seen_outcomes.add(k)
+                if o.is_call:
+                    child_call = o.items[0]
+                    if isinstance(child_call, SymbolicItem):
+                        raise UnsupportedError("a procedure call whose arguments come from percepts of infinite type", rule.span)
+                    child = seen.get(print_term(child_call))
+                    if child is None:
+                        child = instantiate_call(program, child_call, rule.span)
+                        seen[child.key] = child
+                        order.append(child)
+                        callers[child.key] = []
+                        if len(order) > MAX_INSTANCES:
+                            raise UnsupportedError(f"more than {MAX_INSTANCES} reachable call instances", rule.span)
+                    o.child = child
+                    if (inst.key, j) not in callers[child.key]:
+                        callers[child.key].append((inst.key, j))
+                schema.outcomes.append(o)
+            rules.append(schema)
+        schemas[inst.key] = rules
+    _check_acyclic(order, schemas)
+    return order, schemas, callers
+
+
+def _check_acyclic(order: list[CallInstance], schemas: dict[str, list[RuleSchema]]) -> None:
+    edges = {inst.key: {o.child.key for r in schemas[inst.key] for o in r.outcomes if o.child is not None} for inst in order}
+    state: dict[str, int] = {}
+
+    def visit(k: str, path: list[str]) -> None:
+        state[k] = 1
+        for n in sorted(edges.get(k, ())):
+            if state.get(n) == 1:
+                cycle = " -> ".join(path[path.index(n):] + [n]) if n in path else n
+                raise UnsupportedError("procedure calls that can form a cycle in one evaluation", None, cycle)
+            if state.get(n) is None:
+                visit(n, path + [n])
+        state[k] = 2
+
+    for inst in order:
+        if state.get(inst.key) is None:
+            visit(inst.key, [inst.key])

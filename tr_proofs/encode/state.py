@@ -1,0 +1,610 @@
+"""Symbolic TeleoR states (ε, β, ε′) and the formulas and assumptions over them.
+
+:class:`TheoryEncoding` is built once per theory, task and property.  State i
+has Z3 constants for the environment before (ε_i) and after (ε′_i) the step,
+the percept facts of β_i, and the program's reading of β_i: ``do C`` for every
+reachable call instance C, ``active(C, j)`` for its rules, and the choice of the
+first inferable instance where a rule's action depends on it.  The constraints
+that define the latter are the Action formula, labelled ``(Action)``: if C is
+executing and rule j is its active rule with θ, then A_jθ is executing, and
+nothing else is (the closed world of ``do``).
+
+Everything a proof may rest on is a labelled constraint, so that the unsat core
+names it: each assumption by its label, the frame as ``(frame)``, the Action
+formula as ``(Action)``, ``init`` as ``(init)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Optional
+
+import z3
+
+from ..diagnostics import InternalError, UnsupportedError
+from ..lang import ast as A
+from ..lang.printer import print_term
+from ..logic import formula as L
+from ..logic.theory import ACTION, FRAME, Assumption, Theory
+from .percepts import PerceptTable, StatePercepts
+from .program import CallInstance, Outcome, RuleSchema, SurveySource, SymbolicItem, outcome_key, reachable_instances, rule_outcome
+from .sorts import Sorts, num_val
+from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
+
+INIT = "(init)"
+Env = dict  # rigid variable name -> SVal
+
+
+@dataclass
+class Template:
+    """A possible ``do`` fact of a state: present iff ``cond``."""
+
+    cond: z3.BoolRef
+    functor: str
+    args: tuple[SVal, ...]
+
+
+@dataclass
+class RuleChoice:
+    """One possible outcome of rule j of C in one state."""
+
+    outcome: Outcome
+    cond: z3.BoolRef  # the guard has a solution giving this outcome
+    sel: Optional[z3.BoolRef]  # chosen (None when the rule has one outcome)
+    solutions: list = field(default_factory=list)  # the guard solutions (Sol) giving it
+
+
+@dataclass
+class SymState:
+    index: int
+    env: dict[str, z3.ExprRef]
+    post: dict[str, z3.ExprRef]
+    percepts: StatePercepts
+    do: dict[str, z3.BoolRef] = field(default_factory=dict)
+    guard: dict[tuple[str, int], z3.BoolRef] = field(default_factory=dict)
+    active: dict[tuple[str, int], z3.BoolRef] = field(default_factory=dict)
+    choices: dict[tuple[str, int], list[RuleChoice]] = field(default_factory=dict)
+    templates: list[Template] = field(default_factory=list)
+    action_constraints: list[z3.BoolRef] = field(default_factory=list)
+    typing: list[z3.BoolRef] = field(default_factory=list)
+
+
+def strip_foralls(f: L.Formula) -> tuple[tuple[L.QVar, ...], L.Formula]:
+    vs: list[L.QVar] = []
+    while isinstance(f, L.Forall):
+        vs.extend(f.vars)
+        f = f.body
+    return tuple(vs), f
+
+
+def is_window(f: L.Formula) -> bool:
+    """A formula whose only temporal operators are X directly on state formulas."""
+    if isinstance(f, L.Next):
+        return not L.is_temporal(f.arg)
+    if isinstance(f, (L.Always, L.Eventually, L.Until, L.Unless)):
+        return False
+    return all(is_window(c) for c in L.children(f))
+
+
+def window_assumption(f: L.Formula) -> Optional[tuple[tuple[L.QVar, ...], L.Formula]]:
+    """``∀x̄. G φ`` with φ a window formula: (x̄, φ); otherwise None.  These are the
+    G/X-only system assumptions that the k-induction step may use."""
+    vs, body = strip_foralls(f)
+    if isinstance(body, L.Always) and is_window(body.arg):
+        return vs, body.arg
+    return None
+
+
+class TheoryEncoding:
+    def __init__(self, theory: Theory, task: Optional[A.Term] = None, *, formulas: Iterable[L.Formula] = (),
+                 slots: int = 2, extra_open: int = 2):
+        self.theory = theory
+        self.program = theory.program
+        self.sorts = Sorts(self.program, extra_open=extra_open)
+        self.table = PerceptTable(self.program, self.sorts, slots=slots)
+        self.evaluator = Evaluator(self.program, self.sorts)
+        self.task = task if task is not None else theory.task
+        if self.task is None:
+            raise UnsupportedError("a theory without a task", None, "give one with `task CALL` or --task")
+        self.instances, self.schemas, self.callers = reachable_instances(self.program, self.task, self.evaluator, self.table, theory.task_span)
+        self.by_key = {inst.key: inst for inst in self.instances}
+        for inst in self.instances:
+            for rule in inst.rules:
+                if rule.while_kind is not None:
+                    raise UnsupportedError(rule.while_kind, rule.span, "commit_while and or_while carry state across re-evaluations, which TeleoR traces do not model")
+                if rule.min_time is not None:
+                    raise UnsupportedError("min_time", rule.span)
+        survey = SurveySource(self.table)
+        for a in theory.assumptions:
+            self._survey(a.formula, survey)
+        for f in list(theory.init) + list(formulas):
+            self._survey(f, survey)
+        self.table.finalise()
+        self.states: dict[int, SymState] = {}
+        self._fresh = 0
+
+    # ------------------------------------------------------------ approximations
+    @property
+    def restrictions(self) -> list[str]:
+        """Bounds that restrict the state space: a proof resting on them is not a
+        proof (reported unknown with the bound named)."""
+        notes = list(self.table.approximations)
+        for name in sorted(self.evaluator.bounded):
+            notes.append(f"the recursive definition of {name} unfolded to depth {self.evaluator.depth_limit}")
+        return notes
+
+    def _survey(self, f: L.Formula, survey) -> None:
+        def walk(g: L.Formula, env: Env) -> None:
+            if isinstance(g, (L.Forall, L.Exists)):
+                env = dict(env)
+                for v in g.vars:
+                    info = self.sorts.info(v.type)
+                    env[v.name] = ZVal(z3.Const(f"survey:{v.name}", info.sort), info.name)
+            if isinstance(g, L.Bel):
+                self.evaluator.solve(g.query, survey, env)
+            for c in L.children(g):
+                walk(c, env)
+
+        walk(f, {})
+
+    # ---------------------------------------------------------------- states
+    def state(self, i: int) -> SymState:
+        st = self.states.get(i)
+        if st is None:
+            st = self._build_state(i)
+            self.states[i] = st
+        return st
+
+    def _build_state(self, i: int) -> SymState:
+        env, post, typing = {}, {}, []
+        for name, var in self.theory.env.items():
+            info = self.sorts.info(var.type)
+            env[name] = z3.Const(f"{name}@e{i}", info.sort)
+            post[name] = z3.Const(f"{name}'@e{i}", info.sort)
+            for x in (env[name], post[name]):
+                rc = self.sorts.range_constraint(x, var.type)
+                if rc is not None:
+                    typing.append(rc)
+        percepts = StatePercepts(self.table, i)
+        typing.extend(percepts.side_constraints)
+        st = SymState(i, env, post, percepts, typing=typing)
+        for inst in self.instances:
+            st.do[inst.key] = z3.Bool(f"do {inst.key}@{i}")
+        ac = st.action_constraints
+        for inst in self.instances:
+            earlier = FALSE
+            for schema in self.schemas[inst.key]:
+                j = schema.index
+                sols = self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep)
+                g = disj(s.constraint for s in sols)
+                st.guard[(inst.key, j)] = g
+                act = z3.Bool(f"active({inst.key}, {j})@{i}")
+                st.active[(inst.key, j)] = act
+                ac.append(act == conj(st.do[inst.key], g, neg(earlier)))
+                earlier = disj([earlier, g])
+                st.choices[(inst.key, j)] = self._choices(inst, schema, sols, act, ac, i)
+        # do C: the task, and every call some active rule's chosen outcome makes
+        for inst in self.instances:
+            if inst is self.instances[0]:
+                ac.append(st.do[inst.key] == TRUE)
+                continue
+            sources = []
+            for parent_key, j in self.callers[inst.key]:
+                for ch in st.choices[(parent_key, j)]:
+                    if ch.outcome.child is not None and ch.outcome.child.key == inst.key:
+                        sources.append(conj(st.active[(parent_key, j)], ch.sel if ch.sel is not None else TRUE))
+            ac.append(st.do[inst.key] == disj(sources))
+        # the do facts: calls, and the primitive actions of the chosen outcomes
+        for inst in self.instances:
+            name, _ = A.call_key(inst.call)
+            st.templates.append(Template(st.do[inst.key], name, A.head_args(inst.call)))
+        for inst in self.instances:
+            for schema in self.schemas[inst.key]:
+                act = st.active[(inst.key, schema.index)]
+                for ch in st.choices[(inst.key, schema.index)]:
+                    if ch.outcome.is_call:
+                        continue
+                    cond = conj(act, ch.sel) if ch.sel is not None else act
+                    for item in ch.outcome.items:
+                        if isinstance(item, SymbolicItem):
+                            st.templates.append(Template(cond, item.functor, item.args))
+                        else:
+                            fn, _ = A.call_key(item)
+                            st.templates.append(Template(cond, fn, A.head_args(item)))
+        return st
+
+    def _choices(self, inst: CallInstance, schema: RuleSchema, sols, act, ac, i) -> list[RuleChoice]:
+        groups: dict = {}
+        order: list = []
+        for s in sols:
+            o = rule_outcome(self.program, schema.rule, s.bindings, schema.rule.span)
+            if o.is_call:
+                o.child = self.by_key.get(print_term(o.items[0]))
+                if o.child is None:
+                    raise InternalError(f"call {print_term(o.items[0])} missing from the reachable instances")
+            key = outcome_key(o)
+            if key is None:
+                key = ("#sym", len(order))
+            if key in groups:
+                groups[key][1].append(s)
+            else:
+                groups[key] = (o, [s])
+                order.append(key)
+        choices = []
+        if len(order) == 1:
+            o, ss = groups[order[0]]
+            choices.append(RuleChoice(o, disj(x.constraint for x in ss), None, ss))
+            return choices
+        sels = []
+        for n, key in enumerate(order):
+            o, ss = groups[key]
+            cond = disj(x.constraint for x in ss)
+            sel = z3.Bool(f"choice({inst.key}, {schema.index}, {n})@{i}")
+            sels.append(sel)
+            ac.append(z3.Implies(sel, conj(act, cond)))
+            choices.append(RuleChoice(o, cond, sel, ss))
+        if sels:
+            ac.append(z3.Implies(act, z3.Or(*sels)))
+            if len(sels) > 1:
+                ac.append(z3.AtMost(*sels, 1))
+        return choices
+
+    # ------------------------------------------------------------- formulas
+    def fresh(self, prefix: str) -> str:
+        self._fresh += 1
+        return f"{prefix}!{self._fresh}"
+
+    def state_formula(self, f: L.Formula, i: int, env: Env, *, post_env: bool = False) -> z3.BoolRef:
+        """A temporal-free formula at state i.  ``post_env``: unprimed environment
+        variables are read in ε′_i (the consequent of an action assertion)."""
+        st = self.state(i)
+        return self._sf(f, st, env, post_env)
+
+    def _sf(self, f: L.Formula, st: SymState, env: Env, post_env: bool) -> z3.BoolRef:
+        sf = lambda g, e=env: self._sf(g, st, e, post_env)  # noqa: E731
+        if isinstance(f, L.BoolConst):
+            return z3.BoolVal(f.value)
+        if isinstance(f, L.Not):
+            return neg(sf(f.arg))
+        if isinstance(f, L.And):
+            return conj(sf(f.left), sf(f.right))
+        if isinstance(f, L.Or):
+            return disj([sf(f.left), sf(f.right)])
+        if isinstance(f, (L.Implies, L.Entails)):
+            return z3.Implies(sf(f.left), sf(f.right))
+        if isinstance(f, L.Iff):
+            return sf(f.left) == sf(f.right)
+        if isinstance(f, L.Prop):
+            table = st.post if (f.primed or post_env) else st.env
+            return table[f.name]
+        if isinstance(f, L.Compare):
+            return self._compare(f, lambda ref: (st.post if (ref.primed or post_env) else st.env)[ref.name], env)
+        if isinstance(f, L.Bel):
+            return self.evaluator.holds(f.query, st.percepts, env)
+        if isinstance(f, L.Do):
+            return self._do(f.action, st, env)
+        if isinstance(f, L.Active):
+            key = print_term(f.call)
+            act = st.active.get((key, f.rule))
+            return act if act is not None else FALSE
+        if isinstance(f, (L.Forall, L.Exists)):
+            return self._quantifier(f, env, sf, st)
+        if isinstance(f, (L.Next, L.Always, L.Eventually, L.Until, L.Unless)):
+            raise InternalError("a temporal operator reached the state-formula encoder")
+        raise InternalError(f"cannot encode {type(f).__name__}")
+
+    def env_formula(self, f: L.Formula, position: int, env: Env) -> z3.BoolRef:
+        """A temporal-free environment formula at env position p (ε_{p/2} for even
+        p, ε′_{(p-1)/2} for odd p): the leaves of physics assumptions."""
+        st = self.state(position // 2)
+        table = st.env if position % 2 == 0 else st.post
+
+        def leaf(g: L.Formula, e: Env) -> z3.BoolRef:
+            if isinstance(g, L.BoolConst):
+                return z3.BoolVal(g.value)
+            if isinstance(g, L.Not):
+                return neg(leaf(g.arg, e))
+            if isinstance(g, L.And):
+                return conj(leaf(g.left, e), leaf(g.right, e))
+            if isinstance(g, L.Or):
+                return disj([leaf(g.left, e), leaf(g.right, e)])
+            if isinstance(g, L.Implies):
+                return z3.Implies(leaf(g.left, e), leaf(g.right, e))
+            if isinstance(g, L.Iff):
+                return leaf(g.left, e) == leaf(g.right, e)
+            if isinstance(g, L.Prop):
+                return table[g.name]
+            if isinstance(g, L.Compare):
+                return self._compare(g, lambda ref: table[ref.name], e)
+            if isinstance(g, (L.Forall, L.Exists)):
+                return self._quantifier(g, e, lambda b, e2: leaf(b, e2), None)
+            raise InternalError(f"{type(g).__name__} in an environment formula")
+
+        return leaf(f, env)
+
+    def _quantifier(self, f, env: Env, body_fn, st: Optional[SymState]) -> z3.BoolRef:
+        one = self._do_one_point(f, env, body_fn, st) if st is not None else None
+        if one is not None:
+            return one
+        is_forall = isinstance(f, L.Forall)
+        combine = (lambda cs: conj(*cs)) if is_forall else disj
+        # finite domains are expanded; infinite ones become Z3 quantifiers
+        envs: list[Env] = [dict(env)]
+        bound: list[z3.ExprRef] = []
+        for v in f.vars:
+            dom = self.sorts.domain(v.type)
+            info = self.sorts.info(v.type)
+            if dom is not None:
+                envs = [dict(e, **{v.name: val}) for e in envs for val in dom]
+            else:
+                x = z3.Const(self.fresh(v.name), info.sort)
+                bound.append(x)
+                envs = [dict(e, **{v.name: ZVal(x, info.name)}) for e in envs]
+        body = combine([body_fn(f.body, e) for e in envs])
+        if not bound:
+            return body
+        return z3.ForAll(bound, body) if is_forall else z3.Exists(bound, body)
+
+    def _do_one_point(self, f, env: Env, body_fn, st: SymState) -> Optional[z3.BoolRef]:
+        """∃x̄. do p(..x̄..) ∧ B  ⟶  ⋁ over the possible do facts p(..v̄..): present ∧ B(v̄),
+        and ∀x̄. do p(..x̄..) ⇒ B  ⟶  ⋀ (present ⇒ B(v̄)).  Exact, and it keeps Z3
+        quantifiers out of the state constraints."""
+        is_forall = isinstance(f, L.Forall)
+        body = f.body
+        if is_forall:
+            if not isinstance(body, (L.Implies, L.Entails)):
+                return None
+            do, rest = body.left, body.right
+        else:
+            parts = _conjuncts(body)
+            if not parts or not isinstance(parts[0], L.Do):
+                return None
+            do = parts[0]
+            rest = L.conj(parts[1:])
+        if not isinstance(do, L.Do) or not isinstance(do.action, A.Compound):
+            return None
+        pattern = do.action
+        names = {v.name for v in f.vars}
+        positions: dict[str, int] = {}
+        for k, a in enumerate(pattern.args):
+            if isinstance(a, A.Var) and a.name in names and a.name not in positions:
+                positions[a.name] = k
+        if set(positions) != names:
+            return None
+        out = []
+        for t in st.templates:
+            if t.functor != pattern.functor or len(t.args) != len(pattern.args):
+                continue
+            e = dict(env)
+            for name, k in positions.items():
+                e[name] = t.args[k]
+            present = conj(t.cond, *[self._match(p, v, e) for p, v in zip(pattern.args, t.args)])
+            if z3.is_false(present):
+                continue
+            b = body_fn(rest, e)
+            out.append(z3.Implies(present, b) if is_forall else conj(present, b))
+        return conj(*out) if is_forall else disj(out)
+
+    def _compare(self, f: L.Compare, ref_fn: Callable, env: Env) -> z3.BoolRef:
+        lt, rt = self._term_type(f.left, env), self._term_type(f.right, env)
+        t = lt or rt
+        lv = self._term(f.left, ref_fn, env, t)
+        rv = self._term(f.right, ref_fn, env, t)
+        if isinstance(lv, A.Term) and isinstance(rv, A.Term):
+            eq = terms_equal(lv, rv)
+            if f.op == "=":
+                return z3.BoolVal(eq)
+            if f.op == "\\=":
+                return z3.BoolVal(not eq)
+        lz = lv if not isinstance(lv, A.Term) else self._const(lv, t, f)
+        rz = rv if not isinstance(rv, A.Term) else self._const(rv, t, f)
+        if lz.sort() != rz.sort():
+            if z3.is_arith(lz) and z3.is_arith(rz):
+                lz = z3.ToReal(lz) if lz.sort() == z3.IntSort() else lz
+                rz = z3.ToReal(rz) if rz.sort() == z3.IntSort() else rz
+            else:
+                return FALSE if f.op == "=" else TRUE if f.op == "\\=" else FALSE
+        op = f.op
+        if op == "=":
+            return lz == rz
+        if op == "\\=":
+            return lz != rz
+        return {"<": lz < rz, ">": lz > rz, "=<": lz <= rz, ">=": lz >= rz}[op]
+
+    def _const(self, v: A.Term, t: Optional[str], f) -> z3.ExprRef:
+        if isinstance(v, A.Num):
+            if t in ("int", "nat") or (t is not None and self.sorts.info(t).kind == "range"):
+                if v.value.denominator == 1:
+                    return z3.IntVal(v.value.numerator)
+            return num_val(v.value)
+        if t is None:
+            raise UnsupportedError(f"a comparison of {print_term(v)} whose type is unknown", f.span)
+        return self.sorts.const(v, t)
+
+    def _term_type(self, t: A.Term, env: Env) -> Optional[str]:
+        if isinstance(t, L.EnvRef):
+            var = self.theory.env[t.name]
+            return self.sorts.info(var.type).name
+        if isinstance(t, A.Var):
+            v = env.get(t.name)
+            if isinstance(v, ZVal):
+                return v.type
+            return None
+        if isinstance(t, A.Num):
+            return None
+        if isinstance(t, (A.BinOp, A.UnOp)):
+            return "num"
+        return None
+
+    def _term(self, t: A.Term, ref_fn: Callable, env: Env, t_type: Optional[str]):
+        if isinstance(t, L.EnvRef):
+            return ref_fn(t)
+        if isinstance(t, A.Var):
+            if t.name not in env:
+                raise InternalError(f"unbound formula variable {t.name}")
+            v = env[t.name]
+            return v.expr if isinstance(v, ZVal) else v
+        if isinstance(t, (A.Num, A.Atom)):
+            return t
+        if isinstance(t, A.BinOp):
+            l = self._arith(self._term(t.left, ref_fn, env, "num"))
+            r = self._arith(self._term(t.right, ref_fn, env, "num"))
+            return {"+": l + r, "-": l - r, "*": l * r, "/": l / r}[t.op]
+        if isinstance(t, A.UnOp) and t.op == "-":
+            return -self._arith(self._term(t.arg, ref_fn, env, "num"))
+        raise UnsupportedError(f"the term {print_term(t)} in a formula", t.span)
+
+    def _arith(self, v) -> z3.ArithRef:
+        if isinstance(v, A.Num):
+            return num_val(v.value)
+        if isinstance(v, A.Term):
+            raise UnsupportedError(f"arithmetic on {print_term(v)}", v.span)
+        if v.sort() == z3.IntSort():
+            return z3.ToReal(v)
+        return v
+
+    def _do(self, pattern: A.Term, st: SymState, env: Env) -> z3.BoolRef:
+        if isinstance(pattern, A.TupleTerm) and not pattern.items:
+            # do (): no primitive action is executing
+            prims = [t.cond for t in st.templates if t.functor in self.program.actions]
+            return neg(disj(prims))
+        name, arity = A.call_key(pattern)
+        args = A.head_args(pattern)
+        out = []
+        for t in st.templates:
+            if t.functor != name or len(t.args) != arity:
+                continue
+            cs = [t.cond]
+            for p, v in zip(args, t.args):
+                cs.append(self._match(p, v, env))
+            out.append(conj(*cs))
+        return disj(out)
+
+    def _match(self, p: A.Term, v: SVal, env: Env) -> z3.BoolRef:
+        if isinstance(p, A.Var):
+            if p.anonymous:
+                return TRUE
+            if p.name not in env:
+                raise InternalError(f"unbound variable {p.name} in do")
+            return self.evaluator._equal(env[p.name], v)
+        if isinstance(v, ZVal):
+            return self.evaluator._equal(p, v)
+        if isinstance(p, A.Compound) and isinstance(v, A.Compound):
+            if p.functor != v.functor or len(p.args) != len(v.args):
+                return FALSE
+            return conj(*[self._match(a, b, env) for a, b in zip(p.args, v.args)])
+        return z3.BoolVal(terms_equal(p, v))
+
+    # ---------------------------------------------------------- assumptions
+    def assertion_constraint(self, a: Assumption, i: int) -> z3.BoolRef:
+        """A sensor or action assertion at state i."""
+        return self._assertion(a.formula, i, {}, a.kind)
+
+    def _assertion(self, f: L.Formula, i: int, env: Env, kind: str) -> z3.BoolRef:
+        if isinstance(f, L.Forall):
+            one = self._one_point(f, i, env, kind)
+            if one is not None:
+                return one
+            return self._quantifier(f, env, lambda body, e: self._assertion(body, i, e, kind), self.state(i))
+        if not isinstance(f, L.Entails):
+            raise InternalError("an assertion without |-")
+        left = self.state_formula(f.left, i, env)
+        right = self.state_formula(f.right, i, env, post_env=(kind == "action"))
+        return z3.Implies(left, right)
+
+    def _one_point(self, f: L.Forall, i: int, env: Env, kind: str) -> Optional[z3.BoolRef]:
+        """∀x̄. do p(..x̄..) |- E(x̄)  ⟶  ⋀ over the do facts p(..v̄..) that may be
+        present: (present ⇒ E(v̄)).  Exact: for any other x̄ the antecedent is false."""
+        body = f.body
+        if not isinstance(body, L.Entails) or not isinstance(body.left, L.Do):
+            return None
+        pattern = body.left.action
+        if not isinstance(pattern, A.Compound):
+            return None
+        names = {v.name for v in f.vars}
+        positions = {}
+        for k, a in enumerate(pattern.args):
+            if isinstance(a, A.Var) and a.name in names and a.name not in positions:
+                positions[a.name] = k
+        if set(positions) != names:
+            return None
+        st = self.state(i)
+        out = []
+        for t in st.templates:
+            if t.functor != pattern.functor or len(t.args) != len(pattern.args):
+                continue
+            e = dict(env)
+            for name, k in positions.items():
+                e[name] = t.args[k]
+            present = conj(t.cond, *[self._match(p, v, e) for p, v in zip(pattern.args, t.args)])
+            if z3.is_false(present):
+                continue
+            right = self.state_formula(body.right, i, e, post_env=(kind == "action"))
+            out.append(z3.Implies(present, right))
+        return conj(*out)
+
+    def frame_constraint(self, i: int) -> z3.BoolRef:
+        st = self.state(i)
+        return conj(*[st.env[v] == st.post[v] for v in self.theory.env if v not in self.theory.actuated])
+
+    def window(self, vars_: tuple[L.QVar, ...], f: L.Formula, i: int, j: int, env: Env) -> z3.BoolRef:
+        """A window formula with state i now and state j next."""
+        one = self._window_one_point(vars_, f, i, j, env)
+        if one is not None:
+            return one
+        if vars_:
+            q = L.Forall(vars_, f)
+            return self._quantifier(q, env, lambda body, e: self._window(body, i, j, e), None)
+        return self._window(f, i, j, env)
+
+    def _window(self, f: L.Formula, i: int, j: int, env: Env) -> z3.BoolRef:
+        if isinstance(f, L.Next):
+            return self.state_formula(f.arg, j, env)
+        if not L.is_temporal(f):
+            return self.state_formula(f, i, env)
+        w = lambda g: self._window(g, i, j, env)  # noqa: E731
+        if isinstance(f, L.Not):
+            return neg(w(f.arg))
+        if isinstance(f, L.And):
+            return conj(w(f.left), w(f.right))
+        if isinstance(f, L.Or):
+            return disj([w(f.left), w(f.right)])
+        if isinstance(f, L.Implies):
+            return z3.Implies(w(f.left), w(f.right))
+        if isinstance(f, L.Iff):
+            return w(f.left) == w(f.right)
+        raise InternalError(f"{type(f).__name__} in a window formula")
+
+    def _window_one_point(self, vars_, f, i, j, env) -> Optional[z3.BoolRef]:
+        """∀x̄. (… ∧ t = x ∧ …) ⇒ B  ⟶  the same with x := t (t read at state i)."""
+        if not vars_ or not isinstance(f, L.Implies) or L.is_temporal(f.left):
+            return None
+        names = {v.name: v for v in vars_}
+        found: dict[str, L.Compare] = {}
+        for c in _conjuncts(f.left):
+            if isinstance(c, L.Compare) and c.op == "=":
+                for side, other in ((c.left, c.right), (c.right, c.left)):
+                    if isinstance(side, A.Var) and side.name in names and side.name not in found and not _mentions(other, names):
+                        found[side.name] = (other, c)
+        if set(found) != set(names):
+            return None
+        st = self.state(i)
+        e = dict(env)
+        for name, (term, _) in found.items():
+            t_type = self._term_type(term, env) or self.sorts.info(names[name].type).name
+            val = self._term(term, lambda ref: (st.post if ref.primed else st.env)[ref.name], env, t_type)
+            if isinstance(val, A.Term):
+                e[name] = val
+            else:
+                e[name] = ZVal(val, self.sorts.info(names[name].type).name)
+        return self._window(f, i, j, e)
+
+
+def _conjuncts(f: L.Formula) -> list[L.Formula]:
+    if isinstance(f, L.And):
+        return _conjuncts(f.left) + _conjuncts(f.right)
+    return [f]
+
+
+def _mentions(t: A.Term, names) -> bool:
+    return any(v in names for v in A.term_vars(t))

@@ -1,0 +1,710 @@
+"""Symbolic evaluation of QuLog guards over a symbolic belief store.
+
+A guard is evaluated as the runtime would (left to right, rules and facts of
+the program's relations unfolded), but against a belief store whose percept
+facts are Z3 variables.  The result is a list of *symbolic solutions*
+``Sol(constraint, bindings)``: the guard has the solution ``bindings`` exactly in
+the stores where ``constraint`` holds, and the guard holds iff the disjunction of
+the constraints does.
+
+Guard truth is exact (negation as failure, ``forall``, a ``fun``'s first
+matching rule); only *which* solution the percept handler's fact order makes the
+first is left open, as DESIGN.md pins it.  Values are concrete terms where
+they are known statically and :class:`ZVal` (a Z3 expression of a known type)
+where they come from a percept slot or a quantified variable.
+
+Whatever cannot be evaluated exactly raises :class:`UnsupportedError` naming the
+construct; a recursive relation unfolded past ``depth_limit`` is cut off and
+the evaluator's ``bounded`` set records it, so that nothing resting on it is
+reported proved.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Callable, Iterable, Optional, Union
+
+import z3
+
+from ..diagnostics import Span, UnsupportedError
+from ..lang import ast as A
+from ..lang.model import Program
+from .sorts import Sorts, num_val
+
+
+@dataclass(frozen=True)
+class ZVal:
+    """A symbolic value: a Z3 expression of the TeleoR type ``type``."""
+
+    expr: z3.ExprRef
+    type: str
+
+    def __hash__(self) -> int:
+        return hash((self.expr.hash() if hasattr(self.expr, "hash") else id(self.expr), self.type))
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, ZVal) and self.type == other.type and z3.eq(self.expr, other.expr)
+
+
+SVal = Union[A.Term, ZVal]
+Bindings = dict[str, SVal]
+
+TRUE = z3.BoolVal(True)
+FALSE = z3.BoolVal(False)
+
+
+@dataclass
+class Sol:
+    """A symbolic solution.  ``support``: the percept facts it uses positively,
+    in the order the guard queries them (a counterexample lists them first so
+    that the runtime's first solution is this one)."""
+
+    constraint: z3.BoolRef
+    bindings: Bindings
+    support: tuple = ()
+
+
+def conj(*cs: z3.BoolRef) -> z3.BoolRef:
+    items = [c for c in cs if not z3.is_true(c)]
+    if any(z3.is_false(c) for c in items):
+        return FALSE
+    if not items:
+        return TRUE
+    if len(items) == 1:
+        return items[0]
+    return z3.And(*items)
+
+
+def disj(cs: Iterable[z3.BoolRef]) -> z3.BoolRef:
+    items = [c for c in cs if not z3.is_false(c)]
+    if any(z3.is_true(c) for c in items):
+        return TRUE
+    if not items:
+        return FALSE
+    if len(items) == 1:
+        return items[0]
+    return z3.Or(*items)
+
+
+def neg(c: z3.BoolRef) -> z3.BoolRef:
+    if z3.is_true(c):
+        return FALSE
+    if z3.is_false(c):
+        return TRUE
+    return z3.Not(c)
+
+
+class PerceptSource:
+    """The percept facts of one symbolic state (implemented by the encoder)."""
+
+    def query(self, name: str, args: tuple[Optional[SVal], ...], span: Optional[Span]) -> list[tuple[z3.BoolRef, tuple[SVal, ...]]]:
+        """Each possible fact p(v1..vn) agreeing with the bound ``args`` (None for
+        unbound) as (constraint that the fact is in the store and agrees, values)."""
+        raise NotImplementedError
+
+
+@dataclass
+class Evaluator:
+    program: Program
+    sorts: Sorts
+    depth_limit: int = 8
+    bounded: set[str] = field(default_factory=set)
+    _fresh: itertools.count = field(default_factory=itertools.count)
+
+    # ------------------------------------------------------------ entry
+    def solve(self, cond: A.Condition, percepts: PerceptSource, bindings: Bindings, *, keep: frozenset[str] = frozenset()) -> list[Sol]:
+        """All symbolic solutions of ``cond`` extending ``bindings``.  ``keep``:
+        variables used after the condition (the rule's action), which a ``once``
+        may not bind."""
+        return self._solve(cond, percepts, dict(bindings), keep, 0)
+
+    def holds(self, cond: A.Condition, percepts: PerceptSource, bindings: Bindings) -> z3.BoolRef:
+        return disj(s.constraint for s in self.solve(cond, percepts, bindings))
+
+    # ----------------------------------------------------------- conditions
+    def _solve(self, cond, ps, b: Bindings, keep, depth) -> list[Sol]:
+        if isinstance(cond, A.Truth):
+            return [Sol(TRUE, b)] if cond.value else []
+        if isinstance(cond, A.Conj):
+            return self._conj(cond.items, ps, b, keep, depth)
+        if isinstance(cond, A.Query):
+            return self._query(cond, ps, b, depth)
+        if isinstance(cond, A.Comparison):
+            return self._compare(cond, ps, b, depth)
+        if isinstance(cond, A.Negation):
+            inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
+            c = neg(disj(s.constraint for s in inner))
+            return [] if z3.is_false(c) else [Sol(c, b)]
+        if isinstance(cond, A.ExistsCond):
+            local = self._localise(cond.vars, b)
+            inner = self._solve(cond.body, ps, local, keep, depth)
+            return self._project(inner, b, cond.vars)
+        if isinstance(cond, A.ForallCond):
+            local = self._localise(cond.vars, b)
+            counter = A.Conj((cond.antecedent, A.Negation(cond.consequent, span=cond.span)), span=cond.span)
+            inner = self._solve(counter, ps, local, frozenset(), depth)
+            c = neg(disj(s.constraint for s in inner))
+            return [] if z3.is_false(c) else [Sol(c, b)]
+        if isinstance(cond, A.Once):
+            inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
+            newly = {v for s in inner for v in s.bindings if v not in b}
+            if newly & keep:
+                raise UnsupportedError("once whose bindings are used later", cond.span,
+                                       f"once commits to the first solution for {', '.join(sorted(newly & keep))}; the encoding does not model that order")
+            c = disj(s.constraint for s in inner)
+            return [] if z3.is_false(c) else [Sol(c, b)]
+        if isinstance(cond, A.TypeTest):
+            raise UnsupportedError("type(...) tests in guards", cond.span)
+        if isinstance(cond, A.NOf):
+            raise UnsupportedError("N of ... in guards", cond.span)
+        if isinstance(cond, A.OpaqueCondition):
+            raise UnsupportedError(cond.construct, cond.span)
+        raise UnsupportedError(type(cond).__name__, getattr(cond, "span", None))
+
+    def _conj(self, items, ps, b, keep, depth) -> list[Sol]:
+        sols = [Sol(TRUE, b)]
+        for i, item in enumerate(items):
+            later = set(keep)
+            for other in items[i + 1 :]:
+                later |= set(condition_vars(other))
+            out: list[Sol] = []
+            for s in sols:
+                for t in self._solve(item, ps, dict(s.bindings), frozenset(later), depth):
+                    c = conj(s.constraint, t.constraint)
+                    if not z3.is_false(c):
+                        out.append(Sol(c, t.bindings, s.support + t.support))
+            sols = out
+            if not sols:
+                break
+        return sols
+
+    def _localise(self, names, b: Bindings) -> Bindings:
+        local = dict(b)
+        for n in names:
+            local.pop(n, None)
+        return local
+
+    def _project(self, sols: list[Sol], outer: Bindings, hidden) -> list[Sol]:
+        out = []
+        for s in sols:
+            nb = {k: v for k, v in s.bindings.items() if k not in hidden}
+            for n in hidden:
+                if n in outer:
+                    nb[n] = outer[n]
+            out.append(Sol(s.constraint, nb, s.support))
+        return out
+
+    # ------------------------------------------------------------- calls
+    def _query(self, q: A.Query, ps, b, depth) -> list[Sol]:
+        term = q.term
+        if isinstance(term, A.Var):
+            raise UnsupportedError("a variable used as a condition", q.span)
+        if isinstance(term, A.Apply):
+            raise UnsupportedError("higher-order calls in guards", q.span)
+        name, arity = A.call_key(term)
+        args = term.args if isinstance(term, A.Compound) else ()
+        prog = self.program
+        if name in prog.percepts:
+            return self._percept(name, args, ps, b, depth, q.span)
+        if name in prog.relations and prog.relations[name].rules:
+            return self._relation(name, args, ps, b, depth, q.span)
+        if name in prog.relations:
+            raise UnsupportedError(f"{name}: a {prog.relations[name].keyword} relation with no rules (its facts change at run time)", q.span)
+        return self._builtin(name, args, ps, b, depth, q.span)
+
+    def _percept(self, name, args, ps: PerceptSource, b, depth, span) -> list[Sol]:
+        # evaluate the argument terms that are bound; unbound variables stay open
+        alts = self._eval_args(args, ps, b, depth, allow_unbound=True)
+        out: list[Sol] = []
+        for c0, vals, b1 in alts:
+            for c1, fact_vals in ps.query(name, tuple(vals), span):
+                for c2, b2 in self._unify_all(args, fact_vals, b1):
+                    c = conj(c0, c1, c2)
+                    if not z3.is_false(c):
+                        out.append(Sol(c, b2, ((name, tuple(fact_vals)),)))
+        return out
+
+    def _relation(self, name, args, ps, b, depth, span) -> list[Sol]:
+        if depth >= self.depth_limit:
+            self.bounded.add(name)
+            return []
+        info = self.program.relations[name]
+        alts = self._eval_args(args, ps, b, depth, allow_unbound=True)
+        out: list[Sol] = []
+        for c0, vals, b1 in alts:
+            for rule in info.rules:
+                renaming = self._rename_map(rule)
+                head_args = [rename(a, renaming) for a in A.head_args(rule.head)]
+                if len(head_args) != len(args):
+                    continue
+                # unify the rule head with the call: the call's unbound variables
+                # become bound to the head's terms (in the rule's namespace)
+                local: Bindings = {}
+                sols = [(TRUE, local, b1)]
+                for h, v, a in zip(head_args, vals, args):
+                    nxt = []
+                    for c, lb, ob in sols:
+                        if v is not None:
+                            for c2, lb2 in self._unify(h, v, lb):
+                                nxt.append((conj(c, c2), lb2, ob))
+                        else:
+                            nxt.append((c, lb, ob))  # bound after the body, below
+                    sols = nxt
+                for c, lb, ob in sols:
+                    body_parts = []
+                    if rule.guard is not None:
+                        body_parts.append(rename_cond(rule.guard, renaming))
+                    if rule.body is not None:
+                        body_parts.append(rename_cond(rule.body, renaming))
+                    body = A.Conj(tuple(body_parts)) if body_parts else A.Truth(True)
+                    for s in self._solve(body, ps, lb, frozenset(), depth + 1):
+                        # pass the head's values back to the call's unbound arguments
+                        for c3, ob2 in self._return(args, vals, head_args, s.bindings, ob, ps, depth):
+                            cc = conj(c0, c, s.constraint, c3)
+                            if not z3.is_false(cc):
+                                out.append(Sol(cc, ob2, s.support))
+        return out
+
+    def _return(self, args, vals, head_args, local: Bindings, outer: Bindings, ps, depth):
+        results = [(TRUE, dict(outer))]
+        for a, v, h in zip(args, vals, head_args):
+            if v is not None:
+                continue
+            nxt = []
+            for c, ob in results:
+                for c1, hv, _ in self._eval(h, ps, local, depth, allow_unbound=True):
+                    if hv is None:
+                        raise UnsupportedError("a relation that leaves an output argument unbound", getattr(h, "span", None))
+                    for c2, ob2 in self._unify(a, hv, ob):
+                        nxt.append((conj(c, c1, c2), ob2))
+            results = nxt
+        return results
+
+    def _rename_map(self, rule) -> dict[str, str]:
+        k = next(self._fresh)
+        names = set(A.term_vars(rule.head))
+        for part in (rule.guard, rule.body):
+            if part is not None:
+                names |= set(condition_vars(part))
+        return {n: f"{n}~{k}" for n in names}
+
+    def _builtin(self, name, args, ps, b, depth, span) -> list[Sol]:
+        if name == "true" and not args:
+            return [Sol(TRUE, b)]
+        if name == "false" and not args:
+            return []
+        if name == "member" and len(args) == 2:
+            return self._compare(A.Comparison("in", args[0], args[1], span=span), ps, b, depth)
+        raise UnsupportedError(f"the built-in or undefined relation {name}/{len(args)} in a guard", span)
+
+    # -------------------------------------------------------- comparisons
+    def _compare(self, cmp: A.Comparison, ps, b, depth) -> list[Sol]:
+        op = cmp.op
+        if op == "in":
+            return self._member(cmp, ps, b, depth)
+        out: list[Sol] = []
+        for c1, lv, b1 in self._eval(cmp.left, ps, b, depth, allow_unbound=(op == "=")):
+            for c2, rv, b2 in self._eval(cmp.right, ps, b1, depth, allow_unbound=(op == "=")):
+                if op == "=":
+                    if lv is None and rv is None:
+                        raise UnsupportedError("= between two unbound variables", cmp.span)
+                    if lv is None:
+                        pairs = self._unify(cmp.left, rv, b2)
+                    elif rv is None:
+                        pairs = self._unify(cmp.right, lv, b2)
+                    else:
+                        pairs = [(c, b2) for c in [self._equal(lv, rv)]]
+                    for c3, b3 in pairs:
+                        c = conj(c1, c2, c3)
+                        if not z3.is_false(c):
+                            out.append(Sol(c, b3))
+                    continue
+                if lv is None or rv is None:
+                    raise UnsupportedError(f"{op} on an unbound variable", cmp.span)
+                c3 = self._relop(op, lv, rv, cmp.span)
+                c = conj(c1, c2, c3)
+                if not z3.is_false(c):
+                    out.append(Sol(c, b2))
+        return out
+
+    def _member(self, cmp, ps, b, depth) -> list[Sol]:
+        out = []
+        for c1, lst, b1 in self._eval(cmp.right, ps, b, depth, allow_unbound=False):
+            if not isinstance(lst, A.ListTerm) or lst.tail is not None:
+                raise UnsupportedError("in over a list that is not known statically", cmp.span)
+            for item in lst.items:
+                lv_alts = self._eval(cmp.left, ps, b1, depth, allow_unbound=True)
+                for c2, lv, b2 in lv_alts:
+                    pairs = self._unify(cmp.left, item, b2) if lv is None else [(self._equal(lv, item), b2)]
+                    for c3, b3 in pairs:
+                        c = conj(c1, c2, c3)
+                        if not z3.is_false(c):
+                            out.append(Sol(c, b3))
+        return out
+
+    def _relop(self, op, lv: SVal, rv: SVal, span) -> z3.BoolRef:
+        if op in ("==", "=@"):
+            return self._equal(lv, rv)
+        if op == "\\=":
+            return neg(self._equal(lv, rv))
+        if op in ("<", ">", "=<", ">="):
+            if isinstance(lv, A.Num) and isinstance(rv, A.Num):
+                return z3.BoolVal(_static_cmp(op, lv.value, rv.value))
+            l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
+            return {"<": l < r, ">": l > r, "=<": l <= r, ">=": l >= r}[op]
+        if op in ("@<", "@>", "@=<", "@>="):
+            if isinstance(lv, ZVal) or isinstance(rv, ZVal):
+                raise UnsupportedError(f"{op} on values from percepts", span)
+            from ..runtime.terms import Bindings as RB, order_key
+
+            a, b_ = order_key(lv, RB()), order_key(rv, RB())
+            return z3.BoolVal({"@<": a < b_, "@>": a > b_, "@=<": a <= b_, "@>=": a >= b_}[op])
+        raise UnsupportedError(f"the comparison {op}", span)
+
+    def _equal(self, a: SVal, b: SVal) -> z3.BoolRef:
+        if isinstance(a, ZVal) or isinstance(b, ZVal):
+            return self._zequal(a, b)
+        return z3.BoolVal(terms_equal(a, b))
+
+    def _zequal(self, a: SVal, b: SVal) -> z3.BoolRef:
+        if isinstance(a, ZVal) and isinstance(b, ZVal):
+            if _numeric(a.type) and _numeric(b.type):
+                return _as_real(a.expr) == _as_real(b.expr)
+            if a.expr.sort() != b.expr.sort():
+                return FALSE
+            return a.expr == b.expr
+        z, c = (a, b) if isinstance(a, ZVal) else (b, a)
+        if isinstance(c, A.Num) and _numeric(z.type):
+            return _as_real(z.expr) == num_val(c.value)
+        if not self.sorts.fits(c, z.type):
+            return FALSE
+        return z.expr == self.sorts.const(c, z.type)
+
+    def _arith_expr(self, v: SVal, span) -> z3.ArithRef:
+        if isinstance(v, ZVal):
+            if not _numeric(v.type) and self.sorts.info(v.type).kind != "range":
+                raise UnsupportedError(f"arithmetic on a value of type {v.type}", span)
+            return _as_real(v.expr)
+        if isinstance(v, A.Num):
+            return num_val(v.value)
+        from ..lang.printer import print_term
+
+        raise UnsupportedError(f"arithmetic on {print_term(v)}", span)
+
+    # ---------------------------------------------------------------- terms
+    def _eval_args(self, args, ps, b, depth, *, allow_unbound: bool):
+        results = [(TRUE, [], b)]
+        for a in args:
+            nxt = []
+            for c, vals, bb in results:
+                for c1, v, b1 in self._eval(a, ps, bb, depth, allow_unbound=allow_unbound):
+                    nxt.append((conj(c, c1), vals + [v], b1))
+            results = nxt
+        return results
+
+    def _eval(self, t: A.Term, ps, b: Bindings, depth, *, allow_unbound: bool) -> list[tuple[z3.BoolRef, Optional[SVal], Bindings]]:
+        """Alternatives (constraint, value, bindings) for a term; value None for a
+        term that is (or contains) an unbound variable, when that is allowed."""
+        if isinstance(t, A.Var):
+            if not t.anonymous and t.name in b:
+                return [(TRUE, b[t.name], b)]
+            if allow_unbound:
+                return [(TRUE, None, b)]
+            raise UnsupportedError(f"the unbound variable {t.name} where a value is needed", t.span)
+        if isinstance(t, (A.Atom, A.Num, A.Str)):
+            return [(TRUE, t, b)]
+        if isinstance(t, A.Compound):
+            if t.functor in self.program.functions:
+                return self._function(t, ps, b, depth)
+            return self._structure(t, ps, b, depth, allow_unbound, lambda items: A.Compound(t.functor, tuple(items)))
+        if isinstance(t, A.TupleTerm):
+            return self._structure_items(t.items, ps, b, depth, allow_unbound, lambda items: A.TupleTerm(tuple(items)))
+        if isinstance(t, A.ListTerm):
+            parts = list(t.items) + ([t.tail] if t.tail is not None else [])
+            n = len(t.items)
+
+            def build(items):
+                if t.tail is None:
+                    return A.ListTerm(tuple(items))
+                tail = items[n]
+                if isinstance(tail, A.ListTerm):
+                    return A.ListTerm(tuple(items[:n]) + tail.items, tail.tail)
+                return A.ListTerm(tuple(items[:n]), tail)
+
+            return self._structure_items(parts, ps, b, depth, allow_unbound, build)
+        if isinstance(t, A.BinOp):
+            return self._binop(t, ps, b, depth)
+        if isinstance(t, A.UnOp):
+            return self._unop(t, ps, b, depth)
+        raise UnsupportedError(f"the term {type(t).__name__} in a guard", t.span)
+
+    def _structure(self, t, ps, b, depth, allow_unbound, build):
+        return self._structure_items(t.args, ps, b, depth, allow_unbound, build)
+
+    def _structure_items(self, items, ps, b, depth, allow_unbound, build):
+        out = []
+        for c, vals, b1 in self._eval_args(items, ps, b, depth, allow_unbound=allow_unbound):
+            if any(v is None for v in vals):
+                out.append((c, None, b1))
+            elif any(isinstance(v, ZVal) for v in vals):
+                raise UnsupportedError("a compound term built from percept values", None)
+            else:
+                out.append((c, build(vals), b1))
+        return out
+
+    def _binop(self, t: A.BinOp, ps, b, depth):
+        out = []
+        for c1, lv, b1 in self._eval(t.left, ps, b, depth, allow_unbound=False):
+            for c2, rv, b2 in self._eval(t.right, ps, b1, depth, allow_unbound=False):
+                out.append((conj(c1, c2), self._apply_op(t.op, lv, rv, t.span), b2))
+        return out
+
+    def _apply_op(self, op, lv, rv, span) -> SVal:
+        if isinstance(lv, A.Num) and isinstance(rv, A.Num):
+            return _static_arith(op, lv, rv, span)
+        if op == "<>" and isinstance(lv, A.ListTerm) and isinstance(rv, A.ListTerm) and lv.tail is None:
+            return A.ListTerm(lv.items + rv.items, rv.tail)
+        if op in ("+", "-", "*", "/"):
+            l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
+            expr = {"+": l + r, "-": l - r, "*": l * r, "/": l / r}[op]
+            return ZVal(expr, "num")
+        raise UnsupportedError(f"the operator {op} on values from percepts", span)
+
+    def _unop(self, t: A.UnOp, ps, b, depth):
+        out = []
+        for c, v, b1 in self._eval(t.arg, ps, b, depth, allow_unbound=False):
+            if t.op == "-":
+                if isinstance(v, A.Num):
+                    out.append((c, A.Num(-v.value, v.is_int, ""), b1))
+                else:
+                    out.append((c, ZVal(-self._arith_expr(v, t.span), "num"), b1))
+            elif t.op == "#" and isinstance(v, A.ListTerm) and v.tail is None:
+                out.append((c, A.Num.of(len(v.items)), b1))
+            else:
+                raise UnsupportedError(f"the operator {t.op} here", t.span)
+        return out
+
+    def _function(self, t: A.Compound, ps, b, depth):
+        """A ``fun`` call: its first matching rule, exactly."""
+        if depth >= self.depth_limit:
+            self.bounded.add(t.functor)
+            return []
+        info = self.program.functions[t.functor]
+        out = []
+        for c0, vals, b1 in self._eval_args(t.args, ps, b, depth, allow_unbound=False):
+            earlier = FALSE  # some earlier rule matched
+            for rule in info.rules:
+                renaming = self._rename_map(rule)
+                head_args = [rename(a, renaming) for a in A.head_args(rule.head)]
+                if len(head_args) != len(vals):
+                    continue
+                matches = [(TRUE, {})]
+                for h, v in zip(head_args, vals):
+                    matches = [(conj(c, c2), lb2) for c, lb in matches for c2, lb2 in self._unify(h, v, lb)]
+                rule_matches = []
+                for c, lb in matches:
+                    if rule.guard is not None:
+                        for s in self._solve(rename_cond(rule.guard, renaming), ps, lb, frozenset(), depth + 1):
+                            rule_matches.append((conj(c, s.constraint), s.bindings))
+                    else:
+                        rule_matches.append((c, lb))
+                this = disj(c for c, _ in rule_matches)
+                for c, lb in rule_matches:
+                    for c5, value, _ in self._eval(rename(rule.result, renaming), ps, lb, depth + 1, allow_unbound=False):
+                        cc = conj(c0, neg(earlier), c, c5)
+                        if not z3.is_false(cc):
+                            out.append((cc, value, b1))
+                earlier = disj([earlier, this])
+                if z3.is_true(earlier):
+                    break
+        return out
+
+    # ------------------------------------------------------------ unification
+    def _unify_all(self, patterns, values, b):
+        results = [(TRUE, b)]
+        for p, v in zip(patterns, values):
+            results = [(conj(c, c2), b2) for c, bb in results for c2, b2 in self._unify(p, v, bb)]
+        return results
+
+    def _unify(self, pattern: A.Term, value: SVal, b: Bindings) -> list[tuple[z3.BoolRef, Bindings]]:
+        """Unify a pattern term (possibly with variables) with a value."""
+        if isinstance(pattern, A.Var):
+            if pattern.anonymous:
+                return [(TRUE, b)]
+            if pattern.name in b:
+                c = self._equal(b[pattern.name], value)
+                return [] if z3.is_false(c) else [(c, b)]
+            nb = dict(b)
+            nb[pattern.name] = value
+            return [(TRUE, nb)]
+        if isinstance(value, ZVal):
+            if isinstance(pattern, (A.Atom, A.Num, A.Str)):
+                c = self._zequal(value, pattern)
+                return [] if z3.is_false(c) else [(c, b)]
+            raise UnsupportedError("matching a structured pattern against a percept value", pattern.span)
+        if isinstance(pattern, (A.Atom, A.Num, A.Str)):
+            return [(TRUE, b)] if terms_equal(pattern, value) else []
+        if isinstance(pattern, A.Compound):
+            if not isinstance(value, A.Compound) or value.functor != pattern.functor or len(value.args) != len(pattern.args):
+                return []
+            return self._unify_all(pattern.args, value.args, b)
+        if isinstance(pattern, A.TupleTerm):
+            if not isinstance(value, A.TupleTerm) or len(value.items) != len(pattern.items):
+                return []
+            return self._unify_all(pattern.items, value.items, b)
+        if isinstance(pattern, A.ListTerm):
+            if not isinstance(value, A.ListTerm):
+                return []
+            n = len(pattern.items)
+            if len(value.items) < n or (len(value.items) > n and pattern.tail is None):
+                return []
+            if value.tail is not None:
+                raise UnsupportedError("unifying with a partial list", pattern.span)
+            res = self._unify_all(pattern.items, value.items[:n], b)
+            if pattern.tail is not None:
+                rest = A.ListTerm(value.items[n:])
+                res = [(conj(c, c2), b2) for c, bb in res for c2, b2 in self._unify(pattern.tail, rest, bb)]
+            elif len(value.items) != n:
+                return []
+            return res
+        if isinstance(pattern, (A.BinOp, A.UnOp)):
+            # an expression in a head or pattern is evaluated, then compared
+            alts = self._eval(pattern, _NO_PERCEPTS, b, 0, allow_unbound=False)
+            return [(conj(c, self._equal(v, value)), bb) for c, v, bb in alts]
+        raise UnsupportedError(f"unification with {type(pattern).__name__}", pattern.span)
+
+
+class _NoPercepts(PerceptSource):
+    def query(self, name, args, span):
+        raise UnsupportedError("a percept query inside a rule head expression", span)
+
+
+_NO_PERCEPTS = _NoPercepts()
+
+
+# ------------------------------------------------------------------ helpers
+
+
+def _numeric(type_name: str) -> bool:
+    return type_name in ("num", "int", "nat")
+
+
+def _as_real(e: z3.ExprRef) -> z3.ArithRef:
+    if e.sort() == z3.IntSort():
+        return z3.ToReal(e)
+    return e
+
+
+def _static_cmp(op, a: Fraction, b: Fraction) -> bool:
+    return {"<": a < b, ">": a > b, "=<": a <= b, ">=": a >= b}[op]
+
+
+def _static_arith(op, l: A.Num, r: A.Num, span) -> A.Num:
+    a, b = l.value, r.value
+    both_int = l.is_int and r.is_int
+    if op == "+":
+        return A.Num(a + b, both_int)
+    if op == "-":
+        return A.Num(a - b, both_int)
+    if op == "*":
+        return A.Num(a * b, both_int)
+    if op == "/":
+        if b == 0:
+            raise UnsupportedError("division by zero", span)
+        return A.Num(a / b, False)
+    if op in ("//", "mod", "rem"):
+        if not both_int or b == 0:
+            raise UnsupportedError(f"{op} needs non-zero ints", span)
+        ai, bi = int(a), int(b)
+        if op == "//":
+            q = abs(ai) // abs(bi)
+            return A.Num(Fraction(q if (ai >= 0) == (bi >= 0) else -q), True)
+        if op == "mod":
+            return A.Num(Fraction(ai % bi), True)
+        return A.Num(Fraction(ai - bi * int(ai / bi)), True)
+    if op == "**":
+        if b.denominator != 1:
+            raise UnsupportedError("** with a non-integer exponent", span)
+        return A.Num(a ** int(b), both_int and b >= 0)
+    raise UnsupportedError(f"the operator {op}", span)
+
+
+def terms_equal(a: A.Term, b: A.Term) -> bool:
+    """Equality of ground terms, numbers by value (3 = 3.0)."""
+    if isinstance(a, A.Num) and isinstance(b, A.Num):
+        return a.value == b.value
+    if isinstance(a, A.Compound) and isinstance(b, A.Compound):
+        return a.functor == b.functor and len(a.args) == len(b.args) and all(terms_equal(x, y) for x, y in zip(a.args, b.args))
+    if isinstance(a, A.ListTerm) and isinstance(b, A.ListTerm):
+        if len(a.items) != len(b.items):
+            return False
+        if not all(terms_equal(x, y) for x, y in zip(a.items, b.items)):
+            return False
+        if a.tail is None or b.tail is None:
+            return a.tail is None and b.tail is None
+        return terms_equal(a.tail, b.tail)
+    if isinstance(a, A.TupleTerm) and isinstance(b, A.TupleTerm):
+        return len(a.items) == len(b.items) and all(terms_equal(x, y) for x, y in zip(a.items, b.items))
+    return a == b
+
+
+def rename(t: A.Term, m: dict[str, str]) -> A.Term:
+    if isinstance(t, A.Var):
+        if t.anonymous or t.name not in m:
+            return t
+        return A.Var(m[t.name], span=t.span)
+    if isinstance(t, A.Compound):
+        return A.Compound(t.functor, tuple(rename(a, m) for a in t.args), span=t.span)
+    if isinstance(t, A.ListTerm):
+        return A.ListTerm(tuple(rename(a, m) for a in t.items), rename(t.tail, m) if t.tail is not None else None, t.bar, span=t.span)
+    if isinstance(t, A.TupleTerm):
+        return A.TupleTerm(tuple(rename(a, m) for a in t.items), span=t.span)
+    if isinstance(t, A.BinOp):
+        return A.BinOp(t.op, rename(t.left, m), rename(t.right, m), span=t.span)
+    if isinstance(t, A.UnOp):
+        return A.UnOp(t.op, rename(t.arg, m), span=t.span)
+    if isinstance(t, A.Apply):
+        return A.Apply(rename(t.fn, m), tuple(rename(a, m) for a in t.args), span=t.span)
+    return t
+
+
+def rename_cond(c: A.Condition, m: dict[str, str]) -> A.Condition:
+    if isinstance(c, A.Query):
+        return A.Query(rename(c.term, m), span=c.span)
+    if isinstance(c, A.Comparison):
+        return A.Comparison(c.op, rename(c.left, m), rename(c.right, m), span=c.span)
+    if isinstance(c, A.Conj):
+        return A.Conj(tuple(rename_cond(i, m) for i in c.items), span=c.span)
+    if isinstance(c, A.Negation):
+        return A.Negation(rename_cond(c.body, m), span=c.span)
+    if isinstance(c, A.Once):
+        return A.Once(rename_cond(c.body, m), span=c.span)
+    if isinstance(c, A.ExistsCond):
+        return A.ExistsCond(tuple(m.get(v, v) for v in c.vars), rename_cond(c.body, m), span=c.span)
+    if isinstance(c, A.ForallCond):
+        return A.ForallCond(tuple(m.get(v, v) for v in c.vars), rename_cond(c.antecedent, m), rename_cond(c.consequent, m), span=c.span)
+    if isinstance(c, A.TypeTest):
+        return A.TypeTest(rename(c.term, m), c.type, span=c.span)
+    return c
+
+
+def condition_vars(c: A.Condition) -> Iterable[str]:
+    if isinstance(c, A.Query):
+        yield from A.term_vars(c.term)
+    elif isinstance(c, A.Comparison):
+        yield from A.term_vars(c.left)
+        yield from A.term_vars(c.right)
+    elif isinstance(c, A.Conj):
+        for i in c.items:
+            yield from condition_vars(i)
+    elif isinstance(c, (A.Negation, A.Once)):
+        yield from condition_vars(c.body)
+    elif isinstance(c, A.ExistsCond):
+        yield from (v for v in condition_vars(c.body) if v not in c.vars)
+    elif isinstance(c, A.ForallCond):
+        yield from (v for v in condition_vars(c.antecedent) if v not in c.vars)
+        yield from (v for v in condition_vars(c.consequent) if v not in c.vars)
+    elif isinstance(c, A.TypeTest):
+        yield from A.term_vars(c.term)

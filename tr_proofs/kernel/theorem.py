@@ -1,0 +1,101 @@
+"""Theorems: the only objects that say "proved".
+
+A :class:`Theorem` states ``T, C ⊢ φ``: on every consistent TeleoR trace of
+theory T running task C, the LTL formula φ holds at position 0 (``Γ ⊢_i φ``
+judgements of proof scripts add hypotheses and an index, see
+:mod:`tr_proofs.kernel.rules`).  It records the rule that made it, its
+premises, the labels of the assumptions it rests on, the Z3 checks behind it
+and where in a script it was stated.
+
+Only code in :mod:`tr_proofs.kernel` can create one: the constructor demands
+a token that the kernel's rules hold, and checks raise (never ``assert``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..diagnostics import SoundnessError, Span
+from ..lang import ast as A
+from ..lang.printer import print_term
+from ..logic import formula as L
+
+_KERNEL = object()  # held by the kernel's rules only
+
+
+@dataclass(frozen=True)
+class Context:
+    """What a theorem is about: a theory (by fingerprint), a task, and the
+    encoding version (so that a cached verdict of an older encoding is never
+    reused)."""
+
+    theory_path: str
+    fingerprint: str
+    task: str
+
+    @staticmethod
+    def of(theory, task: A.Term, encoding_version: str) -> "Context":
+        h = hashlib.sha256()
+        for module in theory.modules:
+            src = module.span.source.text if module.span is not None else ""
+            h.update(module.path.encode())
+            h.update(b"\0")
+            h.update(src.encode())
+            h.update(b"\0")
+        h.update(print_term(task).encode())
+        h.update(encoding_version.encode())
+        return Context(theory.path, h.hexdigest()[:16], print_term(task))
+
+
+@dataclass(frozen=True)
+class Check:
+    """One Z3 query behind a theorem: what it established, its labels, time."""
+
+    description: str
+    labels: tuple[str, ...]
+    seconds: float
+
+
+class Theorem:
+    __slots__ = ("context", "formula", "hypotheses", "rule", "premises", "labels", "checks", "span", "note")
+
+    def __init__(self, token, context: Context, formula: L.Formula, *, rule: str,
+                 premises: tuple["Theorem", ...] = (), labels: tuple[str, ...] = (),
+                 checks: tuple[Check, ...] = (), hypotheses: tuple = (), span: Optional[Span] = None, note: str = ""):
+        if token is not _KERNEL:
+            raise SoundnessError("theorems are created by the kernel's rules only")
+        for p in premises:
+            if not isinstance(p, Theorem):
+                raise SoundnessError(f"premise {p!r} is not a theorem")
+            if p.context != context:
+                raise SoundnessError("a premise is about another theory or task")
+        self.context = context
+        self.formula = formula
+        self.hypotheses = hypotheses
+        self.rule = rule
+        self.premises = premises
+        self.labels = _union(labels, *[p.labels for p in premises])
+        self.checks = checks
+        self.span = span
+        self.note = note
+
+    def __setattr__(self, name, value):
+        if hasattr(self, "note") and name in Theorem.__slots__:
+            raise SoundnessError("theorems are immutable")
+        object.__setattr__(self, name, value)
+
+    def __repr__(self) -> str:
+        from ..lang.printer import print_formula
+
+        return f"Theorem({self.context.task} ⊢ {print_formula(self.formula)} by {self.rule})"
+
+
+def _union(*groups: tuple[str, ...]) -> tuple[str, ...]:
+    out: list[str] = []
+    for g in groups:
+        for x in g:
+            if x not in out:
+                out.append(x)
+    return tuple(out)

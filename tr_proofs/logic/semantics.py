@@ -1,0 +1,409 @@
+"""The reference semantics: formulas and assumptions on explicit TeleoR lassos.
+
+A :class:`LassoTrace` is a finite list of explicit TeleoR states (ε, percepts,
+ε′) and a loop start l: the infinite trace visits states 0..n−1 and then
+l..n−1 forever.  Each belief store β_i is computed by the runtime from the
+percepts (:func:`tr_proofs.runtime.evaluate.evaluate_call`), which also gives
+its ``do`` facts and active rules, exactly as DESIGN.md pins them.
+
+This module is the oracle: the Z3 encoding is tested against it, and every
+counterexample decoded from a model is checked again here before it is
+reported.  It evaluates
+
+* state formulas at a state (``bel`` by the runtime's solver, ``do`` against
+  β's do facts, ``active`` against the firing chain, environment comparisons
+  in ε or ε′);
+* LTL over the state sequence (system assumptions, properties) and over the
+  environment sequence ε_0 ε′_0 ε_1 ε′_1 … (physics assumptions), by
+  :func:`tr_proofs.logic.ltl.holds`;
+* the consistency of a trace: every sensor and action assertion at every
+  state, the frame, ``init`` at state 0, and every system and physics
+  assumption.
+
+Quantified variables of infinite types range over the values that can make a
+difference: the numbers of the trace and the formula, the midpoints between
+them and one beyond each end (exact for formulas that compare a variable with
+terms, which is all the language allows; arithmetic on a quantified variable
+is refused here rather than approximated).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Iterable, Optional
+
+from ..diagnostics import InternalError, UnsupportedError
+from ..lang import ast as A
+from ..lang.printer import print_term
+from . import formula as L
+from .ltl import Lasso, holds as ltl_holds
+from .theory import Theory
+
+
+@dataclass(frozen=True)
+class TraceState:
+    env: dict  # name -> Term, ε
+    percepts: tuple[A.Term, ...]  # β's percepts in arrival order
+    post: dict  # name -> Term, ε′
+
+
+@dataclass(frozen=True)
+class LassoTrace:
+    states: tuple[TraceState, ...]
+    loop_start: int
+
+    def __post_init__(self):
+        if not self.states:
+            raise InternalError("a lasso needs at least one state")
+        if not 0 <= self.loop_start < len(self.states):
+            raise InternalError(f"loop start {self.loop_start} outside 0..{len(self.states) - 1}")
+
+    @property
+    def lasso(self) -> Lasso:
+        return Lasso(len(self.states), self.loop_start)
+
+    @property
+    def env_lasso(self) -> Lasso:
+        return Lasso(2 * len(self.states), 2 * self.loop_start)
+
+
+def value_equal(a: A.Term, b: A.Term) -> bool:
+    if isinstance(a, A.Num) and isinstance(b, A.Num):
+        return a.value == b.value
+    if isinstance(a, A.Compound) and isinstance(b, A.Compound):
+        return a.functor == b.functor and len(a.args) == len(b.args) and all(value_equal(x, y) for x, y in zip(a.args, b.args))
+    if isinstance(a, A.ListTerm) and isinstance(b, A.ListTerm):
+        return (len(a.items) == len(b.items) and all(value_equal(x, y) for x, y in zip(a.items, b.items))
+                and ((a.tail is None and b.tail is None) or (a.tail is not None and b.tail is not None and value_equal(a.tail, b.tail))))
+    if isinstance(a, A.TupleTerm) and isinstance(b, A.TupleTerm):
+        return len(a.items) == len(b.items) and all(value_equal(x, y) for x, y in zip(a.items, b.items))
+    return a == b
+
+
+@dataclass
+class Violation:
+    label: str
+    where: str
+
+    def __str__(self) -> str:
+        return f"{self.label} fails {self.where}"
+
+
+class TraceSemantics:
+    """Formulas evaluated on one explicit lasso of one theory and task."""
+
+    def __init__(self, theory: Theory, task: A.Term, trace: LassoTrace):
+        from ..runtime.solve import Solver
+
+        self.theory = theory
+        self.program = theory.program
+        self.task = task
+        self.trace = trace
+        self.solver = Solver(self.program)
+        self._evals: dict[int, object] = {}
+        self._numbers: Optional[list[Fraction]] = None
+
+    # ------------------------------------------------------------- beliefs
+    def evaluation(self, i: int):
+        ev = self._evals.get(i)
+        if ev is None:
+            from ..runtime.evaluate import evaluate_call
+            from ..runtime.store import BeliefStore
+
+            store = BeliefStore(self.program, self.trace.states[i].percepts)
+            ev = evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True)
+            self._evals[i] = ev
+        return ev
+
+    def store(self, i: int):
+        from ..runtime.store import BeliefStore
+
+        ev = self.evaluation(i)
+        return BeliefStore(self.program, self.trace.states[i].percepts, ev.do_facts)
+
+    # ------------------------------------------------------ state formulas
+    def state_holds(self, f: L.Formula, i: int, env: Optional[dict] = None, *, post_env: bool = False) -> bool:
+        env = env or {}
+        st = self.trace.states[i]
+        sh = lambda g, e=env: self.state_holds(g, i, e, post_env=post_env)  # noqa: E731
+        if isinstance(f, L.BoolConst):
+            return f.value
+        if isinstance(f, L.Not):
+            return not sh(f.arg)
+        if isinstance(f, L.And):
+            return sh(f.left) and sh(f.right)
+        if isinstance(f, L.Or):
+            return sh(f.left) or sh(f.right)
+        if isinstance(f, (L.Implies, L.Entails)):
+            return (not sh(f.left)) or sh(f.right)
+        if isinstance(f, L.Iff):
+            return sh(f.left) == sh(f.right)
+        if isinstance(f, L.Prop):
+            table = st.post if (f.primed or post_env) else st.env
+            return _truth(table[f.name], f.name)
+        if isinstance(f, L.Compare):
+            return self._compare(f, lambda ref: (st.post if (ref.primed or post_env) else st.env)[ref.name], env)
+        if isinstance(f, L.Bel):
+            return self.solver.first(f.query, self.store(i), dict(env)) is not None
+        if isinstance(f, L.Do):
+            return any(match(f.action, fact, env) for fact in self.evaluation(i).do_facts) if not _empty(f.action) else not self.evaluation(i).actions
+        if isinstance(f, L.Active):
+            return any(value_equal(fi.call, f.call) and fi.rule == f.rule for fi in self.evaluation(i).firings)
+        if isinstance(f, (L.Forall, L.Exists)):
+            return self._quantified(f, env, lambda body, e: self.state_holds(body, i, e, post_env=post_env))
+        raise InternalError(f"{type(f).__name__} is not a state formula")
+
+    def env_holds(self, f: L.Formula, position: int, env: Optional[dict] = None) -> bool:
+        env = env or {}
+        st = self.trace.states[position // 2]
+        table = st.env if position % 2 == 0 else st.post
+        eh = lambda g, e=env: self.env_holds(g, position, e)  # noqa: E731
+        if isinstance(f, L.BoolConst):
+            return f.value
+        if isinstance(f, L.Not):
+            return not eh(f.arg)
+        if isinstance(f, L.And):
+            return eh(f.left) and eh(f.right)
+        if isinstance(f, L.Or):
+            return eh(f.left) or eh(f.right)
+        if isinstance(f, L.Implies):
+            return (not eh(f.left)) or eh(f.right)
+        if isinstance(f, L.Iff):
+            return eh(f.left) == eh(f.right)
+        if isinstance(f, L.Prop):
+            return _truth(table[f.name], f.name)
+        if isinstance(f, L.Compare):
+            return self._compare(f, lambda ref: table[ref.name], env)
+        if isinstance(f, (L.Forall, L.Exists)):
+            return self._quantified(f, env, lambda body, e: self.env_holds(body, position, e))
+        raise InternalError(f"{type(f).__name__} in an environment formula")
+
+    # ---------------------------------------------------------------- LTL
+    def holds(self, f: L.Formula, env: Optional[dict] = None, *, over: str = "states") -> bool:
+        """An LTL formula at position 0 of the state sequence (``over="states"``)
+        or of the environment sequence (``over="env"``)."""
+        env = env or {}
+        if isinstance(f, (L.Forall, L.Exists)) and L.is_temporal(f.body):
+            return self._quantified(f, env, lambda body, e: self.holds(body, e, over=over))
+        if isinstance(f, L.Not) and _rigid_inside(f):
+            return not self.holds(f.arg, env, over=over)
+        if isinstance(f, (L.And, L.Or, L.Implies, L.Iff)) and _rigid_inside(f):
+            a, b = self.holds(f.left, env, over=over), self.holds(f.right, env, over=over)
+            return {L.And: a and b, L.Or: a or b, L.Implies: (not a) or b, L.Iff: a == b}[type(f)]
+        if over == "states":
+            return ltl_holds(f, self.trace.lasso, lambda leaf, i: self.state_holds(leaf, i, env))
+        return ltl_holds(f, self.trace.env_lasso, lambda leaf, p: self.env_holds(leaf, p, env))
+
+    # -------------------------------------------------------- consistency
+    def violations(self) -> list[Violation]:
+        """Every assumption (and the frame and init) that this trace violates."""
+        out: list[Violation] = []
+        n = len(self.trace.states)
+        for a in self.theory.assumptions:
+            if a.kind in ("sensor", "action"):
+                for i in range(n):
+                    if not self._assertion(a.formula, i, {}, a.kind):
+                        out.append(Violation(a.tag, f"at state {i}"))
+            elif a.kind == "system":
+                if not self.holds(a.formula):
+                    out.append(Violation(a.tag, "on the trace"))
+            elif a.kind == "physics":
+                if not self.holds(a.formula, over="env"):
+                    out.append(Violation(a.tag, "on the environment sequence"))
+        for i, st in enumerate(self.trace.states):
+            for v in self.theory.env:
+                if v not in self.theory.actuated and not value_equal(st.env[v], st.post[v]):
+                    out.append(Violation("(frame)", f"at state {i} ({v} changes from ε to ε′ but is not actuated)"))
+        for f in self.theory.init:
+            if not self.state_holds(f, 0):
+                out.append(Violation("(init)", "at state 0"))
+        return out
+
+    def _assertion(self, f: L.Formula, i: int, env: dict, kind: str) -> bool:
+        if isinstance(f, L.Forall):
+            return self._quantified(f, env, lambda body, e: self._assertion(body, i, e, kind))
+        if not isinstance(f, L.Entails):
+            raise InternalError("an assertion without |-")
+        if not self.state_holds(f.left, i, env):
+            return True
+        return self.state_holds(f.right, i, env, post_env=(kind == "action"))
+
+    # ----------------------------------------------------------- helpers
+    def _quantified(self, f, env: dict, body_fn) -> bool:
+        want_all = isinstance(f, L.Forall)
+        envs = [dict(env)]
+        for v in f.vars:
+            envs = [dict(e, **{v.name: val}) for e in envs for val in self._candidates(v, f)]
+        results = (body_fn(f.body, e) for e in envs)
+        return all(results) if want_all else any(results)
+
+    def _candidates(self, v: L.QVar, f: L.Formula) -> list[A.Term]:
+        t = v.type
+        name = t.name if isinstance(t, A.TypeName) else None
+        if name == "bool":
+            return [A.Atom("true"), A.Atom("false")]
+        if name in ("num", "int", "nat"):
+            _check_no_arithmetic(f, v.name)
+            nums = self._all_numbers(f)
+            cands = set(nums)
+            for a, b in zip(nums, nums[1:]):
+                cands.add((a + b) / 2)
+            cands.add((nums[0] - 1) if nums else Fraction(0))
+            cands.add((nums[-1] + 1) if nums else Fraction(1))
+            out = sorted(cands)
+            if name != "num":
+                ints: set[Fraction] = set()
+                for x in out:
+                    lo = x.numerator // x.denominator
+                    ints |= {Fraction(lo - 1), Fraction(lo), Fraction(lo + 1), Fraction(lo + 2)}
+                out = sorted(x for x in ints if name != "nat" or x >= 0)
+            return [A.Num(x, name != "num") for x in out]
+        if name is not None:
+            td = self.program.types.get(name)
+            if td is not None and isinstance(td.body, A.EnumType):
+                values = list(td.body.values)
+                if td.body.open:
+                    values += [x for x in self._all_atoms() if x not in values]
+                    values.append(A.Atom(f"{name}#unnamed"))
+                return values
+            if td is not None and isinstance(td.body, A.RangeType):
+                return [A.Num.of(k) for k in range(td.body.low, td.body.high + 1)]
+        raise UnsupportedError(f"quantifying over type {name} in the reference semantics", v.span)
+
+    def _all_numbers(self, f: L.Formula) -> list[Fraction]:
+        if self._numbers is None:
+            found: set[Fraction] = set()
+            for i, st in enumerate(self.trace.states):
+                for table in (st.env, st.post):
+                    for val in table.values():
+                        _numbers_in(val, found)
+                for p in st.percepts:
+                    _numbers_in(p, found)
+                for fact in self.evaluation(i).do_facts:
+                    _numbers_in(fact, found)
+            for a in self.theory.assumptions:
+                _formula_numbers(a.formula, found)
+            self._numbers = sorted(found)
+        extra: set[Fraction] = set()
+        _formula_numbers(f, extra)
+        return sorted(set(self._numbers) | extra)
+
+    def _all_atoms(self) -> list[A.Atom]:
+        out: list[A.Atom] = []
+        for st in self.trace.states:
+            for p in st.percepts:
+                for a in _atoms_in(p):
+                    if a not in out:
+                        out.append(a)
+        return out
+
+    def _compare(self, f: L.Compare, ref_fn, env: dict) -> bool:
+        lv, rv = self._value(f.left, ref_fn, env), self._value(f.right, ref_fn, env)
+        if f.op == "=":
+            return value_equal(lv, rv)
+        if f.op == "\\=":
+            return not value_equal(lv, rv)
+        if not (isinstance(lv, A.Num) and isinstance(rv, A.Num)):
+            raise InternalError(f"{f.op} on {print_term(lv)} and {print_term(rv)}")
+        a, b = lv.value, rv.value
+        return {"<": a < b, ">": a > b, "=<": a <= b, ">=": a >= b}[f.op]
+
+    def _value(self, t: A.Term, ref_fn, env: dict) -> A.Term:
+        if isinstance(t, L.EnvRef):
+            return ref_fn(t)
+        if isinstance(t, A.Var):
+            if t.name not in env:
+                raise InternalError(f"unbound formula variable {t.name}")
+            return env[t.name]
+        if isinstance(t, (A.Num, A.Atom, A.Str)):
+            return t
+        if isinstance(t, A.BinOp):
+            a, b = self._value(t.left, ref_fn, env), self._value(t.right, ref_fn, env)
+            if not (isinstance(a, A.Num) and isinstance(b, A.Num)):
+                raise InternalError("arithmetic on non-numbers")
+            x, y = a.value, b.value
+            if t.op == "/" and y == 0:
+                raise UnsupportedError("division by zero in a formula", t.span)
+            return A.Num({"+": x + y, "-": x - y, "*": x * y, "/": x / y if y else Fraction(0)}[t.op], False)
+        if isinstance(t, A.UnOp) and t.op == "-":
+            a = self._value(t.arg, ref_fn, env)
+            return A.Num(-a.value, a.is_int)
+        raise UnsupportedError(f"the term {print_term(t)} in a formula", t.span)
+
+
+def match(pattern: A.Term, fact: A.Term, env: dict) -> bool:
+    """Does the do fact match the pattern, with formula variables from ``env``?"""
+    if isinstance(pattern, A.Var):
+        if pattern.anonymous:
+            return True
+        if pattern.name in env:
+            return value_equal(env[pattern.name], fact)
+        return True
+    if isinstance(pattern, A.Compound):
+        return (isinstance(fact, A.Compound) and fact.functor == pattern.functor and len(fact.args) == len(pattern.args)
+                and all(match(p, a, env) for p, a in zip(pattern.args, fact.args)))
+    return value_equal(pattern, fact)
+
+
+def _empty(t: A.Term) -> bool:
+    return isinstance(t, A.TupleTerm) and not t.items
+
+
+def _truth(v: A.Term, name: str) -> bool:
+    if isinstance(v, A.Atom) and v.name in ("true", "false"):
+        return v.name == "true"
+    raise InternalError(f"{name} has the non-boolean value {print_term(v)}")
+
+
+def _rigid_inside(f: L.Formula) -> bool:
+    return any(isinstance(g, (L.Forall, L.Exists)) and L.is_temporal(g.body) for g in L.subformulas(f))
+
+
+def _numbers_in(t: A.Term, out: set) -> None:
+    if isinstance(t, A.Num):
+        out.add(t.value)
+    elif isinstance(t, A.Compound):
+        for a in t.args:
+            _numbers_in(a, out)
+    elif isinstance(t, (A.ListTerm, A.TupleTerm)):
+        for a in t.items:
+            _numbers_in(a, out)
+
+
+def _atoms_in(t: A.Term) -> Iterable[A.Atom]:
+    if isinstance(t, A.Atom):
+        yield t
+    elif isinstance(t, A.Compound):
+        for a in t.args:
+            yield from _atoms_in(a)
+
+
+def _formula_numbers(f: L.Formula, out: set) -> None:
+    for g in L.subformulas(f):
+        if isinstance(g, L.Compare):
+            _numbers_in_expr(g.left, out)
+            _numbers_in_expr(g.right, out)
+        elif isinstance(g, L.Do):
+            _numbers_in(g.action, out)
+        elif isinstance(g, L.Active):
+            _numbers_in(g.call, out)
+
+
+def _numbers_in_expr(t: A.Term, out: set) -> None:
+    if isinstance(t, A.Num):
+        out.add(t.value)
+    elif isinstance(t, A.BinOp):
+        _numbers_in_expr(t.left, out)
+        _numbers_in_expr(t.right, out)
+    elif isinstance(t, A.UnOp):
+        _numbers_in_expr(t.arg, out)
+
+
+def _check_no_arithmetic(f: L.Formula, name: str) -> None:
+    for g in L.subformulas(f):
+        if isinstance(g, L.Compare):
+            for side in (g.left, g.right):
+                if isinstance(side, (A.BinOp, A.UnOp)) and name in set(A.term_vars(side)):
+                    raise UnsupportedError(f"arithmetic on the quantified variable {name}", g.span,
+                                           "the reference semantics quantifies over the values of the trace; with arithmetic that is not exact")

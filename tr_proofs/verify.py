@@ -1,0 +1,94 @@
+"""Verifying one LTL property of a theory: proved, refuted or unknown.
+
+:func:`verify_property` searches for a lasso counterexample with bounded model
+checking, k = 1, 2, … up to the bound, and, for ``G P`` with P a state or
+window formula, tries k-induction at each k through the kernel.  A
+counterexample is reported only after the reference semantics has confirmed it
+on the decoded trace; "proved" only when the kernel returned a theorem.
+Everything else is unknown, with what was tried.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Optional
+
+from .diagnostics import InternalError
+from .encode.bmc import TraceEncoder, inductive_body
+from .encode.decode import DecodedLasso, confirm, decode_lasso
+from .encode.state import TheoryEncoding
+from .kernel.discharge import SolverSettings, discharge, z3_version
+from .kernel.rules import Failure, k_induction, state_validity
+from .kernel.theorem import Context, Theorem
+from .lang import ast as A
+from .logic import formula as L
+from .logic.theory import Theory
+
+ENCODING_VERSION = "tr-proofs-encoding-1"
+
+
+@dataclass
+class VerifyResult:
+    status: str  # proved | refuted | unknown
+    method: str
+    seconds: float
+    bound: int
+    labels: tuple[str, ...] = ()
+    counterexample: Optional[DecodedLasso] = None
+    theorem: Optional[Theorem] = None
+    notes: list[str] = field(default_factory=list)
+    z3_version: str = field(default_factory=z3_version)
+
+
+def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
+                    settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None) -> VerifyResult:
+    start = time.perf_counter()
+    enc = encoding or TheoryEncoding(theory, task, formulas=[prop])
+    ctx = Context.of(theory, enc.task, ENCODING_VERSION)
+    te = TraceEncoder(enc)
+    body = inductive_body(prop)
+    notes: list[str] = []
+    elapsed = lambda: time.perf_counter() - start  # noqa: E731
+
+    if body is not None and not L.is_temporal(body):
+        r = state_validity(ctx, enc, body, settings)
+        if isinstance(r, Theorem):
+            return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
+        if not r.countermodel:
+            notes.append(r.reason)
+    for k in range(1, bound + 1):
+        lq = te.lasso_query(prop, k, description=f"lasso of {k} states violating the property")
+        v = discharge(lq.query, settings)
+        if v.status == "sat":
+            decoded = decode_lasso(enc, lq, v.model)
+            check = confirm(enc, decoded, prop)
+            if check.ok:
+                return VerifyResult("refuted", f"bounded model checking (lasso of {k} states)", elapsed(), bound,
+                                    counterexample=decoded, notes=notes)
+            if check.choice_mismatch or lq.weakened:
+                notes.append(f"a lasso of {k} states was found but not confirmed: " + "; ".join(check.problems))
+                return VerifyResult("unknown", "bounded model checking", elapsed(), bound, notes=notes)
+            raise InternalError("the reference semantics does not confirm the decoded counterexample: " + "; ".join(check.problems))
+        if v.status == "unknown":
+            notes.append(f"Z3 answered unknown for lassos of {k} states ({v.reason})")
+            return VerifyResult("unknown", "bounded model checking", elapsed(), bound, notes=notes)
+        if body is not None:
+            r = k_induction(ctx, enc, prop, k, settings)
+            if isinstance(r, Theorem):
+                return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
+            if not r.countermodel and r.verdict is not None and r.verdict.status == "unknown":
+                notes.append(r.reason)
+            elif r.verdict is None:
+                notes.append(r.reason)
+                break
+    tried = f"no counterexample up to bound {bound}"
+    if body is not None:
+        tried += f"; k-induction up to k = {bound} did not close"
+    else:
+        tried += " (the property is not of the form G P with P a state or window formula, so no induction was tried)"
+    notes.insert(0, tried)
+    for r in enc.restrictions:
+        if r not in " ".join(notes):
+            notes.append("bounded encoding: " + r)
+    return VerifyResult("unknown", "bounded model checking", elapsed(), bound, notes=notes)
