@@ -45,18 +45,26 @@ a, b = Prop("a"), Prop("b")
 # --- strategies -------------------------------------------------------------
 
 
-def formulas(props=("p", "q", "r"), max_leaves=8):
-    atoms = st.one_of(st.sampled_from([Prop(n) for n in props]), st.booleans().map(BoolConst))
-    unary = (Not, Next, Always, Eventually)
-    binary = (And, Or, Implies, Iff, Until, Unless)
-    return st.recursive(
-        atoms,
-        lambda sub: st.one_of(
-            st.tuples(st.sampled_from(unary), sub).map(lambda t: t[0](t[1])),
-            st.tuples(st.sampled_from(binary), sub, sub).map(lambda t: t[0](t[1], t[2])),
-        ),
-        max_leaves=max_leaves,
-    )
+UNARY = (Not, Next, Always, Eventually)
+BINARY = (And, Or, Implies, Iff, Until, Unless)
+
+
+def formulas(props=("p", "q", "r"), max_depth=4):
+    """Random formulas over ``props`` with every operator, nested up to
+    ``max_depth`` (a stop at each level with probability 1/5)."""
+
+    @st.composite
+    def build(draw, depth):
+        if depth == 0 or draw(st.integers(0, 4)) == 0:
+            if draw(st.integers(0, 5)) == 0:
+                return BoolConst(draw(st.booleans()))
+            return Prop(draw(st.sampled_from(props)))
+        op = draw(st.sampled_from(UNARY + BINARY))
+        if op in UNARY:
+            return op(draw(build(depth - 1)))
+        return op(draw(build(depth - 1)), draw(build(depth - 1)))
+
+    return build(max_depth)
 
 
 @st.composite
@@ -204,7 +212,7 @@ def test_unrolling_the_loop_changes_nothing(formula, w, times):
 
 
 @settings(max_examples=200, deadline=None)
-@given(formulas(max_leaves=4), formulas(max_leaves=4), words())
+@given(formulas(max_depth=3), formulas(max_depth=3), words())
 def test_operator_identities(f, g, w):
     lasso, val = w
     leaf = prop_leaf(val)
