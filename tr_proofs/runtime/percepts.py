@@ -112,7 +112,7 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
         else:
             loop_start = n
     if problems:
-        raise InputError(problems)
+        raise InputError(sorted(problems, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)))
     return PerceptTrace(source.path, tuple(batches), loop_start, tuple(lines))
 
 

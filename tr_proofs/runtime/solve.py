@@ -935,8 +935,35 @@ def _isa(ctx: _Context, args: tuple, rest, g):
     return _Choice(alternatives())
 
 
+def _member(ctx: _Context, args: tuple, rest, g):
+    """member(X, L): X in L, in the list's order."""
+    b = ctx.b
+    items = _proper(ctx, args[1])
+    if items is None:
+        raise RuntimeEvalError(f"{node_text(g)}{_where(g)}: member needs a closed list", g.span)
+
+    def alternatives():
+        mark = b.mark()
+        for item in items:
+            if unify(args[0], item, b):
+                yield rest
+            b.undo(mark)
+
+    return _Choice(alternatives())
+
+
+def _length(ctx: _Context, args: tuple, rest, g):
+    """length(L, N): N is the number of elements of the closed list L."""
+    items = _proper(ctx, args[0])
+    if items is None:
+        raise RuntimeEvalError(f"{node_text(g)}{_where(g)}: length needs a closed list", g.span)
+    return rest if unify(args[1], num(Fraction(len(items)), True), ctx.b) else _FAIL
+
+
 BUILTIN_RELATIONS: dict[tuple[str, int], Callable] = {
     ("append", 3): _append,
+    ("member", 2): _member,
+    ("length", 2): _length,
     ("reverse", 2): _reverse,
     ("type", 2): _type_test,
     ("isa", 2): _isa,

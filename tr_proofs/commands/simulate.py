@@ -1,0 +1,131 @@
+"""``tr-prove simulate THEORY --percepts FILE [--task CALL] [--json]``.
+
+Runs the task (``--task`` or the theory's ``task``) on the percept batches of
+FILE, one step per batch, and prints a timeline: per step the percepts, the
+firing chain with rule numbers (``get_close_to(bottle)#3 >
+approach_until(near, bottle, 4.5, 0.5)#3``), the action tuple and the control
+actions sent to the robot.  ``--json`` prints one document with ``steps``.
+
+Exit status: 0 the run completed; 1 the program failed while running (no
+fireable rule, a non-ground action, ...); 2 bad input or a construct the
+simulator does not support.
+"""
+
+from __future__ import annotations
+
+from ..diagnostics import InputError, UnsupportedError
+from ..lang.printer import print_term
+
+EXIT_OK, EXIT_FAILED = 0, 1
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("theory", metavar="THEORY", help="a theory (.tr) or program (.qlg) file")
+    parser.add_argument("--percepts", required=True, metavar="FILE", help="the percept batches, one QuLog list per line")
+    parser.add_argument("--task", metavar="CALL", help="the task call, e.g. 'get_close_to(bottle)' (default: the theory's task)")
+
+
+def run(args, out) -> int:
+    from ..logic.theory import load_theory
+    from ..runtime.evaluate import check_task
+    from ..runtime.percepts import read_percepts
+    from ..runtime.simulate import SimulationError, iter_simulate
+    from ..runtime.solve import Solver
+    from ..syntax.parser import parse_term
+
+    theory = load_theory(args.theory)
+    program = theory.program
+    if args.task is not None:
+        task = parse_term(args.task, "--task")
+    elif theory.task is not None:
+        task = theory.task
+    else:
+        raise InputError.at(None, f"{args.theory} has no task", "add a `task CALL` line to the theory, or give --task CALL")
+    solver = Solver(program)
+    task = check_task(program, task, solver)
+    trace = read_percepts(args.percepts, program)
+
+    steps = []
+    failure = None
+    try:
+        for step in iter_simulate(program, task, trace.batches, solver=solver):
+            steps.append(step)
+    except SimulationError as exc:
+        failure = exc
+    except UnsupportedError as exc:
+        # keep the steps done so far on screen, then report as the CLI does
+        if not out.json_mode:
+            _print_table(out, theory.path, trace, task, steps)
+        raise exc
+
+    if out.json_mode:
+        doc = {
+            "theory": theory.path,
+            "task": print_term(task),
+            "percepts_file": trace.path,
+            "loop_start": trace.loop_start,
+            "steps": [s.to_json() for s in steps],
+            "status": "failed" if failure else "ok",
+        }
+        if failure is not None:
+            doc["error"] = {"step": failure.step, **failure.diagnostic().to_json()}
+            _report_failure(out, failure)
+        out.json(doc)
+        return EXIT_FAILED if failure else EXIT_OK
+
+    _print_table(out, theory.path, trace, task, steps)
+    if failure is not None:
+        _report_failure(out, failure)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _report_failure(out, failure) -> None:
+    """The error at FILE:LINE:COL with its source line, then the details (the
+    belief store, the calling chain) indented below it."""
+    from ..diagnostics import Diagnostic
+
+    out.diagnostic(Diagnostic("error", str(failure), failure.span))
+    for line in (failure.detail or "").splitlines():
+        out.stderr.write("    " + line + "\n")
+
+
+# ------------------------------------------------------------------- the table
+
+_HEADERS = ("step", "percepts", "firings", "actions", "control")
+
+
+def _cells(step) -> list[list[str]]:
+    percepts = [print_term(t) for t in step.percepts] or ["[]"]
+    chain = [step.evaluation.chain]
+    actions = [", ".join(print_term(t) for t in step.actions) if step.actions else "()"]
+    control = [str(c) for c in step.sent] or ["-"]
+    return [[str(step.index)], percepts, chain, actions, control]
+
+
+def format_table(steps) -> str:
+    """The timeline as a text table; a cell with several items (percepts,
+    control actions) takes one line per item."""
+    rows = [[[h] for h in _HEADERS]] + [_cells(s) for s in steps]
+    widths = [max(len(line) for row in rows for line in row[i]) for i in range(len(_HEADERS))]
+    lines: list[str] = []
+    for n, row in enumerate(rows):
+        height = max(len(cell) for cell in row)
+        for k in range(height):
+            parts = []
+            for i, cell in enumerate(row):
+                text = cell[k] if k < len(cell) else ""
+                parts.append(text.rjust(widths[i]) if i == 0 else text.ljust(widths[i]))
+            lines.append("  ".join(parts).rstrip())
+        if n == 0:
+            lines.append("  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _print_table(out, theory_path: str, trace, task, steps) -> None:
+    loop = f", loop from batch {trace.loop_start}" if trace.loop_start is not None else ""
+    n = len(trace.batches)
+    out.print(f"task {print_term(task)}   ({theory_path}; {n} batch{'es' if n != 1 else ''} from {trace.path}{loop})")
+    if steps:
+        out.print()
+        out.print(format_table(steps))
