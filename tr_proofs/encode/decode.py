@@ -57,7 +57,9 @@ def decode_states(enc: TheoryEncoding, model: z3.ModelRef, n: int) -> tuple[list
                     continue
                 fired.append((inst.key, schema.index))
                 for ch in st.choices[(inst.key, schema.index)]:
-                    if ch.sel is not None and not z3.is_true(model.eval(ch.sel, model_completion=True)):
+                    # only a rule with several possible actions depends on which
+                    # solution comes first; its chosen one is put first
+                    if ch.sel is None or not z3.is_true(model.eval(ch.sel, model_completion=True)):
                         continue
                     for sol in ch.solutions:
                         if z3.is_true(model.eval(sol.constraint, model_completion=True)):

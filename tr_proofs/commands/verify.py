@@ -1,0 +1,100 @@
+"""``tr-prove verify THEORY --ltl FORMULA [--task CALL] [--bound K]``.
+
+Proves or refutes one LTL property of a theory.  "proved" means the kernel
+proved it (state validity or k-induction), with the assumptions it used;
+"refuted" comes with a lasso counterexample that the reference semantics has
+confirmed; anything else is "unknown", with what was tried.
+
+Exit status: 0 proved; 1 refuted or unknown; 2 bad input.
+"""
+
+from __future__ import annotations
+
+from ..diagnostics import InputError
+
+EXIT_OK, EXIT_FAILED = 0, 1
+
+
+def add_solver_arguments(parser) -> None:
+    parser.add_argument("--timeout", type=float, default=60.0, metavar="SECONDS",
+                        help="per solver query; a query that runs out is reported unknown (default 60)")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="Z3's random seed (fixed by default, so verdicts repeat)")
+    parser.add_argument("--smt2", metavar="DIR", help="write every solver query as an SMT-LIB2 file in DIR, to check it with another solver")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("theory", metavar="THEORY", help="a theory file (.tr)")
+    parser.add_argument("--ltl", required=True, metavar="FORMULA", help="the property, e.g. 'G(bel see(bottle, close, centre) => not (exists S. do move(S)))'")
+    parser.add_argument("--task", metavar="CALL", help="the task call (default: the theory's task)")
+    parser.add_argument("--bound", type=int, default=20, metavar="K", help="the largest lasso and induction depth tried (default 20)")
+    add_solver_arguments(parser)
+
+
+def settings_from(args):
+    from ..kernel.discharge import SolverSettings
+
+    if args.timeout <= 0:
+        raise InputError.at(None, "--timeout must be positive")
+    return SolverSettings(timeout=args.timeout, seed=args.seed, smt2_dir=args.smt2)
+
+
+def task_from(args, theory):
+    from ..diagnostics import DiagnosticSink
+    from ..lang.check import check_ground_call
+    from ..syntax.parser import parse_term
+
+    if args.task is None:
+        if theory.task is None:
+            raise InputError.at(None, f"{theory.path} has no task", "add `task CALL` to the theory or give --task CALL")
+        return theory.task
+    task = parse_term(args.task, "--task")
+    sink = DiagnosticSink()
+    check_ground_call(theory.program, task, sink, what="task")
+    sink.raise_if_errors()
+    return task
+
+
+def run(args, out) -> int:
+    from ..lang.printer import print_formula, print_term
+    from ..logic.resolve import resolve_property
+    from ..logic.theory import load_theory
+    from ..report.trace import counterexample_json, format_counterexample
+    from ..syntax.parser import parse_formula
+    from ..verify import verify_property
+
+    if args.bound < 1:
+        raise InputError.at(None, "--bound must be at least 1")
+    settings = settings_from(args)
+    theory = load_theory(args.theory)
+    task = task_from(args, theory)
+    prop = resolve_property(theory, parse_formula(args.ltl, "--ltl"))
+    result = verify_property(theory, prop, task=task, bound=args.bound, settings=settings)
+    cex = result.counterexample
+    if out.json_mode:
+        out.json({
+            "theory": theory.path,
+            "task": print_term(task),
+            "property": print_formula(prop),
+            "status": result.status,
+            "method": result.method,
+            "bound": result.bound,
+            "seconds": round(result.seconds, 3),
+            "assumptions_used": list(result.labels),
+            "notes": result.notes,
+            "z3_version": result.z3_version,
+            "counterexample": counterexample_json(theory, task, cex.trace, cex.rigid) if cex else None,
+        })
+    else:
+        out.print(f"{theory.path}: task {print_term(task)}")
+        out.print(f"  property: {print_formula(prop, unicode=True)}")
+        out.print(f"  status:   {result.status} ({result.method})")
+        if result.status == "proved":
+            out.print(f"  assumptions used: {', '.join(result.labels) or 'none'}")
+        for note in result.notes:
+            out.print(f"  note: {note}")
+        out.print(f"  time: {result.seconds:.2f} s, bound {result.bound}, z3 {result.z3_version}")
+        if cex is not None:
+            out.print("")
+            out.print("counterexample:")
+            out.print(format_counterexample(theory, task, cex.trace, cex.rigid))
+    return EXIT_OK if result.status == "proved" else EXIT_FAILED

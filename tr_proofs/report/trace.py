@@ -1,0 +1,78 @@
+"""Counterexample lassos in TeleoR terms: a timeline, JSON, a percept file.
+
+A lasso is replayed through the simulator (so the firings, actions and control
+actions shown are the runtime's, not the solver's) and shown with the
+environment before (ε) and after (ε′) each step and the loop marked.  Its
+percept batches saved with ``% loop from batch N`` replay in
+``tr-prove simulate`` to the same firings.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from ..lang import ast as A
+from ..lang.printer import print_term
+from ..logic.semantics import LassoTrace
+
+
+def replay(theory, task: A.Term, trace: LassoTrace):
+    from ..runtime.simulate import simulate
+
+    return simulate(theory, task, [s.percepts for s in trace.states], allow_incomplete=True)
+
+
+def _env_text(env: dict) -> list[str]:
+    return [f"{k} = {print_term(v)}" for k, v in env.items()] or ["-"]
+
+
+def counterexample_json(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None) -> dict:
+    steps = []
+    for st, step in zip(trace.states, replay(theory, task, trace)):
+        data = step.to_json()
+        data["env"] = {k: print_term(v) for k, v in st.env.items()}
+        data["env_after"] = {k: print_term(v) for k, v in st.post.items()}
+        steps.append(data)
+    out = {"steps": steps, "loop_start": trace.loop_start + 1}
+    if rigid:
+        out["rigid"] = {k: print_term(v) for k, v in rigid.items()}
+    return out
+
+
+def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None) -> str:
+    """A table: step, ε, percepts, the firing chain, the actions, control, ε′;
+    the loop start is marked with ↺ and the last step says where it goes back."""
+    headers = ("step", "env (ε)", "percepts", "firings", "actions", "control", "env after (ε′)")
+    rows = [[[h] for h in headers]]
+    steps = replay(theory, task, trace)
+    n = len(trace.states)
+    for i, (st, step) in enumerate(zip(trace.states, steps)):
+        mark = f"{i + 1}" + (" ↺" if i == trace.loop_start else "")
+        rows.append([
+            [mark],
+            _env_text(st.env),
+            [print_term(t) for t in step.percepts] or ["[]"],
+            [step.evaluation.chain],
+            [", ".join(print_term(t) for t in step.actions) if step.actions else "()"],
+            [str(c) for c in step.sent] or ["-"],
+            _env_text(st.post),
+        ])
+    widths = [max(len(line) for row in rows for line in row[c]) for c in range(len(headers))]
+    lines: list[str] = []
+    for r, row in enumerate(rows):
+        height = max(len(cell) for cell in row)
+        for k in range(height):
+            parts = [(cell[k] if k < len(cell) else "").ljust(widths[c]) for c, cell in enumerate(row)]
+            lines.append("  ".join(parts).rstrip())
+        if r == 0:
+            lines.append("  ".join("-" * w for w in widths))
+    lines.append(f"after step {n} the trace goes back to step {trace.loop_start + 1} (marked ↺) and repeats forever")
+    if rigid:
+        lines.append("with " + ", ".join(f"{k} = {print_term(v)}" for k, v in rigid.items()))
+    return "\n".join(lines)
+
+
+def percepts_file_text(trace: LassoTrace, header: str = "") -> str:
+    from ..runtime.percepts import format_percepts
+
+    return format_percepts([s.percepts for s in trace.states], loop_start=trace.loop_start + 1, header=header or None)
