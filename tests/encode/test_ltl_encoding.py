@@ -14,7 +14,7 @@ from itertools import product
 
 import pytest
 import z3
-from hypothesis import given, settings
+from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from tr_proofs.diagnostics import InternalError
@@ -170,7 +170,7 @@ def test_encode_holds_verdict_on_a_fixed_lasso(formula, w):
 # --- (b) symbolic lassos: models are real, unsat is real -------------------
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(formulas(), st.integers(1, 4))
 def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formula, k):
     for phi in (formula, Not(formula)):
@@ -178,7 +178,9 @@ def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formu
         props = Props("b")
         s = z3.Solver()
         s.add(encode_holds(phi, k, loop, props))
-        if solve(s):
+        sat = solve(s)
+        event("sat" if sat else "unsat")
+        if sat:
             model = s.model()
             lasso = loop.lasso(model)
             val = props.decode(model, ("p", "q"), k)
@@ -187,7 +189,7 @@ def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formu
             assert not satisfying_lassos(phi, k, ("p", "q")), (phi, k)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(formulas(max_depth=3), st.integers(1, 3))
 def test_models_are_exactly_the_satisfying_lassos(formula, k):
     loop = LoopStructure.selectors(k)
@@ -222,7 +224,7 @@ def coupled_brute_force(phi, psi, k):
     return False
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(formulas(props=("p",), max_depth=3), formulas(props=("e",), max_depth=3), st.integers(1, 3))
 def test_state_and_environment_sequences_share_the_loop(phi, psi, k):
     loop = LoopStructure.selectors(k)
@@ -231,7 +233,9 @@ def test_state_and_environment_sequences_share_the_loop(phi, psi, k):
     s = z3.Solver()
     s.add(encode_holds(phi, k, loop, state), encode_holds(psi, 2 * k, env_loop, env))
     s.add(*[env.var("e", 2 * i) == state.var("p", i) for i in range(k)])  # ε_i agrees with state i
-    if solve(s):
+    sat = solve(s)
+    event("sat" if sat else "unsat")
+    if sat:
         model = s.model()
         j = loop.loop_start(model)
         assert env_loop.loop_start(model) == 2 * j
@@ -244,7 +248,7 @@ def test_state_and_environment_sequences_share_the_loop(phi, psi, k):
 # --- incremental solving ---------------------------------------------------
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(formulas(props=("p",), max_depth=3), formulas(props=("e",), max_depth=3))
 def test_incremental_bounds_agree_with_brute_force(phi, psi):
     s = z3.Solver()
@@ -260,7 +264,9 @@ def test_incremental_bounds_agree_with_brute_force(phi, psi):
         act = unrolling.activate()
         if k == 1:
             s.add(f.holds, g.holds)
-        if solve(s, act):
+        sat = solve(s, act)
+        event(f"bound {k} " + ("sat" if sat else "unsat"))
+        if sat:
             model = s.model()
             lasso = unrolling.lasso(model)
             assert lasso == states.lasso(model) and lasso.length == k

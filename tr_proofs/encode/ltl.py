@@ -208,6 +208,7 @@ class _Unroller:
         self.ctx = track.ctx
         self.nodes = ltl_nodes(formula)
         self.temporal = [f for f in self.nodes if isinstance(f, TEMPORAL)]
+        self.leaves = frozenset(f for f in self.nodes if is_leaf(f))
         self.number = {f: i for i, f in enumerate(self.nodes)}
         self.values: dict[Formula, list[z3.BoolRef]] = {f: [] for f in self.nodes}
         self.loop_value: dict[Formula, list[z3.BoolRef]] = {}
@@ -300,7 +301,7 @@ class _Unroller:
             return z3.Implies(v[node.left][p], v[node.right][p])
         if isinstance(node, Iff):
             return v[node.left][p] == v[node.right][p]
-        if not is_leaf(node):
+        if node not in self.leaves:
             raise LassoEncodingError(f"no encoding for {type(node).__name__} node {node!r}")
         out = self.leaf(node, p)
         if isinstance(out, bool):

@@ -118,32 +118,43 @@ def ltl_nodes(formula: Formula) -> tuple[Formula, ...]:
         raise TypeError(f"expected a Formula, found {type(formula).__name__}: {formula!r}")
     out: list[Formula] = []
     seen: set[Formula] = set()
-
-    def visit(f: Formula) -> None:
+    # Iterative post-order (conjunctions of many assumptions nest deeply).
+    stack: list[tuple[Formula, bool]] = [(formula, False)]
+    while stack:
+        f, expanded = stack.pop()
         if f in seen:
-            return
-        if isinstance(f, Entails):
-            raise LTLFormulaError(
-                "'E |- P' is an assertion, not an LTL formula here: expand it to G(E => P) first", f)
-        if isinstance(f, QUANTIFIERS) and is_temporal(f):
-            raise LTLFormulaError(
-                "a quantifier with a temporal operator inside must be eliminated before "
-                "LTL evaluation or encoding (quantified variables are rigid: instantiate "
-                "or apply the one-point rule first)", f)
-        if isinstance(f, CONNECTIVES + TEMPORAL):
-            for c in _ltl_children(f):
-                visit(c)
-        else:
-            for g in subformulas(f):
-                if isinstance(g, Entails):
-                    raise LTLFormulaError("'E |- P' may not occur inside a state formula", g)
-                if not isinstance(g, Formula):
-                    raise TypeError(f"expected a Formula, found {type(g).__name__}: {g!r}")
-        seen.add(f)
-        out.append(f)
-
-    visit(formula)
+            continue
+        if expanded or not isinstance(f, CONNECTIVES + TEMPORAL):
+            if not expanded:
+                _check_leaf(f)
+            seen.add(f)
+            out.append(f)
+            continue
+        stack.append((f, True))
+        for c in reversed(_ltl_children(f)):
+            if not isinstance(c, Formula):
+                raise TypeError(f"expected a Formula, found {type(c).__name__}: {c!r}")
+            if c not in seen:
+                stack.append((c, False))
     return tuple(out)
+
+
+def _check_leaf(f: Formula) -> None:
+    if isinstance(f, Entails):
+        raise LTLFormulaError(
+            "'E |- P' is an assertion, not an LTL formula here: expand it to G(E => P) first", f)
+    if isinstance(f, QUANTIFIERS) and is_temporal(f):
+        raise LTLFormulaError(
+            "a quantifier with a temporal operator inside must be eliminated before "
+            "LTL evaluation or encoding (quantified variables are rigid: instantiate "
+            "or apply the one-point rule first)", f)
+    for g in subformulas(f):
+        if not isinstance(g, Formula):
+            raise TypeError(f"expected a Formula, found {type(g).__name__}: {g!r}")
+        if isinstance(g, Entails):
+            raise LTLFormulaError("'E |- P' may not occur inside a state formula", g)
+    if is_temporal(f):
+        raise LTLFormulaError(f"{type(f).__name__} with a temporal operator inside is not an LTL node", f)
 
 
 def _ltl_children(f: Formula) -> tuple[Formula, ...]:
