@@ -162,9 +162,15 @@ class RuleSchema:
     keep: frozenset[str] = frozenset()
 
 
-def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, table, span=None) -> tuple[list[CallInstance], dict[str, list[RuleSchema]], dict[str, list[tuple[str, int]]]]:
+def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, table, span=None,
+                        problems: Optional[list[UnsupportedError]] = None) -> tuple[list[CallInstance], dict[str, list[RuleSchema]], dict[str, list[tuple[str, int]]]]:
     """All call instances reachable from ``task`` (task first), their rule
-    schemas, and for each instance the (parent key, rule) pairs that call it."""
+    schemas, and for each instance the (parent key, rule) pairs that call it.
+
+    With a ``problems`` list, a rule that cannot be encoded (a timed sequence,
+    a guard construct the encoder lacks) is recorded there instead of raising,
+    and the procedure calls it can make are still followed, so that the
+    instances are known even when the traces cannot be encoded."""
     survey = SurveySource(table)
     root = instantiate_call(program, task, span)
     order: list[CallInstance] = [root]
@@ -180,10 +186,25 @@ def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, ta
             if rule.while_kind is not None:
                 pass  # commit_while/or_while are rejected where traces are built
             schema = RuleSchema(inst, j, rule, keep=action_vars(rule))
-            sols = evaluator.solve(rule.guard, survey, inst.params(), keep=schema.keep)
+            try:
+                sols = evaluator.solve(rule.guard, survey, inst.params(), keep=schema.keep)
+            except UnsupportedError as exc:
+                if problems is None:
+                    raise
+                problems.append(exc)
+                sols = _static_solutions(rule, inst)
             seen_outcomes: set = set()
             for s in sols:
-                o = rule_outcome(program, rule, s.bindings, rule.span)
+                try:
+                    o = rule_outcome(program, rule, s.bindings, rule.span)
+                except UnsupportedError as exc:
+                    if problems is None:
+                        raise
+                    if not any(str(p) == str(exc) for p in problems):
+                        problems.append(exc)
+                    o = _calls_only(program, rule, s.bindings)
+                    if o is None:
+                        continue
                 k = outcome_key(o)
                 if k is not None and k in seen_outcomes:
                     continue
@@ -209,6 +230,27 @@ def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, ta
         schemas[inst.key] = rules
     _check_acyclic(order, schemas)
     return order, schemas, callers
+
+
+def _static_solutions(rule: A.TelRule, inst: CallInstance) -> list[Sol]:
+    """When a guard cannot be surveyed, its action can still be followed if it
+    uses only the procedure's parameters."""
+    if action_vars(rule) <= set(inst.params()):
+        return [Sol(TRUE, inst.params())]
+    return []
+
+
+def _calls_only(program: Program, rule: A.TelRule, bindings: dict) -> Optional[Outcome]:
+    """The procedure call inside a timed sequence, for reachability only."""
+    if rule.action is None or rule.action.timed is None:
+        return None
+    for item, _ in rule.action.timed:
+        if isinstance(item, (A.Compound, A.Atom)) and A.call_key(item)[0] in program.procedures:
+            try:
+                return Outcome((_substitute(item, bindings, rule),), None, True)
+            except UnsupportedError:
+                return None
+    return None
 
 
 def _check_acyclic(order: list[CallInstance], schemas: dict[str, list[RuleSchema]]) -> None:

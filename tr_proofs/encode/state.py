@@ -106,7 +106,11 @@ class TheoryEncoding:
         self.task = task if task is not None else theory.task
         if self.task is None:
             raise UnsupportedError("a theory without a task", None, "give one with `task CALL` or --task")
-        self.instances, self.schemas, self.callers = reachable_instances(self.program, self.task, self.evaluator, self.table, theory.task_span)
+        self.problems: list[UnsupportedError] = []
+        self.instances, self.schemas, self.callers = reachable_instances(self.program, self.task, self.evaluator, self.table,
+                                                                         theory.task_span, self.problems)
+        if self.problems:
+            raise self.problems[0]
         self.by_key = {inst.key: inst for inst in self.instances}
         for inst in self.instances:
             for rule in inst.rules:

@@ -119,3 +119,138 @@ def _word(v: Verdict) -> str:
     if v.status == "unknown":
         return f"unknown to Z3 ({v.reason})"
     return v.status
+
+
+# --------------------------------------------------------------- progress
+
+def physics_progress(context: Context, encoding, physics_label: str, active: L.Formula, *,
+                     settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
+    """Regression through a physics assumption (the paper's Section 4.3 argument).
+
+    With π = G((A W B) ⇒ F B) the physics assumption labelled ``physics_label``
+    and R = ``active`` (a state formula, e.g. active(C, j))::
+
+        Cons(0) ⊨ R ⇒ A[ε′]                                  (a)
+        Cons(0..1) ⊨ R@0 ∧ R@1 ∧ A[ε′_0] ⇒ A[ε_1]            (b)
+        Cons(0) ⊨ B[ε] ⇒ ¬R      Cons(0) ⊨ B[ε′] ⇒ ¬R        (c) (d)
+      ─────────────────────────────────────────────────────  physics progress
+                   T, C ⊢ G(R ⇒ F ¬R)
+
+    Soundness: take a consistent trace and i with R at i, and suppose R held at
+    every m ≥ i.  By (a) A holds at every ε′_m, by (b) at every ε_{m+1}, so at
+    every environment position from 2i+1; so A W B holds there and π gives
+    F B from 2i+1; by (c) and (d) ¬R holds at the state of that B, at some
+    m ≥ i: a contradiction.  For π = G(A ⇒ F B), A at 2i+1 is enough and (b)
+    is not needed.
+    """
+    from ..encode.bmc import TraceEncoder
+
+    a = encoding.theory.assumption(physics_label)
+    if a is None or a.kind != "physics":
+        raise SoundnessError(f"{physics_label} is not a physics assumption of the theory")
+    shape = progress_shape(a.formula)
+    if shape is None:
+        raise SoundnessError(f"{physics_label} is not of the form G((A W B) => F B) or G(A => F B)")
+    cond, goal, weak_until = shape
+    if L.is_temporal(active):
+        raise SoundnessError("physics progress needs a state formula R")
+    te = TraceEncoder(encoding)
+    checks: list[Check] = []
+    labels: list[str] = [a.tag]
+
+    def need(q: Query) -> Optional[Failure]:
+        v = discharge(q, settings)
+        checks.append(_check(q, v))
+        if not v.unsat:
+            return Failure(f"{q.description} is {_word(v)}", v, checks)
+        labels.extend(x for x in v.labels_used if x not in labels)
+        return None
+
+    q = Query(f"(a) {_show(active)} gives A in ε′")
+    te.add_state(q, 0)
+    q.goal.append(z3.And(encoding.state_formula(active, 0, {}), z3.Not(encoding.env_formula(cond, 1, {}))))
+    failed = need(q)
+    if failed:
+        return failed
+    if weak_until:
+        q = Query("(b) A carries over from ε′_i to ε_i+1 while the rule stays active")
+        te.add_state(q, 0)
+        te.add_state(q, 1)
+        te.add_transition(q, 0, 1)
+        q.goal.append(z3.And(encoding.state_formula(active, 0, {}), encoding.state_formula(active, 1, {}),
+                             encoding.env_formula(cond, 1, {}), z3.Not(encoding.env_formula(cond, 2, {}))))
+        failed = need(q)
+        if failed:
+            return failed
+    for position, where in ((0, "ε"), (1, "ε′")):
+        q = Query(f"({'c' if position == 0 else 'd'}) B in {where} ends {_show(active)}")
+        te.add_state(q, 0)
+        q.goal.append(z3.And(encoding.env_formula(goal, position, {}), encoding.state_formula(active, 0, {})))
+        failed = need(q)
+        if failed:
+            return failed
+    bounded = _restricted(encoding)
+    if bounded:
+        return Failure(bounded, None, checks)
+    statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
+    return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=tuple(labels), checks=tuple(checks))
+
+
+def progress_shape(f: L.Formula):
+    """(A, B, weak) for G((A W B) ⇒ F B) (weak) or G(A ⇒ F B); else None."""
+    if not isinstance(f, L.Always) or not isinstance(f.arg, L.Implies):
+        return None
+    left, right = f.arg.left, f.arg.right
+    if not isinstance(right, L.Eventually) or L.is_temporal(right.arg):
+        return None
+    b = right.arg
+    if isinstance(left, L.Unless) and left.right == b and not L.is_temporal(left.left):
+        return left.left, b, True
+    if not L.is_temporal(left):
+        return left, b, False
+    return None
+
+
+def dead_rule_regression(dead: Theorem, active: L.Formula) -> Theorem:
+    """A rule that is never active regresses vacuously::
+
+          T, C ⊢ G ¬R
+        ─────────────────── vacuous
+          T, C ⊢ G(R ⇒ F ¬R)
+    """
+    if not isinstance(dead, Theorem):
+        raise SoundnessError("the premise is not a theorem")
+    if dead.formula != L.Always(L.Not(active)) or dead.hypotheses or dead.exists:
+        raise SoundnessError("the premise must be G ¬R for the same R")
+    statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
+    return Theorem(_KERNEL, dead.context, statement, rule="vacuous (the rule is never active)", premises=(dead,))
+
+
+# ---------------------------------------------------------------- witness
+
+def witness(context: Context, encoding, trace, claim: Optional[L.Formula], description: str) -> Theorem | Failure:
+    """An existential claim by an explicit lasso::
+
+          τ is a consistent lasso of T, C      τ ⊨ φ     (reference semantics)
+        ───────────────────────────────────────────────  witness
+                     T, C ⊢ ∃τ. τ ⊨ φ
+
+    ``claim`` None: the claim is that a consistent trace exists at all (the
+    assumptions are not vacuous).  The lasso is re-checked here by the
+    reference semantics; the solver that found it is not trusted."""
+    from ..logic.semantics import TraceSemantics
+
+    sem = TraceSemantics(encoding.theory, encoding.task, trace)
+    problems = [str(v) for v in sem.violations()]
+    if problems:
+        return Failure("the witness is not a consistent trace: " + "; ".join(problems))
+    if claim is not None and not sem.holds(claim):
+        return Failure("the witness does not satisfy the claim")
+    statement = claim if claim is not None else L.BoolConst(True)
+    return Theorem(_KERNEL, context, statement, rule="witness", exists=True, note=description)
+
+
+def _show(f: L.Formula) -> str:
+    from ..lang.printer import print_formula
+
+    return print_formula(f)

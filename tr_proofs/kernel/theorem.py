@@ -1,7 +1,8 @@
 """Theorems: the only objects that say "proved".
 
 A :class:`Theorem` states ``T, C ⊢ φ``: on every consistent TeleoR trace of
-theory T running task C, the LTL formula φ holds at position 0 (``Γ ⊢_i φ``
+theory T running task C, the LTL formula φ holds at position 0 (or, with
+``exists``, on some consistent trace: a witness) (``Γ ⊢_i φ``
 judgements of proof scripts add hypotheses and an index, see
 :mod:`tr_proofs.kernel.rules`).  It records the rule that made it, its
 premises, the labels of the assumptions it rests on, the Z3 checks behind it
@@ -59,11 +60,12 @@ class Check:
 
 
 class Theorem:
-    __slots__ = ("context", "formula", "hypotheses", "rule", "premises", "labels", "checks", "span", "note")
+    __slots__ = ("context", "formula", "hypotheses", "rule", "premises", "labels", "checks", "span", "exists", "note")
 
     def __init__(self, token, context: Context, formula: L.Formula, *, rule: str,
                  premises: tuple["Theorem", ...] = (), labels: tuple[str, ...] = (),
-                 checks: tuple[Check, ...] = (), hypotheses: tuple = (), span: Optional[Span] = None, note: str = ""):
+                 checks: tuple[Check, ...] = (), hypotheses: tuple = (), span: Optional[Span] = None,
+                 exists: bool = False, note: str = ""):
         if token is not _KERNEL:
             raise SoundnessError("theorems are created by the kernel's rules only")
         for p in premises:
@@ -71,6 +73,8 @@ class Theorem:
                 raise SoundnessError(f"premise {p!r} is not a theorem")
             if p.context != context:
                 raise SoundnessError("a premise is about another theory or task")
+            if p.exists and not exists:
+                raise SoundnessError("a claim about every trace cannot rest on a witness for one trace")
         self.context = context
         self.formula = formula
         self.hypotheses = hypotheses
@@ -79,6 +83,7 @@ class Theorem:
         self.labels = _union(labels, *[p.labels for p in premises])
         self.checks = checks
         self.span = span
+        self.exists = exists  # ∃τ. τ ⊨ φ (a witness) rather than ∀τ
         self.note = note
 
     def __setattr__(self, name, value):

@@ -1,0 +1,158 @@
+"""``tr-prove obligations THEORY [--task CALL] [--bound K] [--jobs N]``.
+
+Generates the proof obligations of every rule of every call instance reachable
+from the task (regression, completeness, ground actions, live rules, the goal,
+the vacuity of the assumptions; progress with ``--progress``), discharges what
+it can, and prints a table grouped by call and rule with a summary line.
+
+Exit status: 0 everything proved (a dead rule is a warning, not a failure);
+1 something refuted or unknown; 2 bad input.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+
+from ..diagnostics import Diagnostic, InputError
+from .verify import add_solver_arguments, settings_from, task_from
+
+EXIT_OK, EXIT_FAILED = 0, 1
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("theory", metavar="THEORY", help="a theory file (.tr)")
+    parser.add_argument("--task", metavar="CALL", help="the task call (default: the theory's task)")
+    parser.add_argument("--bound", type=int, default=20, metavar="K", help="the largest lasso tried for counterexamples (default 20)")
+    parser.add_argument("--jobs", type=int, default=None, metavar="N", help="worker processes (default: the number of cores)")
+    parser.add_argument("--progress", action="store_true", help="also generate the stronger progress(C, j) obligations")
+    parser.add_argument("--save-counterexamples", metavar="DIR",
+                        help="write a .percepts file per refuted obligation (its loop marked) that tr-prove simulate replays")
+    parser.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved")
+    add_solver_arguments(parser)
+
+
+def run(args, out) -> int:
+    from ..lang.printer import print_term
+    from ..logic.theory import load_theory
+    from ..obligations.run import default_jobs, run_obligations
+    from ..report.io import write_atomic
+
+    if args.bound < 1:
+        raise InputError.at(None, "--bound must be at least 1")
+    jobs = args.jobs if args.jobs is not None else default_jobs()
+    if jobs < 1:
+        raise InputError.at(None, "--jobs must be at least 1")
+    settings = settings_from(args)
+    theory = load_theory(args.theory)
+    task = task_from(args, theory)
+    if args.save_counterexamples and os.path.exists(args.save_counterexamples) and not os.path.isdir(args.save_counterexamples):
+        raise InputError.at(None, f"--save-counterexamples {args.save_counterexamples}: not a directory")
+    progress = _Progress(out)
+    run_ = run_obligations(theory, task, bound=args.bound, settings=settings, jobs=jobs, progress=args.progress,
+                           on_result=progress.update)
+    progress.finish()
+    if args.proofs:
+        from ..proof.library import apply_proofs
+
+        apply_proofs(run_, theory, task, args.proofs, settings)
+    saved = {}
+    if args.save_counterexamples:
+        for r in run_.results:
+            if r.status == "refuted" and r.percepts_text:
+                path = os.path.join(args.save_counterexamples, _file_name(r.id) + ".percepts")
+                write_atomic(path, r.percepts_text)
+                saved[r.id] = path
+    for r in run_.results:
+        if r.warning:
+            out.diagnostic(Diagnostic("warning", r.warning))
+    if out.json_mode:
+        counts = run_.counts()
+        out.json({
+            "theory": run_.theory,
+            "task": run_.task,
+            "bound": run_.bound,
+            "z3_version": run_.z3_version,
+            "seconds": round(run_.seconds, 3),
+            "summary": counts,
+            "not_encoded": run_.problems,
+            "obligations": [dict(r.to_json(), saved_counterexample=saved.get(r.id)) for r in run_.results],
+        })
+    else:
+        out.print(format_table(run_))
+        if saved:
+            out.print(f"counterexamples saved in {args.save_counterexamples}: {len(saved)} .percepts files")
+    return EXIT_OK if run_.all_proved and run_.results else EXIT_FAILED
+
+
+def _file_name(ob_id: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.#-]+", "_", ob_id).replace("#", "-rule")
+
+
+def format_table(run_) -> str:
+    lines = [f"{run_.theory}: obligations of task {run_.task} (bound {run_.bound}, z3 {run_.z3_version})", ""]
+    current = object()
+    rows = []
+    for r in run_.results:
+        group = r.call or "(the whole theory)"
+        if group != current:
+            rows.append(("", group, "", "", "", ""))
+            current = group
+        what = r.kind + (f" rule {r.rule}" if r.rule is not None else "")
+        status = r.status + (" (vacuous)" if r.vacuous else "") + (" (dead rule)" if r.kind == "live_rule" and r.status == "refuted" else "")
+        detail = r.method
+        if r.assumptions_used and r.status == "proved":
+            detail += "; uses " + ", ".join(r.assumptions_used)
+        if r.proof_script:
+            detail += f"; by {r.proof_script}"
+        if r.status == "unknown" and r.notes:
+            detail += "; " + r.notes[0]
+        if r.status == "refuted" and r.notes and not r.counterexample:
+            detail += "; " + r.notes[0]
+        rows.append(("  ", what, status, f"{r.seconds:.2f}s", detail, ""))
+    width = max((len(w) for _, w, s, *_ in rows if s), default=10)
+    swidth = max((len(s) for _, _, s, *_ in rows if s), default=8)
+    for indent, what, status, secs, detail, _ in rows:
+        if not status:
+            lines.append(what)
+        else:
+            lines.append(f"{indent}{what.ljust(width)}  {status.ljust(swidth)}  {secs.rjust(7)}  {detail}")
+    c = run_.counts()
+    dead = sum(1 for r in run_.results if r.kind == "live_rule" and r.status == "refuted")
+    lines.append("")
+    summary = f"{len(run_.results)} obligations: {c['proved']} proved, {c['refuted']} refuted, {c['unknown']} unknown"
+    if dead:
+        summary += f" ({dead} dead rule{'s' if dead != 1 else ''}, a warning)"
+    summary += f" in {run_.seconds:.1f} s"
+    lines.append(summary)
+    if run_.problems:
+        lines.append("not encoded: " + "; ".join(dict.fromkeys(run_.problems)))
+    return "\n".join(lines)
+
+
+class _Progress:
+    """A one-line progress display on a terminal, shown once a run takes more
+    than a second."""
+
+    def __init__(self, out):
+        import time
+
+        self.out = out
+        self.start = time.perf_counter()
+        self.enabled = hasattr(out.stderr, "isatty") and out.stderr.isatty()
+        self.shown = False
+
+    def update(self, done: int, total: int, result) -> None:
+        import time
+
+        if not self.enabled or time.perf_counter() - self.start < 1.0:
+            return
+        self.shown = True
+        self.out.stderr.write(f"\r  {done}/{total} obligations ({result.id[:50]})".ljust(78))
+        self.out.stderr.flush()
+
+    def finish(self) -> None:
+        if self.shown:
+            self.out.stderr.write("\r" + " " * 78 + "\r")
+            self.out.stderr.flush()

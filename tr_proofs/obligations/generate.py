@@ -1,0 +1,165 @@
+"""The proof obligations of a theory, per call instance and rule (DESIGN.md).
+
+For the task call T and every ground call instance C reachable from it, with
+up_j = active(C,1) ∨ … ∨ active(C,j−1) ∨ ¬do C:
+
+=================  ===========================================================
+regression(C, j)   j > 1: G(active(C,j) ⇒ F ¬active(C,j)), the paper's
+                   Definition 2 (equivalently G(active(C,j) ⇒
+                   ((active(C,j) W up_j) ⇒ F up_j)))
+progress(C, j)     with ``--progress``: G(active(C,j) ⇒ F up_j)
+goal(T)            F active(T, 1)
+completeness(C)    G(do C ⇒ g1 ∨ … ∨ gn), gi the existential closure of C's
+                   guard i
+ground_action      every variable of rule j's action is a parameter or bound
+                   by the guard in a ? position (static)
+live_rule(C, j)    some consistent trace reaches a state where rule j is active
+vacuity            the assumptions admit a consistent infinite trace
+=================  ===========================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+from ..diagnostics import UnsupportedError
+from ..lang import ast as A
+from ..lang.printer import print_term
+from ..logic import formula as L
+from ..logic.theory import Theory
+
+KINDS = ("vacuity", "completeness", "ground_action", "live_rule", "regression", "progress", "goal")
+
+
+@dataclass(frozen=True)
+class Obligation:
+    id: str
+    kind: str
+    call: Optional[str]
+    rule: Optional[int]
+    formula: Optional[L.Formula]
+    call_term: Optional[A.Term] = field(default=None, compare=False)
+
+    @property
+    def title(self) -> str:
+        where = self.call or ""
+        if self.rule is not None:
+            where += f" rule {self.rule}"
+        return f"{self.kind} {where}".strip()
+
+
+@dataclass
+class ProgramSurvey:
+    """The call instances reachable from the task, and what cannot be encoded."""
+
+    instances: list = field(default_factory=list)
+    schemas: dict = field(default_factory=dict)
+    problems: list[UnsupportedError] = field(default_factory=list)
+
+
+def survey(theory: Theory, task: A.Term) -> ProgramSurvey:
+    from ..encode.percepts import PerceptTable
+    from ..encode.program import reachable_instances
+    from ..encode.sorts import Sorts
+    from ..encode.symbolic import Evaluator
+
+    out = ProgramSurvey()
+    sorts = Sorts(theory.program)
+    try:
+        table = PerceptTable(theory.program, sorts)
+    except UnsupportedError as exc:
+        out.problems.append(exc)
+        table = None
+    evaluator = Evaluator(theory.program, sorts)
+    if table is None:
+        from ..encode.program import instantiate_call
+
+        root = instantiate_call(theory.program, task)
+        out.instances = [root]
+        return out
+    out.instances, out.schemas, _ = reachable_instances(theory.program, task, evaluator, table, theory.task_span, out.problems)
+    for inst in out.instances:
+        for rule in inst.rules:
+            if rule.while_kind is not None:
+                out.problems.append(UnsupportedError(rule.while_kind, rule.span,
+                                                     "commit_while and or_while carry state across re-evaluations, which TeleoR traces do not model"))
+            elif rule.min_time is not None:
+                out.problems.append(UnsupportedError("min_time", rule.span))
+    return out
+
+
+def guard_formula(inst, rule: A.TelRule) -> L.Formula:
+    """The existential closure of the guard of ``rule`` instantiated for ``inst``."""
+    return L.Bel(substitute_condition(rule.guard, inst.params()))
+
+
+def obligations(theory: Theory, task: A.Term, *, progress: bool = False, found: Optional[ProgramSurvey] = None) -> list[Obligation]:
+    found = found or survey(theory, task)
+    out: list[Obligation] = [Obligation("vacuity", "vacuity", None, None, None)]
+    task_key = print_term(task)
+    for inst in found.instances:
+        call = inst.call
+        key = inst.key
+        rules = inst.rules
+        out.append(Obligation(f"completeness:{key}", "completeness", key, None,
+                              L.Always(L.Implies(L.Do(call), L.disj([guard_formula(inst, r) for r in rules]))), call))
+        for j, _ in enumerate(rules, start=1):
+            out.append(Obligation(f"ground_action:{key}#{j}", "ground_action", key, j, None, call))
+        for j, _ in enumerate(rules, start=1):
+            out.append(Obligation(f"live_rule:{key}#{j}", "live_rule", key, j, L.Eventually(L.Active(call, j)), call))
+        for j in range(2, len(rules) + 1):
+            act = L.Active(call, j)
+            out.append(Obligation(f"regression:{key}#{j}", "regression", key, j,
+                                  L.Always(L.Implies(act, L.Eventually(L.Not(act)))), call))
+            if progress:
+                up = L.disj([L.Active(call, i) for i in range(1, j)] + [L.Not(L.Do(call))])
+                out.append(Obligation(f"progress:{key}#{j}", "progress", key, j,
+                                      L.Always(L.Implies(act, L.Eventually(up))), call))
+        if key == task_key:
+            out.append(Obligation(f"goal:{key}", "goal", key, None, L.Eventually(L.Active(call, 1)), call))
+    return out
+
+
+# ------------------------------------------------------------ substitution
+
+
+def substitute_term(t: A.Term, values: dict[str, A.Term]) -> A.Term:
+    if isinstance(t, A.Var):
+        return values.get(t.name, t) if not t.anonymous else t
+    if isinstance(t, A.Compound):
+        return A.Compound(t.functor, tuple(substitute_term(a, values) for a in t.args), span=t.span)
+    if isinstance(t, A.ListTerm):
+        return A.ListTerm(tuple(substitute_term(a, values) for a in t.items),
+                          substitute_term(t.tail, values) if t.tail is not None else None, t.bar, span=t.span)
+    if isinstance(t, A.TupleTerm):
+        return A.TupleTerm(tuple(substitute_term(a, values) for a in t.items), span=t.span)
+    if isinstance(t, A.BinOp):
+        return A.BinOp(t.op, substitute_term(t.left, values), substitute_term(t.right, values), span=t.span)
+    if isinstance(t, A.UnOp):
+        return A.UnOp(t.op, substitute_term(t.arg, values), span=t.span)
+    if isinstance(t, A.Apply):
+        return A.Apply(substitute_term(t.fn, values), tuple(substitute_term(a, values) for a in t.args), span=t.span)
+    return t
+
+
+def substitute_condition(c: A.Condition, values: dict[str, A.Term]) -> A.Condition:
+    s = lambda t: substitute_term(t, values)  # noqa: E731
+    if isinstance(c, A.Query):
+        return A.Query(s(c.term), span=c.span)
+    if isinstance(c, A.Comparison):
+        return A.Comparison(c.op, s(c.left), s(c.right), span=c.span)
+    if isinstance(c, A.Conj):
+        return A.Conj(tuple(substitute_condition(i, values) for i in c.items), span=c.span)
+    if isinstance(c, A.Negation):
+        return A.Negation(substitute_condition(c.body, values), span=c.span)
+    if isinstance(c, A.Once):
+        return A.Once(substitute_condition(c.body, values), span=c.span)
+    if isinstance(c, (A.ExistsCond, A.ForallCond)):
+        inner = {k: v for k, v in values.items() if k not in c.vars}
+        if isinstance(c, A.ExistsCond):
+            return A.ExistsCond(c.vars, substitute_condition(c.body, inner), span=c.span)
+        return A.ForallCond(c.vars, substitute_condition(c.antecedent, inner), substitute_condition(c.consequent, inner), span=c.span)
+    if isinstance(c, A.TypeTest):
+        return A.TypeTest(s(c.term), c.type, span=c.span)
+    return c
