@@ -57,6 +57,7 @@ def run(args, out) -> int:
 
 def summarise(theory) -> dict:
     """The lint summary of a loaded theory (or program) as plain data."""
+    from ..lang.check import robotic_action_signatures
     from ..lang.printer import print_formula, print_term, print_type, print_type_body
 
     p = theory.program
@@ -66,6 +67,8 @@ def summarise(theory) -> dict:
     percepts = [{"name": n, "signature": _sig(i.sig, print_type)} for n, i in p.percepts.items()]
     actions = [{"name": n, "signature": _sig(i.sig, print_type), "durative": i.durative,
                 "kind": "durative" if i.durative else "discrete"} for n, i in p.actions.items()]
+    actions += [{"name": n, "signature": _sig(sig, print_type), "durative": True, "kind": "durative (robotic_action)"}
+                for n, sig in robotic_action_signatures(p).items() if n not in p.actions]
     procedures = [{"name": n, "signature": _sig(i.sig, print_type) if i.sig is not None else f"{n}/{i.arity}",
                    "keyword": i.keyword, "declared": i.sig is not None, "defined": i.definition is not None,
                    "rules": len(i.rules)} for n, i in p.procedures.items()]

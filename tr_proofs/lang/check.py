@@ -50,6 +50,8 @@ __all__ = [
     "ground_action_violations",
     "UngroundedActionVariable",
     "external_sources",
+    "primitive_action_signature",
+    "robotic_action_signatures",
 ]
 
 LOADING_DIRECTIVES = ("consult", "pconsult", "ensure_loaded", "load")
@@ -129,6 +131,36 @@ def check_ground_call(program: Program, term: A.Term, sink: DiagnosticSink, what
             problem = types.problem(arg, param.base_type)
             if problem:
                 sink.error(arg.span or term.span, f"argument {i} of {name}: {problem}")
+
+
+#: An older TeleoR convention declares the primitive actions as the
+#: constructors of a type: ``def robotic_action ::= turn_at_centre(turn_dir) | ...``.
+ROBOTIC_ACTION_TYPE = "robotic_action"
+
+
+def robotic_action_signatures(program: Program) -> dict[str, A.Signature]:
+    """Primitive actions declared the older way, as the constructors of the type
+    ``robotic_action`` (durative, like ``tel_action``), by name."""
+    td = program.types.get(ROBOTIC_ACTION_TYPE)
+    out: dict[str, A.Signature] = {}
+    if td is None or not isinstance(td.body, A.EnumType):
+        return out
+    for v in td.body.values:
+        if isinstance(v, A.Compound):
+            params = tuple(A.Param(constructor_arg_type(a), span=a.span) for a in v.args)
+            out[v.functor] = A.Signature(v.functor, params, span=v.span)
+        elif isinstance(v, A.Atom):
+            out[v.name] = A.Signature(v.name, (), span=v.span)
+    return out
+
+
+def primitive_action_signature(program: Program, name: str) -> Optional[A.Signature]:
+    """The declaration of primitive action ``name`` (``durative``, ``discrete``,
+    ``tel_action`` or a ``robotic_action`` constructor), or None."""
+    info = program.actions.get(name)
+    if info is not None:
+        return info.sig
+    return robotic_action_signatures(program).get(name)
 
 
 def called_procedures(program: Program, name: str) -> list[str]:
@@ -506,6 +538,7 @@ class Checker:
         self.sink = sink
         self.types = Types(program)
         self.external = external_sources(program)
+        self.robotic_actions = robotic_action_signatures(program)
 
     # -- reporting
     def error(self, span: Optional[Span], message: str, hint: Optional[str] = None) -> None:
@@ -847,8 +880,9 @@ class Checker:
             info = p.procedures[name]
             self._call_args(scope, item, info.sig, "procedure", info.arity if info.definition or info.sig else None)
             return "procedure"
-        if name in p.actions:
-            self._call_args(scope, item, p.actions[name].sig, "action", None)
+        if name in p.actions or name in self.robotic_actions:
+            sig = p.actions[name].sig if name in p.actions else self.robotic_actions[name]
+            self._call_args(scope, item, sig, "action", None)
             return "action"
         kind = p.kind_of(name)
         if kind is not None:

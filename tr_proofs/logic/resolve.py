@@ -465,6 +465,13 @@ class Resolver:
             return None
         name, arity = A.call_key(term)
         kind = self.program.kind_of(name)
+        if kind is None and "action" in kinds:
+            from ..lang.check import primitive_action_signature
+            from ..lang.model import ActionInfo
+
+            legacy = primitive_action_signature(self.program, name)
+            if legacy is not None:
+                return self._typed_args(term, ActionInfo(legacy, "tel_action"), span, local_ok)
         if kind not in kinds:
             from ..lang.builtins import builtin_relation
 
@@ -482,7 +489,10 @@ class Resolver:
             return None
         table = {"percept": self.program.percepts, "relation": self.program.relations, "action": self.program.actions,
                  "procedure": self.program.procedures}[kind]
-        info = table[name]
+        return self._typed_args(term, table[name], span, local_ok)
+
+    def _typed_args(self, term: A.Term, info, span, local_ok: bool):
+        name, arity = A.call_key(term)
         sig = info.sig
         params = sig.params if sig is not None else None
         if params is not None and len(params) != arity:
@@ -503,7 +513,6 @@ class Resolver:
                 if problem:
                     self.sink.error(arg.span or span, problem)
         return info
-
 
     def _names_hint(self, kinds) -> Optional[str]:
         tables = {"percept": self.program.percepts, "relation": self.program.relations,
