@@ -8,12 +8,15 @@ check clean.
 from __future__ import annotations
 
 import doctest
+import re
 import textwrap
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import tr_proofs.lang.check as check_module
-from tr_proofs.diagnostics import DiagnosticSink
+from tr_proofs.diagnostics import DiagnosticSink, InputError
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.check import (
     Types,
@@ -476,3 +479,50 @@ def test_call_graph():
 
 def test_doctests():
     assert doctest.testmod(check_module).failed == 0
+
+
+def test_robotic_action_constructors_are_primitive_actions():
+    header = """\
+def turn_dir ::= left | right
+percept at_centre()
+def robotic_action ::= turn_at_centre(turn_dir) | forwards()
+"""
+    assert_clean("""
+    tel go()
+    go() { at_centre() ~> turn_at_centre(left)
+           true ~> forwards() }
+    """, header)
+    source = """
+    tel go()
+    go() { at_centre() ~> turn_at_centre(up)
+           true ~> forwards(1) }
+    """
+    errors = errors_of(source, header)
+    assert_error(errors, where(source, "turn_at_centre(up)", header), "up is not a value of type turn_dir")
+    assert_error(errors, where(source, "forwards(1)", header), "action forwards takes 0 arguments, not 1")
+
+
+# The checks never fail with an exception, whatever parseable text they get:
+# mutate Example 1 token by token and check the result.
+_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+(?:\.\d+)?")
+_EXAMPLE_TEXT = HEADER + EXAMPLE_1
+_TOKENS = sorted(set(_WORD.findall(_EXAMPLE_TEXT)))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, len(_EXAMPLE_TEXT) - 1),
+                          st.sampled_from(_TOKENS + ["X", "_", "0.5", "-1", "[]", "foo(X)"])), min_size=1, max_size=3))
+def test_checks_never_crash_on_mutated_programs(edits):
+    text = _EXAMPLE_TEXT
+    for at, replacement in edits:
+        m = _WORD.search(text, min(at, len(text) - 1))
+        if m is not None:
+            text = text[:m.start()] + replacement + text[m.end():]
+    try:
+        module = parse_program(text, "mutant.qlg")
+    except InputError:
+        return
+    sink = DiagnosticSink()
+    check_program(build_program([module], sink), sink)
+    for d in sink.items:
+        assert d.severity in ("error", "warning") and d.message

@@ -172,3 +172,11 @@ def test_word_span():
     assert (word_span(whole, "spd").column, word_span(whole, "spd").end_column) == (19, 22)
     assert word_span(whole, "rot_spd").column == 10
     assert word_span(whole, "missing") is whole
+
+
+def test_robotic_action_constructors_can_be_done(tmp_path):
+    main = write(tmp_path, "t.tr", "def robotic_action ::= forwards() | halt()\npercept clear()\n"
+                 "tel go()\ngo() { clear() ~> forwards()\n true ~> halt() }\n"
+                 "env speed : num\nassume (a) action: do forwards() |- speed = 1\ntask go()\n")
+    t = load_theory(str(main))
+    assert t.actuated == ("speed",)
