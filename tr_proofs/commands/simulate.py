@@ -97,10 +97,19 @@ _HEADERS = ("step", "percepts", "firings", "actions", "control")
 
 def _cells(step) -> list[list[str]]:
     percepts = [print_term(t) for t in step.percepts] or ["[]"]
-    chain = [step.evaluation.chain]
+    chain = [_chain(step.evaluation)]
     actions = [", ".join(print_term(t) for t in step.actions) if step.actions else "()"]
     control = [str(c) for c in step.sent] or ["-"]
     return [[str(step.index)], percepts, chain, actions, control]
+
+
+def _chain(evaluation) -> str:
+    """The firing chain; a rule kept active by its while condition says so:
+    ``approach(bottle, 1.5, 0.5)#2 (commit_while)``."""
+    parts = [str(f) + (f" ({f.held})" if f.held else "") for f in evaluation.firings]
+    if evaluation.stuck_call is not None:
+        parts.append(f"{print_term(evaluation.stuck_call)}#none")
+    return " > ".join(parts)
 
 
 def format_table(steps) -> str:
