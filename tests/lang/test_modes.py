@@ -90,6 +90,7 @@ def test_guards_bind_left_to_right(guard, bound):
     ("not dir_of(D, _)", ["D"]),              # requirements hold inside not
     ("L = [1, 2] & X in M", ["M"]),           # the list of `in`
     ("see(twice(Z), D)", ["Z"]),              # a function call in a ? position is evaluated
+    ("L =? [X] <>? _", ["L"]),                # =? splits a ground list
 ])
 def test_inputs_must_be_bound_when_reached(guard, missing):
     assert problems_of(guard) == missing

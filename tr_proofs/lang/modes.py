@@ -323,7 +323,14 @@ class ModeAnalysis:
 
     def _OpaqueCondition(self, c: A.OpaqueCondition, bound):
         # Not interpreted (=? patterns, listof, remote queries): whatever it
-        # names may be bound by it; nothing is required of it here.
+        # names may be bound by it.  `L =? Patterns` splits a ground L, so the
+        # variables left of =? must be bound.
+        if c.construct.startswith("=?") and "=?" in c.text:
+            subject = c.text.split("=?", 1)[0]
+            for name in text_variables(subject):
+                if name not in bound:
+                    self._problem(A.Var(name, span=c.span), f"{name} is not bound when {subject.strip()} =? ... is reached, "
+                                                            f"but =? splits a ground list or string")
         return bound | frozenset(text_variables(c.text))
 
     def _Comparison(self, c: A.Comparison, bound):
