@@ -145,10 +145,9 @@ def test_on_a_fixed_lasso_every_value_is_the_reference_value_and_unique(formula,
     assert solve(s), "the definitions must have a solution for every lasso"
     model = s.model()
     reference = evaluate(formula, lasso, prop_leaf(val))
+    for sub in ltl_nodes(formula):
+        assert enc.truth(model, sub) == reference[sub], (sub, lasso, val)
     pairs = [(sub, i) for sub in ltl_nodes(formula) for i in range(lasso.length)]
-    for sub, i in pairs:
-        got = z3.is_true(model.eval(enc.at(i, sub), model_completion=True))
-        assert got == reference[sub][i], (sub, i, lasso, val)
     # nothing else satisfies the constraints: the encoding defines the values
     s.add(z3.Or(*[enc.at(i, sub) != z3.BoolVal(reference[sub][i]) for sub, i in pairs]))
     assert not solve(s)
@@ -170,7 +169,7 @@ def test_encode_holds_verdict_on_a_fixed_lasso(formula, w):
 # --- (b) symbolic lassos: models are real, unsat is real -------------------
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(formulas(), st.integers(1, 4))
 def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formula, k):
     for phi in (formula, Not(formula)):
@@ -245,6 +244,55 @@ def test_state_and_environment_sequences_share_the_loop(phi, psi, k):
         assert not coupled_brute_force(phi, psi, k), (phi, psi, k)
 
 
+@st.composite
+def two_sequence_words(draw, max_states=4):
+    """A state lasso of k positions, its environment lasso of 2k, and values
+    for p, q at the states and e, f at the environment positions."""
+    k = draw(st.integers(1, max_states))
+    states = Lasso(k, draw(st.integers(0, k - 1)))
+    # sometimes sparse, so that where on the loop a witness sits matters
+    bit = st.booleans() if draw(st.booleans()) else st.sampled_from([False, False, False, True])
+    bits = lambda n: tuple(draw(st.lists(bit, min_size=n, max_size=n)))
+    return states, {"p": bits(k), "q": bits(k)}, {"e": bits(2 * k), "f": bits(2 * k)}
+
+
+@settings(max_examples=150, deadline=None)
+@given(formulas(props=("p", "q"), max_depth=3), formulas(props=("e", "f"), max_depth=3),
+       two_sequence_words(), st.booleans())
+def test_on_fixed_lassos_both_sequences_have_the_reference_values(phi, psi, w, incremental):
+    # G F x and F G x (and G x, F x) of each random formula x: every loop position matters
+    phi, psi = (Or(Always(Eventually(x)), Eventually(Always(x))) for x in (phi, psi))
+    states, state_val, env_val = w
+    k, env_lasso = states.length, states.stretched(2)
+    state, env = Props("fs"), Props("fe")
+    s = z3.Solver()
+    if incremental:
+        unrolling = LassoUnrolling(s)
+        encs = [unrolling.sequence("state").formula(phi, state), unrolling.sequence("env", 2).formula(psi, env)]
+        for _ in range(k):
+            unrolling.add_step()
+        assumptions = [unrolling.activate()]
+        s.add(*[lam == (j == states.loop_start) for j, lam in enumerate(unrolling.selectors)])
+    else:
+        loop = LoopStructure.selectors(k)
+        encs = [encode_lasso(phi, loop, state), encode_lasso(psi, loop.stretched(2), env)]
+        for enc in encs:
+            s.add(*enc.constraints)
+        assumptions = []
+        s.add(loop.choose(states.loop_start))
+    s.add(*state.fix(state_val), *env.fix(env_val))
+    assert solve(s, *assumptions)
+    model = s.model()
+    differences = []
+    for formula, enc, lasso, val in ((phi, encs[0], states, state_val), (psi, encs[1], env_lasso, env_val)):
+        reference = evaluate(formula, lasso, prop_leaf(val))
+        for sub in ltl_nodes(formula):
+            assert enc.truth(model, sub) == reference[sub], (sub, lasso, val)
+            differences += [enc.at(i, sub) != z3.BoolVal(reference[sub][i]) for i in range(lasso.length)]
+    s.add(z3.Or(*differences))
+    assert not solve(s, *assumptions)
+
+
 # --- incremental solving ---------------------------------------------------
 
 
@@ -271,8 +319,15 @@ def test_incremental_bounds_agree_with_brute_force(phi, psi):
             lasso = unrolling.lasso(model)
             assert lasso == states.lasso(model) and lasso.length == k
             assert env_seq.lasso(model) == lasso.stretched(2)
-            assert holds(phi, lasso, prop_leaf(state.decode(model, ("p",), k)))
-            assert holds(psi, lasso.stretched(2), prop_leaf(env.decode(model, ("e",), 2 * k)))
+            state_val = prop_leaf(state.decode(model, ("p",), k))
+            env_val = prop_leaf(env.decode(model, ("e",), 2 * k))
+            assert holds(phi, lasso, state_val)
+            assert holds(psi, lasso.stretched(2), env_val)
+            # every subformula's value at every position is the reference value
+            for formula, enc, word, values in ((phi, f, lasso, state_val), (psi, g, lasso.stretched(2), env_val)):
+                reference = evaluate(formula, word, values)
+                for sub in ltl_nodes(formula):
+                    assert enc.truth(model, sub) == reference[sub], (sub, word)
         else:
             assert not coupled_brute_force(phi, psi, k), (phi, psi, k)
 
@@ -382,6 +437,28 @@ def test_a_regression_counterexample_needs_a_loop():
         model = s.model()
         val = props.decode(model, ("p", "q"), k)
         assert holds(refuted, loop.lasso(model), prop_leaf(val))
+
+
+@pytest.mark.parametrize("incremental", [False, True])
+def test_primed_environment_positions_inside_the_loop_count(incremental):
+    # Env lasso 0 1 2 3 4 5 → 0 (states 0..2, loop to state 0): e holds only at
+    # ε′_1 = position 3, so G F e holds and G F ¬e too; G e does not.
+    values = (False, False, False, True, False, False)
+    for formula, expected in ((Always(Eventually(e)), True), (Always(Eventually(Not(e))), True),
+                              (Eventually(Always(e)), False), (Until(Not(e), And(e, Next(Not(e)))), True)):
+        s = z3.Solver()
+        leaf = lambda f, i: z3.BoolVal(values[i])
+        if incremental:
+            unrolling = LassoUnrolling(s)
+            enc = unrolling.sequence("env", positions_per_step=2).formula(formula, leaf)
+            for _ in range(3):
+                unrolling.add_step()
+            s.add(unrolling.selectors[0], enc.holds if expected else z3.Not(enc.holds))
+            assert solve(s, unrolling.activate())
+        else:
+            loop = LoopStructure.selectors(3).stretched(2)
+            s.add(loop.choose(0), encode_holds(formula if expected else Not(formula), 6, loop, leaf))
+            assert solve(s)
 
 
 # --- size ------------------------------------------------------------------

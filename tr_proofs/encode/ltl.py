@@ -83,7 +83,8 @@ asserts, under a fresh literal act_k, that one of l_0..l_{k−1} is chosen (at
 most one is permanent) and each formula's last-position laws and closing
 constraints for the current length.  Literals of earlier bounds are simply no
 longer assumed, so bound k+1 reuses every earlier assertion.  Only the current
-bound can be activated.  ``leaf(a, p)`` is called lazily, by ``activate()`` or
+bound can be activated.  act_k shows up in unsat cores beside the caller's
+labels; it is the bound, not an assumption, and callers drop it from cores.  ``leaf(a, p)`` is called lazily, by ``activate()`` or
 ``at(p)``, once per leaf and position, so it may build position p's symbolic
 state on demand.  A ``holds`` asserted permanently is fine: ``holds`` is a
 variable whose meaning at every activated bound is the formula's truth at 0.
@@ -444,6 +445,12 @@ class BoundedFormula:
             raise LassoEncodingError(f"position {position} outside 0..{self.loop.length - 1}")
         return self._unroller.value(self.formula if subformula is None else subformula, position)
 
+    def truth(self, model: z3.ModelRef, subformula: Optional[Formula] = None) -> tuple[bool, ...]:
+        """⟦subformula⟧_p in ``model`` at every position p: the reference
+        values of the decoded lasso, when ``model`` satisfies ``constraints``."""
+        return tuple(z3.is_true(model.eval(self.at(p, subformula), model_completion=True))
+                     for p in range(self.loop.length))
+
     def as_bool(self) -> z3.BoolRef:
         """``constraints ∧ holds``: satisfiable exactly on the lassos where the
         formula holds.  Use it positively only; to negate, encode ``Not(φ)``."""
@@ -656,6 +663,13 @@ class UnrolledFormula:
         v = self._unroller.value(self.formula if subformula is None else subformula, position)
         self._flush()
         return v
+
+    def truth(self, model: z3.ModelRef, subformula: Optional[Formula] = None) -> tuple[bool, ...]:
+        """⟦subformula⟧_p in ``model`` at every position p of the sequence:
+        the reference values of the decoded lasso when ``model`` comes from a
+        check under the current bound literal."""
+        return tuple(z3.is_true(model.eval(self.at(p, subformula), model_completion=True))
+                     for p in range(self.sequence.length))
 
     def _sync(self) -> None:
         self._unroller.encode_upto(self.sequence.length)
