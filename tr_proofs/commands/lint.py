@@ -2,8 +2,8 @@
 summarise it.
 
 The summary (stdout) lists the program's types, percepts, primitive actions
-(durative or discrete), procedures with their rule counts, relations and
-functions, and for a theory its environment variables, which of them actions
+(durative or discrete), procedures with their rule counts, relations,
+functions and QuLog actions, and for a theory its environment variables, which of them actions
 change (declared with ``actuated`` or inferred from the action assumptions),
 the assumptions by kind and the task.  Warnings and then errors follow on
 stderr, each as ``FILE:LINE:COL: severity: message`` with the source line and a
@@ -57,6 +57,7 @@ def run(args, out) -> int:
 
 def summarise(theory) -> dict:
     """The lint summary of a loaded theory (or program) as plain data."""
+    from ..lang.builtins import system_hook
     from ..lang.check import robotic_action_signatures
     from ..lang.printer import print_formula, print_term, print_type, print_type_body
 
@@ -78,6 +79,9 @@ def summarise(theory) -> dict:
     functions = [{"name": n, "signature": _sig(i.sig, print_type) if i.sig is not None else n,
                   "rules": len(i.rules) + len(p.relations[n].rules if n in p.relations and p.relations[n].sig is None else [])}
                  for n, i in p.functions.items()]
+    acts = [{"name": n, "signature": _sig(i.sig, print_type) if i.sig is not None
+             else f"{n} (declared by the system)" if system_hook(n) is not None else f"{n} (undeclared)",
+             "rules": len(i.rules)} for n, i in p.acts.items()]
     actuated = set(theory.actuated)
     env = [{"name": n, "type": print_type(v.type), "actuated": n in actuated} for n, v in theory.env.items()]
     assumptions = _assumptions(theory, print_formula)
@@ -93,6 +97,7 @@ def summarise(theory) -> dict:
         "procedures": procedures,
         "relations": relations,
         "functions": functions,
+        "acts": acts,
         "env": env,
         "actuated": {"names": list(theory.actuated),
                      "source": "declared" if theory.actuated_declared else "inferred from the action assumptions"},
@@ -132,6 +137,8 @@ def summary_lines(s: dict) -> list[str]:
     section("relations", _columns([(r["signature"], f"{r['keyword']}, {_count(r['rules'], 'rule')}" if r["keyword"] != "dyn" else "dyn")
                                    for r in s["relations"]]))
     section("functions", _columns([(f["signature"], _count(f["rules"], "rule")) for f in s["functions"]]))
+    if s["acts"]:
+        section("QuLog actions (act)", _columns([(a["signature"], _count(a["rules"], "rule")) for a in s["acts"]]))
     if s["env"] or s["assumptions"] or s["task"]:
         section("environment", _columns([(f"{e['name']} : {e['type']}", "actuated" if e["actuated"] else "")
                                          for e in s["env"]]))

@@ -119,8 +119,9 @@ def check_ground_call(program: Program, term: A.Term, sink: DiagnosticSink, what
     if info.arity != arity:
         sink.error(term.span, f"{name} takes {_args(info.arity)}, not {arity}")
         return
-    for v in A.term_vars(term):
-        sink.error(term.span, f"the {what} must be ground, but {v} is a variable")
+    variable = next(A.term_vars(term), None)
+    if variable is not None:
+        sink.error(term.span, f"the {what} must be ground, but {variable} is a variable")
         return
     if not A.is_ground(term):
         sink.error(term.span, f"the {what} must be ground, but it has an anonymous variable _")
