@@ -180,3 +180,11 @@ def test_robotic_action_constructors_can_be_done(tmp_path):
                  "env speed : num\nassume (a) action: do forwards() |- speed = 1\ntask go()\n")
     t = load_theory(str(main))
     assert t.actuated == ("speed",)
+
+
+def test_actuated_names_must_be_environment_variables(tmp_path):
+    main = write(tmp_path, "t.tr", PROGRAM + "env speed : num\nactuated speed, sped\n")
+    with pytest.raises(InputError) as info:
+        load_theory(str(main))
+    (d,) = info.value.diagnostics
+    assert "actuated names sped" in d.message and (d.span.line, d.span.column) == (12, 17)
