@@ -32,6 +32,18 @@ Procedures defines:
 ``min_time``, timed action sequences and ``++`` QuLog actions need a clock or
 effects that the runtime does not model: a rule using one raises
 :class:`~tr_proofs.diagnostics.UnsupportedError` when it fires.
+
+>>> from tr_proofs.syntax.parser import parse_program, parse_term
+>>> from tr_proofs.lang.model import build_program
+>>> from tr_proofs.diagnostics import DiagnosticSink
+>>> prog = build_program([parse_program(
+...     "percept seen(int)\\ndurative go(int)\\n"
+...     "seek() { seen(0) ~> ()\\n seen(N) ~> step(N) }\\nstep(N) { true ~> go(N) }")], DiagnosticSink())
+>>> ev = evaluate_call(prog, parse_term("seek()"), BeliefStore(prog, [parse_term("seen(2)")]))
+>>> ev.chain, [print_term(a) for a in ev.actions]
+('seek()#2 > step(2)#1', ['go(2)'])
+>>> sorted(print_term(t) for t in ev.do_facts)
+['go(2)', 'seek()', 'step(2)']
 """
 
 from __future__ import annotations

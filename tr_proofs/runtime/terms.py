@@ -24,7 +24,6 @@ meet the caller's; :func:`display_name` turns them back for messages.
 
 from __future__ import annotations
 
-import itertools
 from fractions import Fraction
 from typing import Iterable, Iterator, Optional
 
@@ -130,15 +129,6 @@ def substitute(t: A.Term, values: dict[str, A.Term]) -> A.Term:
     """``t`` with the variables named in ``values`` replaced (one level of a
     binding dict such as a firing's)."""
     return resolve(t, Bindings(values))
-
-
-def free_var_names(t: A.Term, b: Bindings) -> list[str]:
-    """Names of the unbound variables of ``t`` under ``b``, left to right."""
-    out: list[str] = []
-    for name in A.term_vars(resolve(t, b)):
-        if name not in out:
-            out.append(name)
-    return out
 
 
 def is_ground(t: A.Term, b: Optional[Bindings] = None) -> bool:
@@ -463,10 +453,6 @@ def display_term(t: A.Term) -> A.Term:
     """``t`` with renamed variables shown by their source names."""
     names = {n: A.Var(display_name(n)) for n in A.term_vars(t) if "#" in n}
     return substitute(t, names) if names else t
-
-
-def counter() -> Iterator[int]:
-    return itertools.count(1)
 
 
 def num(value: Fraction, is_int: bool) -> A.Num:

@@ -53,12 +53,6 @@ def type_from_term(t: A.Term) -> Optional[A.TypeExpr]:
     return None
 
 
-def describe_type(t: A.TypeExpr) -> str:
-    from ..lang.printer import print_type
-
-    return print_type(t)
-
-
 def value_has_type(program: Program, term: A.Term, type_: Optional[A.TypeExpr]) -> Optional[str]:
     """None when the ground ``term`` is a value of ``type_``, otherwise a
     message that says why not."""
@@ -139,12 +133,9 @@ def _check(program: Program, term: A.Term, type_, env: dict, seen: frozenset) ->
     if isinstance(body, A.MacroType):
         if name in seen:
             return f"type {name} is defined in terms of itself"
-        problems = []
         for alt in body.alternatives:
-            problem = _check(program, term, alt, local_env, seen | {name})
-            if problem is None:
+            if _check(program, term, alt, local_env, seen | {name}) is None:
                 return None
-            problems.append(problem)
         return f"{_show(term)} is not a value of type {name}"
     if isinstance(body, A.EnumType):
         for value in body.values:
