@@ -524,7 +524,15 @@ def ground_action_violations(program: Program, info: ProcedureInfo) -> list[Ungr
     first occurrence) that breaks the guarantee, in rule order; an empty list
     means every action of the procedure is ground whenever its rule fires.
     Problems inside the guards themselves (an input argument reached unbound)
-    are not included: :func:`guard_mode_problems` reports those."""
+    are not included: :func:`guard_mode_problems` reports those.
+
+    The analysis trusts the declarations (a ``?`` argument is ground when the
+    call succeeds; :func:`tr_proofs.lang.check.check_program` checks that each
+    rule of a relation binds its ``?`` arguments).  A call of a name with no
+    declaration at all (undefined, or defined in a file that was not given) is
+    taken to bind everything it mentions: check_program reports such a call as
+    an error, or as a warning when the program loads other files, so an empty
+    result is a proof only for a program that checks without those."""
     out: list[UngroundedActionVariable] = []
     for index, rule in enumerate(info.rules, 1):
         bound = guard_bindings(program, info, rule)
