@@ -55,9 +55,11 @@ chain and position one variable and one definition; per bound a constant
 number of closing constraints.  Everything is O(n · |φ|).
 
 **What a bound covers.** Bound n means lassos of exactly n positions (any loop
-start).  Any lasso of m ≤ n positions is the same infinite word as one of n
-positions (unroll the loop), so with otherwise unconstrained positions bound n
-also covers all shorter lassos.
+start).  A lasso of m < n positions is the same infinite word as one of n
+positions (unroll the loop: Lasso(m, l) is Lasso(m+1, l+1) with position m a
+copy of l), so as long as every other constraint is a property of the infinite
+word (per-position constraints, LTL formulas, an initial-state condition on
+position 0), bound n also covers every shorter lasso.
 
 **Incremental protocol** (:class:`LassoUnrolling`): the caller owns the
 ``z3.Solver``.
@@ -72,22 +74,24 @@ also covers all shorter lassos.
         ... assert the per-state constraints of state k−1 (once) ...
         act = unrolling.activate()      # encodes new positions, guards bound k
         if k == 1: solver.add(prop.holds); solver.assert_and_track(phys.holds, label)
-        result = solver.check(act)      # sat / unsat / unknown: the caller decides
-        model → unrolling.loop_start(model), states.lasso(model)
+        result = solver.check(act, ...) # sat / unsat / unknown: the caller decides
+        model → unrolling.loop_start(model), states.lasso(model), prop.truth(model)
 
 Everything asserted outside a bound literal is *definitional*: it has a
-solution for every value of the leaves and the selectors (the laws of the last
-position, the only ones that could conflict, are guarded), so it never
-restricts the traces and never appears in an unsat core.  ``activate()``
-asserts, under a fresh literal act_k, that one of l_0..l_{k−1} is chosen (at
-most one is permanent) and each formula's last-position laws and closing
-constraints for the current length.  Literals of earlier bounds are simply no
-longer assumed, so bound k+1 reuses every earlier assertion.  Only the current
-bound can be activated.  act_k shows up in unsat cores beside the caller's
-labels; it is the bound, not an assumption, and callers drop it from cores.  ``leaf(a, p)`` is called lazily, by ``activate()`` or
-``at(p)``, once per leaf and position, so it may build position p's symbolic
-state on demand.  A ``holds`` asserted permanently is fine: ``holds`` is a
-variable whose meaning at every activated bound is the formula's truth at 0.
+solution for every value of the leaves and of the selectors (at most one of
+them true), because the laws of the last position, the only ones that could
+conflict, are guarded.  So it never restricts the traces, and being untracked
+it is never in an unsat core.  ``activate()`` asserts under a fresh literal
+act_k that one of l_0..l_{k−1} is chosen ("at most one" is permanent), and for
+each formula the last position's laws and the closing constraints at the
+current length.  Literals of earlier bounds are simply no longer assumed, so
+bound k+1 reuses every earlier assertion.  Only the current bound can be
+activated.  act_k shows up in unsat cores beside the caller's labels: it is the
+bound, not an assumption, and callers drop it from cores.  ``leaf(a, p)`` is
+called lazily, by ``activate()`` or ``at(p)``, once per leaf and position, so
+it may build position p's symbolic state on demand.  Asserting ``holds``
+permanently is fine: it is a variable whose meaning at every activated bound is
+the formula's truth at position 0.
 """
 
 from __future__ import annotations
@@ -493,7 +497,27 @@ def encode_holds(formula: Formula, k: int, loop: LoopStructure, leaf: LeafEncodi
 
     It contains auxiliary variables defined by equations, so it is right in
     positive positions only (asserted, tracked, implied by a guard): never
-    wrap it in ``Not``; encode ``Not(formula)`` instead."""
+    wrap it in ``Not``; encode ``Not(formula)`` instead.
+
+    >>> from tr_proofs.logic.formula import Always, And, Eventually, Not, Prop
+    >>> p = Prop("p")
+    >>> ps = [z3.Bool(f"p@{i}") for i in range(3)]
+    >>> loop = LoopStructure.selectors(3)
+    >>> s = z3.Solver()
+    >>> s.add(encode_holds(And(Always(Eventually(p)), Eventually(Always(Not(p)))), 3, loop, lambda a, i: ps[i]))
+    >>> s.check()
+    unsat
+    >>> s = z3.Solver()
+    >>> s.add(encode_holds(And(Eventually(p), Always(Eventually(Not(p)))), 3, loop, lambda a, i: ps[i]))
+    >>> s.check()
+    sat
+    >>> model = s.model()
+    >>> lasso = loop.lasso(model)
+    >>> values = [z3.is_true(model.eval(x, model_completion=True)) for x in ps]
+    >>> from tr_proofs.logic.ltl import holds
+    >>> holds(And(Eventually(p), Always(Eventually(Not(p)))), lasso, lambda a, i: values[i])
+    True
+    """
     _check_int("k", k, 1)
     if not isinstance(loop, LoopStructure) or loop.length != k:
         raise LassoEncodingError(
