@@ -220,7 +220,7 @@ def dead_rule_regression(dead: Theorem, active: L.Formula) -> Theorem:
     """
     if not isinstance(dead, Theorem):
         raise SoundnessError("the premise is not a theorem")
-    if dead.formula != L.Always(L.Not(active)) or dead.hypotheses or dead.exists:
+    if not dead.closed or dead.formula != L.Always(L.Not(active)) or dead.exists:
         raise SoundnessError("the premise must be G ¬R for the same R")
     statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
     return Theorem(_KERNEL, dead.context, statement, rule="vacuous (the rule is never active)", premises=(dead,))

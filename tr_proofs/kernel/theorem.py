@@ -22,6 +22,7 @@ from ..diagnostics import SoundnessError, Span
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
+from .sequent import Sequent
 
 _KERNEL = object()  # held by the kernel's rules only
 
@@ -60,14 +61,19 @@ class Check:
 
 
 class Theorem:
-    __slots__ = ("context", "formula", "hypotheses", "rule", "premises", "labels", "checks", "span", "exists", "note")
+    __slots__ = ("context", "sequent", "rule", "premises", "labels", "checks", "span", "exists", "admitted", "note")
 
-    def __init__(self, token, context: Context, formula: L.Formula, *, rule: str,
+    def __init__(self, token, context: Context, formula: Optional[L.Formula] = None, *, rule: str,
+                 sequent: Optional[Sequent] = None,
                  premises: tuple["Theorem", ...] = (), labels: tuple[str, ...] = (),
-                 checks: tuple[Check, ...] = (), hypotheses: tuple = (), span: Optional[Span] = None,
-                 exists: bool = False, note: str = ""):
+                 checks: tuple[Check, ...] = (), span: Optional[Span] = None,
+                 exists: bool = False, admitted: bool = False, note: str = ""):
         if token is not _KERNEL:
             raise SoundnessError("theorems are created by the kernel's rules only")
+        if (formula is None) == (sequent is None):
+            raise SoundnessError("a theorem states either a closed formula or a sequent")
+        if sequent is None:
+            sequent = Sequent.closed(formula)
         for p in premises:
             if not isinstance(p, Theorem):
                 raise SoundnessError(f"premise {p!r} is not a theorem")
@@ -76,14 +82,14 @@ class Theorem:
             if p.exists and not exists:
                 raise SoundnessError("a claim about every trace cannot rest on a witness for one trace")
         self.context = context
-        self.formula = formula
-        self.hypotheses = hypotheses
+        self.sequent = sequent
         self.rule = rule
         self.premises = premises
         self.labels = _union(labels, *[p.labels for p in premises])
         self.checks = checks
         self.span = span
         self.exists = exists  # ∃τ. τ ⊨ φ (a witness) rather than ∀τ
+        self.admitted = admitted or any(p.admitted for p in premises)  # rests on a sorry
         self.note = note
 
     def __setattr__(self, name, value):
@@ -91,10 +97,23 @@ class Theorem:
             raise SoundnessError("theorems are immutable")
         object.__setattr__(self, name, value)
 
+    @property
+    def formula(self) -> L.Formula:
+        """The formula of the goal (for a closed theorem, what it states)."""
+        return self.sequent.goal.formula
+
+    @property
+    def hypotheses(self) -> tuple:
+        return self.sequent.hyps
+
+    @property
+    def closed(self) -> bool:
+        return self.sequent.is_closed
+
     def __repr__(self) -> str:
         from ..lang.printer import print_formula
 
-        return f"Theorem({self.context.task} ⊢ {print_formula(self.formula)} by {self.rule})"
+        return f"Theorem({self.context.task} ⊢ {print_formula(self.formula)} at {self.sequent.goal.pos} by {self.rule})"
 
 
 def _union(*groups: tuple[str, ...]) -> tuple[str, ...]:

@@ -1,0 +1,410 @@
+"""The kernel's rules for proof scripts: sequents ``x̄; Γ ⊢ φ @ p``.
+
+Each rule takes theorems (and, where needed, the target context), checks that
+it applies, and returns a new :class:`~tr_proofs.kernel.theorem.Theorem`; a
+misuse raises :class:`~tr_proofs.diagnostics.SoundnessError`.  Premises may
+have a smaller context than the conclusion (weakening is built in: every rule
+checks ``premise context ⊆ conclusion context``).  Positions p, q are of one
+sequence (states, or the environment sequence ε_0 ε′_0 ε_1 …); q ≥ p is
+decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
+
+    Γ ⊢ φ@p  (φ@p ∈ Γ)                                           hypothesis
+    Γ ⊢ φ@p  by Z3 on one or two symbolic states                 local
+    Γ ⊢ Gφ@p    q ≥ p   ⟹   Γ ⊢ φ@q                              G elimination
+    j fresh, j ≥ p; Γ ⊢ φ@j   ⟹   Γ ⊢ Gφ@p                       G introduction (states)
+    j fresh; Γ ⊢ φ@ε_j, φ@ε′_j (j ≥ i)   ⟹   Γ ⊢ Gφ@ε_i          G introduction (environment)
+    j fresh; Γ ⊢ φ@ε′_j, φ@ε_{j+1} (j ≥ i)   ⟹   Γ ⊢ Gφ@ε′_i
+    Γ, ψ@p ⊢ φ@p   ⟹   Γ ⊢ (ψ ⇒ φ)@p                             ⇒ introduction
+    Γ ⊢ (ψ ⇒ φ)@p    Γ ⊢ ψ@p   ⟹   Γ ⊢ φ@p                       modus ponens
+    Γ ⊢ φ@q    q ≥ p   ⟹   Γ ⊢ Fφ@p                              F introduction
+    Γ ⊢ FP@p    j fresh; Γ, j ≥ p, P@j ⊢ f   ⟹   Γ ⊢ f           F elimination
+    Γ, FP@p ⊢ f    Γ, G¬P@p ⊢ f   ⟹   Γ ⊢ f                      excluded middle
+    Γ ⊢ FP@q    Γ ⊢ G¬P@p    q ≥ p   ⟹   Γ ⊢ f                   contradiction
+    Γ ⊢ false@p   ⟹   Γ ⊢ f                                      ex falso
+    Γ ⊢ GA@p   ⟹   Γ ⊢ (A W B)@p                                 W from G
+    Γ ⊢ φ@p    Γ ⊢ G(φ ⇒ Xφ)@p   ⟹   Γ ⊢ Gφ@p                    induction
+    Γ ⊢ Gφ@p ; j fresh; Γ, j ≥ p, φ@j ⊢ ψ@j  ⟹  Γ ⊢ Gψ@p         G monotonicity
+    Γ ⊢ Fφ@p ; j fresh; Γ, j ≥ p, φ@j ⊢ ψ@j  ⟹  Γ ⊢ Fψ@p         F monotonicity
+    Γ ⊢ (A U B)@p ; A@j ⊢ A′@j ; B@j ⊢ B′@j  ⟹  Γ ⊢ (A′ U B′)@p  U monotonicity (W likewise)
+    Γ ⊢ h    Γ, h ⊢ f   ⟹   Γ ⊢ f                                cut
+    ⊢ φ (a system or physics assumption, at state 0 or ε_0)      assumption
+    T, C ⊢ Gφ (closed)   ⟹   Γ ⊢ Gφ@p                            suffix
+    ⊢ f  admitted                                                sorry (counted, marked)
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import z3
+
+from ..diagnostics import SoundnessError
+from ..logic import formula as L
+from .discharge import Query, SolverSettings, discharge
+from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
+from .theorem import _KERNEL, Check, Context, Theorem
+
+
+def _need(cond: bool, message: str) -> None:
+    if not cond:
+        raise SoundnessError(message)
+
+
+def _theorem(ctx: Context, seq: Sequent, rule: str, premises=(), labels=(), checks=(), note: str = "", admitted=False) -> Theorem:
+    check_fact(seq.goal)
+    for _, h in seq.hyps:
+        check_fact(h)
+    return Theorem(_KERNEL, ctx, rule=rule, sequent=seq, premises=tuple(premises), labels=tuple(labels),
+                   checks=tuple(checks), note=note, admitted=admitted)
+
+
+def _premise(th: Theorem, target: Sequent, what: str) -> None:
+    _need(isinstance(th, Theorem), f"{what}: the premise is not a theorem")
+    _need(not th.exists, f"{what}: a witness cannot be a premise here")
+    _need(th.sequent.context_leq(target), f"{what}: the premise has hypotheses or indices the conclusion lacks")
+
+
+def _fresh(target: Sequent, j: str) -> None:
+    _need(j not in target.mentioned_indices() and j not in target.index_names(), f"the index {j} is not fresh")
+
+
+# -------------------------------------------------------------- structural
+
+
+def hypothesis(ctx: Context, target: Sequent, name: str) -> Theorem:
+    fact = target.hyp(name)
+    _need(fact is not None, f"no hypothesis {name}")
+    _need(fact == target.goal, f"hypothesis {name} is not the goal")
+    return _theorem(ctx, target, "hypothesis")
+
+
+def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
+    """From Γ ⊢ h and Γ, h ⊢ f conclude Γ ⊢ f."""
+    seq = body.sequent
+    hyp = seq.hyp(name)
+    _need(hyp is not None, f"cut: no hypothesis {name}")
+    _need(hyp == lemma.sequent.goal, f"cut: hypothesis {name} is not what the lemma proves")
+    rest = Sequent(seq.indices, tuple((n, f) for n, f in seq.hyps if n != name), seq.goal)
+    _premise(lemma, rest, "cut")
+    _need(not lemma.exists and not body.exists, "cut: witnesses cannot be cut")
+    return _theorem(body.context, rest, "cut", (lemma, body))
+
+
+def imp_intro(body: Theorem, name: str) -> Theorem:
+    seq = body.sequent
+    hyp = seq.hyp(name)
+    _need(isinstance(hyp, Fact), f"⇒ introduction: no hypothesis {name}")
+    _need(hyp.pos == seq.goal.pos, "⇒ introduction: the hypothesis and the goal are at different positions")
+    rest = Sequent(seq.indices, tuple((n, f) for n, f in seq.hyps if n != name), Fact(L.Implies(hyp.formula, seq.goal.formula), seq.goal.pos))
+    return _theorem(body.context, rest, "⇒ introduction", (body,))
+
+
+def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
+    _premise(imp, target, "modus ponens")
+    _premise(arg, target, "modus ponens")
+    f = imp.sequent.goal
+    _need(isinstance(f.formula, L.Implies), "modus ponens: the first premise is not an implication")
+    _need(f.pos == arg.sequent.goal.pos == target.goal.pos, "modus ponens: positions differ")
+    _need(f.formula.left == arg.sequent.goal.formula, "modus ponens: the second premise is not the antecedent")
+    _need(f.formula.right == target.goal.formula, "modus ponens: the consequent is not the goal")
+    return _theorem(imp.context, target, "modus ponens", (imp, arg))
+
+
+# ----------------------------------------------------------------- G and F
+
+
+def g_elim(target: Sequent, g: Theorem) -> Theorem:
+    _premise(g, target, "G elimination")
+    f = g.sequent.goal
+    _need(isinstance(f.formula, L.Always), "G elimination: the premise is not G φ")
+    _need(f.formula.arg == target.goal.formula, "G elimination: the conclusion is not φ")
+    _need(geq(target, target.goal.pos, f.pos), f"G elimination: {target.goal.pos} is not known to be at or after {f.pos}")
+    return _theorem(g.context, target, "G elimination", (g,))
+
+
+def intro_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
+    """The positions G introduction must cover for G φ @ p, and j's bound."""
+    bound = Pos(STATE, p.index, p.offset)
+    if p.seq == STATE:
+        return [Pos(STATE, j, 0)], Index(j, bound)
+    if p.half == 0:
+        return [Pos(ENV, j, 0, 0), Pos(ENV, j, 0, 1)], Index(j, bound)
+    return [Pos(ENV, j, 0, 1), Pos(ENV, j, 1, 0)], Index(j, bound)
+
+
+def g_intro(target: Sequent, j: str, premises: list[Theorem]) -> Theorem:
+    """Γ ⊢ G φ @ p from φ at every position from p, j fresh."""
+    goal = target.goal
+    _need(isinstance(goal.formula, L.Always), "G introduction: the goal is not G φ")
+    _fresh(target, j)
+    positions, ix = intro_positions(goal.pos, j)
+    _need(len(premises) == len(positions), f"G introduction needs {len(positions)} premises")
+    inner = target.with_index(ix)
+    for th, pos in zip(premises, positions):
+        _premise(th, inner, "G introduction")
+        _need(th.sequent.goal == Fact(goal.formula.arg, pos), f"G introduction: a premise does not prove φ at {pos}")
+    return _theorem(premises[0].context, target, "G introduction", premises)
+
+
+def f_intro(target: Sequent, th: Theorem) -> Theorem:
+    _premise(th, target, "F introduction")
+    goal = target.goal
+    _need(isinstance(goal.formula, L.Eventually), "F introduction: the goal is not F φ")
+    f = th.sequent.goal
+    _need(f.formula == goal.formula.arg, "F introduction: the premise is not φ")
+    _need(geq(th.sequent, f.pos, goal.pos) or geq(target, f.pos, goal.pos), f"F introduction: {f.pos} is not known to be at or after {goal.pos}")
+    return _theorem(th.context, target, "F introduction", (th,))
+
+
+def f_elim_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
+    """Where a hit of F P @ p can be, for a fresh j: the positions of the alternative."""
+    return intro_positions(p, j)
+
+
+def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Theorem:
+    """From Γ ⊢ F P @ p and Γ, j ≥ p, P@j ⊢ f conclude Γ ⊢ f (j fresh)."""
+    _premise(ev, target, "F elimination")
+    f = ev.sequent.goal
+    _need(isinstance(f.formula, L.Eventually), "F elimination: the premise is not F P")
+    _fresh(target, j)
+    positions, ix = f_elim_positions(f.pos, j)
+    facts = tuple(Fact(f.formula.arg, pos) for pos in positions)
+    hit: AnyFact = facts[0] if len(facts) == 1 else OrFact(facts)
+    inner = target.with_index(ix).with_hyp(name, hit)
+    _premise(case, inner, "F elimination")
+    _need(case.sequent.goal == target.goal, "F elimination: the case does not prove the goal")
+    return _theorem(ev.context, target, "F elimination", (ev, case))
+
+
+def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no: Theorem, prop: L.Formula, pos: Pos) -> Theorem:
+    """From Γ, F P@p ⊢ f and Γ, G¬P@p ⊢ f conclude Γ ⊢ f."""
+    a = target.with_hyp(p_name, Fact(L.Eventually(prop), pos))
+    b = target.with_hyp(no_name, Fact(L.Always(L.Not(prop)), pos))
+    _premise(yes, a, "excluded middle")
+    _premise(no, b, "excluded middle")
+    _need(yes.sequent.goal == target.goal and no.sequent.goal == target.goal, "excluded middle: a case does not prove the goal")
+    return _theorem(yes.context, target, "excluded middle (F P or G ¬P)", (yes, no))
+
+
+def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
+    _premise(ev, target, "contradiction")
+    _premise(never, target, "contradiction")
+    f, g = ev.sequent.goal, never.sequent.goal
+    _need(isinstance(f.formula, L.Eventually), "contradiction: the first premise is not F P")
+    _need(isinstance(g.formula, L.Always) and g.formula.arg == L.Not(f.formula.arg), "contradiction: the second premise is not G ¬P")
+    _need(geq(target, f.pos, g.pos), f"contradiction: {f.pos} is not known to be at or after {g.pos}")
+    return _theorem(ev.context, target, "contradiction (F P and G ¬P)", (ev, never))
+
+
+def ex_falso(target: Sequent, th: Theorem) -> Theorem:
+    _premise(th, target, "ex falso")
+    _need(th.sequent.goal.formula == L.BoolConst(False), "ex falso: the premise is not false")
+    return _theorem(th.context, target, "ex falso", (th,))
+
+
+def w_from_g(target: Sequent, th: Theorem) -> Theorem:
+    _premise(th, target, "W from G")
+    goal, f = target.goal, th.sequent.goal
+    _need(isinstance(goal.formula, L.Unless), "W from G: the goal is not A W B")
+    _need(f.formula == L.Always(goal.formula.left) and f.pos == goal.pos, "W from G: the premise is not G A at the same position")
+    return _theorem(th.context, target, "W from G", (th,))
+
+
+def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
+    goal = target.goal
+    _need(isinstance(goal.formula, L.Always), "induction: the goal is not G φ")
+    phi = goal.formula.arg
+    _premise(base, target, "induction")
+    _premise(step, target, "induction")
+    _need(base.sequent.goal == Fact(phi, goal.pos), "induction: the base is not φ at the goal's position")
+    _need(step.sequent.goal == Fact(L.Always(L.Implies(phi, L.Next(phi))), goal.pos), "induction: the step is not G(φ ⇒ X φ)")
+    return _theorem(base.context, target, "induction", (base, step))
+
+
+def _mono(target: Sequent, th: Theorem, j: str, step: Theorem, op) -> Theorem:
+    _premise(th, target, "monotonicity")
+    f = th.sequent.goal
+    _need(isinstance(f.formula, op) and isinstance(target.goal.formula, op), "monotonicity: operators differ")
+    _need(f.pos == target.goal.pos, "monotonicity: positions differ")
+    _fresh(target, j)
+    positions, ix = intro_positions(f.pos, j)
+    _need(len(positions) == 1, "monotonicity over the environment sequence: use G introduction")
+    inner = target.with_index(ix)
+    hyps = step.sequent.hyps
+    _need(len(hyps) >= 1, "monotonicity: the step has no hypothesis")
+    name, h = hyps[-1]
+    _need(h == Fact(f.formula.arg, positions[0]), "monotonicity: the step does not assume φ@j")
+    _premise(step, inner.with_hyp(name, h), "monotonicity")
+    _need(step.sequent.goal == Fact(target.goal.formula.arg, positions[0]), "monotonicity: the step does not prove ψ@j")
+    return _theorem(th.context, target, f"{'G' if op is L.Always else 'F'} monotonicity", (th, step))
+
+
+def g_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
+    return _mono(target, th, j, step, L.Always)
+
+
+def f_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
+    return _mono(target, th, j, step, L.Eventually)
+
+
+def uw_mono(target: Sequent, th: Theorem, j: str, left: Theorem, right: Theorem) -> Theorem:
+    """U and W are monotone in both arguments."""
+    _premise(th, target, "monotonicity")
+    f, goal = th.sequent.goal, target.goal
+    _need(type(f.formula) is type(goal.formula) and isinstance(goal.formula, (L.Until, L.Unless)), "monotonicity: not U or W")
+    _need(f.pos == goal.pos, "monotonicity: positions differ")
+    _fresh(target, j)
+    positions, ix = intro_positions(f.pos, j)
+    _need(len(positions) == 1, "monotonicity over the environment sequence is not supported")
+    for step, a, b in ((left, f.formula.left, goal.formula.left), (right, f.formula.right, goal.formula.right)):
+        name, h = step.sequent.hyps[-1]
+        _need(h == Fact(a, positions[0]), "monotonicity: a step does not assume the premise's argument")
+        _premise(step, target.with_index(ix).with_hyp(name, h), "monotonicity")
+        _need(step.sequent.goal == Fact(b, positions[0]), "monotonicity: a step does not prove the goal's argument")
+    return _theorem(th.context, target, f"{type(goal.formula).__name__} monotonicity", (th, left, right))
+
+
+# ------------------------------------------------------------- the theory
+
+
+def assumption(ctx: Context, target: Sequent, theory, label: str) -> Theorem:
+    """A system assumption holds at state 0, a physics assumption at ε_0."""
+    a = theory.assumption(label)
+    _need(a is not None, f"the theory has no assumption {label}")
+    _need(a.kind in ("system", "physics"), f"{a.tag} is a {a.kind} assumption: it is used in local steps")
+    pos = Pos.zero(STATE if a.kind == "system" else ENV)
+    _need(target.goal == Fact(a.formula, pos), f"{a.tag} states {a.formula}, not the goal")
+    return _theorem(ctx, target, f"assumption {a.tag}", labels=(a.tag,))
+
+
+def suffix(target: Sequent, closed: Theorem) -> Theorem:
+    """A closed theorem G φ holds from every state on."""
+    _need(closed.closed and not closed.exists, "suffix: the premise is not a closed theorem")
+    f = closed.sequent.goal
+    goal = target.goal
+    _need(goal.pos.seq == STATE, "suffix: the goal is not at a state position")
+    if goal.pos != Pos.zero():
+        _need(isinstance(f.formula, L.Always), "suffix: only G φ holds at every later state")
+    _need(f.formula == goal.formula, "suffix: the theorem is not the goal")
+    return _theorem(closed.context, target, "suffix of a closed theorem", (closed,))
+
+
+def sorry(ctx: Context, target: Sequent) -> Theorem:
+    return _theorem(ctx, target, "sorry", admitted=True)
+
+
+# ------------------------------------------------------------- local steps
+
+
+def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, settings: SolverSettings = SolverSettings(),
+          hyp_names: Optional[list[str]] = None) -> tuple[Optional[Theorem], dict]:
+    """Γ ⊢ φ@p by Z3 over one or two consecutive symbolic states.
+
+    The goal and the hypotheses it may use are temporal-free (or X applied to
+    a temporal-free formula) and indexed by the same index, at states b and
+    b+1 at most.  The query asserts, for those states, only the constraints of
+    the cited ``labels`` ((Action), (frame), sensor and action assertions;
+    window system assumptions between b and b+1) and the hypotheses, each
+    tracked; unsat proves the goal.  Returns (theorem or None, details): the
+    labels and hypotheses Z3 needed, and a verdict for error reports."""
+    from ..logic.theory import ACTION, FRAME
+
+    theory = encoding.theory
+    goal = target.goal
+    for lab in labels:
+        _need(lab in (ACTION, FRAME) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
+    _need(_local_formula(goal.formula, goal.pos), "a local step proves a formula without temporal operators (or X on one)")
+    index = goal.pos.index
+    usable: list[tuple[str, AnyFact]] = []
+    for name, h in target.hyps:
+        if hyp_names is not None and name not in hyp_names:
+            continue
+        facts = h.facts if isinstance(h, OrFact) else (h,)
+        if all(f.pos.index == index and _local_formula(f.formula, f.pos) for f in facts):
+            usable.append((name, h))
+        elif hyp_names is not None:
+            raise SoundnessError(f"hypothesis {name} cannot be used in a local step at {goal.pos}")
+    offsets = [_span(goal)] + [_span(f) for _, h in usable for f in (h.facts if isinstance(h, OrFact) else (h,))]
+    lo = min(a for a, _ in offsets)
+    hi = max(b for _, b in offsets)
+    if hi - lo > 1:
+        # hypotheses too far from the goal are dropped, never the goal's own states
+        g_lo, g_hi = _span(goal)
+        keep = []
+        for name, h in usable:
+            spans = [_span(f) for f in (h.facts if isinstance(h, OrFact) else (h,))]
+            if all(max(g_hi, b) - min(g_lo, a) <= 1 for a, b in spans):
+                keep.append((name, h))
+        usable = keep
+        offsets = [_span(goal)] + [_span(f) for _, h in usable for f in (h.facts if isinstance(h, OrFact) else (h,))]
+        lo = min(a for a, _ in offsets)
+        hi = max(b for _, b in offsets)
+    _need(hi - lo <= 1, "a local step spans at most two consecutive states")
+    q = Query(f"local step: {goal}")
+    states = list(range(hi - lo + 1))
+    for s in states:
+        st = encoding.state(s)
+        q.background.extend(st.typing)
+        if ACTION in labels:
+            for c in st.action_constraints:
+                q.add(ACTION, c)
+        if FRAME in labels:
+            q.add(FRAME, encoding.frame_constraint(s))
+        for a in theory.assumptions:
+            if a.tag in labels and a.kind in ("sensor", "action"):
+                q.add(a.tag, encoding.assertion_constraint(a, s))
+    if len(states) == 2:
+        from ..encode.state import window_assumption
+
+        for a in theory.assumptions:
+            if a.tag in labels and a.kind == "system":
+                w = window_assumption(a.formula)
+                _need(w is not None, f"{a.tag} is not a G/X system assumption; instantiate it with `by {a.tag} from ...`")
+                q.add(a.tag, encoding.window(w[0], w[1], 0, 1, {}))
+    for lab in labels:
+        a = theory.assumption(lab)
+        if a is not None and a.kind == "physics":
+            raise SoundnessError(f"{a.tag} is a physics assumption: instantiate it with `by {a.tag} from ...`")
+    for name, h in usable:
+        q.add(f"hyp:{name}", _encode_fact(encoding, h, lo))
+    q.goal.append(z3.Not(_encode_fact(encoding, goal, lo)))
+    v = discharge(q, settings)
+    details = {"verdict": v, "labels_used": [x for x in v.labels_used if not x.startswith("hyp:")],
+               "hyps_used": [x[4:] for x in v.labels_used if x.startswith("hyp:")], "states": len(states)}
+    if not v.unsat:
+        return None, details
+    bounded = encoding.restrictions
+    if bounded:
+        details["bounded"] = bounded
+        return None, details
+    th = _theorem(ctx, target, "local (Z3)", labels=details["labels_used"], checks=(Check(q.description, v.labels_used, v.seconds),))
+    return th, details
+
+
+def _local_formula(f: L.Formula, pos: Pos) -> bool:
+    if not L.is_temporal(f):
+        return True
+    if pos.seq == STATE and isinstance(f, L.Next) and not L.is_temporal(f.arg):
+        return True
+    from ..encode.state import is_window
+
+    return pos.seq == STATE and is_window(f)
+
+
+def _span(f: Fact) -> tuple[int, int]:
+    """The state offsets a fact reads."""
+    off = f.pos.offset
+    if f.pos.seq == STATE and L.is_temporal(f.formula):
+        return off, off + 1
+    return off, off
+
+
+def _encode_fact(encoding, h: AnyFact, lo: int) -> z3.BoolRef:
+    if isinstance(h, OrFact):
+        return z3.Or(*[_encode_fact(encoding, f, lo) for f in h.facts])
+    s = h.pos.offset - lo
+    if h.pos.seq == ENV:
+        return encoding.env_formula(h.formula, 2 * s + h.pos.half, {})
+    if L.is_temporal(h.formula):
+        return encoding.window((), h.formula, s, s + 1, {})
+    return encoding.state_formula(h.formula, s, {})

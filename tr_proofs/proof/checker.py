@@ -1,0 +1,784 @@
+"""The replaying checker: a proof script, step by step, through the kernel.
+
+The checker recomputes every goal from the script and the theory and never
+takes a step's claim on faith: each step proposes an application of a kernel
+rule (:mod:`tr_proofs.kernel.proof_rules`), and only what the kernel accepts
+becomes a theorem.  Steps work on the first open goal:
+
+=================  =====================================================
+``fix j``          G introduction: the goal G φ at p becomes φ at j, j ≥ p
+                   (over the environment sequence: φ at e(j) and e'(j),
+                   or at e'(j) and e(j+1))
+``assume h: ψ``    ⇒ introduction: the goal ψ ⇒ φ at p becomes φ, with h
+``have h: f …``    a lemma f, proved by its justification or its own
+                   ``proof … qed`` block, then available as h (cut)
+``show f …``       closes the goal, which must be f
+``cases P at p``   excluded middle: the goal is proved twice, with F P at p
+                   and with G ¬P at p; ``case h:`` starts each case
+``obtain j, h: …`` F elimination: from F P at p, a fresh j ≥ p with P there
+``induction``      the goal G φ at p becomes φ at p and G(φ ⇒ X φ) at p
+``contradiction``  from F P and G ¬P (the goal follows)
+``sorry``          admits the goal: counted, and the check fails on it
+``auto``           the automatic strategies (obligations) on the goal
+=================  =====================================================
+
+Justifications: ``by (1), (2)`` is a local Z3 step on one or two symbolic
+states using exactly the cited assumptions ((Action) and (frame) included)
+and the hypotheses (all usable ones, or those after ``from``);
+``by (4) from h`` instantiates a temporal system or physics assumption
+G(A ⇒ B) at the goal's position and applies it to h; ``from h`` alone is a
+structural step (G elimination, F introduction, W from G, modus ponens, a
+hypothesis, a theorem proved earlier in the script).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Union
+
+from ..diagnostics import Diagnostic, InputError, SoundnessError, Span, UnsupportedError
+from ..kernel import proof_rules as K
+from ..kernel.discharge import SolverSettings, z3_version
+from ..kernel.sequent import ENV, STATE, Fact, Index, OrFact, Pos, Sequent
+from ..kernel.theorem import Context, Theorem
+from ..lang import ast as A
+from ..lang.printer import print_formula, print_term
+from ..logic import formula as L
+from ..logic.theory import ACTION, FRAME, Theory, load_theory
+from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
+
+
+@dataclass
+class StepRecord:
+    line: int
+    column: int
+    kind: str
+    status: str  # ok | failed | sorry | skipped
+    depth: int
+    text: str = ""  # the script line
+    fact: Optional[object] = None  # Fact / OrFact established or assumed
+    fact_text: str = ""
+    rule: str = ""
+    cited: list[str] = field(default_factory=list)
+    labels_used: list[str] = field(default_factory=list)
+    hyps_used: list[str] = field(default_factory=list)
+    name: Optional[str] = None
+    goal_before: str = ""
+    goal_after: str = ""
+    seconds: float = 0.0
+    message: str = ""
+    counterexample: Optional[str] = None
+
+    def to_json(self) -> dict:
+        return {"line": self.line, "kind": self.kind, "status": self.status, "rule": self.rule,
+                "fact": self.fact_text, "assumptions_used": self.labels_used, "assumptions_cited": self.cited,
+                "hypotheses_used": self.hyps_used, "goal_before": self.goal_before, "goal_after": self.goal_after,
+                "seconds": round(self.seconds, 3), "message": self.message or None}
+
+
+@dataclass
+class TheoremRecord:
+    name: str
+    kind: str
+    statement: L.Formula
+    line: int
+    status: str = "failed"  # proved | failed | sorry
+    theorem: Optional[Theorem] = None
+    steps: list[StepRecord] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "statement": print_formula(self.statement), "line": self.line,
+                "status": self.status, "assumptions_used": list(self.theorem.labels) if self.theorem else [],
+                "seconds": round(self.seconds, 3), "steps": [s.to_json() for s in self.steps]}
+
+
+@dataclass
+class CheckResult:
+    path: str
+    theory_path: str
+    task: str
+    theorems: list[TheoremRecord]
+    errors: list[Diagnostic]
+    definitions: dict[str, L.Formula]
+    seconds: float
+    z3_version: str = field(default_factory=z3_version)
+
+    @property
+    def sorries(self) -> int:
+        return sum(1 for t in self.theorems for s in t.steps if s.status == "sorry")
+
+    def ok(self, allow_sorry: bool = False) -> bool:
+        if self.errors:
+            return False
+        return all(t.status == "proved" or (allow_sorry and t.status == "sorry") for t in self.theorems)
+
+
+class StepFailure(Exception):
+    def __init__(self, message: str, counterexample: Optional[str] = None):
+        super().__init__(message)
+        self.message = message
+        self.counterexample = counterexample
+
+
+# --------------------------------------------------------------- the goals
+
+
+class Open:
+    """An open goal: a sequent still to prove, and what to do with its theorem."""
+
+    def __init__(self, seq: Sequent, done: Callable[[Theorem], None]):
+        self.seq = seq
+        self.done = done
+
+
+class CaseSlot:
+    """One case of ``cases``, waiting for its ``case name:`` line."""
+
+    def __init__(self, group: "CaseGroup", which: int):
+        self.group = group
+        self.which = which
+        self.seq = group.parent.seq
+
+
+class CaseGroup:
+    def __init__(self, checker: "Checker", parent: Open, prop: L.Formula, pos: Pos):
+        self.checker = checker
+        self.parent = parent
+        self.prop = prop
+        self.pos = pos
+        self.names: list[Optional[str]] = [None, None]
+        self.theorems: list[Optional[Theorem]] = [None, None]
+
+    def hyp(self, which: int) -> Fact:
+        if which == 0:
+            return Fact(L.Eventually(self.prop), self.pos)
+        return Fact(L.Always(L.Not(self.prop)), self.pos)
+
+    def closed(self, which: int, th: Theorem) -> None:
+        self.theorems[which] = th
+        if all(t is not None for t in self.theorems):
+            th = K.excluded_middle(self.parent.seq, self.names[0], self.theorems[0], self.names[1], self.theorems[1], self.prop, self.pos)
+            self.parent.done(th)
+
+
+# ----------------------------------------------------------------- checker
+
+
+class Checker:
+    def __init__(self, script: ProofScript, theory: Theory, task: A.Term, settings: SolverSettings):
+        from ..verify import ENCODING_VERSION
+
+        self.script = script
+        self.theory = theory
+        self.task = task
+        self.settings = settings
+        self.context = Context.of(theory, task, ENCODING_VERSION)
+        self.definitions: dict[str, L.Formula] = {}
+        self.raw_definitions: dict[str, L.Formula] = {}
+        self.proved: dict[str, Theorem] = {}
+        self._encoding = None
+        self.records: list[StepRecord] = []
+        self.depth = 0
+
+    # ---------------------------------------------------------- formulas
+    def prepare(self, f: L.Formula, span: Optional[Span]) -> L.Formula:
+        """Expand definitions, then resolve names and infer types as the theory's
+        formulas are."""
+        from ..logic.resolve import resolve_property
+
+        return resolve_property(self.theory, self._expand(f, set()))
+
+    def _expand(self, f: L.Formula, active: set) -> L.Formula:
+        if isinstance(f, L.Prop) and not f.primed and f.name in self.raw_definitions and f.name not in self.theory.env:
+            if f.name in active:
+                raise InputError.at(f.span, f"the definition {f.name} refers to itself")
+            return self._expand(self.raw_definitions[f.name], active | {f.name})
+        from dataclasses import fields, replace
+
+        changes = {}
+        for fl in fields(f):
+            v = getattr(f, fl.name)
+            if isinstance(v, L.Formula):
+                changes[fl.name] = self._expand(v, active)
+        return replace(f, **changes) if changes else f
+
+    def encoding(self):
+        if self._encoding is None:
+            from ..encode.state import TheoryEncoding
+
+            self._encoding = TheoryEncoding(self.theory, self.task, formulas=self._all_formulas())
+        return self._encoding
+
+    def _all_formulas(self) -> list[L.Formula]:
+        out: list[L.Formula] = list(self.definitions.values())
+
+        def walk(steps):
+            for st in steps or ():
+                for f in (st.fact.formula if st.fact else None, st.formula):
+                    if f is not None:
+                        try:
+                            out.append(self.prepare(f, st.span))
+                        except InputError:
+                            pass
+                walk(st.block)
+
+        for item in self.script.items:
+            if isinstance(item, TheoremSpec):
+                try:
+                    out.append(self.prepare(item.statement, item.span))
+                except InputError:
+                    pass
+                walk(item.steps)
+        return out
+
+    # ---------------------------------------------------------- positions
+    def position(self, spec: PosSpec, seq: Sequent, *, allow_new: Optional[str] = None) -> Pos:
+        if spec.index is not None and spec.index not in seq.index_names() and spec.index != allow_new:
+            known = ", ".join(sorted(seq.index_names())) or "none"
+            raise StepFailure(f"unknown index {spec.index} (the indices here: {known})")
+        if spec.env is None:
+            return Pos(STATE, spec.index, spec.offset)
+        return Pos(ENV, spec.index, spec.offset, 1 if spec.env == "post" else 0)
+
+    def fact(self, spec: FactSpec, seq: Sequent, *, allow_new: Optional[str] = None) -> Union[Fact, OrFact]:
+        formula = self.prepare(spec.formula, spec.span)
+        facts = tuple(Fact(formula, self.position(p, seq, allow_new=allow_new)) for p in spec.positions)
+        for f in facts:
+            try:
+                from ..kernel.sequent import check_fact
+
+                check_fact(f)
+            except SoundnessError as exc:
+                raise StepFailure(str(exc)) from None
+        return facts[0] if len(facts) == 1 else OrFact(facts)
+
+    # ------------------------------------------------------------ scripts
+    def check(self) -> tuple[list[TheoremRecord], list[Diagnostic]]:
+        theorems: list[TheoremRecord] = []
+        errors: list[Diagnostic] = []
+        for item in self.script.items:
+            if isinstance(item, Definition):
+                if item.name in self.raw_definitions:
+                    errors.append(Diagnostic("error", f"{item.name} is defined twice", item.span))
+                    continue
+                if item.name in self.theory.env:
+                    errors.append(Diagnostic("error", f"{item.name} is an environment variable of the theory", item.span))
+                    continue
+                self.raw_definitions[item.name] = item.formula
+                try:
+                    self.definitions[item.name] = self.prepare(item.formula, item.span)
+                except InputError as exc:
+                    errors.extend(exc.diagnostics)
+            else:
+                rec = self.check_theorem(item)
+                theorems.append(rec)
+                errors.extend(self._errors_of(rec))
+        return theorems, errors
+
+    def _errors_of(self, rec: TheoremRecord) -> list[Diagnostic]:
+        out = []
+        for s in rec.steps:
+            if s.status == "failed":
+                span = Span.point(self.script.source, s.line, s.column)
+                out.append(Diagnostic("error", s.message, span))
+        return out
+
+    def check_theorem(self, spec: TheoremSpec) -> TheoremRecord:
+        start = time.perf_counter()
+        rec = TheoremRecord(spec.name, spec.kind, spec.statement, spec.span.line if spec.span else 0)
+        self.records = rec.steps
+        self.depth = 0
+        try:
+            statement = self.prepare(spec.statement, spec.span)
+        except InputError as exc:
+            d = exc.diagnostics[0]
+            rec.steps.append(StepRecord(d.span.line if d.span else rec.line, d.span.column if d.span else 1, "theorem", "failed", 0,
+                                        message=d.message))
+            return rec
+        result: list[Theorem] = []
+        root = Open(Sequent.closed(statement), result.append)
+        self.run_block(list(spec.steps), root, spec.end)
+        rec.seconds = time.perf_counter() - start
+        failed = any(s.status == "failed" for s in rec.steps)
+        if result and not failed:
+            th = result[0]
+            rec.theorem = th
+            rec.status = "sorry" if th.admitted else "proved"
+            self.proved[spec.name] = th
+        else:
+            rec.status = "failed"
+            # later theorems may still use it; they rest on an admitted step then
+            self.proved[spec.name] = K.sorry(self.context, Sequent.closed(statement))
+        return rec
+
+    # ------------------------------------------------------------ blocks
+    def run_block(self, steps: list[Step], goal: Open, end: Optional[Span]) -> None:
+        goals: list[Union[Open, CaseSlot]] = [goal]
+        for step in steps:
+            if not goals:
+                self._fail_record(step, "the proof is already complete: nothing is left to prove here")
+                continue
+            before = self._goal_text(goals[0])
+            started = time.perf_counter()
+            record = StepRecord(step.span.line if step.span else 0, step.span.column if step.span else 1, step.kind, "ok", self.depth,
+                                text=self.script.source.line(step.span.line).strip() if step.span else "", name=step.name, goal_before=before)
+            self.records.append(record)
+            try:
+                self.apply(step, goals, record)
+            except (StepFailure, SoundnessError, UnsupportedError, InputError) as exc:
+                record.status = "failed"
+                if isinstance(exc, StepFailure):
+                    record.message = exc.message
+                    record.counterexample = exc.counterexample
+                elif isinstance(exc, SoundnessError):
+                    record.message = f"the kernel refuses this step: {exc}"
+                elif isinstance(exc, UnsupportedError):
+                    record.message = exc.message
+                else:
+                    record.message = "; ".join(d.message for d in exc.diagnostics)
+                record.message += self._context_text(goals)
+                if record.counterexample:
+                    record.message += "\n    countermodel (Z3):\n      " + record.counterexample.replace("\n", "\n      ")
+                self._recover(step, goals, record)
+            record.seconds = time.perf_counter() - started
+            record.goal_after = self._goal_text(goals[0]) if goals else "no goals"
+        if goals:
+            line, col = (end.line, end.column) if end is not None else (0, 1)
+            rec = StepRecord(line, col, "qed", "failed", self.depth,
+                             message="the proof ends with the goal still open: " + self._goal_text(goals[0]) + self._context_text(goals))
+            self.records.append(rec)
+            while goals:
+                self._skip(goals, rec)
+
+    def _recover(self, step: Step, goals, record: StepRecord) -> None:
+        """Go on after a failed step: a failed `have` is admitted as a hypothesis
+        (so the steps after it are still checked); any other failed step admits
+        the goal it was working on.  The theorem has failed either way."""
+        head = goals[0] if goals else None
+        if step.kind == "have" and isinstance(head, Open) and isinstance(record.fact, Fact) \
+                and head.seq.hyp(step.name) is None:
+            lemma = K.sorry(self.context, head.seq.with_goal(record.fact))
+            name = step.name
+            goals[0] = Open(head.seq.with_hyp(name, record.fact), lambda th: head.done(K.cut(lemma, th, name)))
+            return
+        self._skip(goals, record)
+
+    def _skip(self, goals, record: StepRecord) -> None:
+        """After a failure: admit the goal the step was working on, so that the
+        rest of the script is still checked (the theorem has failed anyway)."""
+        if not goals:
+            return
+        g = goals.pop(0)
+        if isinstance(g, CaseSlot):
+            g.group.names[g.which] = g.group.names[g.which] or f"case{g.which + 1}"
+            g.group.closed(g.which, K.sorry(self.context, g.seq.with_hyp(g.group.names[g.which], g.group.hyp(g.which))))
+            return
+        g.done(K.sorry(self.context, g.seq))
+
+    def _fail_record(self, step: Step, message: str) -> None:
+        self.records.append(StepRecord(step.span.line if step.span else 0, step.span.column if step.span else 1, step.kind, "failed",
+                                       self.depth, message=message))
+
+    def _goal_text(self, g) -> str:
+        if isinstance(g, CaseSlot):
+            return f"{self.show_fact(g.group.parent.seq.goal)} (case {g.which + 1}: {self.show_fact(g.group.hyp(g.which))})"
+        return self.show_fact(g.seq.goal)
+
+    def _context_text(self, goals) -> str:
+        if not goals or isinstance(goals[0], CaseSlot):
+            return ""
+        seq = goals[0].seq
+        lines = [f"\n    goal: {self.show_fact(seq.goal)}"]
+        for ix in seq.indices:
+            lines.append(f"\n    index: {ix.name} ≥ {ix.bound if ix.bound is not None else 0}")
+        for name, h in seq.hyps:
+            lines.append(f"\n    {name}: {self.show_fact(h)}")
+        return "".join(lines)
+
+    def show_fact(self, f) -> str:
+        if isinstance(f, OrFact):
+            return " | ".join(self.show_fact(x) for x in f.facts)
+        return f"{self.show_formula(f.formula)} at {f.pos}"
+
+    def show_formula(self, f: L.Formula) -> str:
+        return print_formula(self.abbreviate(f))
+
+    def abbreviate(self, f: L.Formula) -> L.Formula:
+        """Fold definitions back into their names for display."""
+        for name, body in self.definitions.items():
+            if f == body:
+                return L.Prop(name)
+        from dataclasses import fields, replace
+
+        changes = {}
+        for fl in fields(f):
+            v = getattr(f, fl.name)
+            if isinstance(v, L.Formula):
+                changes[fl.name] = self.abbreviate(v)
+        return replace(f, **changes) if changes else f
+
+    # ------------------------------------------------------------- steps
+    def apply(self, step: Step, goals: list, record: StepRecord) -> None:
+        head = goals[0]
+        if isinstance(head, CaseSlot):
+            if step.kind != "case":
+                raise StepFailure("expected `case NAME:` to start the next case of `cases`")
+            group = head.group
+            name = step.name
+            if head.seq.hyp(name) is not None:
+                raise StepFailure(f"the name {name} is already in use")
+            group.names[head.which] = name
+            fact = group.hyp(head.which)
+            which = head.which
+            goals[0] = Open(head.seq.with_hyp(name, fact), lambda th, w=which: group.closed(w, th))
+            record.fact, record.fact_text, record.rule = fact, self.show_fact(fact), f"case {which + 1} of the excluded middle"
+            return
+        if step.kind == "case":
+            raise StepFailure("`case` without `cases`")
+        method = getattr(self, "_step_" + step.kind)
+        method(step, goals, head, record)
+
+    def _step_fix(self, step, goals, head: Open, record) -> None:
+        goal = head.seq.goal
+        if not isinstance(goal.formula, L.Always):
+            raise StepFailure(f"fix introduces an index for a goal G φ; the goal is {self.show_fact(goal)}")
+        j = step.name
+        if j in head.seq.index_names() or j in head.seq.mentioned_indices():
+            raise StepFailure(f"the index {j} is already in use")
+        positions, ix = K.intro_positions(goal.pos, j)
+        inner = head.seq.with_index(ix)
+        premises: list[Optional[Theorem]] = [None] * len(positions)
+
+        def closed(n, th):
+            premises[n] = th
+            if all(p is not None for p in premises):
+                head.done(K.g_intro(head.seq, j, premises))
+
+        goals[0:1] = [Open(inner.with_goal(Fact(goal.formula.arg, pos)), lambda th, n=n: closed(n, th)) for n, pos in enumerate(positions)]
+        record.rule = "G introduction"
+        record.fact_text = f"{j} ≥ {ix.bound}"
+
+    def _step_assume(self, step, goals, head: Open, record) -> None:
+        goal = head.seq.goal
+        fact = self.fact(step.fact, head.seq)
+        if not isinstance(goal.formula, L.Implies):
+            raise StepFailure(f"assume needs a goal ψ ⇒ φ; the goal is {self.show_fact(goal)}")
+        if fact != Fact(goal.formula.left, goal.pos):
+            raise StepFailure(f"the goal's hypothesis is {self.show_fact(Fact(goal.formula.left, goal.pos))}, not {self.show_fact(fact)}")
+        name = step.name
+        if head.seq.hyp(name) is not None:
+            raise StepFailure(f"the name {name} is already in use")
+        child = head.seq.with_hyp(name, fact).with_goal(Fact(goal.formula.right, goal.pos))
+        goals[0] = Open(child, lambda th: head.done(K.imp_intro(th, name)))
+        record.fact, record.fact_text, record.rule = fact, self.show_fact(fact), "⇒ introduction (assumption)"
+
+    def _step_have(self, step, goals, head: Open, record) -> None:
+        fact = self.fact(step.fact, head.seq)
+        if isinstance(fact, OrFact):
+            raise StepFailure("have states one fact (an alternative is what obtain gives)")
+        name = step.name
+        if head.seq.hyp(name) is not None or name in self.proved:
+            raise StepFailure(f"the name {name} is already in use")
+        record.fact, record.fact_text = fact, self.show_fact(fact)
+        lemma = self.prove(head.seq.with_goal(fact), step, record)
+        goals[0] = Open(head.seq.with_hyp(name, fact), lambda th: head.done(K.cut(lemma, th, name)))
+
+    def _step_show(self, step, goals, head: Open, record) -> None:
+        fact = self.fact(step.fact, head.seq)
+        if fact != head.seq.goal:
+            raise StepFailure(f"the goal is {self.show_fact(head.seq.goal)}, not {self.show_fact(fact)}")
+        record.fact, record.fact_text = fact, self.show_fact(fact)
+        th = self.prove(head.seq, step, record)
+        goals.pop(0)
+        head.done(th)
+
+    def _step_cases(self, step, goals, head: Open, record) -> None:
+        prop = self.prepare(step.formula, step.span)
+        pos = self.position(step.position, head.seq)
+        group = CaseGroup(self, head, prop, pos)
+        goals[0:1] = [CaseSlot(group, 0), CaseSlot(group, 1)]
+        record.rule = "excluded middle"
+        record.fact_text = f"F {self.show_formula(prop)} or G ¬{self.show_formula(prop)} at {pos}"
+
+    def _step_obtain(self, step, goals, head: Open, record) -> None:
+        j = step.name
+        name, source = step.names
+        src = head.seq.hyp(source)
+        if src is None:
+            raise StepFailure(f"no fact named {source} here")
+        if not isinstance(src, Fact) or not isinstance(src.formula, L.Eventually):
+            raise StepFailure(f"{source} is {self.show_fact(src)}, not F P")
+        if j in head.seq.index_names() or j in head.seq.mentioned_indices():
+            raise StepFailure(f"the index {j} is already in use")
+        positions, ix = K.f_elim_positions(src.pos, j)
+        expected = tuple(Fact(src.formula.arg, p) for p in positions)
+        expected_fact = expected[0] if len(expected) == 1 else OrFact(expected)
+        given = self.fact(step.fact, head.seq.with_index(ix), allow_new=j)
+        if given != expected_fact:
+            raise StepFailure(f"from {source} the hit is {self.show_fact(expected_fact)}, not {self.show_fact(given)}")
+        if head.seq.hyp(name) is not None:
+            raise StepFailure(f"the name {name} is already in use")
+        ev = K.hypothesis(self.context, head.seq.with_goal(src), source)
+        child = head.seq.with_index(ix).with_hyp(name, expected_fact)
+        goals[0] = Open(child, lambda th: head.done(K.f_elim(head.seq, ev, j, name, th)))
+        record.fact, record.fact_text, record.rule = expected_fact, f"{j} ≥ {ix.bound}: " + self.show_fact(expected_fact), "F elimination"
+
+    def _step_induction(self, step, goals, head: Open, record) -> None:
+        goal = head.seq.goal
+        if not isinstance(goal.formula, L.Always):
+            raise StepFailure(f"induction proves G φ; the goal is {self.show_fact(goal)}")
+        phi = goal.formula.arg
+        base = Fact(phi, goal.pos)
+        stepf = Fact(L.Always(L.Implies(phi, L.Next(phi))), goal.pos)
+        ths: list[Optional[Theorem]] = [None, None]
+
+        def closed(n, th):
+            ths[n] = th
+            if all(t is not None for t in ths):
+                head.done(K.induction(head.seq, ths[0], ths[1]))
+
+        goals[0:1] = [Open(head.seq.with_goal(base), lambda th: closed(0, th)), Open(head.seq.with_goal(stepf), lambda th: closed(1, th))]
+        record.rule = "induction"
+        record.fact_text = f"{self.show_fact(base)}; {self.show_fact(stepf)}"
+
+    def _step_contradiction(self, step, goals, head: Open, record) -> None:
+        a, b = step.names
+        ths = [self._named(x, head.seq) for x in (a, b)]
+        th = K.contradiction(head.seq, ths[0], ths[1])
+        record.rule, record.hyps_used = th.rule, [a, b]
+        record.fact_text = self.show_fact(head.seq.goal)
+        goals.pop(0)
+        head.done(th)
+
+    def _step_sorry(self, step, goals, head: Open, record) -> None:
+        record.status = "sorry"
+        record.rule = "sorry"
+        record.fact_text = self.show_fact(head.seq.goal)
+        goals.pop(0)
+        head.done(K.sorry(self.context, head.seq))
+
+    def _step_auto(self, step, goals, head: Open, record) -> None:
+        record.fact_text = self.show_fact(head.seq.goal)
+        th = self.auto(head.seq, record)
+        goals.pop(0)
+        head.done(th)
+
+    # ------------------------------------------------------------ proving
+    def _named(self, name: str, seq: Sequent) -> Theorem:
+        h = seq.hyp(name)
+        if h is not None:
+            if isinstance(h, OrFact):
+                raise StepFailure(f"{name} is an alternative; use it in a local step")
+            return K.hypothesis(self.context, seq.with_goal(h), name)
+        if name in self.proved:
+            return self.proved[name]
+        raise StepFailure(f"no fact or theorem named {name} here")
+
+    def prove(self, target: Sequent, step: Step, record: StepRecord) -> Theorem:
+        if step.block is not None:
+            if step.justification is not None:
+                raise StepFailure("give either a justification or a proof block, not both")
+            result: list[Theorem] = []
+            self.depth += 1
+            try:
+                self.run_block(list(step.block), Open(target, result.append), step.block_end)
+            finally:
+                self.depth -= 1
+            record.rule = "proof block"
+            if not result:
+                raise StepFailure("the proof block did not prove it")
+            return result[0]
+        just = step.justification
+        if just is None:
+            for name, h in target.hyps:
+                if h == target.goal:
+                    record.rule, record.hyps_used = "hypothesis", [name]
+                    return K.hypothesis(self.context, target, name)
+            raise StepFailure("this needs a justification: `by (labels)`, `from facts`, `by auto` or a proof block")
+        if just.kind == "auto":
+            return self.auto(target, record)
+        record.cited = list(just.labels)
+        if just.labels:
+            temporal = [lab for lab in just.labels if self._temporal_assumption(lab)]
+            if temporal:
+                return self._instantiate(target, just, temporal, record)
+            return self._local(target, just, record)
+        return self._structural(target, just.names, record)
+
+    def _temporal_assumption(self, label: str) -> bool:
+        from ..encode.state import window_assumption
+
+        a = self.theory.assumption(label)
+        if a is None:
+            return False
+        return a.kind == "physics" or (a.kind == "system" and window_assumption(a.formula) is None)
+
+    def _instantiate(self, target: Sequent, just: Justification, temporal: list[str], record) -> Theorem:
+        if len(temporal) != 1 or len(just.labels) != 1:
+            raise StepFailure(f"instantiate one temporal assumption at a time ({', '.join(temporal)}); local steps take the others")
+        label = temporal[0]
+        a = self.theory.assumption(label)
+        f = a.formula
+        if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies)):
+            raise StepFailure(f"{a.tag} is not of the form G(A => B); it cannot be instantiated and applied")
+        goal = target.goal
+        if f.arg.right != goal.formula:
+            raise StepFailure(f"{a.tag} gives {self.show_formula(f.arg.right)}, not {self.show_formula(goal.formula)}")
+        base = Pos.zero(STATE if a.kind == "system" else ENV)
+        if goal.pos.seq != base.seq:
+            raise StepFailure(f"{a.tag} is about the {'state' if base.seq == STATE else 'environment'} sequence; the goal is at {goal.pos}")
+        th_a = K.assumption(self.context, target.with_goal(Fact(f, base)), self.theory, label)
+        th_imp = K.g_elim(target.with_goal(Fact(f.arg, goal.pos)), th_a)
+        if len(just.names) != 1:
+            raise StepFailure(f"name the fact that gives {a.tag}'s antecedent {self.show_formula(f.arg.left)} at {goal.pos}: `by {a.tag} from NAME`")
+        th_x = self._named(just.names[0], target)
+        if th_x.sequent.goal != Fact(f.arg.left, goal.pos):
+            raise StepFailure(f"{just.names[0]} is {self.show_fact(th_x.sequent.goal)}, but {a.tag} needs {self.show_fact(Fact(f.arg.left, goal.pos))}")
+        th = K.modus_ponens(target, th_imp, th_x)
+        record.rule = f"{a.tag} instantiated at {goal.pos}, then modus ponens"
+        record.labels_used, record.hyps_used = [a.tag], list(just.names)
+        return th
+
+    def _local(self, target: Sequent, just: Justification, record) -> Theorem:
+        missing = [lab for lab in just.labels if lab not in (ACTION, FRAME) and self.theory.assumption(lab) is None]
+        if missing:
+            have = ", ".join(self.theory.labels() + [ACTION, FRAME])
+            raise StepFailure(f"the theory has no assumption {', '.join(missing)} (it has {have})")
+        th, details = K.local(self.context, target, self.encoding(), list(just.labels), settings=self.settings,
+                              hyp_names=list(just.names) if just.names else None)
+        record.rule = "local (Z3)"
+        record.labels_used = details["labels_used"]
+        record.hyps_used = details["hyps_used"]
+        if th is None:
+            v = details["verdict"]
+            if details.get("bounded"):
+                raise StepFailure("the encoding is bounded: " + "; ".join(details["bounded"]))
+            if v.status == "sat":
+                raise StepFailure(f"{self.show_fact(target.goal)} does not follow from " + (", ".join(just.labels) or "nothing")
+                                  + " and the hypotheses", self._countermodel(v.model, details["states"]))
+            raise StepFailure(f"Z3 could not decide this step ({v.status}: {v.reason})")
+        return th
+
+    def _countermodel(self, model, n: int) -> str:
+        from ..encode.decode import decode_states
+
+        try:
+            states, firings = decode_states(self.encoding(), model, n)
+        except Exception as exc:  # the countermodel is a courtesy; the failure stands without it
+            return f"(no countermodel: {exc})"
+        lines = []
+        for k, (st, fired) in enumerate(zip(states, firings)):
+            env = ", ".join(f"{a} = {print_term(b)}" for a, b in st.env.items())
+            post = ", ".join(f"{a} = {print_term(b)}" for a, b in st.post.items())
+            percepts = ", ".join(print_term(p) for p in st.percepts) or "none"
+            chain = " > ".join(f"{c}#{r}" for c, r in fired) or "nothing"
+            lines.append(f"state {'b' if k == 0 else 'b+1'}: ε: {env or '-'}; percepts: {percepts}; fires {chain}; ε′: {post or '-'}")
+        return "\n".join(lines)
+
+    def _structural(self, target: Sequent, names: tuple[str, ...], record) -> Theorem:
+        goal = target.goal
+        ths = [self._named(n, target) for n in names]
+        record.hyps_used = list(names)
+        facts = [th.sequent.goal for th in ths]
+        candidates = []
+        if len(ths) == 1:
+            th, f = ths[0], facts[0]
+            if f == goal:
+                candidates.append(("the fact itself", lambda: self._weaken(target, th)))
+            if isinstance(f.formula, L.Always) and f.formula.arg == goal.formula:
+                candidates.append(("G elimination", lambda: K.g_elim(target, th)))
+            if isinstance(goal.formula, L.Eventually) and goal.formula.arg == f.formula:
+                candidates.append(("F introduction", lambda: K.f_intro(target, th)))
+            if isinstance(goal.formula, L.Unless) and f.formula == L.Always(goal.formula.left):
+                candidates.append(("W from G", lambda: K.w_from_g(target, th)))
+            if th.closed and not th.exists:
+                candidates.append(("a theorem proved above", lambda: K.suffix(target, th)))
+            if f.formula == L.BoolConst(False):
+                candidates.append(("ex falso", lambda: K.ex_falso(target, th)))
+        elif len(ths) == 2:
+            a, b = ths
+            for x, y in ((a, b), (b, a)):
+                fx, fy = x.sequent.goal, y.sequent.goal
+                if isinstance(fx.formula, L.Implies):
+                    candidates.append(("modus ponens", lambda x=x, y=y: K.modus_ponens(target, x, y)))
+                if isinstance(fx.formula, L.Eventually):
+                    candidates.append(("contradiction (F P and G ¬P)", lambda x=x, y=y: K.contradiction(target, x, y)))
+        errors = []
+        for rule, make in candidates:
+            try:
+                th = make()
+                record.rule = rule
+                return th
+            except SoundnessError as exc:
+                errors.append(f"{rule}: {exc}")
+        shown = ", ".join(f"{n}: {self.show_fact(f)}" for n, f in zip(names, facts))
+        raise StepFailure(f"{self.show_fact(goal)} does not follow structurally from {shown}" + (" (" + "; ".join(errors) + ")" if errors else ""))
+
+    def _weaken(self, target: Sequent, th: Theorem) -> Theorem:
+        if th.sequent.goal != target.goal:
+            raise SoundnessError("not the same fact")
+        # a hypothesis or a theorem with a smaller context: restate it here
+        for name, h in target.hyps:
+            if h == target.goal:
+                return K.hypothesis(self.context, target, name)
+        return K.suffix(target, th)
+
+    def auto(self, target: Sequent, record) -> Theorem:
+        from ..kernel import rules as R
+
+        record.rule = "auto"
+        goal = target.goal
+        if target.is_closed:
+            enc = self.encoding()
+            f = goal.formula
+            tried = []
+            if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
+                    and f.arg.right.arg == L.Not(f.arg.left) and not L.is_temporal(f.arg.left):
+                for a in self.theory.of_kind("physics"):
+                    if R.progress_shape(a.formula) is None:
+                        continue
+                    th = R.physics_progress(self.context, enc, a.label, f.arg.left, settings=self.settings)
+                    if isinstance(th, Theorem):
+                        record.rule = f"auto: {th.rule}"
+                        record.labels_used = list(th.labels)
+                        return th
+                    tried.append(f"progress through {a.tag}: {th.reason}")
+            from ..encode.bmc import inductive_body
+
+            if inductive_body(f) is not None:
+                for k in range(1, 6):
+                    th = R.k_induction(self.context, enc, f, k, self.settings)
+                    if isinstance(th, Theorem):
+                        record.rule = f"auto: {th.rule}"
+                        record.labels_used = list(th.labels)
+                        return th
+                tried.append("k-induction up to k = 5")
+            raise StepFailure("auto found no proof (" + ("; ".join(tried) or "no strategy applies to this formula") + ")")
+        # a local goal: Z3 with every assumption, reporting what it used
+        labels = self.theory.labels() + [ACTION, FRAME]
+        labels = [lab for lab in labels if not self._temporal_assumption(lab)]
+        th, details = K.local(self.context, target, self.encoding(), labels, settings=self.settings)
+        record.labels_used, record.hyps_used = details["labels_used"], details["hyps_used"]
+        if th is None:
+            raise StepFailure("auto: Z3 with every assumption does not prove this" + (f" ({details['verdict'].status})" if details["verdict"].status != "sat" else ""))
+        record.rule = "auto: local (Z3)"
+        return th
+
+
+def check_script(path: str, settings: SolverSettings = SolverSettings()) -> CheckResult:
+    start = time.perf_counter()
+    script = parse_script_file(path)
+    try:
+        theory = load_theory(script.theory_file)
+    except InputError as exc:
+        if any(d.span is None for d in exc.diagnostics):
+            raise InputError([Diagnostic(d.severity, d.message, d.span or script.theory_span, d.hint) for d in exc.diagnostics]) from None
+        raise
+    task = script.task if script.task is not None else theory.task
+    if task is None:
+        raise InputError.at(script.theory_span, f"{script.theory_path} has no task", "add `task CALL` after the theory line")
+    checker = Checker(script, theory, task, settings)
+    theorems, errors = checker.check()
+    return CheckResult(path, theory.path, print_term(task), theorems, errors, dict(checker.definitions), time.perf_counter() - start)
