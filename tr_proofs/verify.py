@@ -43,6 +43,12 @@ class VerifyResult:
 
 def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
                     settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None) -> VerifyResult:
+    """Prove, refute or leave unknown the LTL property ``prop`` (resolved) of
+    ``theory`` running ``task``: lassos of k = 1 … ``bound`` states in one
+    incremental solver, and k-induction (through the kernel) at each k for
+    ``G P``.  A timeout or an unknown answer ends the search as unknown."""
+    if bound < 1:
+        raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
     start = time.perf_counter()
     enc = encoding or TheoryEncoding(theory, task, formulas=[prop])
     ctx = Context.of(theory, enc.task, ENCODING_VERSION)
@@ -51,44 +57,58 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     notes: list[str] = []
     elapsed = lambda: time.perf_counter() - start  # noqa: E731
 
+    def unknown(method: str, reached: int) -> VerifyResult:
+        for r in enc.restrictions:
+            if r not in " ".join(notes):
+                notes.append("bounded encoding: " + r)
+        return VerifyResult("unknown", method, elapsed(), reached, notes=notes)
+
     if body is not None and not L.is_temporal(body):
         r = state_validity(ctx, enc, body, settings)
         if isinstance(r, Theorem):
             return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
         if not r.countermodel:
             notes.append(r.reason)
+    induction = body is not None
+    induction_note = ""
+    search = te.incremental(prop, settings, description="lasso violating the property")
     for k in range(1, bound + 1):
-        lq = te.lasso_query(prop, k, description=f"lasso of {k} states violating the property")
-        v = discharge(lq.query, settings)
+        search.extend()
+        v = search.check()
         if v.status == "sat":
-            decoded = decode_lasso(enc, lq, v.model)
+            decoded = decode_lasso(enc, search, v.model)
             check = confirm(enc, decoded, prop)
             if check.ok:
-                return VerifyResult("refuted", f"bounded model checking (lasso of {k} states)", elapsed(), bound,
+                return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
                                     counterexample=decoded, notes=notes)
-            if check.choice_mismatch or lq.weakened:
+            if check.choice_mismatch or search.weakened:
                 notes.append(f"a lasso of {k} states was found but not confirmed: " + "; ".join(check.problems))
-                return VerifyResult("unknown", "bounded model checking", elapsed(), bound, notes=notes)
+                return unknown("bounded model checking", bound)
             raise InternalError("the reference semantics does not confirm the decoded counterexample: " + "; ".join(check.problems))
         if v.status == "unknown":
-            notes.append(f"Z3 answered unknown for lassos of {k} states ({v.reason})")
-            return VerifyResult("unknown", "bounded model checking", elapsed(), bound, notes=notes)
-        if body is not None:
+            notes.insert(0, f"no counterexample up to bound {k - 1}; Z3 answered unknown for lassos of {k} states ({v.reason})"
+                         if k > 1 else f"Z3 answered unknown for lassos of 1 state ({v.reason})")
+            return unknown("bounded model checking", bound)
+        if induction:
             r = k_induction(ctx, enc, prop, k, settings)
             if isinstance(r, Theorem):
                 return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
-            if not r.countermodel and r.verdict is not None and r.verdict.status == "unknown":
+            if r.verdict is None:
+                # the encoding is bounded: no induction can prove anything; keep searching for lassos
                 notes.append(r.reason)
-            elif r.verdict is None:
-                notes.append(r.reason)
-                break
+                induction = False
+            elif r.verdict.status == "unknown":
+                notes.append(f"k-induction at k = {k}: {r.reason}")
+                induction = False
+            else:
+                induction_note = r.reason
     tried = f"no counterexample up to bound {bound}"
     if body is not None:
-        tried += f"; k-induction up to k = {bound} did not close"
+        if induction:
+            tried += f"; k-induction up to k = {bound} did not close ({induction_note})"
+        else:
+            tried += "; k-induction was stopped (see below)"
     else:
         tried += " (the property is not of the form G P with P a state or window formula, so no induction was tried)"
     notes.insert(0, tried)
-    for r in enc.restrictions:
-        if r not in " ".join(notes):
-            notes.append("bounded encoding: " + r)
-    return VerifyResult("unknown", "bounded model checking", elapsed(), bound, notes=notes)
+    return unknown("bounded model checking", bound)

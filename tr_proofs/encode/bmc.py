@@ -20,18 +20,19 @@ into :class:`~tr_proofs.kernel.discharge.Query` objects:
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import z3
 
-from ..diagnostics import InternalError, UnsupportedError
+from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..lang import ast as A
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption
-from ..kernel.discharge import Query
-from .ltl import LoopStructure, encode_lasso
-from .state import INIT, TheoryEncoding, is_window, window_assumption
+from ..kernel.discharge import Query, SolverSettings
+from .ltl import LassoUnrolling, LoopStructure, encode_lasso, term_count
+from .state import INIT, LoopTarget, TheoryEncoding, is_window, window_assumption
 from .symbolic import ZVal, conj, disj
 
 
@@ -119,14 +120,38 @@ class TraceEncoder:
                   rigid: Optional[RigidValues], label: str) -> z3.BoolRef:
         """A Boolean that is satisfiable exactly on the lassos where ``f`` holds,
         with rigid (top-level) quantifiers eliminated."""
+        def make(g: L.Formula, leaf: Callable) -> z3.BoolRef:
+            return encode_lasso(g, loop, leaf, name=f"ltl{self.enc.fresh('')}").as_bool()
+
+        return self.positive(f, env, over, make, rigid, label)
+
+    def positive(self, f: L.Formula, env: dict, over: str, make: Callable, rigid: Optional[RigidValues],
+                 label: str) -> z3.BoolRef:
+        """``f`` holds, with its rigid (top-level) quantifiers eliminated: a
+        finite domain is expanded, an ∃ over an infinite type becomes one
+        Skolem constant for the whole trace (recorded in ``rigid``), and each
+        remaining LTL formula g is encoded by ``make(g, leaf)`` over the state
+        sequence (``over="states"``) or the environment sequence
+        (``over="env"``).  ``make`` must return a Boolean that is satisfiable
+        exactly on the lassos where g holds (used positively only)."""
         enc = self.enc
+        rec = lambda g, e=env: self.positive(g, e, over, make, rigid, label)  # noqa: E731
         if isinstance(f, L.Not) and isinstance(f.arg, (L.Forall, L.Exists)) and L.is_temporal(f.arg.body):
             dual = L.Exists if isinstance(f.arg, L.Forall) else L.Forall
-            return self._positive(dual(f.arg.vars, L.Not(f.arg.body)), env, loop, over, weakened, rigid, label)
+            return rec(dual(f.arg.vars, L.Not(f.arg.body), span=f.arg.span))
         if isinstance(f, L.Not) and isinstance(f.arg, L.Not):
-            return self._positive(f.arg.arg, env, loop, over, weakened, rigid, label)
+            return rec(f.arg.arg)
+        if isinstance(f, L.Not) and _has_rigid(f.arg) and isinstance(f.arg, (L.And, L.Or, L.Implies)):
+            # push the negation through the connective to reach the quantifier
+            g = f.arg
+            if isinstance(g, L.And):
+                return rec(L.Or(L.Not(g.left), L.Not(g.right)))
+            if isinstance(g, L.Or):
+                return rec(L.And(L.Not(g.left), L.Not(g.right)))
+            return rec(L.And(g.left, L.Not(g.right)))
         if isinstance(f, (L.Forall, L.Exists)) and L.is_temporal(f.body):
             envs = [dict(env)]
+            typing: list[z3.BoolRef] = []
             for v in f.vars:
                 dom = enc.sorts.domain(v.type)
                 if dom is not None:
@@ -136,25 +161,33 @@ class TraceEncoder:
                     const = z3.Const(enc.fresh(f"rigid {v.name}"), info.sort)
                     if rigid is not None:
                         rigid.names.append((v.name, const, info.name))
+                    rc = enc.sorts.range_constraint(const, v.type)
+                    if rc is not None:
+                        typing.append(rc)
                     envs = [dict(e, **{v.name: ZVal(const, info.name)}) for e in envs]
                 else:
                     raise UnsupportedError(f"a rigid ∀{v.name} over an infinite type around a temporal formula in {label}", f.span,
                                            "write the formula so that the quantifier is inside G, over a window, or give the variable a finite type")
-            parts = [self._positive(f.body, e, loop, over, weakened, rigid, label) for e in envs]
-            return conj(*parts) if isinstance(f, L.Forall) else disj(parts)
+            parts = [rec(f.body, e) for e in envs]
+            return conj(*parts) if isinstance(f, L.Forall) else conj(*typing, disj(parts))
         if isinstance(f, (L.And, L.Or)) and _has_rigid(f):
-            a = self._positive(f.left, env, loop, over, weakened, rigid, label)
-            b = self._positive(f.right, env, loop, over, weakened, rigid, label)
+            a, b = rec(f.left), rec(f.right)
             return conj(a, b) if isinstance(f, L.And) else disj([a, b])
         if isinstance(f, L.Implies) and _has_rigid(f):
-            return self._positive(L.Or(L.Not(f.left), f.right), env, loop, over, weakened, rigid, label)
+            return rec(L.Or(L.Not(f.left), f.right))
         if _has_rigid(f):
             raise UnsupportedError(f"a quantifier around a temporal formula nested inside another in {label}", f.span)
         if over == "states":
             leaf: Callable = lambda g, p: enc.state_formula(g, p, env)  # noqa: E731
         else:
             leaf = lambda g, p: enc.env_formula(g, p, env)  # noqa: E731
-        return encode_lasso(f, loop, leaf, name=f"ltl{enc.fresh('')}").as_bool()
+        return make(f, leaf)
+
+    def incremental(self, prop: Optional[L.Formula], settings: SolverSettings = SolverSettings(),
+                    description: str = "lasso") -> "IncrementalLasso":
+        """Bounded model checking with one solver for k = 1, 2, … (see
+        :class:`IncrementalLasso`)."""
+        return IncrementalLasso(self, prop, settings, description)
 
     # ---------------------------------------------------------- induction
     def base_query(self, body: L.Formula, k: int) -> Query:
@@ -204,3 +237,194 @@ def inductive_body(prop: L.Formula) -> Optional[L.Formula]:
     if isinstance(prop, L.Always) and (not L.is_temporal(prop.arg) or is_window(prop.arg)):
         return prop.arg
     return None
+
+
+# ---------------------------------------------------------------------------
+# Incremental bounded model checking
+
+
+@dataclass
+class BoundVerdict:
+    """What one bound of an :class:`IncrementalLasso` found.  Not a proof of
+    anything: unsat only says that no lasso of exactly ``k`` states violates
+    the property (and ``labels``, the unsat core, which assumptions rule them
+    out); sat comes with a model to decode and confirm; unknown (a timeout,
+    Z3 giving up) says why in ``reason``."""
+
+    status: str  # "sat" | "unsat" | "unknown"
+    k: int
+    seconds: float
+    labels: tuple[str, ...] = ()
+    model: Optional[z3.ModelRef] = None
+    reason: str = ""
+    smt2_path: Optional[str] = None
+
+
+class IncrementalLasso:
+    """Lassos of k = 1, 2, … states in one solver, each state's constraints
+    asserted once (the protocol of :class:`~tr_proofs.encode.ltl.LassoUnrolling`).
+
+        search = TraceEncoder(enc).incremental(prop, settings)
+        for k in 1, 2, …:
+            search.extend()          # state k−1: its constraints, its positions
+            v = search.check()       # bound k: sat (a model), unsat, unknown
+
+    Asserted once, when state i is added: its typing, the Action formula, the
+    sensor and action assertions and the frame at i, ``init`` at 0, and the
+    window system assumptions from i−1 to i.  Under the bound literal act_k
+    only: the window system assumptions from state k−1 back to the loop
+    target (read in the :class:`~tr_proofs.encode.state.LoopTarget` view, one
+    constraint per assumption and bound) and the LTL layer's closing
+    constraints.  The LTL system assumptions and the physics assumptions are
+    formulas of the unrolling over the state and the environment sequences,
+    the negated property one over the states.
+
+    Every assumption is tracked by a literal per label, exactly as in
+    :func:`~tr_proofs.kernel.discharge.discharge` (``Implies(label, c)``), and
+    every check assumes act_k and all the label literals: an unsat answer
+    comes with the labels of its core (act_k, the bound, is not a label).
+    The model of a sat answer decodes with
+    :func:`~tr_proofs.encode.decode.decode_lasso` (this object stands for the
+    query: ``k``, ``loop``, ``rigid``, ``weakened``).
+    """
+
+    def __init__(self, te: TraceEncoder, prop: Optional[L.Formula], settings: SolverSettings, description: str = "lasso"):
+        self.te = te
+        self.enc = te.enc
+        self.prop = prop
+        self.settings = settings
+        self.description = description
+        self.solver = z3.Solver()
+        self.solver.set("timeout", max(1, int(settings.timeout * 1000)))
+        self.solver.set("random_seed", settings.seed)
+        self.unrolling = LassoUnrolling(self.solver, name="lasso")
+        self.states = self.unrolling.sequence("state")
+        self.env = self.unrolling.sequence("env", positions_per_step=2)
+        self.loop = self.states  # loop_start(model) gives the state the last one goes back to
+        self.target = LoopTarget(self.enc)
+        self.rigid = RigidValues()
+        self.weakened: list[str] = []
+        self.literals: dict[str, z3.BoolRef] = {}
+        self.k = 0
+        self._formulas_added = False
+        self._closed: set[int] = set()
+
+    # ------------------------------------------------------------ pieces
+    def _track(self, label: str, c: z3.BoolRef) -> None:
+        if z3.is_true(c):
+            return
+        lit = self.literals.get(label)
+        if lit is None:
+            lit = self.literals[label] = z3.Bool(f"label {label}")
+        self.solver.add(z3.Implies(lit, c))
+
+    def _add_state(self, i: int) -> None:
+        st = self.enc.state(i)
+        for c in st.typing:
+            self.solver.add(c)
+        for c in st.action_constraints:
+            self._track(ACTION, c)
+        for a in self.te.per_state:
+            self._track(a.tag, self.enc.assertion_constraint(a, i))
+        self._track(FRAME, self.enc.frame_constraint(i))
+        if i == 0:
+            for f in self.enc.theory.init:
+                self._track(INIT, self.enc.state_formula(f, 0, {}))
+        else:
+            for a, vars_, body in self.te.windows:
+                self._track(a.tag, self.enc.window(vars_, body, i - 1, i, {}))
+
+    def _add_formulas(self) -> None:
+        te = self.te
+
+        def on(seq):
+            def make(g: L.Formula, leaf: Callable) -> z3.BoolRef:
+                return seq.formula(g, leaf, name=f"{seq.name}.ltl{self.enc.fresh('')}").holds
+            return make
+
+        for a in te.ltl_system:
+            self._track(a.tag, te.positive(a.formula, {}, "states", on(self.states), None, a.tag))
+        for a in te.physics:
+            self._track(a.tag, te.positive(a.formula, {}, "env", on(self.env), None, a.tag))
+        if self.prop is not None:
+            self.solver.add(te.positive(L.Not(self.prop), {}, "states", on(self.states), self.rigid, "the property"))
+
+    # -------------------------------------------------------------- bounds
+    def extend(self) -> int:
+        """Add the next state; returns the new bound k."""
+        i = self.unrolling.add_step()
+        self._add_state(i)
+        self.target.extend(self.enc.state(i), self.unrolling.selectors[i])
+        self.k = i + 1
+        if not self._formulas_added:
+            self._formulas_added = True
+            self._add_formulas()
+        return self.k
+
+    def activate(self) -> z3.BoolRef:
+        """The literal of the current bound, with its guarded constraints."""
+        if self.k == 0:
+            raise InternalError("check() before the first extend()")
+        act = self.unrolling.activate()
+        if self.k not in self._closed:
+            self._closed.add(self.k)
+            last = self.enc.state(self.k - 1)
+            for a, vars_, body in self.te.windows:
+                self._track(a.tag, z3.Implies(act, self.enc.window_on(vars_, body, last, self.target.view, {})))
+        return act
+
+    def check(self, *, minimise: bool = False) -> BoundVerdict:
+        """Lassos of exactly k states (the current bound) that satisfy every
+        assumption and violate the property."""
+        start = time.perf_counter()
+        act = self.activate()
+        assumptions = [act] + list(self.literals.values())
+        path = self._dump(assumptions)
+        result = self.solver.check(*assumptions)
+        seconds = time.perf_counter() - start
+        if result == z3.sat:
+            return BoundVerdict("sat", self.k, seconds, model=self.solver.model(), smt2_path=path)
+        if result == z3.unknown:
+            return BoundVerdict("unknown", self.k, seconds, reason=self.solver.reason_unknown() or "unknown", smt2_path=path)
+        if result != z3.unsat:
+            raise SoundnessError(f"Z3 answered {result!r}")
+        by_name = {str(lit): label for label, lit in self.literals.items()}
+        core = [by_name[str(c)] for c in self.solver.unsat_core() if str(c) in by_name]
+        if minimise:
+            core = self._minimise(act, core)
+        labels = tuple(label for label in self.literals if label in core)
+        return BoundVerdict("unsat", self.k, time.perf_counter() - start, labels=labels, smt2_path=path)
+
+    def _minimise(self, act: z3.BoolRef, core: list[str]) -> list[str]:
+        kept = list(core)
+        for label in list(core):
+            trial = [act] + [self.literals[x] for x in kept if x != label]
+            if self.solver.check(*trial) == z3.unsat:
+                kept = [x for x in kept if x != label]
+        return kept
+
+    def size(self) -> tuple[int, int]:
+        """(assertions, distinct Z3 terms) in the solver so far."""
+        exprs = list(self.solver.assertions())
+        return len(exprs), term_count(exprs)
+
+    def _dump(self, assumptions: list[z3.BoolRef]) -> Optional[str]:
+        if not self.settings.smt2_dir:
+            return None
+        import os
+        import re
+
+        from ..report.io import write_atomic
+
+        os.makedirs(self.settings.smt2_dir, exist_ok=True)
+        stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{self.description} k={self.k}")[:80]
+        n = len([f for f in os.listdir(self.settings.smt2_dir) if f.startswith(stem)])
+        path = os.path.join(self.settings.smt2_dir, f"{stem}-{n + 1}.smt2")
+        header = [f"; tr-proofs incremental lasso search, bound {self.k}: {self.description}", f"; z3 {z3.get_version_string()}",
+                  "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items()),
+                  f"; bound literal: |{assumptions[0]}|"]
+        text = self.solver.to_smt2()
+        names = " ".join(f"|{a}|" if not str(a).isidentifier() else str(a) for a in assumptions)
+        text = text.replace("(check-sat)", f"(check-sat-assuming ({names}))")
+        write_atomic(path, "\n".join(header) + "\n" + text)
+        return path

@@ -152,6 +152,18 @@ class StatePercepts(PerceptSource):
                     rows.append((flag, tuple(vals)))
                 self.slots[name] = rows
 
+    def view(self, present: dict, slots: dict) -> "StatePercepts":
+        """The same layout over other Z3 terms (the loop-target view of
+        :class:`~tr_proofs.encode.state.LoopTarget`): queries and decoding
+        work on it as on a state's own facts."""
+        out = object.__new__(StatePercepts)
+        out.table = self.table
+        out.index = -1
+        out.present = present
+        out.slots = slots
+        out.side_constraints = []
+        return out
+
     def query(self, name, args, span):
         layout = self.table.layouts.get(name)
         if layout is None:

@@ -553,20 +553,25 @@ class TheoryEncoding:
 
     def window(self, vars_: tuple[L.QVar, ...], f: L.Formula, i: int, j: int, env: Env) -> z3.BoolRef:
         """A window formula with state i now and state j next."""
-        one = self._window_one_point(vars_, f, i, j, env)
+        return self.window_on(vars_, f, self.state(i), self.state(j), env)
+
+    def window_on(self, vars_: tuple[L.QVar, ...], f: L.Formula, now: SymState, nxt: SymState, env: Env) -> z3.BoolRef:
+        """A window formula with ``now`` and ``nxt`` the two states (``nxt`` may
+        be a :class:`LoopTarget` view: the state a lasso loops back to)."""
+        one = self._window_one_point(vars_, f, now, nxt, env)
         if one is not None:
             return one
         if vars_:
             q = L.Forall(vars_, f)
-            return self._quantifier(q, env, lambda body, e: self._window(body, i, j, e), None)
-        return self._window(f, i, j, env)
+            return self._quantifier(q, env, lambda body, e: self._window(body, now, nxt, e), None)
+        return self._window(f, now, nxt, env)
 
-    def _window(self, f: L.Formula, i: int, j: int, env: Env) -> z3.BoolRef:
+    def _window(self, f: L.Formula, now: SymState, nxt: SymState, env: Env) -> z3.BoolRef:
         if isinstance(f, L.Next):
-            return self.state_formula(f.arg, j, env)
+            return self._sf(f.arg, nxt, env, False)
         if not L.is_temporal(f):
-            return self.state_formula(f, i, env)
-        w = lambda g: self._window(g, i, j, env)  # noqa: E731
+            return self._sf(f, now, env, False)
+        w = lambda g: self._window(g, now, nxt, env)  # noqa: E731
         if isinstance(f, L.Not):
             return neg(w(f.arg))
         if isinstance(f, L.And):
@@ -579,8 +584,8 @@ class TheoryEncoding:
             return w(f.left) == w(f.right)
         raise InternalError(f"{type(f).__name__} in a window formula")
 
-    def _window_one_point(self, vars_, f, i, j, env) -> Optional[z3.BoolRef]:
-        """∀x̄. (… ∧ t = x ∧ …) ⇒ B  ⟶  the same with x := t (t read at state i)."""
+    def _window_one_point(self, vars_, f, now: SymState, nxt: SymState, env) -> Optional[z3.BoolRef]:
+        """∀x̄. (… ∧ t = x ∧ …) ⇒ B  ⟶  the same with x := t (t read in ``now``)."""
         if not vars_ or not isinstance(f, L.Implies) or L.is_temporal(f.left):
             return None
         names = {v.name: v for v in vars_}
@@ -592,16 +597,79 @@ class TheoryEncoding:
                         found[side.name] = (other, c)
         if set(found) != set(names):
             return None
-        st = self.state(i)
         e = dict(env)
         for name, (term, _) in found.items():
             t_type = self._term_type(term, env) or self.sorts.info(names[name].type).name
-            val = self._term(term, lambda ref: (st.post if ref.primed else st.env)[ref.name], env, t_type)
+            val = self._term(term, lambda ref: (now.post if ref.primed else now.env)[ref.name], env, t_type)
             if isinstance(val, A.Term):
                 e[name] = val
             else:
                 e[name] = ZVal(val, self.sorts.info(names[name].type).name)
-        return self._window(f, i, j, e)
+        return self._window(f, now, nxt, e)
+
+
+class LoopTarget:
+    """The state that the last state of a lasso loops back to, as one symbolic
+    state, for incremental bounded model checking.
+
+    With selectors l_0 … l_{n−1} (exactly one true at bound n: "state n−1 is
+    followed by state j"), every symbol x of the view is the chain
+
+        x̂_0 = x@0,    x̂_p = if l_p then x@p else x̂_{p−1}
+
+    so at bound n, x̂_{n−1} is x at the loop target.  The chain is extended by
+    one term per symbol and state, so a window assumption from the last state
+    back to the loop target costs one constraint per bound instead of one per
+    possible target: the encoding stays linear in the bound.  The view is a
+    term-level definition (no assertion), so it restricts nothing."""
+
+    def __init__(self, enc: "TheoryEncoding"):
+        self.enc = enc
+        self.length = 0
+        self.view: Optional[SymState] = None
+
+    def extend(self, st: SymState, selector: z3.BoolRef) -> SymState:
+        """Add state ``st`` (the next one, in order) under its selector."""
+        if st.index != self.length:
+            raise InternalError(f"loop target extended with state {st.index}, expected {self.length}")
+        self.length += 1
+        old = self.view
+        if old is None:
+            self.view = SymState(-1, dict(st.env), dict(st.post), st.percepts.view(dict(st.percepts.present), dict(st.percepts.slots)),
+                                 do=dict(st.do), active=dict(st.active),
+                                 templates=[Template(t.cond, t.functor, t.args) for t in st.templates])
+            return self.view
+        pick = lambda new, prev: z3.If(selector, new, prev)  # noqa: E731
+        slots = {}
+        for name, rows in old.percepts.slots.items():
+            new_rows = st.percepts.slots[name]
+            slots[name] = [(pick(f2, f1), tuple(ZVal(pick(v2.expr, v1.expr), v1.type) for v1, v2 in zip(vals1, vals2)))
+                           for (f1, vals1), (f2, vals2) in zip(rows, new_rows)]
+        if len(st.templates) != len(old.templates):
+            raise InternalError("states with different do templates")
+        templates = []
+        for t_old, t_new in zip(old.templates, st.templates):
+            if t_old.functor != t_new.functor or len(t_old.args) != len(t_new.args):
+                raise InternalError("states with different do templates")
+            args = []
+            for a_old, a_new in zip(t_old.args, t_new.args):
+                if isinstance(a_old, ZVal) and isinstance(a_new, ZVal):
+                    args.append(ZVal(pick(a_new.expr, a_old.expr), a_old.type))
+                elif not isinstance(a_old, ZVal) and not isinstance(a_new, ZVal) and terms_equal(a_old, a_new):
+                    args.append(a_old)
+                else:
+                    raise InternalError("states with different do templates")
+            templates.append(Template(pick(t_new.cond, t_old.cond), t_old.functor, tuple(args)))
+        self.view = SymState(
+            -1,
+            {n: pick(st.env[n], v) for n, v in old.env.items()},
+            {n: pick(st.post[n], v) for n, v in old.post.items()},
+            st.percepts.view({key: pick(st.percepts.present[key], v) for key, v in old.percepts.present.items()}, slots),
+            do={key: pick(st.do[key], v) for key, v in old.do.items()},
+            active={key: pick(st.active[key], v) for key, v in old.active.items()},
+            templates=templates,
+        )
+        return self.view
 
 
 def _conjuncts(f: L.Formula) -> list[L.Formula]:
