@@ -87,13 +87,21 @@ def _unescape(text: str) -> str:
     return "".join(out)
 
 
-def _number(tok: Token, negative: bool = False) -> A.Num:
+_MAX_EXPONENT = 400
+_MAX_DIGITS = 1000
+
+
+def _number(tok: Token, negative: bool = False, span: Optional[Span] = None) -> A.Num:
+    """A number literal, exact.  Absurd literals (``1e99999999``, thousands of
+    digits) are rejected rather than computed."""
     text = str(tok)
-    is_int = tok.type == "INT"
+    mantissa, _, exponent = text.lower().partition("e")
+    if len(mantissa) > _MAX_DIGITS or (exponent and abs(int(exponent)) > _MAX_EXPONENT):
+        raise _Reject(span, f"the number {text[:20]}{'...' if len(text) > 20 else ''} is out of range")
     value = Fraction(text)
     if negative:
         value, text = -value, "-" + text
-    return A.Num(value, is_int, text)
+    return A.Num(value, tok.type == "INT", text, span=span)
 
 
 class _Reactive:
@@ -151,10 +159,9 @@ class ToAst(Transformer):
         return A.Atom(atom_name(tok), span=self._s(meta))
 
     def int(self, meta, tok):
-        return A.Num(Fraction(str(tok)), True, str(tok), span=self._s(meta))
+        return _number(tok, span=self._s(meta))
 
-    def float(self, meta, tok):
-        return A.Num(Fraction(str(tok)), False, str(tok), span=self._s(meta))
+    float = int
 
     def string(self, meta, tok):
         return A.Str(_unescape(str(tok)[1:-1]), span=self._s(meta))
@@ -222,9 +229,7 @@ class ToAst(Transformer):
         return {"!=": "\\=", "≠": "\\=", "≤": "=<", "≥": ">="}.get(str(tok), str(tok))
 
     def signed_number(self, meta, *toks):
-        negative = len(toks) == 2
-        num = _number(toks[-1], negative)
-        return A.Num(num.value, num.is_int, num.text, span=self._s(meta))
+        return _number(toks[-1], len(toks) == 2, self._s(meta))
 
     # ---- conditions
     def conditions(self, meta, *items):
@@ -683,136 +688,297 @@ def _type_as_term(t: A.TypeExpr) -> A.Term:
 
 
 # ------------------------------------------------------------ error messages
+#
+# A syntax error becomes one Diagnostic at the offending token, in TeleoR words.
+# The usual mistakes are recognised with lark's match_examples: each label below
+# lists small texts that fail in the same parser state as the mistake does.
 
-# Hints for the usual mistakes, keyed by what the parser expected and found.
-def _explain(error: UnexpectedInput, source: Source, start: str) -> Diagnostic:
-    line = getattr(error, "line", 1) or 1
-    column = getattr(error, "column", 1) or 1
-    span = Span.point(source, line, column)
-    if isinstance(error, UnexpectedCharacters):
-        char = source.text[error.pos_in_stream] if error.pos_in_stream < len(source.text) else ""
-        if char == "|" and source.text[error.pos_in_stream : error.pos_in_stream + 2] != "||":
-            return Diagnostic("error", "unexpected '|'", span, "a union of types is written with '||' in a `def T == A || B` macro type; '|' separates enumeration values and, in formulas, means 'or'")
-        return Diagnostic("error", f"unexpected character {char!r}", span)
-    if isinstance(error, UnexpectedEOF) or (isinstance(error, UnexpectedToken) and error.token.type == "$END"):
-        expected = set(getattr(error, "expected", ()) or ())
-        opener = _unclosed_bracket(source.text)
-        if opener is not None:
-            oline, ocol, ch = opener
-            return Diagnostic("error", f"unclosed '{ch}': the file ends before its closing '{_CLOSER[ch]}'", Span.point(source, oline, ocol))
-        span = _end_span(source)
-        return Diagnostic("error", "unexpected end of file" + _expected_text(expected), span)
-    assert isinstance(error, UnexpectedToken)
-    tok = error.token
-    expected = set(error.expected or ())
-    shown = str(tok)
-    width = max(1, len(shown))
-    span = Span(source, tok.line, tok.column, tok.line, tok.column + width)
-    accepted = getattr(error, "accepts", None) or expected
-    if _missing_arrow(error, accepted):
-        return Diagnostic("error", f"expected '~>' before {shown!r}", span, "each TeleoR rule is written Guard ~> Action")
-    if tok.type == "VBAR" and "__ANON_2" not in expected:
-        return Diagnostic("error", "unexpected '|'", span, "a union of types is written with '||' (def T == A || B); '|' separates enumeration values and, in formulas, means 'or'")
-    if tok.type == "RBRACE":
-        return Diagnostic("error", "unexpected '}'" + _expected_text(expected), span)
-    if shown in ("G", "F", "X", "U", "W") and tok.type in ("G", "F", "X", "U", "W") and start != "formula_top":
-        return Diagnostic("error", f"'{shown}' is a temporal operator here and cannot name a variable", span, "choose another name for the variable")
-    return Diagnostic("error", f"unexpected {_describe(tok)}" + _expected_text(expected), span)
+_ERROR_EXAMPLES: dict[str, dict[str, list[str]]] = {
+    "program": {
+        "missing_arrow": [
+            "p() {\n a(X) b(X)\n}", "p() {\n a b\n}", "p() {\n X > 1 b(X)\n}", "p() {\n X > Y b\n}",
+            "p() {\n a(X)\n}", "p() {\n a\n}", "p() {\n a(X) & b(Y) c\n}", "p() {\n true b\n}",
+            "p() {\n a(X) [b:1]\n}", "p() {\n X > 1 [b:1]\n}", "p() {\n a(X) ()\n}", "p() {\n true ()\n}",
+            "p() {\n not a(X) b\n}", "p() {\n a(X) commit_while b(X) c\n}", "p() {\n true\n}",
+        ],
+        "prolog_arrow": ["p() {\n a(X) -> b\n}", "p() {\n a -> b\n}", "p() {\n true -> b\n}", "p() {\n X > 1 -> b\n}"],
+        "bar_for_union": ["def t == a | b", "def t == a(b) | c", "def t == a || b | c", "def t == a(b) || c | d"],
+        "bar_in_condition": ["r(X) <= a(X) | b(X)", "r(X) <= a | b", "r(X) <= X > 1 | b", "p() {\n a(X) | b ~> c\n}",
+                             "p() {\n a | b ~> c\n}", "r(X) :: a(X) | b"],
+        "prolog_neck": ["r(X) :- a(X)", "r :- a"],
+        "def_operator": ["def t = a | b", "def t := a", "def t ::== a", "def t(T) = a"],
+        "or_in_condition": ["r(X) <= a(X) or b(X)", "p() {\n a(X) or b ~> c\n}"],
+        "semicolon_in_guard": ["r(X) <= a(X) ; b(X)", "p() {\n a(X) ; b ~> c\n}"],
+    },
+    "theory": {
+        "assume_colon": ["assume (1) sensor p |- bel q", "assume (1) action do a |- p", "assume (a) system G p"],
+        "assume_label": ["assume sensor: p |- bel q", "assume 1 sensor: p |- bel q"],
+        "env_colon": ["env x num", "env x num, y : bool", "env x : num, y bool"],
+    },
+    "formula_top": {},
+}
+_ERROR_EXAMPLES["theory"].update(_ERROR_EXAMPLES["program"])
 
-
+_ITEM_KEYWORDS = frozenset(
+    "DEF TEL TEL_START TEL_ATOMIC REL MREL DYN ACT FUN MFUN PERCEPT TEL_PERCEPT DURATIVE DISCRETE "
+    "TEL_ACTION TELEOR IMPORT ENV ACTUATED INIT ASSUME TASK".split()
+)
+_TEMPORAL_NAMES = {"G": "always", "F": "eventually", "X": "next", "U": "until", "W": "unless"}
 _CLOSER = {"(": ")", "[": "]", "{": "}"}
+_ASCII_FOR = {"∧": "&", "∨": "or", "¬": "not", "⇒": "=>", "→": "->", "⇔": "<=>", "≤": "=<", "≥": ">=", "≠": "\\=", "’": "'", "“": '"', "”": '"'}
+_TERMINAL_WORDS = {
+    "VAR": "a variable",
+    "NAME": "a name",
+    "INT": "a number",
+    "FLOAT": "a number",
+    "STRING": "a string",
+    "PRIMED": "a primed env variable",
+    "$END": "the end of the file",
+}
 
 
-def _unclosed_bracket(text: str) -> Optional[tuple[int, int, str]]:
-    """The innermost bracket still open at the end of ``text`` (comments and
-    strings skipped), or None."""
+@functools.lru_cache(maxsize=None)
+def _terminal_texts(parser: Lark) -> dict[str, str]:
+    """Terminal name -> how a person writes it: ``'~>'`` for ``__ANON_36``."""
+    out = {}
+    for t in parser.terminals:
+        if t.name in _TERMINAL_WORDS:
+            out[t.name] = _TERMINAL_WORDS[t.name]
+        elif t.pattern.type == "str":
+            out[t.name] = f"'{t.pattern.value}'"
+    out.update({k: v for k, v in _TERMINAL_WORDS.items() if k not in out})
+    return out
+
+
+def _expected_text(parser: Lark, expected, limit: int = 6) -> str:
+    texts = _terminal_texts(parser)
+    words = sorted({texts[e] for e in expected if e in texts}, key=lambda w: (not w.startswith("'"), w))
+    if not words or len(words) > limit:
+        return ""
+    if len(words) == 1:
+        return f"; expected {words[0]}"
+    return "; expected " + ", ".join(words[:-1]) + " or " + words[-1]
+
+
+def _describe(tok: Token) -> str:
+    if tok.type == "$END":
+        return "end of file"
+    if tok.type in ("VAR", "NAME", "INT", "FLOAT", "STRING", "PRIMED"):
+        word = _TERMINAL_WORDS[tok.type].split(" ", 1)[1]
+        return f"{word} {str(tok)!r}"
+    return f"'{tok}'"
+
+
+def _explain(error: UnexpectedInput, source: Source, start: str, parser: Optional[Lark] = None) -> Diagnostic:
+    """A lark error as a Diagnostic a TeleoR programmer can act on."""
+    parser = parser or lark_parser()
+    if isinstance(error, UnexpectedCharacters):
+        return _bad_character(error, source, parser)
+    if isinstance(error, UnexpectedEOF) or (isinstance(error, UnexpectedToken) and error.token.type == "$END"):
+        return _early_end(error, source, parser)
+    if not isinstance(error, UnexpectedToken):
+        return Diagnostic("error", "syntax error", _error_span(source, error))
+    return _unexpected_token(error, source, start, parser)
+
+
+def _error_span(source: Source, error) -> Span:
+    line = getattr(error, "line", None) or 1
+    column = getattr(error, "column", None) or 1
+    if line < 1 or column < 1:
+        line, column = 1, 1
+    return Span.point(source, line, column)
+
+
+def _bad_character(error: UnexpectedCharacters, source: Source, parser: Lark) -> Diagnostic:
+    pos = error.pos_in_stream
+    char = source.text[pos] if pos < len(source.text) else ""
+    span = _error_span(source, error)
+    if char in _ASCII_FOR:
+        return Diagnostic("error", f"unexpected character {char!r} here", span, f"write {_ASCII_FOR[char]!r}")
+    if char in "\"'":
+        return Diagnostic("error", "unterminated " + ("string" if char == '"' else "quoted atom"), span,
+                          "close it on the same line" if char == "'" else f"close it with {char}")
+    shown = char if char.isprintable() and not char.isspace() else f"U+{ord(char):04X}" if char else "end of file"
+    return Diagnostic("error", f"unexpected character {shown!r}", span)
+
+
+def _early_end(error, source: Source, parser: Lark) -> Diagnostic:
+    opener = _open_brackets(source.text, len(source.text))
+    if opener:
+        line, col, ch = opener[-1]
+        return Diagnostic("error", f"unclosed '{ch}': the file ends before its closing '{_CLOSER[ch]}'",
+                          Span.point(source, line, col))
+    expected = getattr(error, "expected", None) or getattr(error, "accepts", None) or ()
+    return Diagnostic("error", "unexpected end of file" + _expected_text(parser, expected), _end_span(source))
+
+
+def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser: Lark) -> Diagnostic:
+    tok = error.token
+    width = max(1, len(str(tok))) if tok.end_line in (None, tok.line) else 1
+    span = Span(source, tok.line, tok.column, tok.line, tok.column + width)
+    accepts = set(error.accepts or error.expected or ())
+    shown = _describe(tok)
+
+    previous = _previous_token(error)
+    if previous is not None and previous.type in _TEMPORAL_NAMES and str(previous) in _TEMPORAL_NAMES:
+        letter = str(previous)
+        return Diagnostic(
+            "error",
+            f"'{letter}' is the temporal operator {_TEMPORAL_NAMES[letter]} here, so it cannot name a variable",
+            Span(source, previous.line, previous.column, previous.line, previous.column + 1),
+            "in formulas G, F, X, U and W are temporal operators; rename the variable, e.g. " + letter + "1",
+        )
+
+    label = _match_example(error, start, parser)
+    if label == "missing_arrow":
+        return Diagnostic("error", f"missing '~>' in this TeleoR rule before {shown}", span,
+                          "a TeleoR rule is written Guard ~> Action, e.g. see(Th, near, _) ~> move(3.0)")
+    if label == "prolog_arrow":
+        return Diagnostic("error", "a TeleoR rule's guard and action are separated by '~>', not '->'", span,
+                          "write Guard ~> Action; '->' belongs to fun rules")
+    if label == "bar_for_union":
+        return Diagnostic("error", "a macro type joins its alternatives with '||', not '|'", span,
+                          "write def T == A || B; '|' separates the values of an enumeration (def T ::= a | b)")
+    if label == "bar_in_condition":
+        return Diagnostic("error", "unexpected '|' in a condition: QuLog conditions have no 'or'", span,
+                          "join conditions with '&'; write alternatives as separate rules (or separate TeleoR rules)")
+    if label == "or_in_condition":
+        return Diagnostic("error", "unexpected 'or' in a condition: QuLog conditions have no 'or'", span,
+                          "join conditions with '&'; write alternatives as separate rules")
+    if label == "semicolon_in_guard":
+        return Diagnostic("error", "unexpected ';' in a condition", span,
+                          "conditions are joined with '&'; ';' separates actions")
+    if label == "prolog_neck":
+        return Diagnostic("error", "QuLog writes a rule as Head <= Body, not Head :- Body", span)
+    if label == "def_operator":
+        return Diagnostic("error", f"unexpected {shown} in a type definition", span,
+                          "write def T ::= a | b for an enumeration or range, def T == A || B for a macro type")
+    if label == "assume_colon":
+        return Diagnostic("error", f"expected ':' after the assumption kind, found {shown}", span,
+                          "write assume (label) kind: formula, the kind being sensor, action, physics or system")
+    if label == "assume_label":
+        return Diagnostic("error", f"an assumption needs a label in parentheses before its kind, found {shown}", span,
+                          "write assume (label) kind: formula, e.g. assume (5) sensor: bot_in_front |- bel see(bottle, near, centre)")
+    if label == "env_colon":
+        return Diagnostic("error", f"expected ':' between an env variable and its type, found {shown}", span,
+                          "write env rot_spd : num, bot_in_front : bool")
+
+    opener = _innermost_open(source, tok)
+    if opener is not None:
+        line, col, ch = opener
+        closer = _CLOSER[ch]
+        closer_names = {n for n, t in _terminal_texts(parser).items() if t == f"'{closer}'"}
+        if ch == "{" and (tok.type in _ITEM_KEYWORDS or str(tok) in ("<=", "?-")) and not (accepts & _item_start_terminals(parser)):
+            return Diagnostic("error", f"unclosed '{{' (opened at line {line}, column {col}): expected '}}' before {shown}",
+                              span, "end each procedure's rules with '}'")
+        if accepts & closer_names:
+            return Diagnostic("error", f"unexpected {shown}: the '{ch}' at line {line}, column {col} is not closed"
+                              + _expected_text(parser, accepts), span)
+    return Diagnostic("error", f"unexpected {shown}" + _expected_text(parser, accepts), span)
+
+
+@functools.lru_cache(maxsize=None)
+def _item_start_terminals(parser: Lark) -> frozenset:
+    names = {n for n, text in _terminal_texts(parser).items() if text.strip("'").lower() in {k.lower() for k in _ITEM_KEYWORDS}}
+    return frozenset(names | {n for n in _ITEM_KEYWORDS})
+
+
+def _previous_token(error: UnexpectedToken) -> Optional[Token]:
+    """The token just shifted before the error, when it is still on the stack."""
+    interactive = getattr(error, "interactive_parser", None)
+    stack = getattr(getattr(interactive, "parser_state", None), "value_stack", None)
+    if stack and isinstance(stack[-1], Token):
+        return stack[-1]
+    return None
+
+
+def _state_key(state) -> int:
+    """A parser state by its LALR state alone.  lark compares parser states by
+    stack depth too, which differs between the first rule of a procedure and a
+    later one; the mistake is the same."""
+    return getattr(state, "position", state)
+
+
+@functools.lru_cache(maxsize=None)
+def _example_error(parser: Lark, start: str, text: str) -> Optional[UnexpectedInput]:
+    """How an example of a mistake fails (parsed once per process)."""
+    try:
+        parser.parse(text, start=start)
+    except UnexpectedInput as exc:
+        exc.state = _state_key(exc.state)
+        return exc
+    return None
+
+
+def _match_example(error: UnexpectedToken, start: str, parser: Lark) -> Optional[str]:
+    examples = _ERROR_EXAMPLES.get(start)
+    if not examples or error.state is None:
+        return None
+
+    def parse_example(text: str):
+        failure = _example_error(parser, start, text)
+        if failure is not None:
+            raise failure
+
+    state = error.state
+    error.state = _state_key(state)
+    try:
+        return error.match_examples(parse_example, examples, use_accepts=True)
+    finally:
+        error.state = state
+
+
+def _innermost_open(source: Source, tok: Token) -> Optional[tuple[int, int, str]]:
+    pos = tok.start_pos if tok.start_pos is not None else len(source.text)
+    stack = _open_brackets(source.text, pos)
+    return stack[-1] if stack else None
+
+
+def _open_brackets(text: str, end: int) -> list[tuple[int, int, str]]:
+    """The brackets still open at offset ``end`` of ``text``, outermost first,
+    as (line, column, bracket); comments, strings and quoted atoms skipped."""
     stack: list[tuple[int, int, str]] = []
-    line, col, i, n = 1, 1, 0, len(text)
-    while i < n:
+    line, line_start, i = 1, 0, 0
+    end = min(end, len(text))
+    while i < end:
         c = text[i]
-        if c == "%":
-            while i < n and text[i] != "\n":
-                i += 1
+        if c == "\n":
+            line, line_start = line + 1, i + 1
+        elif c == "%":
+            j = text.find("\n", i)
+            i = end if j < 0 else j
             continue
-        if c == "/" and text.startswith("/*", i):
+        elif c == "/" and text.startswith("/*", i):
             j = text.find("*/", i + 2)
-            j = n if j < 0 else j + 2
-            for ch in text[i:j]:
-                if ch == "\n":
-                    line, col = line + 1, 1
-                else:
-                    col += 1
+            j = end if j < 0 else j + 2
+            line += text.count("\n", i, j)
+            k = text.rfind("\n", i, j)
+            if k >= 0:
+                line_start = k + 1
             i = j
             continue
-        if c in "\"'":
+        elif c in "\"'" and not (c == "'" and i > 0 and (text[i - 1].isalnum() or text[i - 1] == "_")):
+            # a string or quoted atom (a quote after a name is a prime: rot_spd')
             j = i + 1
-            while j < n and text[j] != c:
+            while j < end and text[j] != c and not (c == "'" and text[j] == "\n"):
                 j += 2 if text[j] == "\\" else 1
-            for ch in text[i : j + 1]:
-                if ch == "\n":
-                    line, col = line + 1, 1
-                else:
-                    col += 1
+            line += text.count("\n", i, min(j, end))
+            k = text.rfind("\n", i, min(j, end))
+            if k >= 0:
+                line_start = k + 1
             i = j + 1
             continue
-        if c in "([{":
-            stack.append((line, col, c))
+        elif c in "([{":
+            stack.append((line, i - line_start + 1, c))
         elif c in ")]}" and stack and _CLOSER[stack[-1][2]] == c:
             stack.pop()
-        if c == "\n":
-            line, col = line + 1, 1
-        else:
-            col += 1
         i += 1
-    return stack[-1] if stack else None
+    return stack
 
 
 def _end_span(source: Source) -> Span:
     lines = source.text.splitlines() or [""]
     return Span.point(source, len(lines), len(lines[-1]) + 1)
-
-
-def _missing_arrow(error: UnexpectedToken, accepted) -> bool:
-    names = set(accepted)
-    return ("TILDE_GT" in names or any(n.startswith("__ANON") and False for n in names)) and error.token.type not in ("TILDE_GT",)
-
-
-_TOKEN_WORDS = {
-    "VAR": "variable",
-    "NAME": "name",
-    "INT": "number",
-    "FLOAT": "number",
-    "STRING": "string",
-    "$END": "end of file",
-}
-
-
-def _describe(tok: Token) -> str:
-    word = _TOKEN_WORDS.get(tok.type)
-    if word:
-        return f"{word} {str(tok)!r}"
-    return repr(str(tok))
-
-
-_EXPECTED_WORDS = {
-    "RPAR": "')'",
-    "RSQB": "']'",
-    "RBRACE": "'}'",
-    "LPAR": "'('",
-    "COMMA": "','",
-    "TILDE_GT": "'~>'",
-    "AMPERSAND": "'&'",
-    "VAR": "a variable",
-    "NAME": "a name",
-    "INT": "a number",
-}
-
-
-def _expected_text(expected) -> str:
-    words = sorted({_EXPECTED_WORDS[e] for e in expected if e in _EXPECTED_WORDS})
-    if not words or len(words) > 5:
-        return ""
-    return "; expected " + " or ".join(words)
 
 
 # ----------------------------------------------------------------- entry points
@@ -824,7 +990,8 @@ def _decode(path: str, data: bytes) -> Source:
     except UnicodeDecodeError as exc:
         before = data[: exc.start]
         line = before.count(b"\n") + 1
-        col = exc.start - (before.rfind(b"\n") + 1) + 1
+        line_start = before.rfind(b"\n") + 1
+        col = len(data[line_start : exc.start].decode("utf-8", errors="replace")) + 1
         text = data.decode("utf-8", errors="replace")
         src = Source(path, text)
         raise InputError(Diagnostic("error", f"invalid UTF-8 (byte 0x{data[exc.start]:02x})", Span.point(src, line, col))) from None
@@ -848,12 +1015,15 @@ def read_source(path: str) -> Source:
 
 
 def parse_source(source: Source, start: str, extra_grammar: str = "", starts: tuple[str, ...] = START_SYMBOLS):
-    """Parse ``source`` from the start symbol ``start`` and build the AST."""
+    """Parse ``source`` from the start symbol ``start`` and build the AST; any
+    syntax error is an :class:`InputError` with a line and column."""
     parser = lark_parser(extra_grammar, starts)
     try:
         tree = parser.parse(source.text, start=start)
     except UnexpectedInput as exc:
-        raise InputError(_explain(exc, source, start)) from None
+        raise InputError(_explain(exc, source, start, parser)) from None
+    except RecursionError:
+        raise InputError(Diagnostic("error", "the text is nested too deeply to read", Span.point(source, 1, 1))) from None
     return transform(tree, source)
 
 
@@ -863,10 +1033,13 @@ def transform(tree: Tree, source: Source, transformer_cls=ToAst):
     except VisitError as exc:
         inner = exc.orig_exc
         if isinstance(inner, _Reject):
-            raise InputError(Diagnostic("error", inner.message, inner.span, inner.hint)) from None
+            span = inner.span if inner.span is not None else Span.point(source, 1, 1)
+            raise InputError(Diagnostic("error", inner.message, span, inner.hint)) from None
         if isinstance(inner, InputError):
             raise inner from None
         raise
+    except RecursionError:
+        raise InputError(Diagnostic("error", "the text is nested too deeply to read", Span.point(source, 1, 1))) from None
 
 
 def parse_program(text: str, path: str = "<program>") -> A.Module:
