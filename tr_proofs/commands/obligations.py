@@ -106,10 +106,10 @@ def format_table(run_) -> str:
             detail += "; uses " + ", ".join(r.assumptions_used)
         if r.proof_script:
             detail += f"; by {r.proof_script}"
-        if r.status == "unknown" and r.notes:
+        if r.status in ("unknown", "refuted") and r.notes:
             detail += "; " + r.notes[0]
-        if r.status == "refuted" and r.notes and not r.counterexample:
-            detail += "; " + r.notes[0]
+        if r.status == "refuted" and r.counterexample:
+            detail += "; " + lasso_summary(r.counterexample)
         rows.append(("  ", what, status, f"{r.seconds:.2f}s", detail, ""))
     width = max((len(w) for _, w, s, *_ in rows if s), default=10)
     swidth = max((len(s) for _, _, s, *_ in rows if s), default=8)
@@ -129,6 +129,24 @@ def format_table(run_) -> str:
     if run_.problems:
         lines.append("not encoded: " + "; ".join(dict.fromkeys(run_.problems)))
     return "\n".join(lines)
+
+
+def lasso_summary(cex: dict, width: int = 110) -> str:
+    """A counterexample in one line: the percept batches, the loop marked ↺.
+
+    >>> lasso_summary({"steps": [{"percepts": ["see(bottle, far, right)"]}], "loop_start": 1})
+    'percepts ↺[see(bottle, far, right)] forever'
+    """
+    steps = cex["steps"]
+    loop = cex["loop_start"]
+    parts = []
+    for n, step in enumerate(steps, start=1):
+        batch = "[" + ", ".join(step["percepts"]) + "]"
+        parts.append(("↺" if n == loop else "") + batch)
+    text = "percepts " + " ".join(parts) + (" forever" if len(steps) == 1 else f" (loop from step {loop})")
+    if len(text) > width:
+        text = f"a lasso of {len(steps)} steps, loop from step {loop} (see --json or --save-counterexamples)"
+    return text
 
 
 class _Progress:

@@ -9,29 +9,50 @@ completeness   state validity (one symbolic state) first; a countermodel of a
                a real lasso; k-induction otherwise
 live_rule      search for a lasso on which the rule is active (a witness the
                kernel re-checks); if instead G ¬active is proved, the rule is dead
-regression     a dead rule regresses vacuously; otherwise the paper's argument
-               through a physics assumption (kernel rule *physics progress*),
-               then bounded model checking for a counterexample
+regression     a dead rule regresses vacuously (kernel rule *vacuous*); otherwise
+               the paper's argument through a physics assumption (kernel rule
+               *physics progress*), then bounded model checking for a
+               counterexample; unknown says which of the three was tried and why
+               each failed
 progress, goal bounded model checking for a counterexample
 ground_action  the mode check (static)
-vacuity        a one-state prefix that is unsatisfiable names a minimal set of
-               conflicting labels; otherwise a consistent lasso is the witness
+vacuity        a consistent lasso is the witness; when there is none of k states,
+               a prefix of k states that is already unsatisfiable is the kernel
+               theorem ``G false`` (k-induction), whose minimised unsat core is
+               a minimal conflicting set of labels
+
+Counterexamples are made *canonical* before they are reported
+(:func:`canonical_counterexample`): among the lassos of the length bounded
+model checking found, the one with the fewest percept facts, then the earliest
+loop start, then the lexicographically least facts, choices and environment
+values (0 and the theory's own numbers first).  So a counterexample is small,
+and it is the same whatever else the solver was asked before (the same with
+``--jobs 1`` and ``--jobs 8``).  The canonical lasso is re-checked by the
+reference semantics like any other; if it does not re-check, the lasso found
+first is reported.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Optional
 
+import z3
+
 from ..diagnostics import InternalError, UnsupportedError
-from ..kernel.discharge import Query, SolverSettings, discharge, z3_version
-from ..kernel.rules import Failure, dead_rule_regression, physics_progress, progress_shape, witness
+from ..kernel.discharge import Query, SolverSettings, discharge
+from ..kernel.rules import Failure, dead_rule_regression, k_induction, physics_progress, progress_shape, witness
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
+from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import Theory
 from .generate import Obligation
+
+PROGRESS_SHAPES = "G((A W B) => F B) or G(A => F B)"
 
 
 @dataclass
@@ -49,26 +70,28 @@ class Outcome:
 
 class Workspace:
     """What discharging the obligations of one theory and task shares: the
-    encoding (built once, or the construct that keeps it from being built)."""
+    encoding (built once, or the construct that keeps it from being built) and
+    the constructs the survey found that cannot be encoded."""
 
-    def __init__(self, theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings()):
+    def __init__(self, theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
+                 problems: tuple[str, ...] = ()):
         from ..verify import ENCODING_VERSION
 
         self.theory = theory
         self.task = task
         self.bound = bound
         self.settings = settings
+        self.problems = tuple(problems)
         self.context = Context.of(theory, task, ENCODING_VERSION)
         self._encoding = None
         self._problem: Optional[UnsupportedError] = None
         self._built = False
+        self._numbers: Optional[list[Fraction]] = None
 
-    def encoding(self, formulas=()):
+    def encoding(self):
         """The theory encoding; raises the UnsupportedError that prevents it."""
         from ..encode.state import TheoryEncoding
 
-        if formulas:
-            return TheoryEncoding(self.theory, self.task, formulas=formulas)
         if not self._built:
             self._built = True
             try:
@@ -79,6 +102,13 @@ class Workspace:
             raise self._problem
         return self._encoding
 
+    def numbers(self) -> list[Fraction]:
+        """The numbers written in the theory, smallest magnitude first: the
+        values a canonical counterexample tries after 0."""
+        if self._numbers is None:
+            self._numbers = _theory_numbers(self.theory)
+        return self._numbers
+
 
 def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
     start = time.perf_counter()
@@ -88,7 +118,7 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
         elif ob.kind == "vacuity":
             out = _vacuity(ws)
         elif ob.kind == "completeness":
-            out = _by_verify(ob, ws)
+            out = _completeness(ob, ws)
         elif ob.kind == "live_rule":
             out = _live_rule(ob, ws)
         elif ob.kind == "regression":
@@ -98,7 +128,10 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
         else:
             raise InternalError(f"unknown obligation kind {ob.kind}")
     except UnsupportedError as exc:
-        out = Outcome("unknown", "not encoded", notes=[exc.message])
+        also = [p for p in ws.problems if p != exc.message]
+        out = Outcome("unknown", "not encoded", notes=[exc.message] + [f"also not encoded: {p}" for p in also])
+    if out.status == "proved" and out.theorem is None and ob.kind != "ground_action":
+        raise InternalError(f"{ob.id} reported proved without a kernel theorem")
     out.seconds = time.perf_counter() - start
     return out
 
@@ -117,18 +150,47 @@ def _ground_action(ob: Obligation, ws: Workspace) -> Outcome:
     return Outcome("proved", "mode check (the guarantee of ground actions)")
 
 
-def _verify(formula: L.Formula, ws: Workspace, formulas=()):
+def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
     from ..verify import verify_property
 
-    enc = ws.encoding(formulas) if formulas else ws.encoding()
-    return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound, settings=ws.settings, encoding=enc)
+    return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
+                           settings=ws.settings, encoding=ws.encoding())
+
+
+def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = None) -> Outcome:
+    """An Outcome from a VerifyResult; a counterexample is made canonical."""
+    cex = r.counterexample
+    if r.status == "refuted" and cex is not None:
+        cex = canonical_counterexample(ws, ob.formula, cex)
+    return Outcome(r.status, r.method, labels=r.labels, counterexample=cex,
+                   notes=list(notes if notes is not None else r.notes), theorem=r.theorem)
 
 
 def _by_verify(ob: Obligation, ws: Workspace) -> Outcome:
     # the obligations' bel queries are the program's own guards, already
     # surveyed by the shared encoding
-    r = _verify(ob.formula, ws)
-    return Outcome(r.status, r.method, labels=r.labels, counterexample=r.counterexample, notes=r.notes, theorem=r.theorem)
+    return _from_verify(ob, ws, _verify(ob.formula, ws))
+
+
+def _completeness(ob: Obligation, ws: Workspace) -> Outcome:
+    out = _by_verify(ob, ws)
+    if out.status == "refuted" and out.counterexample is not None:
+        note = _stuck_note(ws, ob, out.counterexample)
+        if note:
+            out.notes.insert(0, note)
+    return out
+
+
+def _stuck_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
+    """Where the counterexample's run stops: the call and its belief store."""
+    from ..report.trace import replay
+
+    for step in replay(ws.theory, ws.task, decoded.trace):
+        stuck = step.evaluation.stuck_call
+        if stuck is not None and print_term(stuck) == ob.call:
+            store = "[" + ", ".join(print_term(t) for t in step.percepts) + "]"
+            return f"at step {step.index} no guard of {ob.call} is inferable from the belief store {store}"
+    return None
 
 
 def _live_rule(ob: Obligation, ws: Workspace) -> Outcome:
@@ -136,58 +198,61 @@ def _live_rule(ob: Obligation, ws: Workspace) -> Outcome:
     never = L.Always(L.Not(active))
     r = _verify(never, ws)
     if r.status == "refuted":
-        enc = ws.encoding()
-        thm = witness(ws.context, enc, r.counterexample.trace, ob.formula, f"rule {ob.rule} of {ob.call} is active on this trace")
+        thm = witness(ws.context, ws.encoding(), r.counterexample.trace, ob.formula,
+                      f"rule {ob.rule} of {ob.call} is active on this trace")
         if isinstance(thm, Theorem):
-            return Outcome("proved", f"witness ({r.method})", counterexample=r.counterexample, theorem=thm)
+            return Outcome("proved", f"witness ({r.method})", theorem=thm)
         return Outcome("unknown", "witness", notes=[thm.reason])
     if r.status == "proved":
         return Outcome("refuted", f"dead rule: G ¬active proved by {r.method}", labels=r.labels,
                        warning=f"rule {ob.rule} of {ob.call} can never fire", theorem=r.theorem)
-    return Outcome("unknown", r.method, notes=["no trace found on which the rule is active and no proof that it never is: " + "; ".join(r.notes)])
+    return Outcome("unknown", r.method, notes=["no trace found on which the rule is active and no proof that it never is: "
+                                               + "; ".join(r.notes)])
 
 
 def _regression(ob: Obligation, ws: Workspace) -> Outcome:
-    from ..verify import verify_property
-
+    """regression(C, j) = G(active(C,j) ⇒ F ¬active(C,j)); see the module docstring."""
     enc = ws.encoding()
     active = L.Active(ob.call_term, ob.rule)
     tried: list[str] = []
-    # a dead rule regresses vacuously
-    never = L.Always(L.Not(active))
-    dead = verify_property(ws.theory, never, task=ws.task, bound=min(ws.bound, 3), settings=ws.settings, encoding=enc)
+    # 1. a dead rule regresses vacuously
+    dead = _verify(L.Always(L.Not(active)), ws, bound=min(ws.bound, 3))
     if dead.status == "proved" and dead.theorem is not None:
         thm = dead_rule_regression(dead.theorem, active)
-        return Outcome("proved", "vacuous: the rule is never active", labels=thm.labels, vacuous=True, theorem=thm)
-    # the paper's argument through a physics assumption
-    for a in ws.theory.of_kind("physics"):
-        if progress_shape(a.formula) is None:
-            continue
+        return Outcome("proved", f"vacuous: the rule is never active (G ¬active by {dead.method})", labels=thm.labels,
+                       vacuous=True, theorem=thm)
+    if dead.status == "refuted":
+        tried.append(f"not vacuous: the rule is active on a consistent lasso of {_states(len(dead.counterexample.trace.states))}")
+    else:
+        tried.append("not shown to be dead: " + ("; ".join(dead.notes) or dead.method))
+    # 2. the paper's argument through a physics assumption
+    shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
+    for a in shaped:
         r = physics_progress(ws.context, enc, a.label, active, settings=ws.settings)
         if isinstance(r, Theorem):
             return Outcome("proved", r.rule, labels=r.labels, theorem=r)
-        tried.append(f"progress through {a.tag}: {r.reason}")
-    r = verify_property(ws.theory, ob.formula, task=ws.task, bound=ws.bound, settings=ws.settings, encoding=enc)
+        tried.append(f"physics progress through {a.tag}: {r.reason}")
+    if not shaped:
+        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
+    # 3. a counterexample
+    r = _verify(ob.formula, ws)
     if r.status != "unknown":
-        return Outcome(r.status, r.method, labels=r.labels, counterexample=r.counterexample, notes=r.notes, theorem=r.theorem)
-    if not tried:
-        tried.append("no physics assumption of the form G((A W B) => F B) or G(A => F B) to argue progress through")
-    return Outcome("unknown", "bounded model checking and physics progress", notes=r.notes + tried)
+        return _from_verify(ob, ws, r)
+    tried.append("bounded model checking: " + "; ".join(r.notes))
+    summary = (f"no counterexample up to bound {ws.bound} and no proof: "
+               + ("physics progress failed through " + ", ".join(a.tag for a in shaped) if shaped
+                  else f"no physics assumption of the form {PROGRESS_SHAPES}"))
+    return Outcome("unknown", "vacuity, physics progress, bounded model checking", notes=[summary] + tried)
 
 
 def _vacuity(ws: Workspace) -> Outcome:
+    """A consistent lasso (the witness), or a prefix that no trace has."""
     from ..encode.bmc import TraceEncoder
-    from ..encode.decode import confirm, decode_lasso
+    from ..encode.decode import decode_lasso
 
     enc = ws.encoding()
     te = TraceEncoder(enc)
-    q = Query("one consistent state")
-    te.add_state(q, 0)
-    te.add_init(q)
-    v = discharge(q, ws.settings)
-    if v.unsat:
-        return Outcome("refuted", "inconsistent assumptions (no consistent first state)", labels=v.labels_used,
-                       notes=["the assumptions " + ", ".join(v.labels_used) + " cannot all hold in one state"])
+    notes: list[str] = []
     for k in range(1, ws.bound + 1):
         lq = te.lasso_query(None, k, description=f"a consistent lasso of {k} states")
         v = discharge(lq.query, ws.settings)
@@ -195,8 +260,172 @@ def _vacuity(ws: Workspace) -> Outcome:
             decoded = decode_lasso(enc, lq, v.model)
             thm = witness(ws.context, enc, decoded.trace, None, "a consistent infinite trace")
             if isinstance(thm, Theorem):
-                return Outcome("proved", f"witness (a consistent lasso of {k} states)", counterexample=None, theorem=thm)
+                return Outcome("proved", f"witness (a consistent lasso of {_states(k)})", theorem=thm)
             return Outcome("unknown", "witness", notes=[thm.reason])
         if v.status == "unknown":
-            return Outcome("unknown", "lasso search", notes=[f"Z3 answered unknown ({v.reason})"])
-    return Outcome("unknown", "lasso search", notes=[f"no consistent lasso of up to {ws.bound} states"])
+            return Outcome("unknown", "lasso search", notes=[f"Z3 answered unknown for a consistent lasso of {k} states ({v.reason})"] + notes)
+        # no lasso of k states: is a prefix of k states already impossible?
+        # That is the theorem G false, by k-induction (its step is trivial).
+        r = k_induction(ws.context, enc, L.Always(L.BoolConst(False)), k, ws.settings)
+        if isinstance(r, Theorem):
+            labels = r.labels
+            states = _states(k)
+            return Outcome("refuted", f"inconsistent assumptions (no consistent prefix of {states})", labels=labels,
+                           notes=[f"{', '.join(labels)} conflict: no trace prefix of {states} satisfies them all"
+                                  " (a minimal conflicting set, minimised by deletion)"],
+                           theorem=r)
+        if r.verdict is None:
+            # the prefix is impossible only in a bounded encoding
+            return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {_states(k)}, but only in a bounded encoding: {r.reason}"])
+        if r.verdict.status == "unknown":
+            notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
+    return Outcome("unknown", "lasso search",
+                   notes=[f"no consistent lasso of up to {ws.bound} states, and every prefix of up to {ws.bound} states is consistent"] + notes)
+
+
+def _states(k: int) -> str:
+    return f"{k} state{'s' if k != 1 else ''}"
+
+
+# -------------------------------------------------------- counterexamples
+
+
+def canonical_counterexample(ws: Workspace, prop: L.Formula, found, *, budget: float = 5.0):
+    """The canonical lasso of the length of ``found`` that violates ``prop``
+    (see the module docstring), or ``found`` if it cannot be had cheaply or does
+    not re-check.  Only sat answers are used here: nothing is proved."""
+    from ..encode.bmc import TraceEncoder
+    from ..encode.decode import confirm, decode_lasso
+
+    enc = ws.encoding()
+    k = len(found.trace.states)
+    lq = TraceEncoder(enc).lasso_query(prop, k, description=f"the canonical lasso of {k} states")
+    search = _ModelSearch(lq.query, ws.settings, budget)
+    if not search.start():
+        return found
+    states = [enc.state(i) for i in range(k)]
+    flags = [b for st in states for b in st.percepts.present.values()]
+    flags += [flag for st in states for rows in st.percepts.slots.values() for flag, _ in rows]
+    search.fewest(flags)
+    for _, lit in lq.loop.targets:
+        if search.prefer(lit):
+            break
+    for f in flags:
+        search.prefer(z3.Not(f))
+    for st in states:
+        for choices in st.choices.values():
+            for ch in choices:
+                if ch.sel is not None and search.prefer(ch.sel):
+                    break
+    for st in states:
+        for name, var in ws.theory.env.items():
+            info = enc.sorts.info(var.type)
+            for x in (st.env[name], st.post[name]):
+                search.value(x, _candidates(enc, info, ws.numbers()))
+        for rows in st.percepts.slots.values():
+            for flag, vals in rows:
+                if search.holds(flag):
+                    for v in vals:
+                        search.value(v.expr, _candidates(enc, enc.sorts.info(v.type), ws.numbers()))
+    for _, const, type_name in lq.rigid.names:
+        search.value(const, _candidates(enc, enc.sorts.info(type_name), ws.numbers()))
+    try:
+        decoded = decode_lasso(enc, lq, search.model)
+    except UnsupportedError:
+        return found
+    if confirm(enc, decoded, prop).ok:
+        return decoded
+    return found
+
+
+class _ModelSearch:
+    """Lexicographic preferences over the models of a query, one incremental
+    solver: each preference is kept if the query stays satisfiable with it."""
+
+    def __init__(self, query: Query, settings: SolverSettings, budget: float):
+        self.solver = z3.Solver()
+        self.solver.set("timeout", max(1, int(min(settings.timeout, 2.0) * 1000)))
+        self.solver.set("random_seed", settings.seed)
+        for c in query.background:
+            self.solver.add(c)
+        for c in query.goal:
+            self.solver.add(c)
+        for _, c in query.labelled:
+            self.solver.add(c)
+        self.deadline = time.perf_counter() + budget
+        self.model: Optional[z3.ModelRef] = None
+
+    def start(self) -> bool:
+        if self.solver.check() != z3.sat:
+            return False
+        self.model = self.solver.model()
+        return True
+
+    def holds(self, c: z3.BoolRef) -> bool:
+        return z3.is_true(self.model.eval(c, model_completion=True))
+
+    def prefer(self, c: z3.BoolRef) -> bool:
+        """Keep ``c`` if some model of everything kept so far satisfies it."""
+        if self.holds(c):
+            # the current model already satisfies it: keep it without a check
+            self.solver.add(c)
+            return True
+        if time.perf_counter() > self.deadline:
+            return False
+        self.solver.push()
+        self.solver.add(c)
+        if self.solver.check() == z3.sat:
+            self.model = self.solver.model()
+            return True
+        self.solver.pop()
+        return False
+
+    def fewest(self, flags: list[z3.BoolRef]) -> None:
+        """Lower the number of true ``flags`` while the query stays satisfiable."""
+        if not flags:
+            return
+        n = sum(1 for f in flags if self.holds(f))
+        while n > 0 and self.prefer(z3.PbLe([(f, 1) for f in flags], n - 1)):
+            n = sum(1 for f in flags if self.holds(f))
+
+    def value(self, x: z3.ExprRef, candidates: list[z3.ExprRef]) -> None:
+        """Fix ``x`` to the first candidate some model allows, else to its value
+        in the current model."""
+        for c in candidates:
+            if c.sort() == x.sort() and self.prefer(x == c):
+                return
+        self.solver.add(x == self.model.eval(x, model_completion=True))
+
+
+def _candidates(enc, info, numbers: list[Fraction]) -> list[z3.ExprRef]:
+    if info.kind == "bool":
+        return [z3.BoolVal(False), z3.BoolVal(True)]
+    if info.kind in ("enum", "range"):
+        return [enc.sorts.const(v, info.name) for v in info.values]
+    if info.kind == "num":
+        return [z3.RealVal(f"{x.numerator}/{x.denominator}") for x in numbers]
+    if info.kind == "int":
+        return [z3.IntVal(x.numerator) for x in numbers if x.denominator == 1]
+    return []
+
+
+def _theory_numbers(theory: Theory, limit: int = 16) -> list[Fraction]:
+    """0 and the numbers written in the theory's modules, smallest magnitude first."""
+    found: set[Fraction] = {Fraction(0)}
+    seen: set[int] = set()
+    stack: list = [theory.modules]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, A.Num):
+            found.add(x.value)
+            continue
+        if x is None or isinstance(x, (str, int, float, bool, Fraction)) or id(x) in seen:
+            continue
+        seen.add(id(x))
+        if isinstance(x, dict):
+            stack.extend(x.values())
+        elif isinstance(x, (list, tuple, set, frozenset)):
+            stack.extend(x)
+        elif dataclasses.is_dataclass(x) and not isinstance(x, type):
+            stack.extend(getattr(x, f.name) for f in dataclasses.fields(x) if f.name not in ("span", "meta", "source"))
+    return sorted(found, key=lambda v: (abs(v), v < 0))[:limit]

@@ -15,6 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
+from ..diagnostics import InternalError
 from ..kernel.discharge import SolverSettings, z3_version
 from ..lang import ast as A
 from ..lang.printer import print_term
@@ -103,10 +104,11 @@ def _init_worker(path: str, task_text: str, bound: int, settings: SolverSettings
 
     theory = load_theory(path)
     task = _task(theory, task_text)
+    found = survey(theory, task)
     _WORKER["theory"] = theory
     _WORKER["task"] = task
-    _WORKER["obligations"] = {ob.id: ob for ob in obligations(theory, task, progress=progress)}
-    _WORKER["ws"] = Workspace(theory, task, bound=bound, settings=settings)
+    _WORKER["obligations"] = {ob.id: ob for ob in obligations(theory, task, progress=progress, found=found)}
+    _WORKER["ws"] = Workspace(theory, task, bound=bound, settings=settings, problems=_problem_messages(found))
 
 
 def _work(ob_id: str) -> Result:
@@ -127,53 +129,88 @@ def run_obligations(theory: Theory, task: A.Term, *, bound: int = 20,
                     settings: SolverSettings = SolverSettings(), jobs: int = 1, progress: bool = False,
                     on_result: Optional[Callable[[int, int, Result], None]] = None,
                     kinds: Optional[set[str]] = None) -> Run:
+    """Discharge every obligation of ``task`` (those of ``kinds`` only, if given),
+    over ``jobs`` worker processes, and report them in generation order."""
     from .discharge import Workspace, discharge_obligation
 
     start = time.perf_counter()
     found = survey(theory, task)
+    problems = _problem_messages(found)
     obs = obligations(theory, task, progress=progress, found=found)
     if kinds:
         obs = [ob for ob in obs if ob.kind in kinds]
     results: list[Optional[Result]] = [None] * len(obs)
     done = 0
+    ws = Workspace(theory, task, bound=bound, settings=settings, problems=problems)
     if jobs > 1 and len(obs) > 1:
         import multiprocessing
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(theory.path, print_term(task), bound, settings, progress)) as pool:
-            futures = {pool.submit(_work, ob.id): n for n, ob in enumerate(obs)}
-            from concurrent.futures import as_completed
-
-            for fut in as_completed(futures):
-                n = futures[fut]
-                results[n] = fut.result()
-                done += 1
-                if on_result:
-                    on_result(done, len(obs), results[n])
+        try:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=_init_worker,
+                                     initargs=(theory.path, print_term(task), bound, settings, progress)) as pool:
+                futures = {pool.submit(_work, ob.id): n for n, ob in enumerate(obs)}
+                for fut in as_completed(futures):
+                    if fut.cancelled():
+                        continue
+                    n = futures[fut]
+                    results[n] = fut.result()
+                    done += 1
+                    if on_result:
+                        on_result(done, len(obs), results[n])
+                    if results[n].kind == "vacuity" and results[n].status == "refuted":
+                        # nothing else can be proved: do not wait for it
+                        for other in futures:
+                            other.cancel()
+        except BrokenProcessPool as exc:
+            raise InternalError(f"a worker process of the pool failed ({exc}); run with --jobs 1 to see why") from None
     else:
-        ws = Workspace(theory, task, bound=bound, settings=settings)
         for n, ob in enumerate(obs):
             results[n] = _result(ob, discharge_obligation(ob, ws), theory, task)
             done += 1
             if on_result:
                 on_result(done, len(obs), results[n])
-    final = [r for r in results if r is not None]
-    _inconsistency(final)
-    problems = [p.message for p in found.problems]
+            if ob.kind == "vacuity" and results[n].status == "refuted":
+                break
+    final = _inconsistency(obs, results, ws, theory, task)
     return Run(theory.path, print_term(task), bound, final, time.perf_counter() - start, problems)
 
 
-def _inconsistency(results: list[Result]) -> None:
-    """With inconsistent assumptions everything follows: nothing else is proved."""
-    vac = next((r for r in results if r.kind == "vacuity"), None)
+def _problem_messages(found) -> list[str]:
+    return list(dict.fromkeys(p.message for p in found.problems))
+
+
+def _inconsistency(obs: list[Obligation], results: list[Optional[Result]], ws, theory: Theory, task: A.Term) -> list[Result]:
+    """With inconsistent assumptions everything follows, so nothing else is
+    proved: every other obligation is reported unknown, "not attempted" (the
+    same whether or not it was discharged before the inconsistency was found,
+    so the report does not depend on --jobs).  A ground action is static: its
+    mode check is still run, and a violation is still refuted."""
+    from .discharge import discharge_obligation
+
+    vac = next((r for r in results if r is not None and r.kind == "vacuity"), None)
     if vac is None or vac.status != "refuted":
-        return
-    why = "the assumptions are inconsistent (" + ", ".join(vac.assumptions_used) + "), so nothing proved from them means anything"
-    for r in results:
-        if r is not vac and r.status == "proved" and r.kind != "ground_action":
-            r.status = "unknown"
-            r.notes.insert(0, why)
+        missing = [ob.id for ob, r in zip(obs, results) if r is None]
+        if missing:
+            raise InternalError(f"obligations without a result: {', '.join(missing)}")
+        return [r for r in results if r is not None]
+    why = f"the assumptions {', '.join(vac.assumptions_used)} are inconsistent, so nothing is reported proved"
+    out: list[Result] = []
+    for ob, r in zip(obs, results):
+        if ob.kind == "vacuity":
+            out.append(r)
+        elif ob.kind == "ground_action":
+            r = r or _result(ob, discharge_obligation(ob, ws), theory, task)
+            if r.status == "proved":
+                r = Result(ob.id, ob.kind, ob.call, ob.rule, "unknown", r.method, r.seconds,
+                           notes=[why, "the mode check alone finds every action of the rule ground"])
+            out.append(r)
+        else:
+            out.append(Result(ob.id, ob.kind, ob.call, ob.rule, "unknown", "not attempted", 0.0,
+                              notes=[why]))
+    return out
 
 
 def default_jobs() -> int:
