@@ -18,7 +18,7 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
     Γ ⊢ (ψ ⇒ φ)@p    Γ ⊢ ψ@p   ⟹   Γ ⊢ φ@p                       modus ponens
     Γ ⊢ φ@q    q ≥ p   ⟹   Γ ⊢ Fφ@p                              F introduction
     Γ ⊢ FP@p    j fresh; Γ, j ≥ p, P@j ⊢ f   ⟹   Γ ⊢ f           F elimination
-    Γ, FP@p ⊢ f    Γ, G¬P@p ⊢ f   ⟹   Γ ⊢ f                      excluded middle
+    Γ, FP@p ⊢ f    Γ, G¬P@p ⊢ f   ⟹   Γ ⊢ f                      excluded middle (¬¬Q read as Q)
     Γ ⊢ FP@q    Γ ⊢ G¬P@p    q ≥ p   ⟹   Γ ⊢ f                   contradiction
     Γ ⊢ false@p   ⟹   Γ ⊢ f                                      ex falso
     Γ ⊢ GA@p   ⟹   Γ ⊢ (A W B)@p                                 W from G
@@ -176,10 +176,15 @@ def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Th
     return _theorem(ev.context, target, "F elimination", (ev, case))
 
 
+def negate(f: L.Formula) -> L.Formula:
+    """¬f, with a double negation removed (¬¬Q is Q)."""
+    return f.arg if isinstance(f, L.Not) else L.Not(f)
+
+
 def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no: Theorem, prop: L.Formula, pos: Pos) -> Theorem:
-    """From Γ, F P@p ⊢ f and Γ, G¬P@p ⊢ f conclude Γ ⊢ f."""
+    """From Γ, F P@p ⊢ f and Γ, G¬P@p ⊢ f conclude Γ ⊢ f (¬¬Q read as Q)."""
     a = target.with_hyp(p_name, Fact(L.Eventually(prop), pos))
-    b = target.with_hyp(no_name, Fact(L.Always(L.Not(prop)), pos))
+    b = target.with_hyp(no_name, Fact(L.Always(negate(prop)), pos))
     _premise(yes, a, "excluded middle")
     _premise(no, b, "excluded middle")
     _need(yes.sequent.goal == target.goal and no.sequent.goal == target.goal, "excluded middle: a case does not prove the goal")
@@ -191,7 +196,7 @@ def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
     _premise(never, target, "contradiction")
     f, g = ev.sequent.goal, never.sequent.goal
     _need(isinstance(f.formula, L.Eventually), "contradiction: the first premise is not F P")
-    _need(isinstance(g.formula, L.Always) and g.formula.arg == L.Not(f.formula.arg), "contradiction: the second premise is not G ¬P")
+    _need(isinstance(g.formula, L.Always) and g.formula.arg == negate(f.formula.arg), "contradiction: the second premise is not G ¬P")
     _need(geq(target, f.pos, g.pos), f"contradiction: {f.pos} is not known to be at or after {g.pos}")
     return _theorem(ev.context, target, "contradiction (F P and G ¬P)", (ev, never))
 

@@ -154,7 +154,7 @@ class CaseGroup:
     def hyp(self, which: int) -> Fact:
         if which == 0:
             return Fact(L.Eventually(self.prop), self.pos)
-        return Fact(L.Always(L.Not(self.prop)), self.pos)
+        return Fact(L.Always(K.negate(self.prop)), self.pos)
 
     def closed(self, which: int, th: Theorem) -> None:
         self.theorems[which] = th
@@ -500,6 +500,7 @@ class Checker:
         group = CaseGroup(self, head, prop, pos)
         goals[0:1] = [CaseSlot(group, 0), CaseSlot(group, 1)]
         record.rule = "excluded middle"
+        record.fact = OrFact((group.hyp(0), group.hyp(1)))
         record.fact_text = f"F {self.show_formula(prop)} or G ¬{self.show_formula(prop)} at {pos}"
 
     def _step_obtain(self, step, goals, head: Open, record) -> None:
@@ -524,6 +525,7 @@ class Checker:
         child = head.seq.with_index(ix).with_hyp(name, expected_fact)
         goals[0] = Open(child, lambda th: head.done(K.f_elim(head.seq, ev, j, name, th)))
         record.fact, record.fact_text, record.rule = expected_fact, f"{j} ≥ {ix.bound}: " + self.show_fact(expected_fact), "F elimination"
+        record.name, record.hyps_used = name, [source]
 
     def _step_induction(self, step, goals, head: Open, record) -> None:
         goal = head.seq.goal

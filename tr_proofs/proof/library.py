@@ -1,0 +1,82 @@
+"""Proof scripts as a library for ``tr-prove obligations --proofs DIR``.
+
+Every ``.trp`` script in DIR is checked; a theorem it proves (no failed step,
+no ``sorry``) about the same theory and task — the same kernel context, which
+fingerprints every source file and the task — whose statement is an
+obligation's formula makes that obligation proved, naming the script.
+Scripts about other theories are skipped; a script that does not check
+proves nothing.
+"""
+
+from __future__ import annotations
+
+import os
+
+from ..diagnostics import InputError, InternalError
+from ..lang import ast as A
+from ..logic.theory import Theory
+
+
+def proved_statements(theory: Theory, task: A.Term, directory: str, settings) -> tuple[list[tuple[object, str, object]], list[str]]:
+    """(formula, script path, theorem) for every theorem proved about this
+    theory and task in ``directory``, and notes on the scripts skipped."""
+    from ..kernel.theorem import Context
+    from ..verify import ENCODING_VERSION
+    from .checker import check_script
+
+    if not os.path.isdir(directory):
+        raise InputError.at(None, f"--proofs {directory}: not a directory")
+    want = Context.of(theory, task, ENCODING_VERSION)
+    found: list[tuple[object, str, object]] = []
+    notes: list[str] = []
+    for name in sorted(os.listdir(directory)):
+        if not name.endswith(".trp"):
+            continue
+        path = os.path.join(directory, name)
+        try:
+            result = check_script(path, settings)
+        except InputError as exc:
+            notes.append(f"{path}: does not parse ({exc.diagnostics[0].message})")
+            continue
+        for t in result.theorems:
+            th = t.theorem
+            if t.status != "proved" or th is None or th.admitted or not th.closed:
+                continue
+            if th.context != want:
+                notes.append(f"{path}: about {result.theory_path} (task {result.task}), not this theory")
+                break
+            found.append((th.formula, path, th))
+    return found, notes
+
+
+def apply_proofs(run, theory: Theory, task: A.Term, directory: str, settings) -> list[str]:
+    """Mark the obligations of ``run`` that a checked script proves; returns
+    notes on the scripts that were skipped (other theories, parse errors)."""
+    from ..obligations.generate import obligations
+
+    found, notes = proved_statements(theory, task, directory, settings)
+    formulas = {ob.id: ob.formula for ob in obligations(theory, task, progress=any(r.kind == "progress" for r in run.results))}
+    inconsistent = any(r.kind == "vacuity" and r.status == "refuted" for r in run.results)
+    for r in run.results:
+        f = formulas.get(r.id)
+        if f is None:
+            continue
+        for formula, path, th in found:
+            if formula != f:
+                continue
+            if r.status == "refuted":
+                # a checked proof of something a confirmed lasso refutes: a bug
+                raise InternalError(f"{path} proves {r.id}, which a confirmed counterexample refutes")
+            if inconsistent:
+                r.notes.append(f"{path} proves it, but the assumptions are inconsistent")
+                break
+            also = " (also found automatically)" if r.status == "proved" else ""
+            r.status = "proved"
+            r.method = f"proof script {path}{also}"
+            r.proof_script = path
+            r.assumptions_used = list(th.labels)
+            r.counterexample = None
+            r.percepts_text = None
+            r.notes = []
+            break
+    return notes
