@@ -42,7 +42,7 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import InternalError, UnsupportedError
+from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
 from ..kernel.rules import Failure, dead_rule_regression, k_induction, physics_progress, progress_shape, witness
 from ..kernel.theorem import Context, Theorem
@@ -130,10 +130,26 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
     except UnsupportedError as exc:
         also = [p for p in ws.problems if p != exc.message]
         out = Outcome("unknown", "not encoded", notes=[exc.message] + [f"also not encoded: {p}" for p in also])
-    if out.status == "proved" and out.theorem is None and ob.kind != "ground_action":
-        raise InternalError(f"{ob.id} reported proved without a kernel theorem")
+    _check_proved(ob, out)
     out.seconds = time.perf_counter() - start
     return out
+
+
+UNIVERSAL = ("completeness", "regression", "progress", "goal")
+
+
+def _check_proved(ob: Obligation, out: Outcome) -> None:
+    """"proved" needs a kernel theorem of the obligation's own formula; one
+    about every trace for a universal claim (a witness proves only ∃τ)."""
+    if out.status != "proved" or ob.kind == "ground_action":
+        return
+    thm = out.theorem
+    if not isinstance(thm, Theorem):
+        raise SoundnessError(f"{ob.id} would be reported proved without a kernel theorem")
+    if ob.formula is not None and thm.formula != ob.formula:
+        raise SoundnessError(f"{ob.id}: the theorem is {thm!r}, not the obligation's formula")
+    if ob.kind in UNIVERSAL and (thm.exists or thm.hypotheses):
+        raise SoundnessError(f"{ob.id} is about every trace, but its theorem is a witness or has hypotheses")
 
 
 # ------------------------------------------------------------------ kinds
@@ -387,6 +403,8 @@ class _ModelSearch:
         n = sum(1 for f in flags if self.holds(f))
         while n > 0 and self.prefer(z3.PbLe([(f, 1) for f in flags], n - 1)):
             n = sum(1 for f in flags if self.holds(f))
+        # keep the minimum for the preferences that follow (the current model has it)
+        self.prefer(z3.PbLe([(f, 1) for f in flags], n))
 
     def value(self, x: z3.ExprRef, candidates: list[z3.ExprRef]) -> None:
         """Fix ``x`` to the first candidate some model allows, else to its value

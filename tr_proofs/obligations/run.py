@@ -89,9 +89,21 @@ def _result(ob: Obligation, outcome, theory: Theory, task: A.Term) -> Result:
     cex_json = percepts = None
     if cex is not None and outcome.status == "refuted":
         cex_json = counterexample_json(theory, task, cex.trace, cex.rigid)
-        percepts = percepts_file_text(cex.trace, header=f"counterexample to {ob.id}\nfrom {theory.path}, task {print_term(task)}")
+        percepts = percepts_file_text(cex.trace, header=_percepts_header(ob, outcome, theory, task, cex))
     return Result(ob.id, ob.kind, ob.call, ob.rule, outcome.status, outcome.method, outcome.seconds, outcome.vacuous,
                   list(outcome.labels), cex_json, percepts, list(outcome.notes), outcome.warning)
+
+
+def _percepts_header(ob: Obligation, outcome, theory: Theory, task: A.Term, cex) -> str:
+    """The comment lines of a saved counterexample: what it refutes, and the
+    environment of each step, which a percept file cannot carry otherwise."""
+    lines = [f"counterexample to {ob.id} ({outcome.method})", f"from {theory.path}, task {print_term(task)}"]
+    for i, st in enumerate(cex.trace.states, start=1):
+        before = ", ".join(f"{k} = {print_term(v)}" for k, v in st.env.items())
+        after = ", ".join(f"{k} = {print_term(v)}" for k, v in st.post.items())
+        if before or after:
+            lines.append(f"step {i}: env {before or '-'}; after the step {after or '-'}")
+    return "\n".join(lines)
 
 
 # ------------------------------------------------------------- the workers
