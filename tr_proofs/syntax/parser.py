@@ -737,11 +737,12 @@ _TERMINAL_WORDS = {
 }
 
 
-@functools.lru_cache(maxsize=None)
-def _terminal_texts(parser: Lark) -> dict[str, str]:
-    """Terminal name -> how a person writes it: ``'~>'`` for ``__ANON_36``."""
+def _terminal_texts(parser) -> dict[str, str]:
+    """Terminal name -> how a person writes it: ``'~>'`` for ``__ANON_36``.
+    ``parser`` is the Lark instance or the terminal definitions themselves."""
+    terminals = parser.terminals if isinstance(parser, Lark) else parser
     out = {}
-    for t in parser.terminals:
+    for t in terminals:
         if t.name in _TERMINAL_WORDS:
             out[t.name] = _TERMINAL_WORDS[t.name]
         elif t.pattern.type == "str":
@@ -750,10 +751,35 @@ def _terminal_texts(parser: Lark) -> dict[str, str]:
     return out
 
 
-def _expected_text(parser: Lark, expected, limit: int = 6) -> str:
+def _terminals_of(error: UnexpectedInput, parser: Optional[Lark]):
+    """The terminals of the parser that raised ``error`` (grammars appended to
+    teleor.lark number their anonymous terminals differently)."""
+    if parser is not None:
+        return parser.terminals
+    lexer = getattr(getattr(getattr(error, "interactive_parser", None), "lexer_thread", None), "lexer", None)
+    root = getattr(lexer, "root_lexer", lexer)
+    terminals = getattr(root, "terminals", None)
+    return terminals if terminals is not None else lark_parser().terminals
+
+
+# What a long list of expected terminals amounts to, by terminals only it has.
+_EXPECTED_KINDS = (
+    ({"BEL", "DO", "ACTIVE"}, "a formula"),
+    ({"NOT", "FORALL", "ONCE", "TRUE"}, "a condition"),
+    ({"VAR", "NAME", "LSQB", "INT"}, "a term"),
+    ({"DEF", "TEL", "REL", "PERCEPT"}, "a declaration, definition or rule"),
+)
+
+
+def _expected_text(parser, expected, limit: int = 6) -> str:
     texts = _terminal_texts(parser)
     words = sorted({texts[e] for e in expected if e in texts}, key=lambda w: (not w.startswith("'"), w))
-    if not words or len(words) > limit:
+    if len(words) > limit:
+        for needed, kind in _EXPECTED_KINDS:
+            if needed <= set(expected):
+                return f"; expected {kind}"
+        return ""
+    if not words:
         return ""
     if len(words) == 1:
         return f"; expected {words[0]}"
@@ -770,15 +796,21 @@ def _describe(tok: Token) -> str:
 
 
 def _explain(error: UnexpectedInput, source: Source, start: str, parser: Optional[Lark] = None) -> Diagnostic:
-    """A lark error as a Diagnostic a TeleoR programmer can act on."""
-    parser = parser or lark_parser()
+    """A lark error as a Diagnostic a TeleoR programmer can act on.
+
+    ``parser`` is the Lark instance that raised it; without it the usual
+    mistakes of ``program``, ``theory`` and ``formula_top`` are matched against
+    the shared TeleoR parser, and other start symbols get the plain message."""
+    terminals = _terminals_of(error, parser)
+    if parser is None and start in _ERROR_EXAMPLES:
+        parser = lark_parser()
     if isinstance(error, UnexpectedCharacters):
-        return _bad_character(error, source, parser)
+        return _bad_character(error, source)
     if isinstance(error, UnexpectedEOF) or (isinstance(error, UnexpectedToken) and error.token.type == "$END"):
-        return _early_end(error, source, parser)
+        return _early_end(error, source, terminals)
     if not isinstance(error, UnexpectedToken):
         return Diagnostic("error", "syntax error", _error_span(source, error))
-    return _unexpected_token(error, source, start, parser)
+    return _unexpected_token(error, source, start, parser, terminals)
 
 
 def _error_span(source: Source, error) -> Span:
@@ -789,7 +821,7 @@ def _error_span(source: Source, error) -> Span:
     return Span.point(source, line, column)
 
 
-def _bad_character(error: UnexpectedCharacters, source: Source, parser: Lark) -> Diagnostic:
+def _bad_character(error: UnexpectedCharacters, source: Source) -> Diagnostic:
     pos = error.pos_in_stream
     char = source.text[pos] if pos < len(source.text) else ""
     span = _error_span(source, error)
@@ -802,21 +834,22 @@ def _bad_character(error: UnexpectedCharacters, source: Source, parser: Lark) ->
     return Diagnostic("error", f"unexpected character {shown!r}", span)
 
 
-def _early_end(error, source: Source, parser: Lark) -> Diagnostic:
+def _early_end(error, source: Source, terminals) -> Diagnostic:
     opener = _open_brackets(source.text, len(source.text))
     if opener:
         line, col, ch = opener[-1]
         return Diagnostic("error", f"unclosed '{ch}': the file ends before its closing '{_CLOSER[ch]}'",
                           Span.point(source, line, col))
     expected = getattr(error, "expected", None) or getattr(error, "accepts", None) or ()
-    return Diagnostic("error", "unexpected end of file" + _expected_text(parser, expected), _end_span(source))
+    return Diagnostic("error", "unexpected end of file" + _expected_text(terminals, expected), _end_span(source))
 
 
-def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser: Lark) -> Diagnostic:
+def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser: Optional[Lark], terminals) -> Diagnostic:
     tok = error.token
     width = max(1, len(str(tok))) if tok.end_line in (None, tok.line) else 1
     span = Span(source, tok.line, tok.column, tok.line, tok.column + width)
     accepts = set(error.accepts or error.expected or ())
+    texts = _terminal_texts(terminals)
     shown = _describe(tok)
 
     previous = _previous_token(error)
@@ -829,7 +862,20 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
             "in formulas G, F, X, U and W are temporal operators; rename the variable, e.g. " + letter + "1",
         )
 
-    label = _match_example(error, start, parser)
+    word = _previous_name(error)
+    if word is not None and str(word) == "exists":
+        return Diagnostic(
+            "error", "'exists' cannot start a condition here",
+            Span(source, word.line, word.column, word.line, word.column + 6),
+            "a guard or rule body may use exists only in parentheses, after not, or inside forall: "
+            "write (exists D see(Th, D, _)) or not exists D see(Th, D, _)",
+        )
+
+    ascii_form = _ASCII_FOR.get(str(tok))
+    if ascii_form is not None and any(texts.get(a) == f"'{ascii_form}'" for a in accepts):
+        return Diagnostic("error", f"unexpected {shown}", span, f"write {ascii_form!r} here")
+
+    label = _match_example(error, start, parser) if parser is not None else None
     if label == "missing_arrow":
         return Diagnostic("error", f"missing '~>' in this TeleoR rule before {shown}", span,
                           "a TeleoR rule is written Guard ~> Action, e.g. see(Th, near, _) ~> move(3.0)")
@@ -843,7 +889,7 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
         return Diagnostic("error", "unexpected '|' in a condition: QuLog conditions have no 'or'", span,
                           "join conditions with '&'; write alternatives as separate rules (or separate TeleoR rules)")
     if label == "or_in_condition":
-        return Diagnostic("error", "unexpected 'or' in a condition: QuLog conditions have no 'or'", span,
+        return Diagnostic("error", f"unexpected {shown} in a condition: QuLog conditions have no 'or'", span,
                           "join conditions with '&'; write alternatives as separate rules")
     if label == "semicolon_in_guard":
         return Diagnostic("error", "unexpected ';' in a condition", span,
@@ -867,20 +913,14 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
     if opener is not None:
         line, col, ch = opener
         closer = _CLOSER[ch]
-        closer_names = {n for n, t in _terminal_texts(parser).items() if t == f"'{closer}'"}
-        if ch == "{" and (tok.type in _ITEM_KEYWORDS or str(tok) in ("<=", "?-")) and not (accepts & _item_start_terminals(parser)):
+        closer_names = {n for n, t in texts.items() if t == f"'{closer}'"}
+        if ch == "{" and (tok.type in _ITEM_KEYWORDS or str(tok) in ("<=", "?-")) and not (accepts & _ITEM_KEYWORDS):
             return Diagnostic("error", f"unclosed '{{' (opened at line {line}, column {col}): expected '}}' before {shown}",
                               span, "end each procedure's rules with '}'")
         if accepts & closer_names:
             return Diagnostic("error", f"unexpected {shown}: the '{ch}' at line {line}, column {col} is not closed"
-                              + _expected_text(parser, accepts), span)
-    return Diagnostic("error", f"unexpected {shown}" + _expected_text(parser, accepts), span)
-
-
-@functools.lru_cache(maxsize=None)
-def _item_start_terminals(parser: Lark) -> frozenset:
-    names = {n for n, text in _terminal_texts(parser).items() if text.strip("'").lower() in {k.lower() for k in _ITEM_KEYWORDS}}
-    return frozenset(names | {n for n in _ITEM_KEYWORDS})
+                              + _expected_text(terminals, accepts), span)
+    return Diagnostic("error", f"unexpected {shown}" + _expected_text(terminals, accepts), span)
 
 
 def _previous_token(error: UnexpectedToken) -> Optional[Token]:
@@ -908,6 +948,19 @@ def _example_error(parser: Lark, start: str, text: str) -> Optional[UnexpectedIn
         exc.state = _state_key(exc.state)
         return exc
     return None
+
+
+def _previous_name(error: UnexpectedToken) -> Optional[Token]:
+    """The name read just before the error, whether the parser still holds it
+    as a token or has already made it an atom."""
+    interactive = getattr(error, "interactive_parser", None)
+    stack = getattr(getattr(interactive, "parser_state", None), "value_stack", None)
+    if not stack:
+        return None
+    last = stack[-1]
+    if isinstance(last, Tree) and last.data == "atom" and len(last.children) == 1:
+        last = last.children[0]
+    return last if isinstance(last, Token) and last.type == "NAME" else None
 
 
 def _match_example(error: UnexpectedToken, start: str, parser: Lark) -> Optional[str]:
