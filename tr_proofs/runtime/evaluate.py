@@ -53,6 +53,7 @@ from typing import Optional
 
 from ..diagnostics import InputError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.check import primitive_action_signature
 from ..lang.model import Program
 from ..lang.printer import print_term
 from .solve import Solver, node_text
@@ -275,11 +276,11 @@ def _instantiate_action(program, rule, index, call, bindings, store, solver) -> 
         return tuple(items)
     seen: dict[tuple[str, int], A.Term] = {}
     for t in items:
-        info = program.actions.get(t.functor)
-        if info is None:
+        sig = primitive_action_signature(program, t.functor)
+        if sig is None:
             raise RuntimeEvalError(f"{where}: {t.functor} is neither a procedure nor a declared primitive action", t.span or rule.span)
-        if info.arity != len(t.args):
-            raise RuntimeEvalError(f"{where}: action {t.functor} takes {info.arity} arguments, not {len(t.args)}", t.span or rule.span)
+        if sig.arity != len(t.args):
+            raise RuntimeEvalError(f"{where}: action {t.functor} takes {sig.arity} arguments, not {len(t.args)}", t.span or rule.span)
         key = (t.functor, len(t.args))
         if key in seen:
             raise RuntimeEvalError(

@@ -429,6 +429,10 @@ class _Context:
             return builtin(self, args, rest, g)
         if name == "task":
             raise UnsupportedError("task/2 (the relation of running TeleoR tasks)", g.span)
+        if name in program.globals and arity == 1:
+            raise UnsupportedError(
+                f"the global value {name}", g.span, "globals change through QuLog actions, which the runtime does not run"
+            )
         if name in program.functions:
             raise RuntimeEvalError(f"{node_text(g)}{_where(g)}: {name} is a function, not a relation", g.span)
         raise UnsupportedError(
