@@ -187,3 +187,16 @@ def test_constructs_that_need_a_clock_or_effects_are_unsupported_when_they_fire(
     with pytest.raises(UnsupportedError) as err:
         evaluate(prog, "p()")
     assert f"not supported yet: {construct} at line 5" in str(err.value)
+
+
+def test_actions_declared_as_robotic_action_constructors():
+    # the older TeleoR convention: def robotic_action ::= ... lists the primitive actions
+    prog = program(
+        "def turn_dir ::= left | right\ndef robotic_action ::= turn_at(turn_dir) | forwards()\n"
+        "percept wall()\np() {\n wall() ~> turn_at(left)\n true ~> forwards()\n}"
+    )
+    assert shown(evaluate(prog, "p()", "wall()").actions) == ["turn_at(left)"]
+    assert shown(evaluate(prog, "p()").actions) == ["forwards()"]
+    bad = program("percept wall()\np() { true ~> forwards() }")
+    with pytest.raises(RuntimeEvalError, match="forwards is neither a procedure nor a declared primitive action"):
+        evaluate(bad, "p()")
