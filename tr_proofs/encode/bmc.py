@@ -373,12 +373,17 @@ class IncrementalLasso:
                 self._track(a.tag, z3.Implies(act, self.enc.window_on(vars_, body, last, self.target.view, {})))
         return act
 
-    def check(self, *, minimise: bool = False) -> BoundVerdict:
+    def check(self, *, minimise: bool = False, extra: tuple[z3.BoolRef, ...] = (),
+              labels: Optional[tuple[str, ...]] = None) -> BoundVerdict:
         """Lassos of exactly k states (the current bound) that satisfy every
-        assumption and violate the property."""
+        assumption and violate the property.  ``extra``: further assumptions
+        for this check only (e.g. :func:`~tr_proofs.encode.decode.pin_trace`
+        and a loop choice); ``labels``: assume only these labels (default:
+        all of them)."""
         start = time.perf_counter()
         act = self.activate()
-        assumptions = [act] + list(self.literals.values())
+        chosen = [lit for label, lit in self.literals.items() if labels is None or label in labels]
+        assumptions = [act] + chosen + list(extra)
         path = self._dump(assumptions)
         result = self.solver.check(*assumptions)
         seconds = time.perf_counter() - start
@@ -391,17 +396,23 @@ class IncrementalLasso:
         by_name = {str(lit): label for label, lit in self.literals.items()}
         core = [by_name[str(c)] for c in self.solver.unsat_core() if str(c) in by_name]
         if minimise:
-            core = self._minimise(act, core)
+            core = self._minimise(act, core, extra)
         labels = tuple(label for label in self.literals if label in core)
         return BoundVerdict("unsat", self.k, time.perf_counter() - start, labels=labels, smt2_path=path)
 
-    def _minimise(self, act: z3.BoolRef, core: list[str]) -> list[str]:
+    def _minimise(self, act: z3.BoolRef, core: list[str], extra=()) -> list[str]:
         kept = list(core)
         for label in list(core):
-            trial = [act] + [self.literals[x] for x in kept if x != label]
+            trial = [act] + [self.literals[x] for x in kept if x != label] + list(extra)
             if self.solver.check(*trial) == z3.unsat:
                 kept = [x for x in kept if x != label]
         return kept
+
+    def loop_choice(self, j: int) -> z3.BoolRef:
+        """The assumption that state k−1 loops back to state j (for ``extra``)."""
+        if not 0 <= j < self.k:
+            raise InternalError(f"loop target {j} outside 0..{self.k - 1}")
+        return z3.And(*[lam if n == j else z3.Not(lam) for n, lam in enumerate(self.unrolling.selectors)])
 
     def size(self) -> tuple[int, int]:
         """(assertions, distinct Z3 terms) in the solver so far."""

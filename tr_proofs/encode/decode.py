@@ -127,3 +127,91 @@ def _strip_rigid(prop: L.Formula, env: dict):
 
 def _show(fired) -> str:
     return " > ".join(f"{c}#{r}" for c, r in fired) or "nothing"
+
+
+def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
+    """Constraints that fix symbolic states 0..n−1 to the explicit states of
+    ``trace``: the environment before and after, the percept facts, and, where
+    a rule has several possible actions, the one the runtime chooses (its
+    first inferable instance in the order the facts arrived).  With them and
+    the Action formula every ``do`` and ``active`` of the encoding is
+    determined, so each assumption's encoding can be compared with the
+    reference semantics on this trace (the differential tests do), and a
+    logged run can be checked against a theory's assumptions.
+
+    A percept with a num or int argument is pinned through its fact slots; a
+    store with more such facts than slots cannot be represented and raises
+    :class:`~tr_proofs.diagnostics.UnsupportedError`."""
+    from ..diagnostics import UnsupportedError
+
+    sem = TraceSemantics(enc.theory, enc.task, trace)
+    out: list[z3.BoolRef] = []
+    for i, ts in enumerate(trace.states):
+        st = enc.state(i)
+        for name, var in enc.theory.env.items():
+            out.append(st.env[name] == enc.sorts.const(ts.env[name], var.type))
+            out.append(st.post[name] == enc.sorts.const(ts.post[name], var.type))
+        facts = list(ts.percepts)
+        for (name, inst), present in st.percepts.present.items():
+            fact = A.Compound(name, inst)
+            out.append(present == z3.BoolVal(any(value_equal(fact, f) for f in facts)))
+        known = {name for name, _ in st.percepts.present}
+        for f in facts:
+            fname = f.functor if isinstance(f, A.Compound) else getattr(f, "name", None)
+            if fname in known and not any(value_equal(A.Compound(n, inst), f) for (n, inst) in st.percepts.present):
+                raise UnsupportedError(f"the fact {print_term(f)}, which the encoding does not represent (an unnamed value?)")
+        for name, rows in st.percepts.slots.items():
+            mine = [f for f in facts if isinstance(f, A.Compound) and f.functor == name]
+            if len(mine) > len(rows):
+                raise UnsupportedError(f"{len(mine)} facts of {name} in one store, with {len(rows)} fact slots")
+            for s, (flag, vals) in enumerate(rows):
+                if s < len(mine):
+                    out.append(flag)
+                    for v, a in zip(vals, mine[s].args):
+                        out.append(v.expr == enc.sorts.const(a, v.type))
+                else:
+                    out.append(z3.Not(flag))
+        ev = sem.evaluation(i)
+        for n, firing in enumerate(ev.firings):
+            key = (print_term(firing.call), firing.rule)
+            choices = st.choices.get(key)
+            if not choices or all(ch.sel is None for ch in choices):
+                continue
+            nxt = ev.firings[n + 1].call if n + 1 < len(ev.firings) else ev.stuck_call
+            options = []
+            for ch in choices:
+                if ch.outcome.is_call:
+                    if nxt is not None and ch.outcome.child is not None and ch.outcome.child.key == print_term(nxt):
+                        options.append(ch.sel)
+                elif nxt is None:
+                    same = _same_actions(enc, ch.outcome.items, ev.actions)
+                    if same is not None:
+                        options.append(z3.And(ch.sel, same))
+            if not options:
+                raise InternalError(f"state {i}: no outcome of rule {firing.rule} of {key[0]} is the runtime's")
+            out.append(z3.Or(*options))
+    return out
+
+
+def _same_actions(enc: TheoryEncoding, items, actions) -> Optional[z3.BoolRef]:
+    """A constraint that the outcome's items are exactly the runtime's actions
+    (None when they cannot be: another functor or number of items)."""
+    from .program import SymbolicItem
+
+    if len(items) != len(actions):
+        return None
+    parts = []
+    remaining = list(actions)
+    for item in items:
+        fn = item.functor if isinstance(item, SymbolicItem) else A.call_key(item)[0]
+        args = item.args if isinstance(item, SymbolicItem) else A.head_args(item)
+        match = next((a for a in remaining if A.call_key(a)[0] == fn and len(A.head_args(a)) == len(args)), None)
+        if match is None:
+            return None
+        remaining.remove(match)
+        for x, y in zip(args, A.head_args(match)):
+            if isinstance(x, ZVal):
+                parts.append(x.expr == enc.sorts.const(y, x.type))
+            elif not value_equal(x, y):
+                return None
+    return z3.And(*parts) if parts else z3.BoolVal(True)

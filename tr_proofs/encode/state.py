@@ -27,7 +27,8 @@ from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
-from .program import CallInstance, Outcome, RuleSchema, SurveySource, SymbolicItem, outcome_key, reachable_instances, rule_outcome
+from .program import (MAX_INSTANCES, CallInstance, Outcome, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
+                      outcome_key, reachable_instances, rule_outcome)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
 
@@ -112,20 +113,74 @@ class TheoryEncoding:
         if self.problems:
             raise self.problems[0]
         self.by_key = {inst.key: inst for inst in self.instances}
-        for inst in self.instances:
-            for rule in inst.rules:
-                if rule.while_kind is not None:
-                    raise UnsupportedError(rule.while_kind, rule.span, "commit_while and or_while carry state across re-evaluations, which TeleoR traces do not model")
-                if rule.min_time is not None:
-                    raise UnsupportedError("min_time", rule.span)
         survey = SurveySource(self.table)
         for a in theory.assumptions:
             self._survey(a.formula, survey)
         for f in list(theory.init) + list(formulas):
             self._survey(f, survey)
         self.table.finalise()
+        self._complete_reachability(survey)
+        for inst in self.instances:
+            for rule in inst.rules:
+                if rule.while_kind is not None:
+                    raise UnsupportedError(rule.while_kind, rule.span, "commit_while and or_while carry state across re-evaluations, which TeleoR traces do not model")
+                if rule.min_time is not None:
+                    raise UnsupportedError("min_time", rule.span)
         self.states: dict[int, SymState] = {}
         self._fresh = 0
+
+    def _complete_reachability(self, survey: SurveySource) -> None:
+        """Recompute which rule can call which instance exactly, over a symbolic
+        probe store, and add the instances the survey missed.
+
+        The survey of :func:`~tr_proofs.encode.program.reachable_instances`
+        treats every fact as certainly present, so a guard with a negation
+        (``not p(X) ~> sub(X)``) has no survey solution there: its call would
+        be missing from the instances (an internal error when a state is
+        built) or, when another rule makes the same call, from the callers of
+        that instance, and then ``do sub(X)`` would be false in a state where
+        rule 1 fires and the runtime executes sub(X): an encoding that
+        excludes real traces, unsound for proofs.  Here the probe's guard
+        solutions are the exact symbolic ones a state has, so the callers
+        (the sources of each ``do C`` in :meth:`_build_state`) are complete."""
+        while True:
+            probe = StatePercepts(self.table, -1)
+            callers: dict[str, list[tuple[str, int]]] = {inst.key: [] for inst in self.instances}
+            added = False
+            for inst in list(self.instances):
+                for schema in self.schemas[inst.key]:
+                    sols = self.evaluator.solve(schema.rule.guard, probe, inst.params(), keep=schema.keep)
+                    for sol in sols:
+                        o = rule_outcome(self.program, schema.rule, sol.bindings, schema.rule.span)
+                        if not o.is_call:
+                            continue
+                        call = o.items[0]
+                        if isinstance(call, SymbolicItem):
+                            raise UnsupportedError("a procedure call whose arguments come from percepts of infinite type", schema.rule.span)
+                        key = print_term(call)
+                        if key not in self.by_key:
+                            self._add_instance(instantiate_call(self.program, call, schema.rule.span), survey)
+                            callers[key] = []
+                            added = True
+                        if (inst.key, schema.index) not in callers[key]:
+                            callers[key].append((inst.key, schema.index))
+            self.callers = callers
+            if not added:
+                break
+            self.table.finalise()
+        _check_call_graph(self.instances, self.callers)
+
+    def _add_instance(self, inst: CallInstance, survey: SurveySource) -> None:
+        if len(self.instances) >= MAX_INSTANCES:
+            raise UnsupportedError(f"more than {MAX_INSTANCES} reachable call instances", self.theory.task_span)
+        self.instances.append(inst)
+        self.by_key[inst.key] = inst
+        schemas = []
+        for j, rule in enumerate(inst.rules, start=1):
+            schema = RuleSchema(inst, j, rule, keep=action_vars(rule))
+            self.evaluator.solve(rule.guard, survey, inst.params(), keep=schema.keep)  # records open positions
+            schemas.append(schema)
+        self.schemas[inst.key] = schemas
 
     # ------------------------------------------------------------ approximations
     @property
@@ -670,6 +725,30 @@ class LoopTarget:
             templates=templates,
         )
         return self.view
+
+
+def _check_call_graph(instances: list[CallInstance], callers: dict[str, list[tuple[str, int]]]) -> None:
+    """No call instance may reach itself within one evaluation: the ``do``
+    definitions would then be circular (and the runtime reports a cycle)."""
+    edges: dict[str, set[str]] = {inst.key: set() for inst in instances}
+    for child, sources in callers.items():
+        for parent, _ in sources:
+            edges.setdefault(parent, set()).add(child)
+    state: dict[str, int] = {}
+
+    def visit(k: str, path: list[str]) -> None:
+        state[k] = 1
+        for n in sorted(edges.get(k, ())):
+            if state.get(n) == 1:
+                cycle = " -> ".join(path[path.index(n):] + [n]) if n in path else n
+                raise UnsupportedError("procedure calls that can form a cycle in one evaluation", None, cycle)
+            if state.get(n) is None:
+                visit(n, path + [n])
+        state[k] = 2
+
+    for inst in instances:
+        if state.get(inst.key) is None:
+            visit(inst.key, [inst.key])
 
 
 def _conjuncts(f: L.Formula) -> list[L.Formula]:

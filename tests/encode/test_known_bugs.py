@@ -1,0 +1,97 @@
+"""Bugs found by the differential tests in files the encoder's owner does not
+own, each as a minimal strict xfail: when the owner fixes one, its test
+passes, strict=True turns that into a failure, and the mark (and the
+workaround in test_trace_differential.py) must go."""
+
+from __future__ import annotations
+
+import pytest
+
+from tr_proofs.lang import ast as A
+from tr_proofs.logic import formula as L
+from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
+from tr_proofs.logic.theory import theory_from_modules
+from tr_proofs.syntax.parser import parse_theory_text
+
+
+def load(text: str):
+    return theory_from_modules("<known-bug>", [parse_theory_text(text, "<known-bug>")])
+
+
+NEGATED_CALL = """
+def c ::= a | b
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    not p(X) ~> sub(X)
+    true ~> sub(b)
+}
+tel sub(c)
+sub(Y) {
+    true ~> go(Y)
+}
+env e1 : bool
+task main(a)
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="encode/program.py: SurveySource gives every fact the constraint TRUE (certainly "
+                                       "present), so `not p(X)` has no survey solution and reachable_instances misses the "
+                                       "call sub(a) of rule 1 (TheoryEncoding now recomputes the calls exactly, see "
+                                       "test_a_call_under_a_negated_guard_is_encoded)")
+def test_the_survey_finds_a_call_under_a_negated_guard():
+    from tr_proofs.encode.percepts import PerceptTable
+    from tr_proofs.encode.program import reachable_instances
+    from tr_proofs.encode.sorts import Sorts
+    from tr_proofs.encode.symbolic import Evaluator
+
+    theory = load(NEGATED_CALL)
+    sorts = Sorts(theory.program)
+    table = PerceptTable(theory.program, sorts)
+    instances, _, callers = reachable_instances(theory.program, theory.task, Evaluator(theory.program, sorts), table)
+    assert "sub(a)" in {inst.key for inst in instances}
+
+
+def test_a_call_under_a_negated_guard_is_encoded():
+    """The encoder's own completion of the call graph: rule 1 calls sub(a)
+    exactly when p(a) is absent, and then do sub(a) holds."""
+    import z3
+
+    from tr_proofs.encode.state import TheoryEncoding
+
+    theory = load(NEGATED_CALL)
+    enc = TheoryEncoding(theory)
+    assert enc.callers["sub(a)"] == [("main(a)", 1)]
+    st = enc.state(0)
+    s = z3.Solver()
+    s.add(*st.action_constraints)
+    p_a = st.percepts.present[("p", (A.Atom("a"),))]
+    s.add(z3.Not(p_a))
+    assert s.check() == z3.sat
+    assert s.check(z3.Not(st.do["sub(a)"])) == z3.unsat
+    assert s.check(st.do["sub(b)"]) == z3.unsat
+
+
+@pytest.mark.xfail(strict=True, reason="logic/semantics.py: `do beep` (the atom, as formulas write a 0-ary action) never "
+                                       "matches the runtime's do fact beep() (a 0-ary compound), so the reference "
+                                       "semantics says the action is not done while the encoder (which compares name "
+                                       "and arity) says it is; verify then raises 'the reference semantics does not "
+                                       "confirm the decoded counterexample'")
+def test_do_of_a_zero_ary_action_holds_when_it_is_done():
+    theory = load("""
+def c ::= a | b
+percept p(c)
+discrete beep()
+tel main(c)
+main(X) {
+    true ~> beep
+}
+env e1 : bool
+task main(a)
+""")
+    f = A.Atom("false")
+    trace = LassoTrace((TraceState({"e1": f}, (), {"e1": f}),), 0)
+    sem = TraceSemantics(theory, theory.task, trace)
+    assert sem.evaluation(0).actions  # the runtime does beep
+    assert sem.state_holds(L.Do(A.Atom("beep")), 0)

@@ -1,0 +1,173 @@
+"""Differential tests of the Z3 encoding of TeleoR traces against the reference
+semantics (tr_proofs.logic.semantics), on random small theories over finite
+domains (tests/encode/finite_theories.py) and random properties.
+
+(a) on random explicit lassos, the encoding with the lasso's values pinned
+    (decode.pin_trace) gives every assumption, the frame, init and the
+    property the reference semantics' truth value, and the do facts and
+    active rules are the runtime's;
+(b) when bounded model checking says sat at bound k, the decoded lasso is
+    confirmed by the reference semantics (decode.confirm);
+(c) when it says unsat at bound k, no lasso of exactly k states of the
+    finite domain is consistent and violates the property (brute force);
+(d) when verify_property proves a property (through the kernel), brute force
+    finds no consistent lasso violating it.
+
+The incremental search (IncrementalLasso) and the one-shot query
+(TraceEncoder.lasso_query) must also give the same verdict at every bound.
+Brute force is exhaustive only where the lassos number at most LIMIT; above
+that the bound is skipped for (c) and (d) (never counted as agreement).
+"""
+
+from __future__ import annotations
+
+import os
+
+import z3
+from hypothesis import HealthCheck, Phase, event, given, settings
+from hypothesis import strategies as st
+
+from finite_theories import properties, theory_specs
+from lasso_oracle import StateSpace
+from tr_proofs.encode.bmc import TraceEncoder
+from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
+from tr_proofs.encode.state import INIT, TheoryEncoding
+from tr_proofs.kernel.discharge import discharge
+from tr_proofs.lang.printer import print_term
+from tr_proofs.logic.resolve import resolve_property
+from tr_proofs.logic.semantics import LassoTrace, TraceSemantics
+from tr_proofs.logic.theory import ACTION, FRAME, theory_from_modules
+from tr_proofs.syntax.parser import parse_formula, parse_theory_text
+from tr_proofs.verify import verify_property
+
+LIMIT = 3000
+MAX_K = 3
+
+# CI runs a fixed, derandomised sample; a bug hunt sets TR_PROOFS_DIFF_EXAMPLES=2000
+# (and TR_PROOFS_DIFF_RANDOM=1 for fresh examples each run)
+EXAMPLES = int(os.environ.get("TR_PROOFS_DIFF_EXAMPLES", "60"))
+FAST = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ.get("TR_PROOFS_DIFF_RANDOM"), database=None,
+                phases=(Phase.explicit, Phase.reuse, Phase.generate, Phase.shrink),
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])
+
+
+def load(spec):
+    return theory_from_modules("<generated>", [parse_theory_text(spec.text, "<generated>")])
+
+
+def draw_case(data):
+    spec = data.draw(theory_specs(), label="theory")
+    theory = load(spec)
+    text = data.draw(properties(spec), label="property")
+    return spec, theory, resolve_property(theory, parse_formula(text, "<property>")), text
+
+
+def encoding(theory, prop) -> TheoryEncoding:
+    return TheoryEncoding(theory, formulas=[prop])
+
+
+def sat(solver: z3.Solver, *extra) -> bool:
+    r = solver.check(*extra)
+    if r == z3.unknown:
+        raise AssertionError(f"Z3 answered unknown on a finite query: {solver.reason_unknown()}")
+    return r == z3.sat
+
+
+# ----------------------------------------------------------------------- (a)
+
+
+@FAST
+@given(st.data())
+def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_value(data):
+    spec, theory, prop, text = draw_case(data)
+    space = StateSpace(theory)
+    every = list(space.states())
+    consistent = space.consistent_states()
+    k = data.draw(st.integers(1, MAX_K), label="k")
+    pools = [every] + ([consistent] if consistent else [])
+    seq = tuple(data.draw(st.sampled_from(data.draw(st.sampled_from(pools)))) for _ in range(k))
+    loop = data.draw(st.integers(0, k - 1), label="loop")
+    trace = LassoTrace(seq, loop)
+
+    enc = encoding(theory, prop)
+    te = TraceEncoder(enc)
+    lq = te.lasso_query(prop, k)
+    sem = TraceSemantics(theory, theory.task, trace)
+    violated = {v.label for v in sem.violations()}
+    pins = pin_trace(enc, trace) + [lq.loop.choose(loop)]
+
+    s = z3.Solver()
+    s.add(*lq.query.background, *pins)
+    s.add(*[c for label, c in lq.query.labelled if label == ACTION])
+    assert sat(s), "the encoding excludes the runtime's own belief stores on this lasso"
+    # the Action formula determines do and active, and they are the runtime's
+    m = s.model()
+    for i in range(k):
+        st_i, ev = enc.state(i), sem.evaluation(i)
+        fired = {(print_term(f.call), f.rule) for f in ev.firings}
+        calls = {print_term(c) for c in ev.calls}
+        for key, act in st_i.active.items():
+            want = key in fired
+            assert z3.is_true(m.eval(act, model_completion=True)) == want, f"state {i}: active{key} should be {want}"
+            assert not sat(s, act != z3.BoolVal(want)), f"state {i}: active{key} is not determined"
+        for key, do in st_i.do.items():
+            want = key in calls
+            assert not sat(s, do != z3.BoolVal(want)), f"state {i}: do {key} should be {want}"
+    labels = [a.tag for a in theory.assumptions] + [FRAME] + ([INIT] if theory.init else [])
+    for label in labels:
+        cs = [c for lab, c in lq.query.labelled if lab == label]
+        want = label not in violated
+        assert sat(s, *cs) == want, f"{label} should {'hold' if want else 'fail'} on the lasso (reference: {sorted(violated)})"
+    holds = sem.holds(prop)
+    assert sat(s, *lq.query.goal) == (not holds), f"the property {text} should {'hold' if holds else 'fail'}"
+
+    # the incremental search, pinned to the same lasso, agrees as a whole
+    search = te.incremental(prop)
+    for _ in range(k):
+        search.extend()
+    v = search.check(extra=tuple(pin_trace(enc, trace)) + (search.loop_choice(loop),))
+    want = "sat" if not violated and not holds else "unsat"
+    assert v.status == want
+    event(f"pinned lasso: {'consistent' if not violated else 'inconsistent'}, property {'holds' if holds else 'fails'}")
+
+
+# ------------------------------------------------------------- (b) (c) (d)
+
+
+@FAST
+@given(st.data())
+def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
+    spec, theory, prop, text = draw_case(data)
+    space = StateSpace(theory)
+    enc = encoding(theory, prop)
+    te = TraceEncoder(enc)
+    search = te.incremental(prop)
+    feasible = [k for k in range(1, MAX_K + 1) if space.count_lassos(k) <= LIMIT]
+    for k in range(1, MAX_K + 1):
+        search.extend()
+        v = search.check()
+        lq = te.lasso_query(prop, k)
+        one = discharge(lq.query)
+        assert v.status in ("sat", "unsat") and one.status == v.status, f"bound {k}: incremental {v.status}, one-shot {one.status}"
+        if v.status == "sat":
+            for decoded in (decode_lasso(enc, search, v.model), decode_lasso(enc, lq, one.model)):
+                c = confirm(enc, decoded, prop)
+                assert c.ok, f"bound {k}: the decoded lasso is not confirmed: {c.problems}"
+                assert len(decoded.trace.states) == k
+            event("bmc: sat")
+        elif k in feasible:
+            witness = space.violating_lasso(prop, k)
+            assert witness is None, f"bound {k}: BMC says unsat but this lasso is consistent and violates {text}: {witness}"
+            event("bmc: unsat, checked by brute force")
+        else:
+            event("bmc: unsat, too many lassos to enumerate")
+    r = verify_property(theory, prop, bound=MAX_K)
+    event(f"verify: {r.status}")
+    if r.status == "proved":
+        assert r.theorem is not None
+        for k in feasible:
+            witness = space.violating_lasso(prop, k)
+            assert witness is None, f"proved by {r.method}, but this lasso is consistent and violates {text}: {witness}"
+    elif r.status == "refuted":
+        sem = TraceSemantics(theory, theory.task, r.counterexample.trace)
+        assert not sem.violations() and not sem.holds(prop)
