@@ -4,7 +4,10 @@ Obligations are independent, so they are discharged over a process pool
 (``jobs`` workers, each loading the theory once); results come back as plain
 data and are reported in generation order whatever order they finish in.
 When the vacuity obligation is refuted (the assumptions are inconsistent), no
-other obligation is reported proved.
+other obligation is reported proved: every other one is "not attempted" (a
+ground action is still mode-checked), whether or not it was discharged before
+the refutation came back, so the report does not depend on ``jobs``; neither do
+counterexamples, which the strategies make canonical.
 """
 
 from __future__ import annotations
