@@ -1,7 +1,6 @@
-"""Bugs found by the differential tests in files the encoder's owner does not
-own, each as a minimal strict xfail: when the owner fixes one, its test
-passes, strict=True turns that into a failure, and the mark (and the
-workaround in test_trace_differential.py) must go."""
+"""Bugs found by the differential tests in files the encoder's owner did not
+own, kept as regression tests now that they are fixed: a call under a negated
+guard is found by the survey, and `do beep` matches the 0-ary action beep()."""
 
 from __future__ import annotations
 
@@ -36,10 +35,6 @@ task main(a)
 """
 
 
-@pytest.mark.xfail(strict=True, reason="encode/program.py: SurveySource gives every fact the constraint TRUE (certainly "
-                                       "present), so `not p(X)` has no survey solution and reachable_instances misses the "
-                                       "call sub(a) of rule 1 (TheoryEncoding now recomputes the calls exactly, see "
-                                       "test_a_call_under_a_negated_guard_is_encoded)")
 def test_the_survey_finds_a_call_under_a_negated_guard():
     from tr_proofs.encode.percepts import PerceptTable
     from tr_proofs.encode.program import reachable_instances
@@ -73,11 +68,6 @@ def test_a_call_under_a_negated_guard_is_encoded():
     assert s.check(st.do["sub(b)"]) == z3.unsat
 
 
-@pytest.mark.xfail(strict=True, reason="logic/semantics.py: `do beep` (the atom, as formulas write a 0-ary action) never "
-                                       "matches the runtime's do fact beep() (a 0-ary compound), so the reference "
-                                       "semantics says the action is not done while the encoder (which compares name "
-                                       "and arity) says it is; verify then raises 'the reference semantics does not "
-                                       "confirm the decoded counterexample'")
 def test_do_of_a_zero_ary_action_holds_when_it_is_done():
     theory = load("""
 def c ::= a | b

@@ -83,13 +83,25 @@ def instantiate_call(program: Program, call: A.Term, span: Optional[Span] = None
 
 
 class SurveySource(PerceptSource):
-    """Every fact any belief store could hold, used to find what a guard can bind."""
+    """Every fact any belief store could hold, used to find what a guard can bind.
+
+    Each fact's presence is an unconstrained Boolean (not TRUE): a fact that
+    may be absent keeps the solutions of a guard that negates it
+    (``not p(X) ~> sub(X)`` calls sub(a) when p(a) is absent)."""
 
     def __init__(self, table):
         self.table = table
+        self._present: dict = {}
 
     def query(self, name, args, span):
-        return [(TRUE, vals) for vals in self.table.all_values(name, args, span)]
+        out = []
+        for vals in self.table.all_values(name, args, span):
+            key = (name, tuple(str(v) for v in vals))
+            flag = self._present.get(key)
+            if flag is None:
+                flag = self._present[key] = z3.Bool(f"survey {name}{key[1]}")
+            out.append((flag, vals))
+        return out
 
 
 def action_vars(rule: A.TelRule) -> frozenset[str]:

@@ -341,8 +341,13 @@ def match(pattern: A.Term, fact: A.Term, env: dict) -> bool:
             return value_equal(env[pattern.name], fact)
         return True
     if isinstance(pattern, A.Compound):
+        if isinstance(fact, A.Atom):
+            return not pattern.args and fact.name == pattern.functor
         return (isinstance(fact, A.Compound) and fact.functor == pattern.functor and len(fact.args) == len(pattern.args)
                 and all(match(p, a, env) for p, a in zip(pattern.args, fact.args)))
+    if isinstance(pattern, A.Atom) and isinstance(fact, A.Compound):
+        # `do beep` names the 0-ary action beep(): a call is its name and arity
+        return not fact.args and fact.functor == pattern.name
     return value_equal(pattern, fact)
 
 
