@@ -367,3 +367,13 @@ def test_discharge_writes_smtlib2(tmp_path):
     assert v.unsat and v.smt2_path
     text = open(v.smt2_path).read()
     assert "check-sat-assuming" in text and "(declare-fun x () Int)" in text
+
+
+def test_eventually_from_progress(paper):
+    theory, enc, ctx = paper
+    active = f(theory, "active(get_close_to(bottle), 4)")
+    progress = R.physics_progress(ctx, enc, "4", active)
+    th = R.eventually_from_progress(progress)
+    assert th.formula == L.Eventually(L.Not(active)) and th.closed
+    with pytest.raises(SoundnessError):
+        R.eventually_from_progress(R.state_validity(ctx, enc, L.Not(f(theory, "active(approach_until(close, bottle, 3.0, 1.0), 1)"))))

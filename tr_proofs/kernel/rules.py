@@ -254,3 +254,25 @@ def _show(f: L.Formula) -> str:
     from ..lang.printer import print_formula
 
     return print_formula(f)
+
+
+def eventually_from_progress(progress: Theorem) -> Theorem:
+    """A progress theorem for ¬P gives F P from the start::
+
+          T, C ⊢ G(R ⇒ F ¬R)
+        ─────────────────────  eventually
+          T, C ⊢ F ¬R
+
+    At state 0 either R holds, and then F ¬R, or ¬R holds already.  With
+    R = ¬active(T, 1) this proves a goal obligation F active(T, 1)."""
+    from .proof_rules import negate
+
+    if not isinstance(progress, Theorem) or not progress.closed or progress.exists:
+        raise SoundnessError("the premise is not a closed theorem about every trace")
+    f = progress.formula
+    if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually)):
+        raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
+    r, target = f.arg.left, f.arg.right.arg
+    if target not in (L.Not(r), negate(r)):
+        raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
+    return Theorem(_KERNEL, progress.context, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
