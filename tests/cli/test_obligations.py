@@ -307,3 +307,46 @@ def test_save_counterexamples_into_a_file_is_bad_input(capsys, tmp_path):
     target = write(tmp_path, "not_a_dir", "")
     code, _, err = tr_prove(capsys, "obligations", write(tmp_path, "look.tr", NO_DEFAULT), "--save-counterexamples", target)
     assert code == 2 and "not a directory" in err
+
+
+# ------------------------------------------------------------ options and display
+
+
+def test_progress_obligations_on_request(capsys):
+    code, doc = obligations_json(capsys, PAPER, "--progress", "--bound", "2", "--jobs", "1")
+    assert code == 1
+    progress = {o["id"]: o for o in doc["obligations"] if o["kind"] == "progress"}
+    assert sorted(progress) == sorted(f"progress:{c}#{j}" for c, js in ((TASK, (2, 3, 4)), (NEAR, (2, 3)), (FAR, (2, 3))) for j in js)
+    # rules 2 and 3 do not progress either; rule 4's progress is true but has no
+    # automatic proof: unknown, saying how far the search went
+    assert progress[f"progress:{TASK}#2"]["status"] == "refuted"
+    assert progress[f"progress:{TASK}#4"]["status"] == "unknown"
+    assert "no counterexample up to bound 2" in progress[f"progress:{TASK}#4"]["notes"][0]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_a_progress_line_on_a_terminal_once_a_run_takes_a_second(monkeypatch):
+    from tr_proofs.cli import Output
+    from tr_proofs.commands.obligations import _Progress
+    from tr_proofs.obligations.run import Result
+
+    err = _Terminal()
+    progress = _Progress(Output(False, io.StringIO(), err))
+    result = Result("regression:t()#2", "regression", "t()", 2, "proved", "m", 0.1)
+    progress.update(1, 3, result)
+    assert err.getvalue() == ""  # not within the first second
+    progress.start -= 2.0
+    progress.update(2, 3, result)
+    assert "2/3 obligations (regression:t()#2)" in err.getvalue()
+    progress.finish()
+    assert err.getvalue().endswith("\r")  # the line is cleared again
+    quiet = io.StringIO()  # not a terminal: nothing
+    p = _Progress(Output(False, io.StringIO(), quiet))
+    p.start -= 2.0
+    p.update(1, 1, result)
+    p.finish()
+    assert quiet.getvalue() == ""
