@@ -196,6 +196,13 @@ def build_program(modules: Iterable[A.Module], sink: DiagnosticSink) -> Program:
                     sink.error(item.span, f"procedure {item.name} is defined twice (first at {pinfo.definition.span})")
                 else:
                     pinfo.definition = item
+    # TeleoR's older way of declaring primitive actions: the constructors of
+    # `def robotic_action ::= ...` (navigateTasks.qlg); they are actions too
+    from .check import robotic_action_signatures
+
+    for name, sig in robotic_action_signatures(prog).items():
+        if name not in prog.actions and prog.kind_of(name) is None:
+            prog.actions[name] = ActionInfo(sig, "tel_action")
     # A rel rule whose name is a declared act/tel/percept is really that kind's
     # clause (QuLog facts of dyn relations, for instance): leave the relation
     # table with declared-or-defined relations only.
