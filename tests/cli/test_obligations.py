@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from obligations.catalogue import (ALL_BUT_GOAL, FAR, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
+from obligations.catalogue import (ALL_PROVED, FAR, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
                                    PAPER_RULE4_LABELS, PAPER_VERDICTS, TASK, paper_text, with_assumptions,
                                    without_assumption, write)
 from tr_proofs.cli import main
@@ -229,42 +229,29 @@ def test_inconsistent_assumptions_prove_nothing(capsys, tmp_path):
     assert code == 1 and "can never fire" not in err
 
 
-def test_every_proved_obligation_but_the_goal(capsys, tmp_path):
-    code, doc = obligations_json(capsys, write(tmp_path, "face.tr", ALL_BUT_GOAL), "--jobs", "1")
+def test_a_theory_where_everything_is_proved_exits_0(capsys, tmp_path):
+    path = write(tmp_path, "face.tr", ALL_PROVED)
+    code, doc = obligations_json(capsys, path, "--jobs", "1")
     statuses = {o["id"]: o["status"] for o in doc["obligations"]}
-    assert [k for k, v in statuses.items() if v != "proved"] == ["live_rule:face()#2", "goal:face()"]
+    assert [k for k, v in statuses.items() if v != "proved"] == ["live_rule:face()#2"]
     assert statuses["live_rule:face()#2"] == "refuted"  # dead: a warning, not a failure
     vacuous = by_id(doc)["regression:face()#2"]
     assert vacuous["status"] == "proved" and vacuous["vacuous"] is True
-    assert statuses["goal:face()"] == "unknown"
-    assert code == 1  # unknown is not proved
-
-
-@pytest.mark.xfail(strict=True, reason="goal(T) = F active(T, 1) is never proved: tr_proofs/kernel/rules.py has no rule "
-                                       "concluding F P (from G P, or from G(¬P ⇒ F P), which physics progress gives for "
-                                       "R = ¬P), so no theory can have every obligation proved and exit 0")
-def test_a_theory_where_everything_is_proved_exits_0(capsys, tmp_path):
-    code, doc = obligations_json(capsys, write(tmp_path, "face.tr", ALL_BUT_GOAL), "--jobs", "1")
-    assert by_id(doc)["goal:face()"]["status"] == "proved"
+    goal = by_id(doc)["goal:face()"]
+    assert goal["method"] == "physics progress by (2), then eventually (from progress)"
     assert code == 0
+    code, out, err = tr_prove(capsys, "obligations", path, "--jobs", "1")
+    assert code == 0
+    assert "14 obligations: 13 proved, 1 refuted, 0 unknown (1 dead rule, a warning)" in out
+    assert err == "warning: rule 2 of face() can never fire\n"
 
 
-def test_exit_0_when_all_proved_dead_rules_being_warnings(capsys, tmp_path, monkeypatch):
-    # what the command does with a run in which everything is proved but one
-    # dead rule, whatever strategies produced it
-    from tr_proofs.obligations import run as R
-
-    real = R.run_obligations
-
-    def without_goal(*args, **kwargs):
-        run = real(*args, **kwargs)
-        run.results = [r for r in run.results if r.kind != "goal"]
-        return run
-
-    monkeypatch.setattr(R, "run_obligations", without_goal)
-    code, out, err = tr_prove(capsys, "obligations", write(tmp_path, "face.tr", ALL_BUT_GOAL), "--jobs", "1")
-    assert code == 0, out
-    assert "1 dead rule, a warning" in out and "warning: rule 2 of face() can never fire" in err
+def test_one_unknown_is_enough_for_exit_1(capsys, tmp_path):
+    # the same theory without (2): nothing says turning gets the robot centred
+    path = write(tmp_path, "face.tr", without_assumption(ALL_PROVED, "2"))
+    code, doc = obligations_json(capsys, path, "--jobs", "1", "--bound", "3")
+    assert code == 1
+    assert by_id(doc)["regression:face()#3"]["status"] == "refuted"
 
 
 # --------------------------------------------------------------------- the corpus
@@ -329,7 +316,7 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_a_progress_line_on_a_terminal_once_a_run_takes_a_second(monkeypatch):
+def test_a_progress_line_on_a_terminal_once_a_run_takes_a_second():
     from tr_proofs.cli import Output
     from tr_proofs.commands.obligations import _Progress
     from tr_proofs.obligations.run import Result

@@ -85,12 +85,12 @@ look() {
 task look()
 """
 
-# Everything provable is proved: rule 2 is dead (rule 1 fires whenever its guard
-# holds), so it regresses vacuously; rules 3 and 4 turn at 0.5, and (2) says that
-# turning at 0.5 until centred gets the robot centred, which (3) makes rule 1
-# fire: the paper's argument, through (1), (2), (3), (4) and the frame.  The goal
-# F active(face(), 1) holds too, but no automatic strategy proves an F goal yet.
-ALL_BUT_GOAL = """\
+# Everything is proved: rule 2 is dead (rule 1 fires whenever its guard holds),
+# so it regresses vacuously (a warning, not a failure); rules 3 and 4 turn at
+# 0.5, and (2) says that turning at 0.5 until centred gets the robot centred,
+# which (3) makes rule 1 fire: the paper's argument, through (1), (2), (3), (4)
+# and the frame.  The same argument for R = ¬active(face(), 1) proves the goal.
+ALL_PROVED = """\
 def dir ::= left | centre | right
 percept see(dir)
 durative turn(dir, num)

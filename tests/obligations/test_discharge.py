@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from obligations.catalogue import (ALL_BUT_GOAL, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
+from obligations.catalogue import (ALL_PROVED, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
                                    PAPER_RULE4_LABELS, PAPER_VERDICTS, TASK, THREE_NUM_FACTS, TWO_STATE_CONFLICT,
                                    paper_text, unknown_rule4_text, with_assumptions, without_assumption, write)
 from tr_proofs.diagnostics import SoundnessError
@@ -101,7 +101,7 @@ def test_a_counterexample_does_not_depend_on_what_the_solver_was_asked_before(pa
 
 
 def test_a_dead_rule_regresses_vacuously(tmp_path):
-    _, got = discharge_all(write(tmp_path, "face.tr", ALL_BUT_GOAL))
+    _, got = discharge_all(write(tmp_path, "face.tr", ALL_PROVED))
     ob, o = got["regression:face()#2"]
     assert o.status == "proved" and o.vacuous
     assert o.theorem.formula == ob.formula and o.theorem.rule.startswith("vacuous")
@@ -112,6 +112,15 @@ def test_a_dead_rule_regresses_vacuously(tmp_path):
         o = got[f"regression:face()#{j}"][1]
         assert o.status == "proved" and not o.vacuous and o.method == "physics progress by (2)"
         assert {"(1)", "(2)", "(3)", "(4)", "(frame)"} <= set(o.labels)
+
+
+def test_the_goal_by_the_papers_argument_for_not_active_1(tmp_path):
+    _, got = discharge_all(write(tmp_path, "face.tr", ALL_PROVED), only={"goal"})
+    ob, o = got["goal:face()"]
+    assert o.status == "proved"
+    assert o.theorem.formula == ob.formula and o.theorem.closed and not o.theorem.exists
+    assert o.theorem.rule == "eventually (from progress)"
+    assert {"(1)", "(2)", "(3)", "(4)", "(frame)"} <= set(o.labels)
 
 
 def test_without_4_the_regression_of_rule_4_is_refuted(tmp_path):

@@ -14,7 +14,10 @@ regression     a dead rule regresses vacuously (kernel rule *vacuous*); otherwis
                *physics progress*), then bounded model checking for a
                counterexample; unknown says which of the three was tried and why
                each failed
-progress, goal bounded model checking for a counterexample
+goal           F active(T, 1) by the paper's argument for R = ¬active(T, 1)
+               (physics progress, then kernel rule *eventually*), else bounded
+               model checking for a counterexample
+progress       bounded model checking for a counterexample
 ground_action  the mode check (static)
 vacuity        a consistent lasso is the witness; when there is none of k states,
                a prefix of k states that is already unsatisfiable is the kernel
@@ -44,7 +47,8 @@ import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
-from ..kernel.rules import Failure, dead_rule_regression, k_induction, physics_progress, progress_shape, witness
+from ..kernel.rules import (Failure, dead_rule_regression, eventually_from_progress, k_induction, physics_progress,
+                             progress_shape, witness)
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_term
@@ -123,7 +127,9 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
             out = _live_rule(ob, ws)
         elif ob.kind == "regression":
             out = _regression(ob, ws)
-        elif ob.kind in ("progress", "goal"):
+        elif ob.kind == "goal":
+            out = _goal(ob, ws)
+        elif ob.kind == "progress":
             out = _by_verify(ob, ws)
         else:
             raise InternalError(f"unknown obligation kind {ob.kind}")
@@ -148,8 +154,10 @@ def _check_proved(ob: Obligation, out: Outcome) -> None:
         raise SoundnessError(f"{ob.id} would be reported proved without a kernel theorem")
     if ob.formula is not None and thm.formula != ob.formula:
         raise SoundnessError(f"{ob.id}: the theorem is {thm!r}, not the obligation's formula")
-    if ob.kind in UNIVERSAL and (thm.exists or thm.hypotheses):
-        raise SoundnessError(f"{ob.id} is about every trace, but its theorem is a witness or has hypotheses")
+    if not thm.closed or thm.admitted:
+        raise SoundnessError(f"{ob.id}: the theorem has open hypotheses or rests on a sorry")
+    if ob.kind in UNIVERSAL and thm.exists:
+        raise SoundnessError(f"{ob.id} is about every trace, but its theorem is a witness for one")
 
 
 # ------------------------------------------------------------------ kinds
@@ -259,6 +267,28 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
                + ("physics progress failed through " + ", ".join(a.tag for a in shaped) if shaped
                   else f"no physics assumption of the form {PROGRESS_SHAPES}"))
     return Outcome("unknown", "vacuity, physics progress, bounded model checking", notes=[summary] + tried)
+
+
+def _goal(ob: Obligation, ws: Workspace) -> Outcome:
+    """goal(T) = F active(T, 1): the paper's argument with R = ¬active(T, 1)
+    (kernel rule physics progress gives G(R ⇒ F ¬R), kernel rule eventually
+    gives F ¬R from it), else bounded model checking for a counterexample."""
+    enc = ws.encoding()
+    not_goal = L.Not(L.Active(ob.call_term, 1))
+    tried: list[str] = []
+    shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
+    for a in shaped:
+        r = physics_progress(ws.context, enc, a.label, not_goal, settings=ws.settings)
+        if isinstance(r, Theorem):
+            thm = eventually_from_progress(r)
+            return Outcome("proved", f"{r.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
+        tried.append(f"physics progress through {a.tag}: {r.reason}")
+    if not shaped:
+        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
+    r = _verify(ob.formula, ws)
+    if r.status != "unknown":
+        return _from_verify(ob, ws, r)
+    return Outcome("unknown", r.method, notes=list(r.notes) + tried)
 
 
 def _vacuity(ws: Workspace) -> Outcome:
