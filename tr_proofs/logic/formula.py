@@ -214,3 +214,19 @@ def disj(items: list[Formula]) -> Formula:
     for item in items[1:]:
         out = Or(out, item)
     return out
+
+
+def abbreviate(f: Formula, definitions: dict[str, Formula]) -> Formula:
+    """``f`` with every subformula that is a definition's body folded back into
+    the definition's name (proof scripts' ``define NAME = ...``), for display."""
+    from dataclasses import fields, replace
+
+    for name, body in definitions.items():
+        if f == body:
+            return Prop(name)
+    changes = {}
+    for fl in fields(f):
+        v = getattr(f, fl.name)
+        if isinstance(v, Formula):
+            changes[fl.name] = abbreviate(v, definitions)
+    return replace(f, **changes) if changes else f

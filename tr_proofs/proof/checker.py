@@ -406,18 +406,7 @@ class Checker:
         return print_formula(self.abbreviate(f))
 
     def abbreviate(self, f: L.Formula) -> L.Formula:
-        """Fold definitions back into their names for display."""
-        for name, body in self.definitions.items():
-            if f == body:
-                return L.Prop(name)
-        from dataclasses import fields, replace
-
-        changes = {}
-        for fl in fields(f):
-            v = getattr(f, fl.name)
-            if isinstance(v, L.Formula):
-                changes[fl.name] = self.abbreviate(v)
-        return replace(f, **changes) if changes else f
+        return L.abbreviate(f, self.definitions)
 
     # ------------------------------------------------------------- steps
     def apply(self, step: Step, goals: list, record: StepRecord) -> None:

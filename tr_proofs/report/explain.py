@@ -105,17 +105,7 @@ class Renderer:
         self.definitions = checker_definitions
 
     def abbreviate(self, f: L.Formula) -> L.Formula:
-        for name, body in self.definitions.items():
-            if f == body:
-                return L.Prop(name)
-        from dataclasses import fields, replace
-
-        changes = {}
-        for fl in fields(f):
-            v = getattr(f, fl.name)
-            if isinstance(v, L.Formula):
-                changes[fl.name] = self.abbreviate(v)
-        return replace(f, **changes) if changes else f
+        return L.abbreviate(f, self.definitions)
 
     def claim(self, fact) -> tuple[str, str]:
         if isinstance(fact, OrFact):
