@@ -25,7 +25,7 @@ Items
 Formulas and theories
     ``formulas(props=("p", "q"), env_vars=("x", "y"), values=("left",),
     variables=("S", "K"), temporal=True, quantifiers=True, primed=False,
-    entails=False, beliefs=True, resolved=False, max_depth=4)``: formulas over
+    entails=False, beliefs=True, comparisons=True, resolved=False, max_depth=4)``: formulas over
     the given boolean env variables (``props``), numeric or enumerated env
     variables (``env_vars``), atoms (``values``) and quantified variables.
     ``resolved=True`` writes env reads as :class:`~tr_proofs.logic.formula.EnvRef`
@@ -52,8 +52,9 @@ from tr_proofs.lang.printer import print_condition
 from tr_proofs.logic import formula as L
 
 def _memo(factory):
-    """Build each strategy once per set of arguments: hypothesis then reuses it
-    (building nested strategies on every call is slow)."""
+    """Build each strategy once per set of arguments, so that hypothesis reuses
+    it (building nested strategies on every call is slow), behind a
+    ``deferred`` so that its repr stays one line instead of the whole tree."""
     cache: dict = {}
 
     @functools.wraps(factory)
@@ -62,8 +63,9 @@ def _memo(factory):
         try:
             return cache[key]
         except KeyError:
-            made = cache[key] = factory(*args, **kwargs)
-            return made
+            made = factory(*args, **kwargs)
+            cache[key] = wrapped = st.deferred(lambda: made)
+            return wrapped
         except TypeError:  # unhashable arguments: build afresh
             return factory(*args, **kwargs)
 
@@ -183,6 +185,12 @@ def expressions(
     return _op_trees(leaf, tuple(tuple(level) for level in ops), max_depth)
 
 
+def _negate(t: A.Term) -> A.Term:
+    """Prefix minus; on a number the parser folds it into the literal, so a
+    number is left alone."""
+    return t if isinstance(t, A.Num) else A.UnOp("-", t)
+
+
 @_memo
 def terms(
     variables: Optional[st.SearchStrategy[str]] = None,
@@ -216,7 +224,7 @@ def terms(
                       st.lists(inner, max_size=2).map(lambda xs: A.ListTerm(tuple(xs)))),
             st.one_of(st.just(()), st.lists(inner, min_size=2, max_size=3).map(tuple)).map(A.TupleTerm),
             st.builds(A.BinOp, st.sampled_from(_TERM_OPS), inner, inner),
-            inner.filter(lambda t: not isinstance(t, A.Num)).map(lambda t: A.UnOp("-", t)),
+            inner.map(_negate),
             inner.map(lambda t: A.UnOp("#", t)),
             st.builds(A.AgentHandle, st.one_of(atoms.map(A.Atom), variables.map(A.Var)), st.none(),
                       st.one_of(atoms.map(A.Atom), variables.map(A.Var))),
@@ -322,15 +330,19 @@ def conditions(
     )
 
 
-def _leads_safely(c: A.Condition) -> bool:
+def _leads_safely(c: A.Condition) -> A.Condition:
     """A guard that follows another rule's action must not print starting with
-    ``(`` or ``-``: the grammar would read it as continuing that action."""
-    return not print_condition(c).startswith(("(", "-"))
+    ``(`` or ``-`` (the grammar would read it as continuing that action), so
+    such a guard gets a leading ``true &``."""
+    if print_condition(c).startswith(("(", "-")):
+        return A.Conj((A.Truth(True), c))
+    return c
 
 
 @_memo
 def guards(variables=None, atoms=None, depth: int = 2) -> st.SearchStrategy[A.Condition]:
-    return conditions(variables, atoms, depth).filter(_leads_safely)
+    """Conditions that can follow a rule's action (see :func:`_leads_safely`)."""
+    return conditions(variables, atoms, depth).map(_leads_safely)
 
 
 # --------------------------------------------------------------------- actions
@@ -435,11 +447,11 @@ def tel_rules(variables=None, atoms=None) -> st.SearchStrategy[A.TelRule]:
     def build(g, w, action, extra, pp_only):
         kind, cond, t = w
         if pp_only:
-            return A.TelRule(g, None, kind, cond, t, extra, True)
+            return A.TelRule(g, None, kind, cond, t, extra or (A.QCall(A.Atom("beep")),), True)
         return A.TelRule(g, action, kind, cond, t, extra if extra else None, False)
 
     return st.builds(build, guard, while_part, tel_actions(variables, atoms), st.one_of(st.none(), pp),
-                     st.booleans()).filter(lambda r: not r.pp_only or r.pp)
+                     st.booleans())
 
 
 @_memo
@@ -599,6 +611,7 @@ def formulas(
     primed: bool = False,
     entails: bool = False,
     beliefs: bool = True,
+    comparisons: bool = True,
     resolved: bool = False,
     max_depth: int = 4,
 ) -> st.SearchStrategy[L.Formula]:
@@ -612,7 +625,8 @@ def formulas(
     """
     if any(v in TEMPORAL_LETTERS for v in variables):
         raise ValueError("G, F, X, U and W are operators in formulas, not variables")
-    atoms = _formula_atoms(props, env_vars, values, variables, primed=primed, beliefs=beliefs, resolved=resolved)
+    atoms = _formula_atoms(props, env_vars, values, variables, primed=primed, beliefs=beliefs,
+                           comparisons=comparisons, resolved=resolved)
     quant_vars = st.lists(
         st.builds(L.QVar, st.sampled_from(tuple(variables)), st.one_of(st.none(), type_exprs(max_leaves=2))),
         min_size=1, max_size=2,
@@ -646,7 +660,7 @@ def _trees(draw, atoms, unary, binary, quant_vars, depth):
 
 
 @_memo
-def _formula_atoms(props, env_vars, values, variables, *, primed, beliefs, resolved):
+def _formula_atoms(props, env_vars, values, variables, *, primed, beliefs, comparisons, resolved):
     def env_read(name: str, prime: bool) -> A.Term:
         if prime or resolved:
             return L.EnvRef(name, prime)
@@ -662,8 +676,9 @@ def _formula_atoms(props, env_vars, values, variables, *, primed, beliefs, resol
         leaves.append(st.sampled_from(tuple(values)).map(A.Atom))
     leaf = st.one_of(leaves)
     expr = _op_trees(leaf, (("+", "-"), ("*", "/")), 3)
-    compare = st.builds(L.Compare, st.sampled_from(_CMP_OPS), expr, expr)
-    out = [st.booleans().map(L.BoolConst), compare]
+    out = [st.booleans().map(L.BoolConst)]
+    if comparisons:
+        out.append(st.builds(L.Compare, st.sampled_from(_CMP_OPS), expr, expr))
     if props:
         prop = st.builds(L.Prop, st.sampled_from(tuple(props)), primes)
         out += [prop, prop]
@@ -694,8 +709,7 @@ def assumptions(kind: str, resolved: bool = False) -> st.SearchStrategy[L.Formul
     sensor ``env |- beliefs``, action ``[forall S.] do/bel |- env``, physics an
     LTL formula over env only, system an LTL formula over the whole state."""
     env = formulas(_PROPS, _ENV, (), ("S", "K"), temporal=False, quantifiers=False, beliefs=False, resolved=resolved, max_depth=2)
-    control = formulas((), (), (), ("S",), temporal=False, quantifiers=True, beliefs=True, resolved=resolved, max_depth=1).filter(
-        lambda f: all(not isinstance(g, (L.Compare, L.Prop)) for g in L.subformulas(f)))
+    control = formulas((), (), (), ("S",), temporal=False, comparisons=False, resolved=resolved, max_depth=1)
     belief = st.builds(L.Bel, st.builds(A.Query, calls(st.sampled_from(("D", "R", "_")), st.just("see"))))
     if kind == "sensor":
         return st.builds(L.Entails, env, st.one_of(belief, belief.map(L.Not)))

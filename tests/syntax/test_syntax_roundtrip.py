@@ -66,6 +66,22 @@ def test_generated_terms_round_trip(t):
     assert parse_term(text) == t, text
 
 
+@given(S.expressions())
+@settings(max_examples=200, deadline=None)
+def test_operator_expressions_round_trip(t):
+    # nested operators of every precedence level: associativity and brackets
+    text = print_term(t)
+    assert parse_term(text) == t, text
+
+
+@given(S.conditions())
+@QUICK
+def test_generated_conditions_round_trip(c):
+    text = print_condition(c)
+    (rule,) = parse_program(f"r <= {text}").items
+    assert rule.body == c, text
+
+
 @pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
 def test_corpus_file_round_trips(path):
     module = parse_module_file(str(path))
