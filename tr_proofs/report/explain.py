@@ -99,13 +99,28 @@ def where_latex(fact: Fact) -> str:
     return letter + "_{" + sub + "}"
 
 
+def untyped(f: L.Formula) -> L.Formula:
+    """The formula as the paper writes it: without the types the resolver
+    inferred for quantified variables (∃D, R rather than ∃D: dist, R: dir)."""
+    from dataclasses import fields, replace
+
+    changes = {}
+    if isinstance(f, (L.Forall, L.Exists)):
+        changes["vars"] = tuple(replace(v, type=None) for v in f.vars)
+    for fl in fields(f):
+        v = getattr(f, fl.name)
+        if isinstance(v, L.Formula):
+            changes[fl.name] = untyped(v)
+    return replace(f, **changes) if changes else f
+
+
 class Renderer:
     def __init__(self, result, checker_definitions: dict[str, L.Formula]):
         self.result = result
         self.definitions = checker_definitions
 
     def abbreviate(self, f: L.Formula) -> L.Formula:
-        return L.abbreviate(f, self.definitions)
+        return untyped(L.abbreviate(f, self.definitions))
 
     def claim(self, fact) -> tuple[str, str]:
         if isinstance(fact, OrFact):
@@ -218,7 +233,7 @@ def render_text(derivations: list[Derivation], result) -> str:
     for d in derivations:
         out.append(f"{d.kind.capitalize()} {d.name}. {d.statement}")
         if defs:
-            out.append("  where " + "; ".join(f"{k} = {print_formula(v, unicode=True)}" for k, v in defs.items()))
+            out.append("  where " + "; ".join(f"{k} stands for {print_formula(untyped(v), unicode=True)}" for k, v in defs.items()))
         out.append("Proof.")
         width = max((len("   " * ln.depth + ln.claim) for ln in d.lines if not ln.heading), default=40)
         width = min(width, 78)
@@ -244,7 +259,7 @@ def render_markdown(derivations: list[Derivation], result) -> str:
     out = [f"# Derivations of `{result.path}`", "", f"Checked against `{result.theory_path}`, task `{result.task}`.", ""]
     defs = getattr(result, "definitions", {})
     if defs:
-        out.append("Where " + "; ".join(f"`{k}` = {print_formula(v, unicode=True)}" for k, v in defs.items()) + ".")
+        out.append("Where " + "; ".join(f"`{k}` stands for {print_formula(untyped(v), unicode=True)}" for k, v in defs.items()) + ".")
         out.append("")
     for d in derivations:
         out.append(f"## {d.kind.capitalize()} `{d.name}`")
