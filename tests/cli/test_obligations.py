@@ -337,3 +337,22 @@ def test_a_progress_line_on_a_terminal_once_a_run_takes_a_second():
     p.update(1, 1, result)
     p.finish()
     assert quiet.getvalue() == ""
+
+
+def test_with_approach_assumptions_every_regression_is_proved_and_the_chase_remains(capsys):
+    # theories/bottle_approach.tr adds to the paper's theory that driving at a
+    # bottle seen near (far) gets it closer: then every regression is proved
+    # automatically, and the goal is still refuted, by the paper's own scenario
+    # ("whenever the robot is about to get close to a bottle, the bottle is either
+    # moved out of sight or further away"): the loop has a step where the bottle
+    # is seen and a step where it is out of sight, and rule 1 never fires.
+    code, doc = obligations_json(capsys, PAPER.parent / "bottle_approach.tr", "--jobs", "1")
+    assert code == 1
+    obs = by_id(doc)
+    regressions = [o for o in doc["obligations"] if o["kind"] == "regression"]
+    assert len(regressions) == 7 and all(o["status"] == "proved" for o in regressions)
+    goal = obs[f"goal:{TASK}"]
+    assert goal["status"] == "refuted"
+    loop = goal["counterexample"]["steps"][goal["counterexample"]["loop_start"] - 1:]
+    assert any(s["percepts"] == [] for s in loop) and any(s["percepts"] for s in loop)
+    assert all(s["firings"][0]["rule"] != 1 for s in goal["counterexample"]["steps"])
