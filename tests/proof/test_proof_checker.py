@@ -232,3 +232,23 @@ def test_the_main_command_prints_a_status_per_step(capsys):
     steps = [line for line in out.splitlines() if re.match(r"\s+\d+\s+ok\s", line)]
     assert len(steps) >= 20
     assert "2/2 theorems proved" in out
+
+
+def test_theorems_record_their_rule_premises_labels_and_script_span():
+    result = check_script(str(PAPER_PROOF))
+    th = result.theorems[0].theorem
+    assert th.span is not None and th.span.line == result.theorems[0].line
+    assert th.rule == "⇒ introduction" or th.premises  # built from premises by kernel rules
+    seen, stack = set(), [th]
+    rules, spans = set(), set()
+    while stack:
+        t = stack.pop()
+        if id(t) in seen:
+            continue
+        seen.add(id(t))
+        rules.add(t.rule.split(" ")[0])
+        if t.span is not None:
+            spans.add(t.span.line)
+        stack.extend(t.premises)
+    assert {"G", "excluded", "local", "cut", "contradiction"} <= rules
+    assert len(spans) > 10  # the steps' lemmas carry their lines

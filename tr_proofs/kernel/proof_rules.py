@@ -294,6 +294,13 @@ def suffix(target: Sequent, closed: Theorem) -> Theorem:
     return _theorem(closed.context, target, "suffix of a closed theorem", (closed,))
 
 
+def at_span(th: Theorem, span) -> Theorem:
+    """The same theorem, recorded at the script span of the step that made it."""
+    _need(isinstance(th, Theorem), "not a theorem")
+    return Theorem(_KERNEL, th.context, rule=th.rule, sequent=th.sequent, premises=th.premises, labels=th.labels,
+                   checks=th.checks, span=span, exists=th.exists, admitted=th.admitted, note=th.note)
+
+
 def sorry(ctx: Context, target: Sequent) -> Theorem:
     return _theorem(ctx, target, "sorry", admitted=True)
 

@@ -298,7 +298,7 @@ class Checker:
                                         message=d.message))
             return rec
         result: list[Theorem] = []
-        root = Open(Sequent.closed(statement), result.append)
+        root = Open(Sequent.closed(statement), lambda th: result.append(K.at_span(th, spec.span)))
         self.run_block(list(spec.steps), root, spec.end)
         rec.seconds = time.perf_counter() - start
         failed = any(s.status == "failed" for s in rec.steps)
@@ -568,6 +568,9 @@ class Checker:
         raise StepFailure(f"no fact or theorem named {name} here")
 
     def prove(self, target: Sequent, step: Step, record: StepRecord) -> Theorem:
+        return K.at_span(self._prove(target, step, record), step.span)
+
+    def _prove(self, target: Sequent, step: Step, record: StepRecord) -> Theorem:
         if step.block is not None:
             if step.justification is not None:
                 raise StepFailure("give either a justification or a proof block, not both")
