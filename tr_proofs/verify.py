@@ -67,6 +67,12 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
         r = state_validity(ctx, enc, body, settings)
         if isinstance(r, Theorem):
             return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
+        if r.verdict is None:
+            # valid in every state the bounded encoding represents: no lasso of
+            # it can violate the property, and a proof resting on the bound is none
+            notes.append("every state of the bounded encoding satisfies the property, so no lasso search can refute it; "
+                         "it is not proved because " + r.reason)
+            return unknown("state validity on a bounded encoding", bound)
         if not r.countermodel:
             notes.append(r.reason)
     induction = body is not None
@@ -94,9 +100,10 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
             if isinstance(r, Theorem):
                 return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
             if r.verdict is None:
-                # the encoding is bounded: no induction can prove anything; keep searching for lassos
-                notes.append(r.reason)
-                induction = False
+                # base and step hold on the bounded encoding: no lasso of it violates the property
+                notes.insert(0, f"no counterexample up to bound {k}, and k-induction (k = {k}) closes on the bounded encoding, "
+                                "so no lasso of it violates the property; it is not proved because " + r.reason)
+                return unknown(f"k-induction (k = {k}) on a bounded encoding", bound)
             elif r.verdict.status == "unknown":
                 notes.append(f"k-induction at k = {k}: {r.reason}")
                 induction = False
@@ -107,7 +114,7 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
         if induction:
             tried += f"; k-induction up to k = {bound} did not close ({induction_note})"
         else:
-            tried += "; k-induction was stopped (see below)"
+            tried += "; k-induction was stopped (see the notes)"
     else:
         tried += " (the property is not of the form G P with P a state or window formula, so no induction was tried)"
     notes.insert(0, tried)

@@ -1,0 +1,260 @@
+"""A catalogue of theories and properties with their expected verdicts, for
+every layer's tests (``from catalogue import CASES, verify_case, assert_proved``).
+
+Each :class:`Case` names a theory (a file under ``theories/`` or a text
+below), optionally with assumptions deleted, a property, and what
+``tr-prove verify`` must say about it, in the domain's words: *proved* using
+at least these assumptions, *refuted* by a lasso of so many states, or
+*unknown* with a note that says why.  The first four are the done-when list
+of issue 4 on the paper's bottle robot.
+
+The asserts take a :class:`~tr_proofs.verify.VerifyResult` (the library) or
+the ``--json`` document of ``tr-prove verify`` (the CLI), so that the same
+expectations are checked at both layers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Union
+
+REPO = Path(__file__).resolve().parent.parent
+THEORIES = REPO / "theories"
+
+BOTTLE = "bottle_robot.tr"
+
+# A robot that goes where it sees something, with a position it keeps from
+# one step to the next (7)-style, and an init: small enough to enumerate.
+SHUTTLE = """\
+def place ::= dock | bay
+percept seen(place)
+durative go(place)
+tel shuttle(place)
+shuttle(Home) {
+    seen(P) & P \\= Home ~> go(Home)
+    true ~> ()
+}
+env pos : place, busy : bool
+actuated pos
+assume (go) action: forall P. do go(P) |- pos = P
+assume (idle) action: not (exists P. do go(P)) |- pos = dock
+assume (keep) system: forall K. G(pos' = K => X(pos = K))
+init pos = dock
+task shuttle(dock)
+"""
+
+# A percept with a num argument: represented with fact slots, so the
+# encoding is bounded and a proof on it is not a proof.
+RANGER = """\
+def side ::= port | starboard
+percept range(side, num)
+durative steer(side)
+tel avoid(side)
+avoid(S) {
+    range(S, D) & D < 1.0 ~> steer(S)
+    true ~> ()
+}
+env near : bool
+assume (n) sensor: near |- exists D. bel range(port, D)
+task avoid(port)
+"""
+
+# Contradictory sensors: no consistent state has the flag set, and physics
+# says it is set forever: no consistent trace at all.
+CONTRADICTION = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    p(X) ~> go(X)
+    true ~> ()
+}
+env flag : bool
+assume (yes) sensor: flag |- bel p(a)
+assume (no) sensor: flag |- not bel p(a)
+assume (always) physics: G flag
+task main(a)
+"""
+
+TEXTS = {"shuttle.tr": SHUTTLE, "ranger.tr": RANGER, "contradiction.tr": CONTRADICTION}
+
+REGRESSION_4 = "G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))"
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    theory: str  # a file in theories/ or a key of TEXTS
+    prop: str
+    expected: str  # proved | refuted | unknown
+    bound: int = 20
+    without: tuple[str, ...] = ()  # labels of assumptions deleted
+    using: tuple[str, ...] = ()  # proved: labels that must be among the assumptions used
+    method: str = ""  # a fragment of the method
+    states: Optional[int] = None  # refuted: the lasso has exactly this many states
+    loop_start: Optional[int] = None  # refuted: 0-based loop start
+    note: str = ""  # unknown: a fragment of the notes
+    why: str = ""
+
+    def __str__(self) -> str:
+        return self.name
+
+
+CASES = [
+    Case("bottle: no move when the bottle is close and centred", BOTTLE,
+         "G(bel see(bottle, close, centre) => not (exists S. do move(S)))", "proved",
+         using=("(Action)",), method="state validity",
+         why="rule 1 of get_close_to fires and its action is (): the closed world of do"),
+    Case("bottle: it does move sometimes", BOTTLE, "G(not (exists S. do move(S)))", "refuted", states=1, loop_start=0,
+         why="one state in which a far or near bottle is seen is enough"),
+    Case("bottle: spinning brings a bottle into view (up to bound 20)", BOTTLE,
+         "G(active(get_close_to(bottle), 4) => F (exists D, R. bel see(bottle, D, R)))", "unknown",
+         note="no counterexample up to bound 20",
+         why="true by the paper's Section 4.3 argument, which BMC cannot close: unknown, never proved"),
+    Case("bottle without (4): spinning forever in an empty world", BOTTLE,
+         "G(active(get_close_to(bottle), 4) => F (exists D, R. bel see(bottle, D, R)))", "refuted", without=("4",),
+         why="without the physics assumption the robot may spin forever and see nothing"),
+    Case("bottle: rule-4 regression is not refuted by bounded search", BOTTLE, REGRESSION_4, "unknown", bound=10,
+         note="no counterexample up to bound 10"),
+    Case("bottle without (4): rule 4 need not regress", BOTTLE, REGRESSION_4, "refuted", without=("4",), states=1),
+    Case("bottle: the task is always executing", BOTTLE, "G(do get_close_to(bottle))", "proved", using=("(Action)",)),
+    Case("bottle: an eventually-always that fails", BOTTLE, "F G (exists D, R. bel see(bottle, D, R))", "refuted"),
+    Case("shuttle: it is at the dock at every step (k-induction)", "shuttle.tr", "G(pos = dock)", "proved",
+         using=("(init)", "(keep)"), method="k-induction"),
+    Case("shuttle without init: it may start in the bay", "shuttle.tr", "G(pos = dock)", "refuted", without=("init",),
+         states=2, loop_start=1, why="a one-state lasso keeps pos = pos' = dock by (keep) around its loop"),
+    Case("shuttle: going home means being at home next", "shuttle.tr", "G(do go(dock) => X(pos = dock))", "proved",
+         using=("(go)", "(keep)")),
+    Case("shuttle: it never goes to the bay", "shuttle.tr", "G(not do go(bay))", "proved", method="state validity",
+         why="no rule of shuttle(dock) can have go(bay) as its action, so no do fact matches: nothing to cite"),
+    Case("shuttle: it does not always go home", "shuttle.tr", "G F do go(dock)", "refuted", states=1),
+    Case("contradiction: no trace at all, and still G false is not proved", "contradiction.tr", "G(false)", "unknown",
+         bound=3, note="no counterexample up to bound 3",
+         why="the assumptions admit no trace (the vacuity obligation says so); k-induction's base case uses no physics"),
+    Case("ranger: a true invariant on a bounded encoding is unknown", "ranger.tr", "G(not do steer(starboard))", "unknown",
+         bound=2, note="fact slots", why="range(side, num) is represented with 2 fact slots per state: the bound is named"),
+    Case("ranger: a refutation on a bounded encoding is still real", "ranger.tr", "G(not do steer(port))", "refuted",
+         states=1, why="the lasso is confirmed by the reference semantics, which has no bound"),
+]
+
+
+def case(name_fragment: str) -> Case:
+    found = [c for c in CASES if name_fragment in c.name]
+    if len(found) != 1:
+        raise KeyError(f"{len(found)} cases match {name_fragment!r}")
+    return found[0]
+
+
+# ------------------------------------------------------------------ theories
+
+
+def theory_text(c: Case) -> str:
+    """The theory's source with the deleted assumptions (and ``init`` for
+    ``without=("init",)``) removed."""
+    text = TEXTS[c.theory] if c.theory in TEXTS else (THEORIES / c.theory).read_text(encoding="utf-8")
+    lines = []
+    for line in text.splitlines():
+        words = line.split()
+        if words[:2] and words[0] == "assume" and words[1].strip("()") in c.without:
+            continue
+        if words[:1] == ["init"] and "init" in c.without:
+            continue
+        lines.append(line)
+    return "\n".join(lines) + "\n"
+
+
+def theory_file(c: Case, directory: Path) -> Path:
+    """The case's theory as a file (the original when nothing is deleted)."""
+    if c.theory not in TEXTS and not c.without:
+        return THEORIES / c.theory
+    path = Path(directory) / (c.theory if not c.without else c.theory.replace(".tr", "-without-" + "-".join(c.without) + ".tr"))
+    path.write_text(theory_text(c), encoding="utf-8")
+    return path
+
+
+def load_case(c: Case):
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.logic.theory import theory_from_modules
+    from tr_proofs.syntax.parser import parse_formula, parse_theory_text
+
+    path = str(THEORIES / c.theory) if c.theory not in TEXTS else c.theory
+    theory = theory_from_modules(path, [parse_theory_text(theory_text(c), path)])
+    return theory, resolve_property(theory, parse_formula(c.prop, "<property>"))
+
+
+def verify_case(c: Case, **kwargs):
+    from tr_proofs.verify import verify_property
+
+    theory, prop = load_case(c)
+    return verify_property(theory, prop, bound=kwargs.pop("bound", c.bound), **kwargs)
+
+
+# -------------------------------------------------------------------- asserts
+
+Result = Union["VerifyResult", dict]  # noqa: F821
+
+
+def _get(result, name: str):
+    if isinstance(result, dict):
+        return {"labels": result.get("assumptions_used")}.get(name, result.get(name))
+    return getattr(result, name)
+
+
+def _describe(result) -> str:
+    return f"status {_get(result, 'status')} by {_get(result, 'method')}; notes: {_get(result, 'notes')}"
+
+
+def assert_proved(result, *, using: tuple[str, ...] = (), method: str = "") -> None:
+    """The kernel proved it, resting on (at least) the assumptions ``using``."""
+    assert _get(result, "status") == "proved", _describe(result)
+    labels = list(_get(result, "labels"))
+    missing = [x for x in using if x not in labels]
+    assert not missing, f"proved without citing {missing}: it used {labels}"
+    assert method in _get(result, "method"), _describe(result)
+    if not isinstance(result, dict):
+        assert result.theorem is not None, "proved without a theorem"
+        assert result.counterexample is None
+
+
+def assert_refuted_with(result, *, states: Optional[int] = None, loop_start: Optional[int] = None) -> None:
+    """Refuted by a lasso (of ``states`` states looping back to ``loop_start``,
+    0-based) that the reference semantics confirmed."""
+    assert _get(result, "status") == "refuted", _describe(result)
+    cex = _get(result, "counterexample")
+    assert cex is not None, "refuted without a counterexample"
+    if isinstance(result, dict):
+        n, loop = len(cex["steps"]), cex["loop_start"] - 1
+    else:
+        n, loop = len(cex.trace.states), cex.trace.loop_start
+        assert result.theorem is None
+    if states is not None:
+        assert n == states, f"a lasso of {n} states, expected {states}"
+    if loop_start is not None:
+        assert loop == loop_start, f"the lasso loops back to state {loop}, expected {loop_start}"
+
+
+def assert_unknown(result, *, note: str = "") -> None:
+    """Neither proved nor refuted, and the notes say why."""
+    assert _get(result, "status") == "unknown", _describe(result)
+    assert _get(result, "counterexample") is None
+    if not isinstance(result, dict):
+        assert result.theorem is None
+    notes = " ".join(_get(result, "notes"))
+    assert note in notes, f"notes {notes!r} do not mention {note!r}"
+
+
+def assert_expected(c: Case, result) -> None:
+    if c.expected == "proved":
+        assert_proved(result, using=c.using, method=c.method)
+    elif c.expected == "refuted":
+        assert_refuted_with(result, states=c.states, loop_start=c.loop_start)
+    elif c.expected == "unknown":
+        assert_unknown(result, note=c.note)
+    else:
+        raise ValueError(f"unknown expectation {c.expected!r}")
+
+
+__all__ = ["CASES", "Case", "assert_expected", "assert_proved", "assert_refuted_with", "assert_unknown", "case",
+           "load_case", "theory_file", "theory_text", "verify_case"]
