@@ -23,12 +23,13 @@ Prints obligations per second and the time against M (rules), against N
 (procedures) and against the bound (with --progress the progress of pN's last
 rule is true but has no automatic proof, so it is searched up to the bound).
 
-    .venv/bin/python bench/bench_obligations.py [--quick] [--jobs J]
+    .venv/bin/python bench/bench_obligations.py [--quick] [--jobs J] [--repeat R]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 import tempfile
@@ -75,14 +76,20 @@ def family(n: int, m: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def measure(directory: str, n: int, m: int, *, bound: int = 20, progress: bool = False, jobs: int = 1):
+def _measure(directory: str, n: int, m: int, *, bound: int = 20, progress: bool = False, jobs: int = 1, repeat: int = 1):
+    """The run of the N × M theory, the fastest of ``repeat`` (the machine may be shared)."""
     path = os.path.join(directory, f"family_{n}x{m}.tr")
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(family(n, m))
-    theory = load_theory(path)
-    start = time.perf_counter()
-    run = run_obligations(theory, theory.task, bound=bound, settings=SolverSettings(), jobs=jobs, progress=progress)
-    seconds = time.perf_counter() - start
+    best = None
+    for _ in range(max(1, repeat)):
+        theory = load_theory(path)
+        start = time.perf_counter()
+        run = run_obligations(theory, theory.task, bound=bound, settings=SolverSettings(), jobs=jobs, progress=progress)
+        seconds = time.perf_counter() - start
+        if best is None or seconds < best[0]:
+            best = (seconds, run)
+    seconds, run = best
     counts = Counter(r.status for r in run.results)
     slowest = max(run.results, key=lambda r: r.seconds)
     return len(run.results), seconds, counts, slowest
@@ -98,14 +105,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     ap.add_argument("--jobs", type=int, default=2, help="workers for the parallel comparison (default 2)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per measurement, the fastest reported (default 3)")
     args = ap.parse_args(argv)
+    repeat = max(1, args.repeat)
     rules = [2, 3, 4] if args.quick else [2, 4, 6, 8, 12]
     procedures = [1, 2, 3] if args.quick else [1, 2, 4, 6, 8]
     bounds = [2, 5] if args.quick else [2, 5, 10, 20, 40]
-    print(f"tr-prove obligations on the N × M family (z3 {z3_version()}, {os.cpu_count()} cores, --jobs 1 unless said)")
+    print(f"tr-prove obligations on the N × M family (z3 {z3_version()}, {os.cpu_count()} cores, --jobs 1 unless said,"
+          f" fastest of {repeat} runs)")
     header = f"{'':<22} {'obls':>5} {'seconds':>8} {'obl/s':>8}   proved/refuted/unknown   slowest"
     with tempfile.TemporaryDirectory() as d:
-        measure(d, 1, 2)  # warm up: imports, z3
+        _measure(d, 1, 2)  # warm up: imports, z3
+        measure = functools.partial(_measure, repeat=repeat)
         print("\ntime against the number of rules M (N = 2, bound 20)")
         print(header)
         for m in rules:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import os
 import re
-import sys
 
 from ..diagnostics import Diagnostic, InputError
 from .verify import add_solver_arguments, settings_from, task_from

@@ -47,8 +47,8 @@ import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
-from ..kernel.rules import (Failure, dead_rule_regression, eventually_from_progress, k_induction, physics_progress,
-                             progress_shape, witness)
+from ..kernel.rules import (dead_rule_regression, eventually_from_progress, k_induction, physics_progress, progress_shape,
+                             witness)
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_term
@@ -236,7 +236,6 @@ def _live_rule(ob: Obligation, ws: Workspace) -> Outcome:
 
 def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     """regression(C, j) = G(active(C,j) ⇒ F ¬active(C,j)); see the module docstring."""
-    enc = ws.encoding()
     active = L.Active(ob.call_term, ob.rule)
     tried: list[str] = []
     # 1. a dead rule regresses vacuously
@@ -250,14 +249,9 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     else:
         tried.append("not shown to be dead: " + ("; ".join(dead.notes) or dead.method))
     # 2. the paper's argument through a physics assumption
-    shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
-    for a in shaped:
-        r = physics_progress(ws.context, enc, a.label, active, settings=ws.settings)
-        if isinstance(r, Theorem):
-            return Outcome("proved", r.rule, labels=r.labels, theorem=r)
-        tried.append(f"physics progress through {a.tag}: {r.reason}")
-    if not shaped:
-        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
+    thm, shaped = _physics_progress(ws, active, tried)
+    if thm is not None:
+        return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm)
     # 3. a counterexample
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
@@ -269,22 +263,31 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     return Outcome("unknown", "vacuity, physics progress, bounded model checking", notes=[summary] + tried)
 
 
+def _physics_progress(ws: Workspace, r_formula: L.Formula, tried: list[str]):
+    """G(R ⇒ F ¬R) through the first physics assumption of a progress shape
+    that gives it (kernel rule physics progress), or None; what failed is
+    added to ``tried``.  Also returns the assumptions of that shape."""
+    enc = ws.encoding()
+    shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
+    for a in shaped:
+        r = physics_progress(ws.context, enc, a.label, r_formula, settings=ws.settings)
+        if isinstance(r, Theorem):
+            return r, shaped
+        tried.append(f"physics progress through {a.tag}: {r.reason}")
+    if not shaped:
+        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
+    return None, shaped
+
+
 def _goal(ob: Obligation, ws: Workspace) -> Outcome:
     """goal(T) = F active(T, 1): the paper's argument with R = ¬active(T, 1)
     (kernel rule physics progress gives G(R ⇒ F ¬R), kernel rule eventually
     gives F ¬R from it), else bounded model checking for a counterexample."""
-    enc = ws.encoding()
-    not_goal = L.Not(L.Active(ob.call_term, 1))
     tried: list[str] = []
-    shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
-    for a in shaped:
-        r = physics_progress(ws.context, enc, a.label, not_goal, settings=ws.settings)
-        if isinstance(r, Theorem):
-            thm = eventually_from_progress(r)
-            return Outcome("proved", f"{r.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
-        tried.append(f"physics progress through {a.tag}: {r.reason}")
-    if not shaped:
-        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
+    progress, _ = _physics_progress(ws, L.Not(L.Active(ob.call_term, 1)), tried)
+    if progress is not None:
+        thm = eventually_from_progress(progress)
+        return Outcome("proved", f"{progress.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)
@@ -326,7 +329,7 @@ def _vacuity(ws: Workspace) -> Outcome:
         if r.verdict.status == "unknown":
             notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
     return Outcome("unknown", "lasso search",
-                   notes=[f"no consistent lasso of up to {ws.bound} states, and every prefix of up to {ws.bound} states is consistent"] + notes)
+                   notes=[f"no consistent lasso of up to {ws.bound} states, and no prefix of up to {ws.bound} states shown impossible"] + notes)
 
 
 def _states(k: int) -> str:
