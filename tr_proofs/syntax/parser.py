@@ -919,8 +919,20 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
                               span, "end each procedure's rules with '}'")
         if accepts & closer_names:
             return Diagnostic("error", f"unexpected {shown}: the '{ch}' at line {line}, column {col} is not closed"
-                              + _expected_text(terminals, accepts), span)
+                              + _expected_text(terminals, accepts), span, _glued_call_hint(source, line, col, ch))
     return Diagnostic("error", f"unexpected {shown}" + _expected_text(terminals, accepts), span)
+
+
+def _glued_call_hint(source: Source, line: int, col: int, bracket: str) -> Optional[str]:
+    """Rules have no separator: a '(' opening a line right after a name ending
+    the line before reads as that name's arguments."""
+    if bracket != "(" or source.line(line)[: col - 1].strip():
+        return None
+    before = "\n".join(source.text.splitlines()[: line - 1]).rstrip()
+    if before and (before[-1].isalnum() or before[-1] in "_')"):
+        return ("the '(' starting this line is read as continuing the line before (a call's arguments); "
+                "if it starts a new rule's guard, begin the guard another way, e.g. with 'true &'")
+    return None
 
 
 def _previous_token(error: UnexpectedToken) -> Optional[Token]:
