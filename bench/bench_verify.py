@@ -1,0 +1,128 @@
+"""Encoding size and bounded model checking time of `tr-prove verify` against
+the bound, on the paper's rule-4 regression property.
+
+    .venv/bin/python bench/bench_verify.py [--bounds 5,10,20,40,80] [--one-shot-max 40]
+
+Property: G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))
+on theories/bottle_robot.tr.  It holds (Section 4.3), so every bound is unsat
+and the search runs to the end: the worst case for BMC.
+
+Two ways of searching k = 1 … K:
+
+* incremental (what verify does): one solver, each state asserted once
+  (IncrementalLasso); the size is everything asserted after bound K;
+* one-shot (what verify did before): a fresh query per k (TraceEncoder.lasso_query
+  through the kernel's discharge); the size is that of the bound-K query alone.
+
+Columns: assertions and distinct Z3 terms (tr_proofs.encode.ltl.term_count,
+shared subterms counted once), their growth per state since the previous
+bound (constant = linear in the bound), the time of the check at K alone and
+of the whole search 1 … K, and the time of verify_property at bound K.  An
+answer other than unsat is printed as such, never counted as one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import z3
+
+from tr_proofs.encode.bmc import TraceEncoder
+from tr_proofs.encode.ltl import term_count
+from tr_proofs.encode.state import TheoryEncoding
+from tr_proofs.kernel.discharge import SolverSettings, discharge
+from tr_proofs.logic.resolve import resolve_property
+from tr_proofs.logic.theory import load_theory
+from tr_proofs.syntax.parser import parse_formula
+from tr_proofs.verify import verify_property
+
+REPO = Path(__file__).resolve().parent.parent
+THEORY = REPO / "theories" / "bottle_robot.tr"
+PROPERTY = "G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))"
+
+
+def load():
+    theory = load_theory(str(THEORY))
+    return theory, resolve_property(theory, parse_formula(PROPERTY, "<bench>"))
+
+
+def incremental(theory, prop, bounds, settings):
+    enc = TheoryEncoding(theory, formulas=[prop])
+    search = TraceEncoder(enc).incremental(prop, settings)
+    rows, total, verdicts = [], 0.0, set()
+    for k in range(1, max(bounds) + 1):
+        search.extend()
+        t = time.perf_counter()
+        v = search.check()
+        dt = time.perf_counter() - t
+        total += dt
+        verdicts.add(v.status)
+        if k in bounds:
+            assertions, terms = search.size()
+            rows.append((k, assertions, terms, dt, total, v.status))
+    return rows, verdicts
+
+
+def one_shot(theory, prop, bounds, settings, limit):
+    enc = TheoryEncoding(theory, formulas=[prop])
+    te = TraceEncoder(enc)
+    rows, total = [], 0.0
+    for k in range(1, min(max(bounds), limit) + 1):
+        lq = te.lasso_query(prop, k)
+        t = time.perf_counter()
+        v = discharge(lq.query, settings)
+        dt = time.perf_counter() - t
+        total += dt
+        if k in bounds:
+            q = lq.query
+            exprs = list(q.background) + [c for _, c in q.labelled] + list(q.goal)
+            rows.append((k, len(exprs), term_count(exprs), dt, total, v.status))
+    return rows
+
+
+def table(title, rows):
+    print(title)
+    print(f"{'bound':>6} {'assertions':>11} {'per state':>10} {'terms':>9} {'per state':>10} {'check at K':>11} {'search 1..K':>12}  answer")
+    prev = None
+    for k, a, t, dt, total, status in rows:
+        if prev is None:
+            growth_a = growth_t = "-"
+        else:
+            pk, pa, pt = prev
+            growth_a = f"{(a - pa) / (k - pk):.1f}"
+            growth_t = f"{(t - pt) / (k - pk):.1f}"
+        print(f"{k:>6} {a:>11} {growth_a:>10} {t:>9} {growth_t:>10} {dt:>10.3f}s {total:>11.3f}s  {status}")
+        prev = (k, a, t)
+    print()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bounds", default="5,10,20,40,80")
+    ap.add_argument("--one-shot-max", type=int, default=40, help="largest bound for the one-shot search (it is slow)")
+    ap.add_argument("--timeout", type=float, default=600.0)
+    args = ap.parse_args()
+    bounds = sorted({int(b) for b in args.bounds.split(",")})
+    settings = SolverSettings(timeout=args.timeout)
+    theory, prop = load()
+    print(f"theory   {THEORY.relative_to(REPO)}")
+    print(f"property {PROPERTY}")
+    print(f"z3       {z3.get_version_string()}")
+    print()
+    rows, verdicts = incremental(theory, prop, bounds, settings)
+    table("incremental (one solver, each state asserted once): everything asserted after bound K", rows)
+    print("every bound of the incremental search answered: " + ", ".join(sorted(verdicts)))
+    print()
+    table(f"one-shot (a fresh query per k, as before), up to bound {args.one_shot_max}: the bound-K query alone",
+          one_shot(theory, prop, bounds, settings, args.one_shot_max))
+    print("verify_property at bound K (what `tr-prove verify --bound K` runs):")
+    for k in bounds:
+        t = time.perf_counter()
+        r = verify_property(theory, prop, bound=k, settings=settings)
+        print(f"{k:>6}  {time.perf_counter() - t:8.3f}s  {r.status}: {r.notes[0] if r.notes else r.method}")
+
+
+if __name__ == "__main__":
+    main()
