@@ -7,6 +7,7 @@ import re
 import pytest
 
 from tr_proofs.diagnostics import Diagnostic, InputError
+from tr_proofs.lang import ast as A
 from tr_proofs.syntax.parser import parse_formula, parse_module_file, parse_program, parse_theory_text
 
 PARSERS = {"program": parse_program, "theory": parse_theory_text, "formula": parse_formula}
@@ -67,7 +68,13 @@ MISTAKES = [
     ("assumption without ':'", "theory", "assume (1) sensor bot |- bel see(a)\n", (1, 19), ["':'", "assume (label) kind: formula"]),
     ("assumption without a label", "theory", "assume sensor: bot |- bel see(a)\n", (1, 8), ["label"]),
     ("env without ':'", "theory", "env rot_spd num\n", (1, 13), ["':'", "env"]),
-    ("formula cut short", "formula", "p &", (1, 4), ["end of file"]),
+    ("formula cut short", "formula", "p &", (1, 4), ["end of file", "expected a formula"]),
+    ("exists at the start of a guard", "program",
+     "tel p()\np() {\n    exists D see(D) ~> ()\n}\n", (3, 5), ["'exists' cannot start a condition", "(exists D"]),
+    ("exists inside a rule body", "program", "r(X) <= a(X) & exists Y b(Y)\n", (1, 16), ["'exists'"]),
+    ("a bracket read as a call's arguments", "program",
+     "tel p()\np() {\n    x ~> stop\n    (a & b) & c ~> go\n}\n", (4, 8),
+     ["'(' at line 4, column 5 is not closed", "continuing the line before", "true &"]),
     ("stray character", "program", "tel p()\np() {\n    true ~> ()\n}\n€\n", (5, 1), ["'€'"]),
     ("unicode connective in a guard", "program", "rel r(int)\nr(X) <= a(X) ∧ b(X)\n", (2, 14), ["'&'"]),
     ("unterminated string", "program", 'rel r(string)\nr("abc)\n', (2, 3), ["unterminated string"]),
@@ -171,8 +178,13 @@ def test_absurd_numbers_are_rejected_not_computed():
 
 
 def test_deep_nesting_is_an_error_not_a_crash():
+    text = "rel r(int)\nr(X) <= X = " + "[" * 3000 + "1" + "]" * 3000 + "\n"
+    d = syntax_error(text)
+    assert "nested more than 100 deep" in d.message and at(d) == (2, 112)
+
+
+def test_redundant_brackets_do_not_nest():
     text = "rel r(int)\nr(X) <= X = " + "(" * 3000 + "1" + ")" * 3000 + "\n"
-    try:
-        parse_program(text)
-    except InputError as exc:
-        assert exc.diagnostics[0].span is not None
+    (_, rule) = parse_program(text).items
+    assert rule.body.right == A.Num.of(1)
+

@@ -342,7 +342,7 @@ def print_tel_action(a: A.TelAction) -> str:
     return f"({text})" if a.parenthesized and len(a.items) > 1 else text
 
 
-def print_qactions(actions: Union[A.ActionSeq, Iterable[A.QAction]], indent: str = "") -> str:
+def print_qactions(actions: Union[A.ActionSeq, Iterable[A.QAction]]) -> str:
     """A ``;`` sequence of QuLog actions (an act rule's body, a TeleoR rule's
     ``++`` part)."""
     items = actions.actions if isinstance(actions, A.ActionSeq) else tuple(actions)
@@ -384,16 +384,12 @@ def print_tel_rule(r: A.TelRule) -> str:
         if r.min_time is not None:
             text += " min_time " + print_term(r.min_time)
     if r.pp_only:
-        return text + " ~+> " + _pp(r.pp or ())
+        return text + " ~+> " + print_qactions(r.pp or ())
     action = print_tel_action(r.action) if r.action is not None else "()"
     text += " ~> " + action
     if r.pp is not None:
-        text += " ++ " + _pp(r.pp)
+        text += " ++ " + print_qactions(r.pp)
     return text
-
-
-def _pp(pp: Sequence[A.QAction]) -> str:
-    return print_qactions(pp)
 
 
 # ------------------------------------------------------------------------ items
@@ -419,10 +415,6 @@ def _doc(doc: Optional[str]) -> str:
     return "" if doc is None else " " + print_string(doc)
 
 
-def _rule_head(h: A.Term) -> str:
-    return print_term(h)
-
-
 def print_item(item: A.Item) -> str:
     """One program or theory item as source text (a procedure spans several
     lines; nothing else does)."""
@@ -439,19 +431,19 @@ def print_item(item: A.Item) -> str:
     if isinstance(item, A.Directive):
         return "?- " + print_term(item.goal)
     if isinstance(item, A.RelRule):
-        text = _rule_head(item.head)
+        text = print_term(item.head)
         if item.guard is not None:
             text += " :: " + print_condition(item.guard)
         if item.body is not None:
             text += " <= " + print_condition(item.body)
         return text
     if isinstance(item, A.FunRule):
-        text = _rule_head(item.head)
+        text = print_term(item.head)
         if item.guard is not None:
             text += " :: " + print_condition(item.guard)
         return text + " -> " + print_term(item.result)
     if isinstance(item, A.ActRule):
-        text = _rule_head(item.head)
+        text = print_term(item.head)
         if item.guard is not None:
             text += " :: " + print_condition(item.guard)
         return text + " ~> " + print_qactions(item.body)

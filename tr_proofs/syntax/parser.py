@@ -999,9 +999,10 @@ def _innermost_open(source: Source, tok: Token) -> Optional[tuple[int, int, str]
     return stack[-1] if stack else None
 
 
-def _open_brackets(text: str, end: int) -> list[tuple[int, int, str]]:
+def _open_brackets(text: str, end: int, stop_at_depth: Optional[int] = None) -> list[tuple[int, int, str]]:
     """The brackets still open at offset ``end`` of ``text``, outermost first,
-    as (line, column, bracket); comments, strings and quoted atoms skipped."""
+    as (line, column, bracket); comments, strings and quoted atoms skipped.
+    With ``stop_at_depth``, stop as soon as that many are open."""
     stack: list[tuple[int, int, str]] = []
     line, line_start, i = 1, 0, 0
     end = min(end, len(text))
@@ -1035,6 +1036,8 @@ def _open_brackets(text: str, end: int) -> list[tuple[int, int, str]]:
             continue
         elif c in "([{":
             stack.append((line, i - line_start + 1, c))
+            if stop_at_depth is not None and len(stack) >= stop_at_depth:
+                return stack
         elif c in ")]}" and stack and _CLOSER[stack[-1][2]] == c:
             stack.pop()
         i += 1
@@ -1088,7 +1091,7 @@ def parse_source(source: Source, start: str, extra_grammar: str = "", starts: tu
     except UnexpectedInput as exc:
         raise InputError(_explain(exc, source, start, parser)) from None
     except RecursionError:
-        raise InputError(Diagnostic("error", "the text is nested too deeply to read", Span.point(source, 1, 1))) from None
+        raise InputError(_too_deep(source)) from None
     return transform(tree, source)
 
 
@@ -1104,7 +1107,16 @@ def transform(tree: Tree, source: Source, transformer_cls=ToAst):
             raise inner from None
         raise
     except RecursionError:
-        raise InputError(Diagnostic("error", "the text is nested too deeply to read", Span.point(source, 1, 1))) from None
+        raise InputError(_too_deep(source)) from None
+
+
+def _too_deep(source: Source, depth: int = 100) -> Diagnostic:
+    """Brackets nested past what the tree builder can follow: point at the
+    first bracket ``depth`` levels down."""
+    stack = _open_brackets(source.text, len(source.text), stop_at_depth=depth)
+    line, col = (stack[-1][0], stack[-1][1]) if len(stack) >= depth else (1, 1)
+    return Diagnostic("error", f"brackets nested more than {depth} deep", Span.point(source, line, col),
+                      "name the inner parts with rules or functions")
 
 
 def parse_program(text: str, path: str = "<program>") -> A.Module:
