@@ -9,6 +9,7 @@ into :class:`~tr_proofs.diagnostics.InputError` diagnostics a person can read.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from fractions import Fraction
 from importlib import resources
 from typing import Optional
@@ -690,34 +691,89 @@ def _type_as_term(t: A.TypeExpr) -> A.Term:
 # ------------------------------------------------------------ error messages
 #
 # A syntax error becomes one Diagnostic at the offending token, in TeleoR words.
-# The usual mistakes are recognised with lark's match_examples: each label below
-# lists small texts that fail in the same parser state as the mistake does.
+# The usual mistakes are recognised with lark's match_examples: each mistake
+# lists small texts that fail in the same parser state as the mistake does, and
+# says what is wrong ({found} is the offending token) and how to write it.
 
-_ERROR_EXAMPLES: dict[str, dict[str, list[str]]] = {
-    "program": {
-        "missing_arrow": [
-            "p() {\n a(X) b(X)\n}", "p() {\n a b\n}", "p() {\n X > 1 b(X)\n}", "p() {\n X > Y b\n}",
-            "p() {\n a(X)\n}", "p() {\n a\n}", "p() {\n a(X) & b(Y) c\n}", "p() {\n true b\n}",
-            "p() {\n a(X) [b:1]\n}", "p() {\n X > 1 [b:1]\n}", "p() {\n a(X) ()\n}", "p() {\n true ()\n}",
-            "p() {\n not a(X) b\n}", "p() {\n a(X) commit_while b(X) c\n}", "p() {\n true\n}",
-        ],
-        "prolog_arrow": ["p() {\n a(X) -> b\n}", "p() {\n a -> b\n}", "p() {\n true -> b\n}", "p() {\n X > 1 -> b\n}"],
-        "bar_for_union": ["def t == a | b", "def t == a(b) | c", "def t == a || b | c", "def t == a(b) || c | d"],
-        "bar_in_condition": ["r(X) <= a(X) | b(X)", "r(X) <= a | b", "r(X) <= X > 1 | b", "p() {\n a(X) | b ~> c\n}",
-                             "p() {\n a | b ~> c\n}", "r(X) :: a(X) | b"],
-        "prolog_neck": ["r(X) :- a(X)", "r :- a"],
-        "def_operator": ["def t = a | b", "def t := a", "def t ::== a", "def t(T) = a"],
-        "or_in_condition": ["r(X) <= a(X) or b(X)", "p() {\n a(X) or b ~> c\n}"],
-        "semicolon_in_guard": ["r(X) <= a(X) ; b(X)", "p() {\n a(X) ; b ~> c\n}"],
-    },
-    "theory": {
-        "assume_colon": ["assume (1) sensor p |- bel q", "assume (1) action do a |- p", "assume (a) system G p"],
-        "assume_label": ["assume sensor: p |- bel q", "assume 1 sensor: p |- bel q"],
-        "env_colon": ["env x num", "env x num, y : bool", "env x : num, y bool"],
-    },
+
+@dataclass(frozen=True)
+class _Mistake:
+    message: str
+    hint: Optional[str]
+    examples: tuple[str, ...]
+    theory_only: bool = False
+
+
+_MISTAKES: dict[str, _Mistake] = {
+    "missing_arrow": _Mistake(
+        "missing '~>' in this TeleoR rule before {found}",
+        "a TeleoR rule is written Guard ~> Action, e.g. see(Th, near, _) ~> move(3.0)",
+        ("p() {\n a(X) b(X)\n}", "p() {\n a b\n}", "p() {\n X > 1 b(X)\n}", "p() {\n X > Y b\n}",
+         "p() {\n a(X)\n}", "p() {\n a\n}", "p() {\n a(X) & b(Y) c\n}", "p() {\n true b\n}",
+         "p() {\n a(X) [b:1]\n}", "p() {\n X > 1 [b:1]\n}", "p() {\n a(X) ()\n}", "p() {\n true ()\n}",
+         "p() {\n not a(X) b\n}", "p() {\n a(X) commit_while b(X) c\n}", "p() {\n true\n}"),
+    ),
+    "prolog_arrow": _Mistake(
+        "a TeleoR rule's guard and action are separated by '~>', not '->'",
+        "write Guard ~> Action; '->' belongs to fun rules",
+        ("p() {\n a(X) -> b\n}", "p() {\n a -> b\n}", "p() {\n true -> b\n}", "p() {\n X > 1 -> b\n}"),
+    ),
+    "bar_for_union": _Mistake(
+        "a macro type joins its alternatives with '||', not '|'",
+        "write def T == A || B; '|' separates the values of an enumeration (def T ::= a | b)",
+        ("def t == a | b", "def t == a(b) | c", "def t == a || b | c", "def t == a(b) || c | d"),
+    ),
+    "bar_in_condition": _Mistake(
+        "unexpected '|' in a condition: QuLog conditions have no 'or'",
+        "join conditions with '&'; write alternatives as separate rules (or separate TeleoR rules)",
+        ("r(X) <= a(X) | b(X)", "r(X) <= a | b", "r(X) <= X > 1 | b", "p() {\n a(X) | b ~> c\n}",
+         "p() {\n a | b ~> c\n}", "r(X) :: a(X) | b"),
+    ),
+    "or_in_condition": _Mistake(
+        "unexpected {found} in a condition: QuLog conditions have no 'or'",
+        "join conditions with '&'; write alternatives as separate rules",
+        ("r(X) <= a(X) or b(X)", "p() {\n a(X) or b ~> c\n}"),
+    ),
+    "semicolon_in_guard": _Mistake(
+        "unexpected ';' in a condition",
+        "conditions are joined with '&'; ';' separates actions",
+        ("r(X) <= a(X) ; b(X)", "p() {\n a(X) ; b ~> c\n}"),
+    ),
+    "prolog_neck": _Mistake(
+        "QuLog writes a rule as Head <= Body, not Head :- Body", None,
+        ("r(X) :- a(X)", "r :- a"),
+    ),
+    "def_operator": _Mistake(
+        "unexpected {found} in a type definition",
+        "write def T ::= a | b for an enumeration or range, def T == A || B for a macro type",
+        ("def t = a | b", "def t := a", "def t ::== a", "def t(T) = a"),
+    ),
+    "assume_colon": _Mistake(
+        "expected ':' after the assumption kind, found {found}",
+        "write assume (label) kind: formula, the kind being sensor, action, physics or system",
+        ("assume (1) sensor p |- bel q", "assume (1) action do a |- p", "assume (a) system G p"),
+        theory_only=True,
+    ),
+    "assume_label": _Mistake(
+        "an assumption needs a label in parentheses before its kind, found {found}",
+        "write assume (label) kind: formula, e.g. assume (5) sensor: bot_in_front |- bel see(bottle, near, centre)",
+        ("assume sensor: p |- bel q", "assume 1 sensor: p |- bel q"),
+        theory_only=True,
+    ),
+    "env_colon": _Mistake(
+        "expected ':' between an env variable and its type, found {found}",
+        "write env rot_spd : num, bot_in_front : bool",
+        ("env x num", "env x num, y : bool", "env x : num, y bool"),
+        theory_only=True,
+    ),
+}
+
+# The start symbols whose usual mistakes are known, and their examples.
+_ERROR_EXAMPLES: dict[str, dict[str, tuple[str, ...]]] = {
+    "program": {label: m.examples for label, m in _MISTAKES.items() if not m.theory_only},
+    "theory": {label: m.examples for label, m in _MISTAKES.items()},
     "formula_top": {},
 }
-_ERROR_EXAMPLES["theory"].update(_ERROR_EXAMPLES["program"])
 
 _ITEM_KEYWORDS = frozenset(
     "DEF TEL TEL_START TEL_ATOMIC REL MREL DYN ACT FUN MFUN PERCEPT TEL_PERCEPT DURATIVE DISCRETE "
@@ -876,38 +932,9 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
         return Diagnostic("error", f"unexpected {shown}", span, f"write {ascii_form!r} here")
 
     label = _match_example(error, start, parser) if parser is not None else None
-    if label == "missing_arrow":
-        return Diagnostic("error", f"missing '~>' in this TeleoR rule before {shown}", span,
-                          "a TeleoR rule is written Guard ~> Action, e.g. see(Th, near, _) ~> move(3.0)")
-    if label == "prolog_arrow":
-        return Diagnostic("error", "a TeleoR rule's guard and action are separated by '~>', not '->'", span,
-                          "write Guard ~> Action; '->' belongs to fun rules")
-    if label == "bar_for_union":
-        return Diagnostic("error", "a macro type joins its alternatives with '||', not '|'", span,
-                          "write def T == A || B; '|' separates the values of an enumeration (def T ::= a | b)")
-    if label == "bar_in_condition":
-        return Diagnostic("error", "unexpected '|' in a condition: QuLog conditions have no 'or'", span,
-                          "join conditions with '&'; write alternatives as separate rules (or separate TeleoR rules)")
-    if label == "or_in_condition":
-        return Diagnostic("error", f"unexpected {shown} in a condition: QuLog conditions have no 'or'", span,
-                          "join conditions with '&'; write alternatives as separate rules")
-    if label == "semicolon_in_guard":
-        return Diagnostic("error", "unexpected ';' in a condition", span,
-                          "conditions are joined with '&'; ';' separates actions")
-    if label == "prolog_neck":
-        return Diagnostic("error", "QuLog writes a rule as Head <= Body, not Head :- Body", span)
-    if label == "def_operator":
-        return Diagnostic("error", f"unexpected {shown} in a type definition", span,
-                          "write def T ::= a | b for an enumeration or range, def T == A || B for a macro type")
-    if label == "assume_colon":
-        return Diagnostic("error", f"expected ':' after the assumption kind, found {shown}", span,
-                          "write assume (label) kind: formula, the kind being sensor, action, physics or system")
-    if label == "assume_label":
-        return Diagnostic("error", f"an assumption needs a label in parentheses before its kind, found {shown}", span,
-                          "write assume (label) kind: formula, e.g. assume (5) sensor: bot_in_front |- bel see(bottle, near, centre)")
-    if label == "env_colon":
-        return Diagnostic("error", f"expected ':' between an env variable and its type, found {shown}", span,
-                          "write env rot_spd : num, bot_in_front : bool")
+    if label is not None:
+        mistake = _MISTAKES[label]
+        return Diagnostic("error", mistake.message.format(found=shown), span, mistake.hint)
 
     opener = _innermost_open(source, tok)
     if opener is not None:
