@@ -193,11 +193,11 @@ class ToAst(Transformer):
         return A.ListTerm(tuple(items), None, span=self._s(meta))
 
     def open_list(self, meta, *items):
-        # [a, b,..T] has T as the last child; [a, b,..] has an anonymous tail
-        text = self._text(meta)
-        if text.rstrip().endswith(",..]") or _ends_with_open_dots(text):
-            return A.ListTerm(tuple(items), A.Var("_"), span=self._s(meta))
         return A.ListTerm(tuple(items[:-1]), items[-1], span=self._s(meta))
+
+    def open_list_anonymous(self, meta, *items):
+        # [a, b,..] has an anonymous rest
+        return A.ListTerm(tuple(items), A.Var("_"), span=self._s(meta))
 
     def bar_list(self, meta, *items):
         return A.ListTerm(tuple(items[:-1]), items[-1], bar=True, span=self._s(meta))
@@ -652,11 +652,6 @@ def _has_colon(text: str) -> bool:
         elif ch == ":" and depth == 0:
             return True
     return False
-
-
-def _ends_with_open_dots(text: str) -> bool:
-    stripped = "".join(text.split())
-    return stripped.endswith(",..]")
 
 
 def _term_as_condition(term: A.Term, span: Optional[Span]) -> A.Condition:
