@@ -148,6 +148,23 @@ def test_term_structure(text, expected):
     assert parse_term(text) == expected
 
 
+def test_an_open_list_is_read_from_its_tokens_not_its_text():
+    assert parse_term("[a, b,.. % the rest\n ]") == A.ListTerm((A.Atom("a"), A.Atom("b")), V("_"))
+    assert parse_term("[a,.. /* rest */ T]") == A.ListTerm((A.Atom("a"),), V("T"))
+
+
+@pytest.mark.parametrize("target,expected", [
+    ("bob", A.Atom("bob")),
+    ("bob:main", A.AgentHandle(A.Atom("bob"), A.Atom("main"), None)),
+    ("bob@host", A.AgentHandle(A.Atom("bob"), None, A.Atom("host"))),
+    ("bob:main@host", A.AgentHandle(A.Atom("bob"), A.Atom("main"), A.Atom("host"))),
+    ("Agent % who\n : T", A.AgentHandle(V("Agent"), V("T"), None)),
+])
+def test_message_targets(target, expected):
+    (rule,) = parse_program(f"go() ~> hello to {target}").items
+    assert rule.body.actions[0] == A.QSend(A.Atom("hello"), "to", expected)
+
+
 def test_numbers_are_exact_and_keep_their_kind():
     three, three_point_0 = parse_term("3"), parse_term("3.0")
     assert three.value == three_point_0.value == 3

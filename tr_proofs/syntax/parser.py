@@ -502,11 +502,10 @@ class ToAst(Transformer):
     def q_send(self, meta, message, op, target):
         return A.QSend(message, op, target, span=self._s(meta))
 
-    def send_target(self, meta, name, *rest):
-        if not rest:
-            return name
-        thread = rest[0] if len(rest) == 2 or _has_colon(self._text(meta)) else None
-        host = rest[-1] if (len(rest) == 2 or thread is None) else None
+    def thread_target(self, meta, name, thread):
+        return A.AgentHandle(name, thread, None, span=self._s(meta))
+
+    def thread_host_target(self, meta, name, thread, host):
         return A.AgentHandle(name, thread, host, span=self._s(meta))
 
     def q_assign(self, meta, name, op, value):
@@ -640,18 +639,6 @@ class ToAst(Transformer):
 
     def env_primed(self, meta, tok):
         return L.EnvRef(str(tok)[:-1], True, span=self._s(meta))
-
-
-def _has_colon(text: str) -> bool:
-    depth = 0
-    for ch in text:
-        if ch in "([":
-            depth += 1
-        elif ch in ")]":
-            depth -= 1
-        elif ch == ":" and depth == 0:
-            return True
-    return False
 
 
 def _term_as_condition(term: A.Term, span: Optional[Span]) -> A.Condition:
