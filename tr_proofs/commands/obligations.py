@@ -52,10 +52,13 @@ def run(args, out) -> int:
     run_ = run_obligations(theory, task, bound=args.bound, settings=settings, jobs=jobs, progress=args.progress,
                            on_result=progress.update)
     progress.finish()
+    proof_notes: list[str] = []
     if args.proofs:
         from ..proof.library import apply_proofs
 
-        apply_proofs(run_, theory, task, args.proofs, settings)
+        proof_notes = apply_proofs(run_, theory, task, args.proofs, settings)
+        for note in proof_notes:
+            out.diagnostic(Diagnostic("note", note))
     saved = {}
     if args.save_counterexamples:
         for r in run_.results:
@@ -73,6 +76,7 @@ def run(args, out) -> int:
             "task": run_.task,
             "bound": run_.bound,
             "z3_version": run_.z3_version,
+            "proof_scripts_skipped": proof_notes,
             "seconds": round(run_.seconds, 3),
             "summary": counts,
             "not_encoded": run_.problems,

@@ -108,7 +108,10 @@ def discharge(query: Query, settings: SolverSettings = SolverSettings()) -> Verd
     if result != z3.unsat:
         raise SoundnessError(f"Z3 answered {result!r}")
     by_name = {str(lit): label for label, lit in literals.items()}
-    core = [by_name[str(c)] for c in solver.unsat_core() if str(c) in by_name]
+    in_core = {by_name[str(c)] for c in solver.unsat_core() if str(c) in by_name}
+    # in the query's order, so that the minimised core does not depend on the
+    # order Z3 happens to report it in
+    core = [label for label in literals if label in in_core]
     if settings.minimise and len(core) > 1:
         core = _minimise(solver, literals, core)
     ordered = tuple(label for label in query.labels() if label in core)
