@@ -5,39 +5,51 @@ Import them from any test module (``tests/`` is on ``sys.path`` through
 
     from strategies import formulas, programs, theories
 
+    @given(formulas(props=("bot_in_front",), env_vars=("rot_spd",), resolved=True))
+    def test_something(f): ...
+
 Every strategy builds AST nodes (:mod:`tr_proofs.lang.ast`,
 :mod:`tr_proofs.logic.formula`) in the shape the parser produces, so that
 ``parse(print(x)) == x`` is expected of each value; names avoid QuLog's
-reserved words.
+reserved words (``RESERVED``).  Each factory builds its strategy once per set
+of arguments, so calling one inside ``@given`` costs nothing.
 
-Names and terms
-    ``atom_names()``, ``var_names(temporal_letters=True)``, ``numbers()``,
-    ``terms(variables=None, atoms=None, max_leaves=6)``, ``calls(...)``.
+Names, numbers and terms
+    ``atom_names()`` (plain and quoted), ``plain_names()``,
+    ``var_names(temporal_letters=True, anonymous=True)``, ``numbers(negative=True)``,
+    ``expressions(variables=None, ops=<levels>, max_depth=3)`` (operator trees:
+    precedence and associativity), ``terms(variables=None, atoms=None,
+    max_leaves=6)``, ``calls(...)``.
 Types and conditions
     ``type_exprs()``, ``ann_types()``, ``conditions(variables=None, atoms=None,
-    depth=2)`` (guards with ``&``, ``not``, ``once``, ``exists``, ``forall``,
-    comparisons, arithmetic and lists with ``,..``).
-Items
-    ``type_defs()`` (enumerations, open ``| ...`` ones, ranges, macro types),
-    ``declarations()`` (both keyword generations), ``rel_rules()``,
-    ``fun_rules()``, ``act_rules()``, ``tel_actions()``, ``tel_rules()``,
-    ``procedures()``, ``program_items()``, ``programs(min_items=1, max_items=6)``.
+    depth=2)`` (``&``, ``not``, ``once``, ``exists``, ``forall``, comparisons,
+    arithmetic, lists with ``,..``), ``guards(...)`` (conditions that may
+    follow another rule).
+Actions and items
+    ``tel_actions()`` (``()``, calls, tuples, timed sequences), ``qactions()``,
+    ``tel_rules()`` (``commit_while``/``or_while``/``min_time``, ``++``, ``~+>``),
+    ``procedures()`` (with ``>>> <<<`` blocks), ``type_defs()`` (enumerations,
+    open ``| ...`` ones, constructors, ranges, macro types), ``declarations()``
+    (both keyword generations), ``rel_rules()``, ``fun_rules()``,
+    ``act_rules()``, ``program_items()``, ``programs(min_items=1, max_items=6)``
+    (a tuple of items, as ``parse_program(text).items``).
 Formulas and theories
-    ``formulas(props=("p", "q"), env_vars=("x", "y"), values=("left",),
+    ``formulas(props=("p", "q"), env_vars=("x", "y"), values=("left", "right"),
     variables=("S", "K"), temporal=True, quantifiers=True, primed=False,
-    entails=False, beliefs=True, comparisons=True, resolved=False, max_depth=4)``: formulas over
-    the given boolean env variables (``props``), numeric or enumerated env
-    variables (``env_vars``), atoms (``values``) and quantified variables.
+    entails=False, beliefs=True, comparisons=True, resolved=False,
+    max_depth=4)``: formulas over the given boolean env variables (``props``),
+    numeric or enumerated env variables (``env_vars``), atoms to compare with
+    (``values``) and quantified variables (``variables``, never G F X U W).
     ``resolved=True`` writes env reads as :class:`~tr_proofs.logic.formula.EnvRef`
-    (the shape after ``logic.resolve``), ``resolved=False`` as the parser reads
+    (the shape after ``logic.resolve``); ``resolved=False`` as the parser reads
     them (unprimed ``x`` is an ``Atom``, ``x'`` an ``EnvRef``).
-    ``assumptions(kind, ...)`` (sensor, action, physics, system),
-    ``theory_items()``, ``theories()``.
+    ``assumptions(kind)`` (the shape each of sensor, action, physics, system
+    allows), ``theory_items()``, ``theories(min_items=1, max_items=6)``.
 
-Known limits, by design of the grammar rather than of these strategies: TeleoR
-rules and case alternatives have no separator, so a guard that prints starting
-with ``(`` or ``-`` could be read as continuing the previous rule's action; the
-strategies do not generate such guards there (see :func:`_leads_safely`).
+A limit of the grammar rather than of these strategies: TeleoR rules and case
+alternatives have no separator, so a guard that prints starting with ``(`` or
+``-`` would be read as continuing the previous rule's action; ``guards`` gives
+such a guard a leading ``true &`` (see :func:`_leads_safely`).
 """
 
 from __future__ import annotations
@@ -751,7 +763,7 @@ def theories(min_items: int = 1, max_items: int = 6) -> st.SearchStrategy[tuple[
 
 
 __all__ = [
-    "RESERVED", "TEMPORAL_LETTERS", "atom_names", "plain_names", "var_names", "numbers", "terms", "calls",
+    "RESERVED", "TEMPORAL_LETTERS", "atom_names", "plain_names", "var_names", "numbers", "expressions", "terms", "calls",
     "type_exprs", "ann_types", "conditions", "guards", "tel_actions", "qactions", "tel_rules", "procedures",
     "type_defs", "declarations", "rel_rules", "fun_rules", "act_rules", "program_items", "programs",
     "formulas", "assumptions", "theory_items", "theories",

@@ -59,6 +59,14 @@ def test_unicode_formulas_round_trip(f):
     assert parse_formula(text) == f, text
 
 
+@given(S.formulas(primed=True, resolved=True))
+@settings(max_examples=60, deadline=None)
+def test_resolved_formulas_print_as_source(f):
+    # after resolution env reads are EnvRefs; they print as plain names again
+    reparsed = parse_formula(print_formula(f))
+    assert print_formula(reparsed) == print_formula(f)
+
+
 @given(S.terms(max_leaves=8))
 @settings(max_examples=150, deadline=None)
 def test_generated_terms_round_trip(t):
