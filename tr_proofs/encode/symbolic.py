@@ -651,23 +651,8 @@ def terms_equal(a: A.Term, b: A.Term) -> bool:
 
 
 def rename(t: A.Term, m: dict[str, str]) -> A.Term:
-    if isinstance(t, A.Var):
-        if t.anonymous or t.name not in m:
-            return t
-        return A.Var(m[t.name], span=t.span)
-    if isinstance(t, A.Compound):
-        return A.Compound(t.functor, tuple(rename(a, m) for a in t.args), span=t.span)
-    if isinstance(t, A.ListTerm):
-        return A.ListTerm(tuple(rename(a, m) for a in t.items), rename(t.tail, m) if t.tail is not None else None, t.bar, span=t.span)
-    if isinstance(t, A.TupleTerm):
-        return A.TupleTerm(tuple(rename(a, m) for a in t.items), span=t.span)
-    if isinstance(t, A.BinOp):
-        return A.BinOp(t.op, rename(t.left, m), rename(t.right, m), span=t.span)
-    if isinstance(t, A.UnOp):
-        return A.UnOp(t.op, rename(t.arg, m), span=t.span)
-    if isinstance(t, A.Apply):
-        return A.Apply(rename(t.fn, m), tuple(rename(a, m) for a in t.args), span=t.span)
-    return t
+    """``t`` with its variables renamed by ``m`` (a rule's fresh copy)."""
+    return A.substitute_term(t, {old: A.Var(new) for old, new in m.items()})
 
 
 def rename_cond(c: A.Condition, m: dict[str, str]) -> A.Condition:

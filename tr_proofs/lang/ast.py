@@ -727,3 +727,47 @@ def conjuncts(cond: Condition) -> tuple[Condition, ...]:
     if isinstance(cond, Conj):
         return cond.items
     return (cond,)
+
+
+# --------------------------------------------------------------- substitution
+
+
+def substitute_term(t: Term, values: dict[str, Term]) -> Term:
+    if isinstance(t, Var):
+        return values.get(t.name, t) if not t.anonymous else t
+    if isinstance(t, Compound):
+        return Compound(t.functor, tuple(substitute_term(a, values) for a in t.args), span=t.span)
+    if isinstance(t, ListTerm):
+        return ListTerm(tuple(substitute_term(a, values) for a in t.items),
+                          substitute_term(t.tail, values) if t.tail is not None else None, t.bar, span=t.span)
+    if isinstance(t, TupleTerm):
+        return TupleTerm(tuple(substitute_term(a, values) for a in t.items), span=t.span)
+    if isinstance(t, BinOp):
+        return BinOp(t.op, substitute_term(t.left, values), substitute_term(t.right, values), span=t.span)
+    if isinstance(t, UnOp):
+        return UnOp(t.op, substitute_term(t.arg, values), span=t.span)
+    if isinstance(t, Apply):
+        return Apply(substitute_term(t.fn, values), tuple(substitute_term(a, values) for a in t.args), span=t.span)
+    return t
+
+
+def substitute_condition(c: Condition, values: dict[str, Term]) -> Condition:
+    s = lambda t: substitute_term(t, values)  # noqa: E731
+    if isinstance(c, Query):
+        return Query(s(c.term), span=c.span)
+    if isinstance(c, Comparison):
+        return Comparison(c.op, s(c.left), s(c.right), span=c.span)
+    if isinstance(c, Conj):
+        return Conj(tuple(substitute_condition(i, values) for i in c.items), span=c.span)
+    if isinstance(c, Negation):
+        return Negation(substitute_condition(c.body, values), span=c.span)
+    if isinstance(c, Once):
+        return Once(substitute_condition(c.body, values), span=c.span)
+    if isinstance(c, (ExistsCond, ForallCond)):
+        inner = {k: v for k, v in values.items() if k not in c.vars}
+        if isinstance(c, ExistsCond):
+            return ExistsCond(c.vars, substitute_condition(c.body, inner), span=c.span)
+        return ForallCond(c.vars, substitute_condition(c.antecedent, inner), substitute_condition(c.consequent, inner), span=c.span)
+    if isinstance(c, TypeTest):
+        return TypeTest(s(c.term), c.type, span=c.span)
+    return c

@@ -264,7 +264,11 @@ class TraceSemantics:
             if td is not None and isinstance(td.body, A.EnumType):
                 values = list(td.body.values)
                 if td.body.open:
-                    values += [x for x in self._all_atoms() if x not in values]
+                    # the unnamed values the trace holds (an atom of a closed
+                    # enumeration is not one), and one more
+                    closed = {v for t in self.program.types.values() if isinstance(t.body, A.EnumType) and not t.body.open
+                              for v in t.body.values}
+                    values += [x for x in self._all_atoms() if x not in values and x not in closed]
                     values.append(A.Atom(f"{name}#unnamed"))
                 return values
             if td is not None and isinstance(td.body, A.RangeType):
@@ -290,10 +294,12 @@ class TraceSemantics:
         return sorted(set(self._numbers) | extra)
 
     def _all_atoms(self) -> list[A.Atom]:
+        """Every atom of the trace: percepts, environment values, do facts."""
         out: list[A.Atom] = []
-        for st in self.trace.states:
-            for p in st.percepts:
-                for a in _atoms_in(p):
+        for i, st in enumerate(self.trace.states):
+            terms = list(st.percepts) + list(st.env.values()) + list(st.post.values()) + list(self.evaluation(i).do_facts)
+            for t in terms:
+                for a in _atoms_in(t):
                     if a not in out:
                         out.append(a)
         return out

@@ -25,6 +25,7 @@ from typing import Optional
 
 from ..diagnostics import UnsupportedError
 from ..lang import ast as A
+from ..lang.ast import substitute_condition
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import Theory
@@ -119,47 +120,3 @@ def obligations(theory: Theory, task: A.Term, *, progress: bool = False, found: 
         if key == task_key:
             out.append(Obligation(f"goal:{key}", "goal", key, None, L.Eventually(L.Active(call, 1)), call))
     return out
-
-
-# ------------------------------------------------------------ substitution
-
-
-def substitute_term(t: A.Term, values: dict[str, A.Term]) -> A.Term:
-    if isinstance(t, A.Var):
-        return values.get(t.name, t) if not t.anonymous else t
-    if isinstance(t, A.Compound):
-        return A.Compound(t.functor, tuple(substitute_term(a, values) for a in t.args), span=t.span)
-    if isinstance(t, A.ListTerm):
-        return A.ListTerm(tuple(substitute_term(a, values) for a in t.items),
-                          substitute_term(t.tail, values) if t.tail is not None else None, t.bar, span=t.span)
-    if isinstance(t, A.TupleTerm):
-        return A.TupleTerm(tuple(substitute_term(a, values) for a in t.items), span=t.span)
-    if isinstance(t, A.BinOp):
-        return A.BinOp(t.op, substitute_term(t.left, values), substitute_term(t.right, values), span=t.span)
-    if isinstance(t, A.UnOp):
-        return A.UnOp(t.op, substitute_term(t.arg, values), span=t.span)
-    if isinstance(t, A.Apply):
-        return A.Apply(substitute_term(t.fn, values), tuple(substitute_term(a, values) for a in t.args), span=t.span)
-    return t
-
-
-def substitute_condition(c: A.Condition, values: dict[str, A.Term]) -> A.Condition:
-    s = lambda t: substitute_term(t, values)  # noqa: E731
-    if isinstance(c, A.Query):
-        return A.Query(s(c.term), span=c.span)
-    if isinstance(c, A.Comparison):
-        return A.Comparison(c.op, s(c.left), s(c.right), span=c.span)
-    if isinstance(c, A.Conj):
-        return A.Conj(tuple(substitute_condition(i, values) for i in c.items), span=c.span)
-    if isinstance(c, A.Negation):
-        return A.Negation(substitute_condition(c.body, values), span=c.span)
-    if isinstance(c, A.Once):
-        return A.Once(substitute_condition(c.body, values), span=c.span)
-    if isinstance(c, (A.ExistsCond, A.ForallCond)):
-        inner = {k: v for k, v in values.items() if k not in c.vars}
-        if isinstance(c, A.ExistsCond):
-            return A.ExistsCond(c.vars, substitute_condition(c.body, inner), span=c.span)
-        return A.ForallCond(c.vars, substitute_condition(c.antecedent, inner), substitute_condition(c.consequent, inner), span=c.span)
-    if isinstance(c, A.TypeTest):
-        return A.TypeTest(s(c.term), c.type, span=c.span)
-    return c
