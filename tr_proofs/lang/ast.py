@@ -733,8 +733,15 @@ def conjuncts(cond: Condition) -> tuple[Condition, ...]:
 
 
 def substitute_term(t: Term, values: dict[str, Term]) -> Term:
+    """``t`` with the variables named in ``values`` replaced; a variable renamed
+    to another keeps its place in the source."""
     if isinstance(t, Var):
-        return values.get(t.name, t) if not t.anonymous else t
+        if t.anonymous or t.name not in values:
+            return t
+        new = values[t.name]
+        if isinstance(new, Var) and new.span is None:
+            return Var(new.name, span=t.span)
+        return new
     if isinstance(t, Compound):
         return Compound(t.functor, tuple(substitute_term(a, values) for a in t.args), span=t.span)
     if isinstance(t, ListTerm):
