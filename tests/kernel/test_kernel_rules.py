@@ -377,3 +377,19 @@ def test_eventually_from_progress(paper):
     assert th.formula == L.Eventually(L.Not(active)) and th.closed
     with pytest.raises(SoundnessError):
         R.eventually_from_progress(R.state_validity(ctx, enc, L.Not(f(theory, "active(approach_until(close, bottle, 3.0, 1.0), 1)"))))
+
+
+def test_a_stronger_antecedent_by_state_validity(paper):
+    theory, enc, ctx = paper
+    active4 = f(theory, "active(get_close_to(bottle), 4)")
+    up = f(theory, "active(get_close_to(bottle), 1) | active(get_close_to(bottle), 2) | active(get_close_to(bottle), 3) | not do get_close_to(bottle)")
+    progress = R.physics_progress(ctx, enc, "4", L.Not(up))
+    assert isinstance(progress, Theorem) and progress.formula == L.Always(L.Implies(L.Not(up), L.Eventually(up)))
+    th = R.weaken_antecedent(ctx, enc, progress, active4)
+    assert isinstance(th, Theorem) and th.formula == L.Always(L.Implies(active4, L.Eventually(up)))
+    assert "(Action)" in th.labels
+    # an antecedent that is not stronger is refused by Z3, not accepted
+    weaker = R.weaken_antecedent(ctx, enc, progress, f(theory, "bot_in_front"))
+    assert isinstance(weaker, R.Failure) and weaker.countermodel
+    with pytest.raises(SoundnessError):
+        R.weaken_antecedent(ctx, enc, progress, f(theory, "F bot_in_front"))

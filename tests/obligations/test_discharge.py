@@ -191,3 +191,20 @@ def test_the_soundness_check_refuses_a_proof_the_kernel_did_not_make(paper, monk
     monkeypatch.setattr(D, "_live_rule", lambda ob, ws: D.Outcome("proved", "borrowed", theorem=other))
     with pytest.raises(SoundnessError, match="not the obligation's formula"):
         D.discharge_obligation(ob, ws)
+
+
+def test_progress_of_the_turning_rule_is_proved_and_setbacks_refute_the_others():
+    from tr_proofs.logic.theory import load_theory
+    from tr_proofs.obligations.discharge import Workspace, discharge_obligation
+    from tr_proofs.obligations.generate import obligations
+
+    from conftest import THEORIES
+
+    theory = load_theory(str(THEORIES / "bottle_robot.tr"))
+    ws = Workspace(theory, theory.task, bound=6)
+    obs = {ob.id: ob for ob in obligations(theory, theory.task, progress=True)}
+    turning = discharge_obligation(obs["progress:get_close_to(bottle)#4"], ws)
+    assert turning.status == "proved" and "stronger antecedent" in turning.method
+    assert {"(1)", "(2)", "(4)", "(5)", "(7)"} <= set(turning.labels)
+    near = discharge_obligation(obs["progress:get_close_to(bottle)#2"], ws)
+    assert near.status == "refuted"

@@ -192,7 +192,9 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
+    from .proof_rules import negate
+
+    statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
     return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=tuple(labels), checks=tuple(checks))
 
 
@@ -276,3 +278,37 @@ def eventually_from_progress(progress: Theorem) -> Theorem:
     if target not in (L.Not(r), negate(r)):
         raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
     return Theorem(_KERNEL, progress.context, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
+
+
+def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formula,
+                      settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
+    """A stronger antecedent, by state validity::
+
+          Cons(0) ⊨ P′ ⇒ P  (Z3 unsat)      T, C ⊢ G(P ⇒ φ)
+        ─────────────────────────────────────────────────  antecedent
+                       T, C ⊢ G(P′ ⇒ φ)
+
+    With P = ¬up_j (no earlier rule active, C still executing) and
+    P′ = active(C, j) this turns physics progress into progress(C, j)."""
+    from ..encode.bmc import TraceEncoder
+
+    if not isinstance(th, Theorem) or not th.closed or th.exists:
+        raise SoundnessError("the premise is not a closed theorem about every trace")
+    f = th.formula
+    if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies)):
+        raise SoundnessError("the premise is not G(P ⇒ φ)")
+    if L.is_temporal(stronger) or L.is_temporal(f.arg.left):
+        raise SoundnessError("the antecedents must be state formulas")
+    te = TraceEncoder(encoding)
+    q = Query("the stronger antecedent implies the weaker")
+    te.add_state(q, 0)
+    q.goal.append(z3.And(encoding.state_formula(stronger, 0, {}), z3.Not(encoding.state_formula(f.arg.left, 0, {}))))
+    v = discharge(q, settings)
+    checks = [_check(q, v)]
+    if not v.unsat:
+        return Failure(f"the stronger antecedent does not imply the weaker one ({_word(v)})", v, checks)
+    bounded = _restricted(encoding)
+    if bounded:
+        return Failure(bounded, None, checks)
+    return Theorem(_KERNEL, context, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
+                   premises=(th,), labels=v.labels_used, checks=tuple(checks))

@@ -47,7 +47,7 @@ import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
-from ..kernel.rules import (dead_rule_regression, eventually_from_progress, k_induction, physics_progress, progress_shape,
+from ..kernel.rules import (dead_rule_regression, eventually_from_progress, weaken_antecedent, k_induction, physics_progress, progress_shape,
                              witness)
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
@@ -130,7 +130,7 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
         elif ob.kind == "goal":
             out = _goal(ob, ws)
         elif ob.kind == "progress":
-            out = _by_verify(ob, ws)
+            out = _progress(ob, ws)
         else:
             raise InternalError(f"unknown obligation kind {ob.kind}")
     except UnsupportedError as exc:
@@ -277,6 +277,26 @@ def _physics_progress(ws: Workspace, r_formula: L.Formula, tried: list[str]):
     if not shaped:
         tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
     return None, shaped
+
+
+def _progress(ob: Obligation, ws: Workspace) -> Outcome:
+    """progress(C, j) = G(active(C,j) ⇒ F up_j): the paper's argument with
+    R = ¬up_j gives G(¬up_j ⇒ F up_j) (physics progress), and active(C, j)
+    implies ¬up_j in every state (kernel rule: a stronger antecedent); else
+    bounded model checking for a counterexample."""
+    tried: list[str] = []
+    up = ob.formula.arg.right.arg
+    active = ob.formula.arg.left
+    progress, _ = _physics_progress(ws, L.Not(up), tried)
+    if progress is not None:
+        thm = weaken_antecedent(ws.context, ws.encoding(), progress, active, ws.settings)
+        if isinstance(thm, Theorem):
+            return Outcome("proved", f"{progress.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
+        tried.append(f"a stronger antecedent: {thm.reason}")
+    r = _verify(ob.formula, ws)
+    if r.status != "unknown":
+        return _from_verify(ob, ws, r)
+    return Outcome("unknown", r.method, notes=list(r.notes) + tried)
 
 
 def _goal(ob: Obligation, ws: Workspace) -> Outcome:
