@@ -238,7 +238,7 @@ def parse_script_text(text: str, path: str = "<script>") -> ProofScript:
     try:
         tree = parser.parse(text, start="proof_script")
     except UnexpectedInput as exc:
-        raise InputError(P._explain(exc, source, "proof_script")) from None
+        raise InputError(P._explain(exc, source, "proof_script", parser)) from None
     theory_path, theory_span, task, items = P.transform(tree, source, ScriptToAst)
     return ProofScript(path, theory_path, theory_span, task, items, source)
 
