@@ -7,8 +7,9 @@ percepts over them (at most three ground instances in all), two primitive
 actions, a task procedure ``main(c)`` of two or three rules and an optional
 ``sub(c)`` that it calls, boolean and enumerated environment variables, and
 random sensor, action, system and physics assumptions (with an ``init`` now
-and then).  Guards are conjunctions of percept queries (binding new
-variables, matching bound ones or constants), negations, and comparisons;
+and then).  Guards are conjunctions of percept and relation queries (binding
+new variables, matching bound ones or constants), negations, ``exists``,
+``forall``, membership and comparisons;
 they are well-moded by construction, so every generated theory loads (the
 tests require it: a theory that does not load is a bug of the generator or
 of the loader, never a reason to skip).
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 from hypothesis import strategies as st
 
 TYPES = {"c": ("a", "b"), "d": ("u", "v")}
-PERCEPTS = {"p": ("c",), "q": ("c",), "r": ("c", "d"), "s": ("d",)}
+PERCEPTS = {"p": ("c",), "q": ("c",), "r": ("c", "d"), "s": ("d",), "bump": ()}
 ACTIONS = {"go": ("durative", ("c",)), "turn": ("durative", ("d",)), "beep": ("discrete", ("c",))}
 ENV = {"e1": "bool", "e2": "c", "e3": "bool"}
 
@@ -41,6 +42,7 @@ class TheorySpec:
     task: str
     calls: tuple[str, ...]  # the call instances a formula may mention
     labels: list[str] = field(default_factory=list)
+    relation: bool = False
 
     def __str__(self) -> str:  # hypothesis prints this on failure
         return self.text
@@ -89,12 +91,34 @@ def _bind_new(args: list[str], scope: _Scope) -> list[str]:
 
 
 @st.composite
-def _literal(draw, scope: _Scope, percepts: tuple[str, ...]) -> str:
+def _literal(draw, scope: _Scope, percepts: tuple[str, ...], relation: bool = False) -> str:
     kinds = ["percept", "percept", "not"]
     typed = [t for t in TYPES if scope.of_type(t)]
     if typed:
-        kinds += ["compare", "bind"]
+        kinds += ["compare", "bind", "in"]
+    unary = [p for p in percepts if PERCEPTS[p] == ("c",)]
+    if unary:
+        kinds += ["exists", "not exists", "forall"]
+    if relation:
+        kinds += ["rel", "not rel"]
     kind = draw(st.sampled_from(kinds))
+    if kind in ("rel", "not rel"):
+        arg = _bind_new([draw(_arg(scope, "c", may_bind=(kind == "rel"), anonymous=False))], scope)[0]
+        return f"ok({arg})" if kind == "rel" else f"not ok({arg})"
+    if kind in ("exists", "not exists"):
+        p = draw(st.sampled_from(unary))
+        if kind == "exists":
+            return f"(exists W {p}(W))"
+        return f"not exists W {p}(W)"
+    if kind == "forall":
+        a = draw(st.sampled_from(unary))
+        b = draw(st.sampled_from([u for u in unary if u != a] or unary))
+        return f"forall W ({a}(W) => {b}(W))"
+    if kind == "in":
+        t = draw(st.sampled_from(typed))
+        v = draw(st.sampled_from(scope.of_type(t)))
+        items = draw(st.lists(st.sampled_from(TYPES[t]), min_size=1, max_size=2, unique=True))
+        return f"{v} in [{', '.join(items)}]"
     if kind in ("percept", "not"):
         name = draw(st.sampled_from(percepts))
         args = [draw(_arg(scope, t, may_bind=(kind == "percept"))) for t in PERCEPTS[name]]
@@ -113,11 +137,30 @@ def _literal(draw, scope: _Scope, percepts: tuple[str, ...]) -> str:
 
 
 @st.composite
-def _guard(draw, scope: _Scope, percepts: tuple[str, ...], last: bool) -> str:
+def _guard(draw, scope: _Scope, percepts: tuple[str, ...], last: bool, relation: bool = False) -> str:
     if last and draw(st.integers(0, 9)) < 7:
         return "true"
     n = draw(st.integers(1, 2))
-    return " & ".join(draw(_literal(scope, percepts)) for _ in range(n))
+    return " & ".join(draw(_literal(scope, percepts, relation)) for _ in range(n))
+
+
+@st.composite
+def _relation(draw, percepts: tuple[str, ...]) -> str:
+    """``rel ok(?c)``: facts and rules over percepts (non-recursive)."""
+    lines = ["rel ok(?c)"]
+    for value in TYPES["c"]:
+        if draw(st.booleans()):
+            lines.append(f"ok({value})")
+    binders = [f"{p}(U{', _' * (len(PERCEPTS[p]) - 1)})" for p in percepts if PERCEPTS[p][:1] == ("c",)]
+    binders += [f"U = {v}" for v in TYPES["c"]]
+    for _ in range(draw(st.integers(0 if len(lines) > 1 else 1, 2))):
+        # the argument is an output (?): the body's first literal binds U
+        scope = _Scope({"U": "c"})
+        body = draw(st.sampled_from(binders))
+        if draw(st.booleans()):
+            body += " & " + draw(_literal(scope, percepts))
+        lines.append(f"ok(U) <= {body}")
+    return "\n".join(lines)
 
 
 @st.composite
@@ -137,11 +180,11 @@ def _action(draw, scope: _Scope, actions: tuple[str, ...], callee: str | None) -
 
 
 @st.composite
-def _procedure(draw, name: str, param: str, n_rules: int, percepts, actions, callee) -> str:
+def _procedure(draw, name: str, param: str, n_rules: int, percepts, actions, callee, relation: bool = False) -> str:
     lines = [f"{name}({param}) {{"]
     for j in range(n_rules):
         scope = _Scope({param: "c"})
-        guard = draw(_guard(scope, percepts, last=(j == n_rules - 1)))
+        guard = draw(_guard(scope, percepts, last=(j == n_rules - 1), relation=relation))
         action = draw(_action(scope, actions, callee))
         lines.append(f"    {guard} ~> {action}")
     lines.append("}")
@@ -165,7 +208,10 @@ def _state_atoms(spec: TheorySpec, *, primes: bool = True) -> list[str]:
     for p in spec.percepts:
         ts = PERCEPTS[p]
         atoms.append(f"bel {p}({', '.join(TYPES[t][0] for t in ts)})")
-        atoms.append(f"(exists Z. bel {p}({', '.join(['Z'] + ['_'] * (len(ts) - 1))}))")
+        if ts:
+            atoms.append(f"(exists Z. bel {p}({', '.join(['Z'] + ['_'] * (len(ts) - 1))}))")
+    if spec.relation:
+        atoms += ["bel ok(a)", "(exists Z. bel ok(Z))"]
     for a in spec.actions:
         ts = ACTIONS[a][1]
         atoms.append(f"do {a}({TYPES[ts[0]][-1]})")
@@ -216,7 +262,7 @@ def properties(draw, spec: TheorySpec) -> str:
     if kind == "ltl":
         return draw(formulas(atoms, 3))
     quant = draw(st.sampled_from(["exists", "forall"]))
-    uses = [f"bel {p}(Y{', _' * (len(PERCEPTS[p]) - 1)})" for p in spec.percepts if PERCEPTS[p][0] == "c"]
+    uses = [f"bel {p}(Y{', _' * (len(PERCEPTS[p]) - 1)})" for p in spec.percepts if PERCEPTS[p][:1] == ("c",)]
     uses += [f"do {a}(Y)" for a in spec.actions if ACTIONS[a][1][0] == "c"]
     uses += [f"{e} = Y" for e in spec.env if ENV[e] == "c"]
     if not uses:
@@ -274,11 +320,14 @@ def _assumptions(draw, spec: TheorySpec, actuated: list[str]) -> list[str]:
 @st.composite
 def theory_specs(draw) -> TheorySpec:
     types = ("c", "d") if draw(st.booleans()) else ("c",)
+    # now and then c is open (a | b | ...): the runtime accepts other atoms,
+    # and brute force tries one of them (c#1) in percepts and the environment
+    open_c = draw(st.integers(0, 3)) == 0
     usable = [p for p in PERCEPTS if all(t in types for t in PERCEPTS[p])]
     # at most three ground percept instances, so that stores are few
     while True:
         percepts = tuple(sorted(draw(st.lists(st.sampled_from(usable), min_size=1, max_size=2, unique=True))))
-        if sum(_instances(p) for p in percepts) <= 3:
+        if sum(_instances(p, open_c) for p in percepts) <= 3:
             break
     percepts = tuple(sorted(percepts, key=lambda p: usable.index(p)))
     acts = [a for a in ACTIONS if all(t in types for t in ACTIONS[a][1])]
@@ -294,20 +343,24 @@ def theory_specs(draw) -> TheorySpec:
         rules["sub"] = n_sub
         calls += ["sub(a)", "sub(b)"]
     spec = TheorySpec("", types, percepts, actions, env, rules, f"main({task_arg})", tuple(calls))
+    relation = draw(st.integers(0, 2)) == 0
+    spec.relation = relation
 
     lines = ["% generated by tests/encode/finite_theories.py"]
     for t in types:
-        lines.append(f"def {t} ::= {' | '.join(TYPES[t])}")
+        lines.append(f"def {t} ::= {' | '.join(TYPES[t])}{' | ...' if t == 'c' and open_c else ''}")
     lines.append("percept " + ", ".join(f"{p}({', '.join(PERCEPTS[p])})" for p in percepts))
     for kw in ("durative", "discrete"):
         mine = [a for a in actions if ACTIONS[a][0] == kw]
         if mine:
             lines.append(f"{kw} " + ", ".join(f"{a}({', '.join(ACTIONS[a][1])})" for a in mine))
+    if relation:
+        lines.append(draw(_relation(percepts)))
     lines.append("tel main(c)")
-    lines.append(draw(_procedure("main", "X", n_main, percepts, actions, "sub" if with_sub else None)))
+    lines.append(draw(_procedure("main", "X", n_main, percepts, actions, "sub" if with_sub else None, relation)))
     if with_sub:
         lines.append("tel sub(c)")
-        lines.append(draw(_procedure("sub", "Y", n_sub, percepts, actions, None)))
+        lines.append(draw(_procedure("sub", "Y", n_sub, percepts, actions, None, relation)))
     lines.append("env " + ", ".join(f"{e} : {ENV[e]}" for e in env))
     actuated: list[str] = []
     if draw(st.booleans()):
@@ -321,8 +374,8 @@ def theory_specs(draw) -> TheorySpec:
     return spec
 
 
-def _instances(p: str) -> int:
+def _instances(p: str, open_c: bool) -> int:
     n = 1
     for t in PERCEPTS[p]:
-        n *= len(TYPES[t])
+        n *= len(TYPES[t]) + (1 if t == "c" and open_c else 0)
     return n

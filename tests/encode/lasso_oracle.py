@@ -1,6 +1,7 @@
 """Brute force over explicit lassos, judged by the reference semantics.
 
-For a theory over finite domains (closed enumerations and booleans),
+For a theory over finite domains (enumerations and booleans; an open
+enumeration contributes one value it does not name, ``c#1``),
 :class:`StateSpace` lists every explicit TeleoR state (ε, percepts, ε′): every
 environment valuation before and after, and every belief store as an
 *ordered* set of percept facts (the order decides the runtime's first
@@ -73,9 +74,10 @@ def _domain(theory: Theory, t: A.TypeExpr) -> list[A.Term]:
     if t.name == "bool":
         return [A.Atom("false"), A.Atom("true")]
     td = theory.program.types[t.name]
-    if not isinstance(td.body, A.EnumType) or td.body.open:
-        raise ValueError(f"not a closed enumeration: {t.name}")
-    return list(td.body.values)
+    if not isinstance(td.body, A.EnumType):
+        raise ValueError(f"not an enumeration: {t.name}")
+    # an open enumeration admits atoms it does not name: brute force tries one
+    return list(td.body.values) + ([A.Atom(f"{t.name}#1")] if td.body.open else [])
 
 
 class StateSpace:

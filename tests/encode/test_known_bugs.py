@@ -1,6 +1,8 @@
 """Bugs found by the differential tests in files the encoder's owner did not
 own, kept as regression tests now that they are fixed: a call under a negated
-guard is found by the survey, and `do beep` matches the 0-ary action beep()."""
+guard is found by the survey, `do beep` matches the 0-ary action beep(), and
+a quantifier over an open enumeration ranges over the unnamed values of the
+environment."""
 
 from __future__ import annotations
 
@@ -85,3 +87,25 @@ task main(a)
     sem = TraceSemantics(theory, theory.task, trace)
     assert sem.evaluation(0).actions  # the runtime does beep
     assert sem.state_holds(L.Do(A.Atom("beep")), 0)
+
+
+def test_a_quantifier_over_an_open_type_sees_the_environment_values():
+    """forall K. G(e' = K => X(e = K)) fails on a lasso where e' takes an
+    unnamed value that e does not (the quantifier ranges over the trace's
+    environment atoms too)."""
+    theory = load("""
+def c ::= a | b | ...
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    true ~> ()
+}
+env e : c
+actuated e
+assume (keep) system: forall K. G(e' = K => X(e = K))
+task main(a)
+""")
+    trace = LassoTrace((TraceState({"e": A.Atom("a")}, (), {"e": A.Atom("c#1")}),), 0)
+    sem = TraceSemantics(theory, theory.task, trace)
+    assert "(keep)" in {v.label for v in sem.violations()}

@@ -24,11 +24,12 @@ from __future__ import annotations
 import os
 
 import z3
-from hypothesis import HealthCheck, Phase, event, given, settings
+from hypothesis import HealthCheck, Phase, event, given, reject, settings
 from hypothesis import strategies as st
 
 from finite_theories import properties, theory_specs
 from lasso_oracle import StateSpace
+from tr_proofs.diagnostics import UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
 from tr_proofs.encode.state import INIT, TheoryEncoding
@@ -94,7 +95,13 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     lq = te.lasso_query(prop, k)
     sem = TraceSemantics(theory, theory.task, trace)
     violated = {v.label for v in sem.violations()}
-    pins = pin_trace(enc, trace) + [lq.loop.choose(loop)]
+    try:
+        pins = pin_trace(enc, trace) + [lq.loop.choose(loop)]
+    except UnsupportedError:
+        # a fact with an unnamed value of an open enumeration at a position no
+        # query leaves open: the encoding does not represent such stores (they
+        # cannot matter; the brute-force test below tries them)
+        reject()
 
     s = z3.Solver()
     s.add(*lq.query.background, *pins)

@@ -159,11 +159,11 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
         for f in facts:
             fname = f.functor if isinstance(f, A.Compound) else getattr(f, "name", None)
             if fname in known and not any(value_equal(A.Compound(n, inst), f) for (n, inst) in st.percepts.present):
-                raise UnsupportedError(f"the fact {print_term(f)}, which the encoding does not represent (an unnamed value?)")
+                raise UnsupportedError(f"the fact {print_term(f)}, which the encoding does not represent (an unnamed value?)", None)
         for name, rows in st.percepts.slots.items():
             mine = [f for f in facts if isinstance(f, A.Compound) and f.functor == name]
             if len(mine) > len(rows):
-                raise UnsupportedError(f"{len(mine)} facts of {name} in one store, with {len(rows)} fact slots")
+                raise UnsupportedError(f"{len(mine)} facts of {name} in one store, with {len(rows)} fact slots", None)
             for s, (flag, vals) in enumerate(rows):
                 if s < len(mine):
                     out.append(flag)
