@@ -78,7 +78,22 @@ assume (always) physics: G flag
 task main(a)
 """
 
-TEXTS = {"shuttle.tr": SHUTTLE, "ranger.tr": RANGER, "contradiction.tr": CONTRADICTION}
+# A rule with several possible actions: which one fires depends on the order
+# in which the percept facts arrived (the first inferable instance).
+CHOOSER = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    p(V) ~> go(V)
+    true ~> ()
+}
+env e : bool
+task main(a)
+"""
+
+TEXTS = {"shuttle.tr": SHUTTLE, "ranger.tr": RANGER, "contradiction.tr": CONTRADICTION, "chooser.tr": CHOOSER}
 
 REGRESSION_4 = "G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))"
 
@@ -130,6 +145,10 @@ CASES = [
     Case("shuttle: it never goes to the bay", "shuttle.tr", "G(not do go(bay))", "proved", method="state validity",
          why="no rule of shuttle(dock) can have go(bay) as its action, so no do fact matches: nothing to cite"),
     Case("shuttle: it does not always go home", "shuttle.tr", "G F do go(dock)", "refuted", states=1),
+    Case("chooser: with p(a) and p(b) both seen it may go to b", "chooser.tr", "G(bel p(a) & bel p(b) => not do go(b))",
+         "refuted", states=1, why="the counterexample's store must deliver p(b) before p(a), and replays so"),
+    Case("chooser: it goes where it sees something", "chooser.tr", "G(forall V. do go(V) => bel p(V))", "proved",
+         using=("(Action)",)),
     Case("contradiction: no trace at all, and still G false is not proved", "contradiction.tr", "G(false)", "unknown",
          bound=3, note="no counterexample up to bound 3",
          why="the assumptions admit no trace (the vacuity obligation says so); k-induction's base case uses no physics"),

@@ -283,7 +283,7 @@ def _assumptions(draw, spec: TheorySpec, actuated: list[str]) -> list[str]:
     do_atoms = [a for a in _state_atoms(spec, primes=False) if "do " in a and "active" not in a]
     out = []
     for n in range(draw(st.integers(0, 4))):
-        kind = draw(st.sampled_from(["sensor", "action", "system", "system", "physics"]))
+        kind = draw(st.sampled_from(["sensor", "action", "system", "system", "system", "physics"]))
         label = f"({kind[0]}{n})"
         if kind == "sensor":
             left = draw(st.sampled_from(env_atoms))
@@ -292,7 +292,7 @@ def _assumptions(draw, spec: TheorySpec, actuated: list[str]) -> list[str]:
         elif kind == "action":
             one_point = [f"forall Z. do {a}(Z) |- {e} = Z" for a in spec.actions for e in spec.env
                          if ENV[e] == ACTIONS[a][1][0] and ENV[e] != "bool"]
-            if one_point and draw(st.booleans()):
+            if one_point and draw(st.integers(0, 2)) > 0:
                 out.append(f"assume {label} action: {draw(st.sampled_from(one_point))}")
             else:
                 left = draw(formulas(do_atoms + bel_atoms, 1, temporal=False))

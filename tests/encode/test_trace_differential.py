@@ -46,7 +46,7 @@ MAX_K = 3
 
 # CI runs a fixed, derandomised sample; a bug hunt sets TR_PROOFS_DIFF_EXAMPLES=2000
 # (and TR_PROOFS_DIFF_RANDOM=1 for fresh examples each run)
-EXAMPLES = int(os.environ.get("TR_PROOFS_DIFF_EXAMPLES", "60"))
+EXAMPLES = int(os.environ.get("TR_PROOFS_DIFF_EXAMPLES", "120"))
 FAST = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ.get("TR_PROOFS_DIFF_RANDOM"), database=None,
                 phases=(Phase.explicit, Phase.reuse, Phase.generate, Phase.shrink),
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])
@@ -128,7 +128,16 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     holds = sem.holds(prop)
     assert sat(s, *lq.query.goal) == (not holds), f"the property {text} should {'hold' if holds else 'fail'}"
 
-    # the incremental search, pinned to the same lasso, agrees as a whole
+    # the incremental search, pinned to the same lasso: each assumption alone
+    # (with the Action formula), then all of them and the negated property
+    free = te.incremental(None)
+    for _ in range(k):
+        free.extend()
+    extra = tuple(pin_trace(enc, trace)) + (free.loop_choice(loop),)
+    for label in labels:
+        want = "sat" if label not in violated else "unsat"
+        assert free.check(extra=extra, labels=(ACTION, label)).status == want, f"incremental: {label} should give {want}"
+    assert free.check(extra=extra).status == ("sat" if not violated else "unsat")
     search = te.incremental(prop)
     for _ in range(k):
         search.extend()
@@ -178,3 +187,55 @@ def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
     elif r.status == "refuted":
         sem = TraceSemantics(theory, theory.task, r.counterexample.trace)
         assert not sem.violations() and not sem.holds(prop)
+
+
+# ------------------------------------------------- every lasso, exhaustively
+
+WINDOWED = """\
+def c ::= a | b
+percept bump()
+durative go(c)
+tel main(c)
+main(X) {
+    bump() ~> go(b)
+    true ~> go(X)
+}
+env e : c
+actuated e
+assume (go) action: forall Z. do go(Z) |- e = Z
+assume (keep) system: forall K. G(e' = K => X(e = K))
+assume (later) system: G(bel bump() => F not bel bump())
+task main(a)
+"""
+
+
+def test_every_small_lasso_pinned_gets_the_reference_verdict_for_each_assumption():
+    """Exhaustive, for the window assumption from the last state back to the
+    loop target (the LoopTarget view of the incremental search) and an LTL
+    system assumption: every lasso of 1 or 2 states over a tiny domain, and
+    every lasso of 3 states whose states satisfy the per-state constraints."""
+    theory = theory_from_modules("<windowed>", [parse_theory_text(WINDOWED, "<windowed>")])
+    prop = resolve_property(theory, parse_formula("G(e = a)", "<property>"))
+    space = StateSpace(theory)
+    states = list(space.states())
+    enc = TheoryEncoding(theory, formulas=[prop])
+    te = TraceEncoder(enc)
+    free = te.incremental(None)
+    search = te.incremental(prop)
+    labels = [a.tag for a in theory.assumptions] + [FRAME]
+    checked = 0
+    for k in range(1, 4):
+        free.extend()
+        search.extend()
+        for trace in space.lassos(k, states if k < 3 else space.consistent_states()):
+            sem = space.semantics(trace)
+            violated = {v.label for v in sem.violations()}
+            pins = tuple(pin_trace(enc, trace))
+            extra = pins + (free.loop_choice(trace.loop_start),)
+            for label in labels:
+                want = "sat" if label not in violated else "unsat"
+                assert free.check(extra=extra, labels=(ACTION, label)).status == want, (label, trace)
+            want = "sat" if not violated and not sem.holds(prop) else "unsat"
+            assert search.check(extra=pins + (search.loop_choice(trace.loop_start),)).status == want, trace
+            checked += 1
+    assert checked == 8 + 8 ** 2 * 2 + len(space.consistent_states()) ** 3 * 3
