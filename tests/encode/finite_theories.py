@@ -216,6 +216,7 @@ def _state_atoms(spec: TheorySpec, *, primes: bool = True) -> list[str]:
         ts = ACTIONS[a][1]
         atoms.append(f"do {a}({TYPES[ts[0]][-1]})")
         atoms.append(f"(exists Z. do {a}(Z))")
+    atoms.append("do ()")
     for call in spec.calls:
         proc = call.split("(")[0]
         atoms.append(f"do {call}")
