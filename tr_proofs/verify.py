@@ -1,11 +1,15 @@
 """Verifying one LTL property of a theory: proved, refuted or unknown.
 
 :func:`verify_property` searches for a lasso counterexample with bounded model
-checking, k = 1, 2, … up to the bound, and, for ``G P`` with P a state or
-window formula, tries k-induction at each k through the kernel.  A
-counterexample is reported only after the reference semantics has confirmed it
-on the decoded trace; "proved" only when the kernel returned a theorem.
-Everything else is unknown, with what was tried.
+checking, k = 1, 2, … up to the bound, in one incremental solver
+(:class:`~tr_proofs.encode.bmc.IncrementalLasso`: no bound's answer proves
+anything, so it need not go through the kernel), and, for ``G P`` with P a
+state or window formula, tries state validity and k-induction at each k
+through the kernel.  A counterexample is reported only after the reference
+semantics has confirmed it on the decoded trace (one it does not confirm is
+an internal error); "proved" only when the kernel returned a theorem.
+Everything else is unknown, with what was tried and where the search
+stopped: a timeout or an unknown answer of Z3 ends it there.
 """
 
 from __future__ import annotations
