@@ -304,11 +304,11 @@ def test_progress_obligations_on_request(capsys):
     assert code == 1
     progress = {o["id"]: o for o in doc["obligations"] if o["kind"] == "progress"}
     assert sorted(progress) == sorted(f"progress:{c}#{j}" for c, js in ((TASK, (2, 3, 4)), (NEAR, (2, 3)), (FAR, (2, 3))) for j in js)
-    # rules 2 and 3 do not progress either; rule 4's progress is true but has no
-    # automatic proof: unknown, saying how far the search went
+    # rules 2 and 3 do not progress either (the world may set them back for
+    # ever); rule 4 progresses, by the paper's argument and a stronger antecedent
     assert progress[f"progress:{TASK}#2"]["status"] == "refuted"
-    assert progress[f"progress:{TASK}#4"]["status"] == "unknown"
-    assert "no counterexample up to bound 2" in progress[f"progress:{TASK}#4"]["notes"][0]
+    assert progress[f"progress:{TASK}#4"]["status"] == "proved"
+    assert "stronger antecedent" in progress[f"progress:{TASK}#4"]["method"]
 
 
 class _Terminal(io.StringIO):
