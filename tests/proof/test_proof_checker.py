@@ -252,3 +252,31 @@ def test_theorems_record_their_rule_premises_labels_and_script_span():
         stack.extend(t.premises)
     assert {"G", "excluded", "local", "cut", "contradiction"} <= rules
     assert len(spans) > 10  # the steps' lemmas carry their lines
+
+
+def test_auto_tries_the_obligation_strategies_and_reports_the_labels(tmp_path):
+    text = f'''theory "{THEORIES / "bottle_robot.tr"}"
+theorem by_auto: G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))
+proof
+  auto
+qed
+theorem inside: G(active(get_close_to(bottle), 4) => do turn(right, 0.5))
+proof
+  fix i
+  assume turning: active(get_close_to(bottle), 4) at i
+  show do turn(right, 0.5) at i by auto
+qed
+theorem too_much: G(active(get_close_to(bottle), 2) => F not active(get_close_to(bottle), 2))
+proof
+  auto
+qed
+'''
+    path = tmp_path / "auto.trp"
+    path.write_text(text)
+    result = check_script(str(path))
+    first, second, third = result.theorems
+    assert first.status == "proved"
+    auto_step = first.steps[0]
+    assert auto_step.rule.startswith("auto: physics progress") and {"(1)", "(2)", "(4)", "(5)", "(7)"} <= set(auto_step.labels_used)
+    assert second.status == "proved" and second.steps[-1].labels_used == ["(Action)"]
+    assert third.status == "failed" and "auto found no proof" in third.steps[0].message

@@ -266,7 +266,12 @@ def _calls_only(program: Program, rule: A.TelRule, bindings: dict) -> Optional[O
 
 
 def _check_acyclic(order: list[CallInstance], schemas: dict[str, list[RuleSchema]]) -> None:
-    edges = {inst.key: {o.child.key for r in schemas[inst.key] for o in r.outcomes if o.child is not None} for inst in order}
+    check_acyclic({inst.key: {o.child.key for r in schemas[inst.key] for o in r.outcomes if o.child is not None} for inst in order})
+
+
+def check_acyclic(edges: dict[str, set[str]]) -> None:
+    """No call instance may reach itself within one evaluation: the ``do``
+    definitions would then be circular (and the runtime reports a cycle)."""
     state: dict[str, int] = {}
 
     def visit(k: str, path: list[str]) -> None:
@@ -279,6 +284,6 @@ def _check_acyclic(order: list[CallInstance], schemas: dict[str, list[RuleSchema
                 visit(n, path + [n])
         state[k] = 2
 
-    for inst in order:
-        if state.get(inst.key) is None:
-            visit(inst.key, [inst.key])
+    for k in edges:
+        if state.get(k) is None:
+            visit(k, [k])

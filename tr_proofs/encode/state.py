@@ -27,7 +27,7 @@ from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
-from .program import (MAX_INSTANCES, CallInstance, Outcome, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
+from .program import (MAX_INSTANCES, CallInstance, Outcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
                       outcome_key, reachable_instances, rule_outcome)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
@@ -264,6 +264,13 @@ class TheoryEncoding:
                     if ch.outcome.is_call:
                         continue
                     cond = conj(act, ch.sel) if ch.sel is not None else act
+                    if ch.outcome.items:
+                        # a primitive action is done exactly when its rule is the
+                        # active one and this outcome the chosen one: the Action
+                        # formula's closed world, labelled (Action) like the rest
+                        done = z3.Bool(f"do#{len(st.templates)}@{i}")
+                        ac.append(done == cond)
+                        cond = done
                     for item in ch.outcome.items:
                         if isinstance(item, SymbolicItem):
                             st.templates.append(Template(cond, item.functor, item.args))
@@ -728,27 +735,11 @@ class LoopTarget:
 
 
 def _check_call_graph(instances: list[CallInstance], callers: dict[str, list[tuple[str, int]]]) -> None:
-    """No call instance may reach itself within one evaluation: the ``do``
-    definitions would then be circular (and the runtime reports a cycle)."""
     edges: dict[str, set[str]] = {inst.key: set() for inst in instances}
     for child, sources in callers.items():
         for parent, _ in sources:
             edges.setdefault(parent, set()).add(child)
-    state: dict[str, int] = {}
-
-    def visit(k: str, path: list[str]) -> None:
-        state[k] = 1
-        for n in sorted(edges.get(k, ())):
-            if state.get(n) == 1:
-                cycle = " -> ".join(path[path.index(n):] + [n]) if n in path else n
-                raise UnsupportedError("procedure calls that can form a cycle in one evaluation", None, cycle)
-            if state.get(n) is None:
-                visit(n, path + [n])
-        state[k] = 2
-
-    for inst in instances:
-        if state.get(inst.key) is None:
-            visit(inst.key, [inst.key])
+    check_acyclic(edges)
 
 
 def _conjuncts(f: L.Formula) -> list[L.Formula]:

@@ -347,8 +347,12 @@ class Evaluator:
     def _relop(self, op, lv: SVal, rv: SVal, span) -> z3.BoolRef:
         if op in ("==", "=@"):
             return self._equal(lv, rv)
-        if op == "\\=":
+        if op in ("\\=", "\\=="):
             return neg(self._equal(lv, rv))
+        if op in ("=:=", "=\\="):
+            # arithmetic comparison: both sides are numbers, compared by value
+            l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
+            return (l == r) if op == "=:=" else (l != r)
         if op in ("<", ">", "=<", ">="):
             if isinstance(lv, A.Num) and isinstance(rv, A.Num):
                 return z3.BoolVal(_static_cmp(op, lv.value, rv.value))
