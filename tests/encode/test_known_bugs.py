@@ -109,3 +109,28 @@ task main(a)
     trace = LassoTrace((TraceState({"e": A.Atom("a")}, (), {"e": A.Atom("c#1")}),), 0)
     sem = TraceSemantics(theory, theory.task, trace)
     assert "(keep)" in {v.label for v in sem.violations()}
+
+
+def test_an_open_enumeration_in_the_environment_or_a_quantifier_bounds_the_encoding():
+    """The sort of an open enumeration has room for a few unnamed values only:
+    a trace with more of them is not represented, so nothing is proved on it."""
+    from tr_proofs.encode.state import TheoryEncoding
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula
+
+    theory = load("""
+def thing ::= bottle | drop | ...
+percept holds(thing)
+durative grab(thing)
+tel main()
+main() {
+    holds(T) ~> grab(T)
+    true ~> ()
+}
+env target : thing
+task main()
+""")
+    enc = TheoryEncoding(theory)
+    assert any("the environment variable target" in r for r in enc.restrictions)
+    f = resolve_property(theory, parse_formula("forall K: thing. G(target = K => X(target = K))"))
+    assert any("the quantified variable K" in r for r in TheoryEncoding(theory, formulas=[f]).restrictions)

@@ -128,6 +128,31 @@ class TheoryEncoding:
                     raise UnsupportedError("min_time", rule.span)
         self.states: dict[int, SymState] = {}
         self._fresh = 0
+        self._open_uses = self._open_enumeration_uses(list(theory.assumptions), list(theory.init) + list(formulas))
+
+    def _open_enumeration_uses(self, assumptions, formulas) -> list[str]:
+        """Environment variables and quantified variables of an open enumeration
+        type: their Z3 sort has room for ``extra_open`` unnamed values only, so an
+        encoding that uses them is bounded."""
+        notes: list[str] = []
+
+        def note(type_name: str, what: str) -> None:
+            info = self.sorts.info(type_name)
+            if info.open:
+                text = f"{what} of the open enumeration {type_name} ranges over its named values and {len(info.values) - info.named} unnamed ones"
+                if text not in notes:
+                    notes.append(text)
+
+        for name, var in self.theory.env.items():
+            if isinstance(var.type, A.TypeName) and not var.type.args and var.type.name in self.program.types:
+                note(var.type.name, f"the environment variable {name}")
+        for f in [a.formula for a in assumptions] + list(formulas):
+            for g in L.subformulas(f):
+                if isinstance(g, (L.Forall, L.Exists)):
+                    for v in g.vars:
+                        if isinstance(v.type, A.TypeName) and not v.type.args and v.type.name in self.program.types:
+                            note(v.type.name, f"the quantified variable {v.name}")
+        return notes
 
     def _complete_reachability(self, survey: SurveySource) -> None:
         """Recompute which rule can call which instance exactly, over a symbolic
@@ -187,7 +212,7 @@ class TheoryEncoding:
     def restrictions(self) -> list[str]:
         """Bounds that restrict the state space: a proof resting on them is not a
         proof (reported unknown with the bound named)."""
-        notes = list(self.table.approximations)
+        notes = list(self.table.approximations) + list(self._open_uses)
         for name in sorted(self.evaluator.bounded):
             notes.append(f"the recursive definition of {name} unfolded to depth {self.evaluator.depth_limit}")
         return notes
