@@ -873,13 +873,15 @@ def _bad_character(error: UnexpectedCharacters, source: Source) -> Diagnostic:
 
 
 def _early_end(error, source: Source, terminals) -> Diagnostic:
+    # text from the command line (--ltl, --task) is not a file
+    what = "the text" if source.path.startswith(("-", "<")) else "the file"
     opener = _open_brackets(source.text, len(source.text))
     if opener:
         line, col, ch = opener[-1]
-        return Diagnostic("error", f"unclosed '{ch}': the file ends before its closing '{_CLOSER[ch]}'",
+        return Diagnostic("error", f"unclosed '{ch}': {what} ends before its closing '{_CLOSER[ch]}'",
                           Span.point(source, line, col))
     expected = getattr(error, "expected", None) or getattr(error, "accepts", None) or ()
-    return Diagnostic("error", "unexpected end of file" + _expected_text(terminals, expected), _end_span(source))
+    return Diagnostic("error", f"unexpected end of {what[4:]}" + _expected_text(terminals, expected), _end_span(source))
 
 
 def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser: Optional[Lark], terminals) -> Diagnostic:
