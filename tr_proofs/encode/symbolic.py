@@ -636,22 +636,10 @@ def _static_arith(op, l: A.Num, r: A.Num, span) -> A.Num:
 
 
 def terms_equal(a: A.Term, b: A.Term) -> bool:
-    """Equality of ground terms, numbers by value (3 = 3.0)."""
-    if isinstance(a, A.Num) and isinstance(b, A.Num):
-        return a.value == b.value
-    if isinstance(a, A.Compound) and isinstance(b, A.Compound):
-        return a.functor == b.functor and len(a.args) == len(b.args) and all(terms_equal(x, y) for x, y in zip(a.args, b.args))
-    if isinstance(a, A.ListTerm) and isinstance(b, A.ListTerm):
-        if len(a.items) != len(b.items):
-            return False
-        if not all(terms_equal(x, y) for x, y in zip(a.items, b.items)):
-            return False
-        if a.tail is None or b.tail is None:
-            return a.tail is None and b.tail is None
-        return terms_equal(a.tail, b.tail)
-    if isinstance(a, A.TupleTerm) and isinstance(b, A.TupleTerm):
-        return len(a.items) == len(b.items) and all(terms_equal(x, y) for x, y in zip(a.items, b.items))
-    return a == b
+    """Equality of ground terms by value (3 = 3.0, beep = beep()), as the runtime has it."""
+    from ..runtime.terms import same_value
+
+    return same_value(a, b)
 
 
 def rename(t: A.Term, m: dict[str, str]) -> A.Term:

@@ -69,16 +69,10 @@ class LassoTrace:
 
 
 def value_equal(a: A.Term, b: A.Term) -> bool:
-    if isinstance(a, A.Num) and isinstance(b, A.Num):
-        return a.value == b.value
-    if isinstance(a, A.Compound) and isinstance(b, A.Compound):
-        return a.functor == b.functor and len(a.args) == len(b.args) and all(value_equal(x, y) for x, y in zip(a.args, b.args))
-    if isinstance(a, A.ListTerm) and isinstance(b, A.ListTerm):
-        return (len(a.items) == len(b.items) and all(value_equal(x, y) for x, y in zip(a.items, b.items))
-                and ((a.tail is None and b.tail is None) or (a.tail is not None and b.tail is not None and value_equal(a.tail, b.tail))))
-    if isinstance(a, A.TupleTerm) and isinstance(b, A.TupleTerm):
-        return len(a.items) == len(b.items) and all(value_equal(x, y) for x, y in zip(a.items, b.items))
-    return a == b
+    """Equality by value, as the runtime compares terms (3 = 3.0)."""
+    from ..runtime.terms import same_value
+
+    return same_value(a, b)
 
 
 @dataclass
