@@ -593,7 +593,8 @@ class TheoryEncoding:
 
     def _assertion(self, f: L.Formula, i: int, env: Env, kind: str) -> z3.BoolRef:
         if isinstance(f, L.Forall):
-            one = self._one_point(f, i, env, kind)
+            # ∀x̄. do p(..x̄..) |- E(x̄): one conjunct per do fact that may be present
+            one = self._do_one_point(f, env, lambda g, e: self.state_formula(g, i, e, post_env=(kind == "action")), self.state(i))
             if one is not None:
                 return one
             return self._quantifier(f, env, lambda body, e: self._assertion(body, i, e, kind), self.state(i))
@@ -602,37 +603,6 @@ class TheoryEncoding:
         left = self.state_formula(f.left, i, env)
         right = self.state_formula(f.right, i, env, post_env=(kind == "action"))
         return z3.Implies(left, right)
-
-    def _one_point(self, f: L.Forall, i: int, env: Env, kind: str) -> Optional[z3.BoolRef]:
-        """∀x̄. do p(..x̄..) |- E(x̄)  ⟶  ⋀ over the do facts p(..v̄..) that may be
-        present: (present ⇒ E(v̄)).  Exact: for any other x̄ the antecedent is false."""
-        body = f.body
-        if not isinstance(body, L.Entails) or not isinstance(body.left, L.Do):
-            return None
-        pattern = body.left.action
-        if not isinstance(pattern, A.Compound):
-            return None
-        names = {v.name for v in f.vars}
-        positions = {}
-        for k, a in enumerate(pattern.args):
-            if isinstance(a, A.Var) and a.name in names and a.name not in positions:
-                positions[a.name] = k
-        if set(positions) != names:
-            return None
-        st = self.state(i)
-        out = []
-        for t in st.templates:
-            if t.functor != pattern.functor or len(t.args) != len(pattern.args):
-                continue
-            e = dict(env)
-            for name, k in positions.items():
-                e[name] = t.args[k]
-            present = conj(t.cond, *[self._match(p, v, e) for p, v in zip(pattern.args, t.args)])
-            if z3.is_false(present):
-                continue
-            right = self.state_formula(body.right, i, e, post_env=(kind == "action"))
-            out.append(z3.Implies(present, right))
-        return conj(*out)
 
     def frame_constraint(self, i: int) -> z3.BoolRef:
         st = self.state(i)
