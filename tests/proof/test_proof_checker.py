@@ -280,3 +280,10 @@ qed
     assert auto_step.rule.startswith("auto: physics progress") and {"(1)", "(2)", "(4)", "(5)", "(7)"} <= set(auto_step.labels_used)
     assert second.status == "proved" and second.steps[-1].labels_used == ["(Action)"]
     assert third.status == "failed" and "auto found no proof" in third.steps[0].message
+
+
+def test_a_script_without_theorems_does_not_pass(tmp_path, capsys):
+    path = tmp_path / "empty.trp"
+    path.write_text(f'theory "{THEORIES / "bottle_robot.tr"}"\ndefine s = exists D, R. bel see(bottle, D, R)\n')
+    code, out, err = run_cli([path], capsys)
+    assert code == 1 and "states no theorem" in err

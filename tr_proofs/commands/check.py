@@ -64,6 +64,8 @@ def run(args, out) -> int:
         out.print(summary)
     for d in result.errors:
         out.diagnostic(d)
+    if not result.theorems:
+        out.stderr.write(f"{result.path}: error: the script states no theorem, so it proves nothing\n")
     if not result.errors and result.sorries and not args.allow_sorry:
         out.stderr.write(f"{result.path}: error: {result.sorries} sorry step{'s' if result.sorries != 1 else ''}: the proof is not complete\n")
     return EXIT_OK if ok else EXIT_FAILED

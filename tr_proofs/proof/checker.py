@@ -110,7 +110,9 @@ class CheckResult:
         return sum(1 for t in self.theorems for s in t.steps if s.status == "sorry")
 
     def ok(self, allow_sorry: bool = False) -> bool:
-        if self.errors:
+        """Every theorem proved (and at least one: a script that proves nothing
+        does not pass)."""
+        if self.errors or not self.theorems:
             return False
         return all(t.status == "proved" or (allow_sorry and t.status == "sorry") for t in self.theorems)
 
