@@ -140,14 +140,15 @@ task t()
 """
 
 # Consistent, but only three facts of dist/1 can satisfy (1)-(3) in one state and
-# the encoding has two fact slots for a percept with a num argument: that the
+# the encoding has two fact slots for a percept with a num argument (its value
+# reaches an action, so no finite set of representatives will do): that the
 # encoding finds no state is not a proof that the assumptions are inconsistent.
 THREE_NUM_FACTS = """\
 percept dist(num)
 durative move(num)
 tel go()
 go() {
-    dist(D) & D < 1 ~> ()
+    dist(D) & D < 1 ~> move(D)
     true ~> move(1.0)
 }
 env e : bool

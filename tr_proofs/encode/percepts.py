@@ -41,13 +41,17 @@ class PerceptLayout:
 class PerceptTable:
     """The layout of every percept, decided once per encoding."""
 
-    def __init__(self, program: Program, sorts: Sorts, *, slots: int = 2):
+    def __init__(self, program: Program, sorts: Sorts, *, slots: int = 2, formulas=()):
+        from .intervals import numeric_regions
+
         self.program = program
         self.sorts = sorts
         self.default_slots = slots
         self.layouts: dict[str, PerceptLayout] = {}
         self.open_positions: set[tuple[str, int]] = set()  # filled by surveys
         self.approximations: list[str] = []
+        # numeric arguments only ever compared with constants: exact representatives
+        self.regions = numeric_regions(program, formulas)
         for name, info in program.percepts.items():
             types = tuple(_param_type_name(p) for p in info.sig.params)
             self.layouts[name] = self._layout(name, types)
@@ -59,7 +63,7 @@ class PerceptTable:
                 infos.append(self.sorts.info(t))
             except UnsupportedError:
                 infos.append(None)
-        if all(i is not None and i.finite for i in infos):
+        if all((i is not None and i.finite) or (name, k) in self.regions for k, i in enumerate(infos)):
             return PerceptLayout(name, types, "instances")
         return PerceptLayout(name, types, "slots", slots=self.default_slots)
 
@@ -70,6 +74,9 @@ class PerceptTable:
             if layout.mode == "instances":
                 domains = []
                 for pos, t in enumerate(layout.types):
+                    if (layout.name, pos) in self.regions:
+                        domains.append(self.regions[(layout.name, pos)])
+                        continue
                     info = self.sorts.info(t)
                     if info.open and (layout.name, pos) in self.open_positions:
                         domains.append(info.values)
@@ -90,11 +97,19 @@ class PerceptTable:
         out = []
         if layout.mode == "instances":
             for pos, (a, t) in enumerate(zip(args, layout.types)):
+                if (name, pos) in self.regions:
+                    continue
                 info = self.sorts.info(t)
                 if info.open and (a is None or isinstance(a, ZVal)):
                     self.open_positions.add((name, pos))
             domains = []
-            for a, t in zip(args, layout.types):
+            for pos, (a, t) in enumerate(zip(args, layout.types)):
+                if (name, pos) in self.regions:
+                    values = self.regions[(name, pos)]
+                    if a is not None and not isinstance(a, ZVal):
+                        values = tuple(v for v in values if terms_equal(v, a))
+                    domains.append(values)
+                    continue
                 info = self.sorts.info(t)
                 values = info.values[: info.named] if not info.open or a is not None else info.values
                 if a is not None and not isinstance(a, ZVal):

@@ -99,10 +99,12 @@ def window_assumption(f: L.Formula) -> Optional[tuple[tuple[L.QVar, ...], L.Form
 class TheoryEncoding:
     def __init__(self, theory: Theory, task: Optional[A.Term] = None, *, formulas: Iterable[L.Formula] = (),
                  slots: int = 2, extra_open: int = 2):
+        formulas = list(formulas)
         self.theory = theory
         self.program = theory.program
         self.sorts = Sorts(self.program, extra_open=extra_open)
-        self.table = PerceptTable(self.program, self.sorts, slots=slots)
+        everything = [a.formula for a in theory.assumptions] + list(theory.init) + formulas
+        self.table = PerceptTable(self.program, self.sorts, slots=slots, formulas=everything)
         self.evaluator = Evaluator(self.program, self.sorts)
         self.task = task if task is not None else theory.task
         if self.task is None:
