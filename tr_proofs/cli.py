@@ -128,6 +128,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 130
     except BrokenPipeError:
         return EXIT_FAILED
+    except Exception as exc:  # a bug in tr-proofs, never a verdict
+        import os
+        import traceback
+
+        if os.environ.get("TR_PROOFS_DEBUG"):
+            traceback.print_exc()
+        where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+        at = f" (at {os.path.basename(where.filename)}:{where.lineno})" if where else ""
+        _report(out, [Diagnostic("error", f"internal error: {type(exc).__name__}: {exc}{at}; "
+                                 "this is a bug in tr-proofs: set TR_PROOFS_DEBUG=1 for the traceback")], "internal")
+        return EXIT_FAILED
 
 
 def _report(out: Output, diagnostics: list[Diagnostic], kind: str) -> None:

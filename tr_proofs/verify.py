@@ -84,6 +84,16 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     search = te.incremental(prop, settings, description="lasso violating the property")
     for k in range(1, bound + 1):
         search.extend()
+        plain = enc.plain(k)
+        if plain:
+            # a lasso in which no rule is kept active beyond its guard is the
+            # one the runtime can most often replay: look for one first
+            v = search.check(extra=plain)
+            if v.status == "sat":
+                decoded = decode_lasso(enc, search, v.model)
+                if confirm(enc, decoded, prop).ok:
+                    return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
+                                        counterexample=decoded, notes=notes)
         v = search.check()
         if v.status == "sat":
             decoded = decode_lasso(enc, search, v.model)
@@ -91,9 +101,12 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
             if check.ok:
                 return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
                                     counterexample=decoded, notes=notes)
-            if check.choice_mismatch or search.weakened:
-                notes.append(f"a lasso of {k} states was found but not confirmed: " + "; ".join(check.problems))
-                return unknown("bounded model checking", bound)
+            if check.choice_mismatch or search.weakened or enc.weakenings:
+                # not a run the runtime makes; a longer lasso may be one
+                unconfirmed = f"a lasso of {k} states was found but not confirmed: " + "; ".join(check.problems)
+                if not any(n.startswith("a lasso of") for n in notes):
+                    notes.append(unconfirmed)
+                continue
             raise InternalError("the reference semantics does not confirm the decoded counterexample: " + "; ".join(check.problems))
         if v.status == "unknown":
             notes.insert(0, f"no counterexample up to bound {k - 1}; Z3 answered unknown for lassos of {k} states ({v.reason})"

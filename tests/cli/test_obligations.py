@@ -257,18 +257,33 @@ def test_one_unknown_is_enough_for_exit_1(capsys, tmp_path):
 # --------------------------------------------------------------------- the corpus
 
 
-def test_the_bottle_collector_gets_a_verdict_or_a_named_unknown(capsys, corpus_dir):
-    code, doc = obligations_json(capsys, corpus_dir / "bottle_collector__bottleCollector.qlg", "--task", "collect_bottle()", "--jobs", "1")
+def test_the_bottle_collector_gets_a_verdict_or_a_named_unknown(capsys, corpus_dir, tmp_path):
+    # no environment assumptions: its see_at distances are compared only with
+    # constants (exact), its commit_while and timed sequence over-approximated;
+    # a counterexample counts only when the runtime, with its history, replays it
+    program = corpus_dir / "bottle_collector__bottleCollector.qlg"
+    saved = tmp_path / "cex"
+    code, doc = obligations_json(capsys, program, "--task", "collect_bottle()", "--jobs", "1", "--bound", "3",
+                                 "--save-counterexamples", saved)
     assert code == 1
     assert doc["task"] == "collect_bottle()" and len(doc["obligations"]) > 50
-    constructs = ("timed action sequences", "commit_while", "int", "num")
-    for o in doc["obligations"]:
-        if o["status"] == "unknown":
-            assert re.search(r"at line \d+", o["notes"][0]) and any(c in o["notes"][0] for c in constructs), o
-        else:
-            assert o["kind"] == "ground_action" and o["status"] == "proved", o
-    assert any("timed action sequences at line 91" in p for p in doc["not_encoded"])
-    assert any("commit_while at line 109" in p for p in doc["not_encoded"])
+    by_status = {s: [o for o in doc["obligations"] if o["status"] == s] for s in ("proved", "refuted", "unknown")}
+    assert len(by_status["proved"]) > 40 and len(by_status["refuted"]) > 10
+    for o in by_status["unknown"]:
+        # what is left unknown needs the timed sequence's clock, and says so
+        assert any("timed action sequence at line 91" in n for n in o["notes"]) or o["rule"] == 6, o
+    completeness = [o for o in doc["obligations"] if o["kind"] == "completeness"]
+    assert completeness and all(o["status"] == "proved" for o in completeness)
+    # a refuted regression: the robot approaches a bottle that stays where it is, for ever
+    o = next(o for o in by_status["refuted"] if o["id"] == "regression:approach(bottle, 2.5, 0.3)#2")
+    steps = o["counterexample"]["steps"]
+    assert steps[-1]["firings"][-1] == {**steps[-1]["firings"][-1], "call": "approach(bottle, 2.5, 0.3)", "rule": 2}
+    percepts = o["saved_counterexample"]
+    code = main(["simulate", str(program), "--task", "collect_bottle()", "--percepts", percepts, "--json"])
+    replay = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert [[(f["call"], f["rule"]) for f in s["firings"]] for s in replay["steps"]] == \
+        [[(f["call"], f["rule"]) for f in s["firings"]] for s in steps]
 
 
 # ------------------------------------------------------------------ bad input

@@ -134,3 +134,30 @@ task main()
     assert any("the environment variable target" in r for r in enc.restrictions)
     f = resolve_property(theory, parse_formula("forall K: thing. G(target = K => X(target = K))"))
     assert any("the quantified variable K" in r for r in TheoryEncoding(theory, formulas=[f]).restrictions)
+
+
+def test_a_function_in_a_guard_is_evaluated():
+    """fun rules have no body: the renaming of a fun rule's variables used to
+    read one and crash (fun calls in guards, e.g. the bottle collector's op_dir)."""
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula
+    from tr_proofs.verify import verify_property
+
+    theory = load("""
+def dir ::= left | right | centre
+percept see(dir)
+durative turn(dir)
+fun op(dir) -> dir
+op(left) -> right
+op(right) -> left
+op(_) -> centre
+tel main()
+main() {
+    see(D) & D \\= op(left) ~> turn(D)
+    true ~> ()
+}
+env e : bool
+task main()
+""")
+    assert verify_property(theory, resolve_property(theory, parse_formula("G(not do turn(right))"))).status == "proved"
+    assert verify_property(theory, resolve_property(theory, parse_formula("G(not do turn(left))"))).status == "refuted"

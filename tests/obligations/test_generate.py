@@ -81,12 +81,12 @@ def test_another_task_gives_other_instances(paper):
     assert calls == ["get_close_to(drop)", "approach_until(close, drop, 3.0, 1.0)", "approach_until(near, drop, 4.5, 0.5)"]
 
 
-def test_the_bottle_collector_survey_names_what_cannot_be_encoded(corpus_dir):
+def test_the_bottle_collector_survey_finds_every_call(corpus_dir):
+    # its timed sequence and commit_while are encoded (over-approximated), so
+    # nothing is left out of the survey
     theory = load_theory(str(corpus_dir / "bottle_collector__bottleCollector.qlg"))
     task = parse_term("collect_bottle()")
     found = survey(theory, task)
-    messages = [p.message for p in found.problems]
-    assert any("timed action sequences at line 91" in m for m in messages), messages
-    assert any("commit_while at line 109" in m for m in messages), messages
+    assert [p.message for p in found.problems] == []
     obs = obligations(theory, task, found=found)
     assert {ob.call for ob in obs if ob.call} >= {"collect_bottle()", "get_next_to(drop)", "get_next_to(bottle)", "approach(bottle, 0.5, 0.7)"}

@@ -86,10 +86,13 @@ class TraceEncoder:
         for a, vars_, body in self.windows:
             c = self.enc.window(vars_, body, i, j, {})
             q.add(a.tag, c if guard is None else z3.Implies(guard, c))
+        if j == i + 1:
+            q.add(ACTION, self.enc.history(i, j))
 
     def add_init(self, q: Query) -> None:
         for f in self.enc.theory.init:
             q.add(INIT, self.enc.state_formula(f, 0, {}))
+        q.add(ACTION, self.enc.history_start())
 
     # --------------------------------------------------------------- lasso
     def lasso_query(self, prop: Optional[L.Formula], k: int, *, description: str = "") -> LassoQuery:
@@ -330,7 +333,9 @@ class IncrementalLasso:
         if i == 0:
             for f in self.enc.theory.init:
                 self._track(INIT, self.enc.state_formula(f, 0, {}))
+            self._track(ACTION, self.enc.history_start())
         else:
+            self._track(ACTION, self.enc.history(i - 1, i))
             for a, vars_, body in self.te.windows:
                 self._track(a.tag, self.enc.window(vars_, body, i - 1, i, {}))
 

@@ -20,7 +20,7 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import InternalError
+from ..diagnostics import InternalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
@@ -97,6 +97,14 @@ class Confirmation:
 
 
 def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
+    try:
+        return _confirm(enc, decoded, prop)
+    except UnsupportedError as exc:
+        # the runtime cannot replay it (a timed sequence, min_time): not confirmed
+        return Confirmation(False, [f"the runtime cannot replay the trace: {exc.message}"], True)
+
+
+def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
     sem = TraceSemantics(enc.theory, enc.task, decoded.trace)
     problems: list[str] = []
     mismatch = False

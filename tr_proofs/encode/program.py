@@ -11,12 +11,12 @@ produce them) are what the Action formula chooses among.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import z3
 
-from ..diagnostics import Span, UnsupportedError
+from ..diagnostics import InternalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program, ProcedureInfo
 from ..lang.printer import print_term
@@ -116,14 +116,24 @@ def action_vars(rule: A.TelRule) -> frozenset[str]:
     return frozenset(names)
 
 
+def rule_outcomes(program: Program, rule: A.TelRule, bindings: dict, span) -> list[Outcome]:
+    """The possible actions of ``rule`` under guard solution ``bindings``: its
+    action, or for a timed sequence ``[a:7, b:2]`` each of its actions, since a
+    trace has no clock to say which is the current one."""
+    action = rule.action
+    if action is not None and action.timed is not None and not rule.pp_only:
+        return [rule_outcome(program, replace(rule, action=A.TelAction((item,), span=action.span)), bindings, span)
+                for item, _ in action.timed]
+    return [rule_outcome(program, rule, bindings, span)]
+
+
 def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span) -> Outcome:
     """The action of ``rule`` under guard solution ``bindings``."""
     action = rule.action
     if rule.pp_only or action is None:
         return Outcome(())
     if action.timed is not None:
-        raise UnsupportedError("timed action sequences", action.span or rule.span,
-                               "they need a clock that TeleoR traces do not carry")
+        raise InternalError("a timed sequence has several outcomes: use rule_outcomes")
     items = []
     for item in action.items:
         items.append(_substitute(item, bindings, rule))
@@ -195,28 +205,18 @@ def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, ta
         i += 1
         rules = []
         for j, rule in enumerate(inst.rules, start=1):
-            if rule.while_kind is not None:
-                pass  # commit_while/or_while are rejected where traces are built
             schema = RuleSchema(inst, j, rule, keep=action_vars(rule))
             try:
                 sols = evaluator.solve(rule.guard, survey, inst.params(), keep=schema.keep)
+                if rule.while_cond is not None:
+                    sols = sols + held_solutions(evaluator, rule, sols, survey, schema.keep)
             except UnsupportedError as exc:
                 if problems is None:
                     raise
                 problems.append(exc)
                 sols = _static_solutions(rule, inst)
             seen_outcomes: set = set()
-            for s in sols:
-                try:
-                    o = rule_outcome(program, rule, s.bindings, rule.span)
-                except UnsupportedError as exc:
-                    if problems is None:
-                        raise
-                    if not any(str(p) == str(exc) for p in problems):
-                        problems.append(exc)
-                    o = _calls_only(program, rule, s.bindings)
-                    if o is None:
-                        continue
+            for s, o in _solution_outcomes(program, rule, sols, problems):
                 k = outcome_key(o)
                 if k is not None and k in seen_outcomes:
                     continue
@@ -252,17 +252,38 @@ def _static_solutions(rule: A.TelRule, inst: CallInstance) -> list[Sol]:
     return []
 
 
-def _calls_only(program: Program, rule: A.TelRule, bindings: dict) -> Optional[Outcome]:
-    """The procedure call inside a timed sequence, for reachability only."""
-    if rule.action is None or rule.action.timed is None:
-        return None
-    for item, _ in rule.action.timed:
-        if isinstance(item, (A.Compound, A.Atom)) and A.call_key(item)[0] in program.procedures:
-            try:
-                return Outcome((_substitute(item, bindings, rule),), None, True)
-            except UnsupportedError:
-                return None
-    return None
+def held_solutions(evaluator: Evaluator, rule: A.TelRule, guard_survey: list[Sol], percepts: PerceptSource, keep) -> list[Sol]:
+    """The solutions of a commit_while or or_while condition "with the same
+    instantiation of variables" as the guard had when the rule fired: for
+    every binding the guard can give (its survey solutions), the condition's
+    solutions in this store."""
+    seen: list[dict] = []
+    out: list[Sol] = []
+    for g in guard_survey:
+        theta = dict(g.bindings)
+        if any(isinstance(v, ZVal) for v in theta.values()):
+            raise UnsupportedError(f"{rule.while_kind} on a guard whose bindings come from percepts of infinite type", rule.span)
+        if theta in seen:
+            continue
+        seen.append(theta)
+        out.extend(evaluator.solve(rule.while_cond, percepts, theta, keep=keep))
+    return out
+
+
+def _solution_outcomes(program: Program, rule: A.TelRule, sols, problems):
+    """(solution, outcome) for every possible outcome of every solution; an
+    outcome that cannot be encoded is recorded in ``problems`` (or raised)."""
+    for s in sols:
+        try:
+            outcomes = rule_outcomes(program, rule, s.bindings, rule.span)
+        except UnsupportedError as exc:
+            if problems is None:
+                raise
+            if not any(str(p) == str(exc) for p in problems):
+                problems.append(exc)
+            continue
+        for o in outcomes:
+            yield s, o
 
 
 def _check_acyclic(order: list[CallInstance], schemas: dict[str, list[RuleSchema]]) -> None:

@@ -28,7 +28,7 @@ from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
 from .program import (MAX_INSTANCES, CallInstance, Outcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
-                      outcome_key, reachable_instances, rule_outcome)
+                      held_solutions, outcome_key, reachable_instances, rule_outcome, rule_outcomes)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
 
@@ -67,6 +67,7 @@ class SymState:
     choices: dict[tuple[str, int], list[RuleChoice]] = field(default_factory=dict)
     templates: list[Template] = field(default_factory=list)
     action_constraints: list[z3.BoolRef] = field(default_factory=list)
+    held: dict[tuple[str, int], z3.BoolRef] = field(default_factory=dict)  # rules kept active (commit_while ...)
     typing: list[z3.BoolRef] = field(default_factory=list)
 
 
@@ -100,6 +101,7 @@ class TheoryEncoding:
     def __init__(self, theory: Theory, task: Optional[A.Term] = None, *, formulas: Iterable[L.Formula] = (),
                  slots: int = 2, extra_open: int = 2):
         formulas = list(formulas)
+        self._guard_surveys: dict = {}  # (call, rule) -> the guard's survey solutions
         self.theory = theory
         self.program = theory.program
         self.sorts = Sorts(self.program, extra_open=extra_open)
@@ -122,15 +124,45 @@ class TheoryEncoding:
             self._survey(f, survey)
         self.table.finalise()
         self._complete_reachability(survey)
-        for inst in self.instances:
-            for rule in inst.rules:
-                if rule.while_kind is not None:
-                    raise UnsupportedError(rule.while_kind, rule.span, "commit_while and or_while carry state across re-evaluations, which TeleoR traces do not model")
-                if rule.min_time is not None:
-                    raise UnsupportedError("min_time", rule.span)
+        self.weakenings = self._weakenings()
         self.states: dict[int, SymState] = {}
         self._fresh = 0
         self._open_uses = self._open_enumeration_uses(list(theory.assumptions), list(theory.init) + list(formulas))
+
+    def history(self, i: int, j: int) -> z3.BoolRef:
+        """Part of the Action formula between consecutive states i and j: a rule
+        is kept active at j (commit_while, or_while, min_time) only if it was
+        the active rule at i."""
+        st, before = self.state(j), self.state(i)
+        return conj(*[z3.Implies(h, before.active[key]) for key, h in st.held.items()])
+
+    def history_start(self) -> z3.BoolRef:
+        """At the start of a run no rule has fired yet: none is kept active."""
+        return conj(*[z3.Not(h) for h in self.state(0).held.values()])
+
+    def plain(self, n: int) -> tuple[z3.BoolRef, ...]:
+        """Assumptions that keep no rule active beyond its guard in states
+        0..n−1: the runs the runtime can replay most often."""
+        return tuple(z3.Not(h) for i in range(n) for h in self.state(i).held.values())
+
+    def _weakenings(self) -> list[str]:
+        """Constructs encoded by an over-approximation: a proof stays a proof,
+        but a counterexample is reported only if the runtime, which keeps the
+        history and the clock these constructs need, replays it."""
+        notes: list[str] = []
+        for inst in self.instances:
+            for rule in inst.rules:
+                line = f" at line {rule.span.line}" if rule.span is not None else ""
+                if rule.while_kind is not None:
+                    what = rule.while_kind + (" ... min_time" if rule.min_time is not None else "")
+                    note = f"{what}{line}: the rule may be kept active whenever its condition holds (traces keep no history)"
+                    if note not in notes:
+                        notes.append(note)
+                if rule.action is not None and rule.action.timed is not None:
+                    note = f"the timed sequence{line}: any of its actions may be the current one (traces carry no clock)"
+                    if note not in notes:
+                        notes.append(note)
+        return notes
 
     def _open_enumeration_uses(self, assumptions, formulas) -> list[str]:
         """Environment variables and quantified variables of an open enumeration
@@ -176,9 +208,8 @@ class TheoryEncoding:
             added = False
             for inst in list(self.instances):
                 for schema in self.schemas[inst.key]:
-                    sols = self.evaluator.solve(schema.rule.guard, probe, inst.params(), keep=schema.keep)
-                    for sol in sols:
-                        o = rule_outcome(self.program, schema.rule, sol.bindings, schema.rule.span)
+                    sols = self._rule_solutions(schema, probe, inst)
+                    for o in (o for sol in sols for o in rule_outcomes(self.program, schema.rule, sol.bindings, schema.rule.span)):
                         if not o.is_call:
                             continue
                         call = o.items[0]
@@ -258,17 +289,7 @@ class TheoryEncoding:
             st.do[inst.key] = z3.Bool(f"do {inst.key}@{i}")
         ac = st.action_constraints
         for inst in self.instances:
-            earlier = FALSE
-            for schema in self.schemas[inst.key]:
-                j = schema.index
-                sols = self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep)
-                g = disj(s.constraint for s in sols)
-                st.guard[(inst.key, j)] = g
-                act = z3.Bool(f"active({inst.key}, {j})@{i}")
-                st.active[(inst.key, j)] = act
-                ac.append(act == conj(st.do[inst.key], g, neg(earlier)))
-                earlier = disj([earlier, g])
-                st.choices[(inst.key, j)] = self._choices(inst, schema, sols, act, ac, i)
+            self._call_rules(inst, st, percepts, ac, i)
         # do C: the task, and every call some active rule's chosen outcome makes
         for inst in self.instances:
             if inst is self.instances[0]:
@@ -306,11 +327,78 @@ class TheoryEncoding:
                             st.templates.append(Template(cond, fn, A.head_args(item)))
         return st
 
+    def _rule_solutions(self, schema: RuleSchema, percepts, inst: CallInstance) -> list:
+        """The guard's solutions, and for a commit_while or or_while rule also its
+        condition's: when the rule is kept active its action's bindings are the
+        condition's ("with the same instantiation of variables")."""
+        sols = self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep)
+        if schema.rule.while_cond is not None:
+            sols = sols + self._held(schema, percepts, inst)
+        return sols
+
+    def _held(self, schema: RuleSchema, percepts, inst: CallInstance) -> list:
+        key = (inst.key, schema.index)
+        survey = self._guard_surveys.get(key)
+        if survey is None:
+            survey = self.evaluator.solve(schema.rule.guard, SurveySource(self.table), inst.params(), keep=schema.keep)
+            self._guard_surveys[key] = survey
+        return held_solutions(self.evaluator, schema.rule, survey, percepts, schema.keep)
+
+    def _call_rules(self, inst: CallInstance, st: SymState, percepts, ac: list, i: int) -> None:
+        """The active rule of ``inst`` in state i (the Action formula).
+
+        A plain rule is active when C executes, its guard holds and no earlier
+        guard does.  The runtime also keeps a rule active across re-evaluations
+        (the manual's commit_while, or_while and min_time); traces keep no
+        history, so the encoding lets such a rule be *held* in any state where
+        its condition holds (any state at all with min_time): a held
+        commit_while rule is the active rule whatever the earlier guards say, a
+        held or_while rule continues unless an earlier guard holds.  Every run of
+        the runtime is a trace of this encoding (an over-approximation)."""
+        do_c = st.do[inst.key]
+        schemas = self.schemas[inst.key]
+        held: dict[int, z3.BoolRef] = {}
+        for schema in schemas:
+            rule = schema.rule
+            if rule.while_kind is None:
+                continue
+            h = z3.Bool(f"held({inst.key}, {schema.index})@{i}")
+            held[schema.index] = h
+            st.held[(inst.key, schema.index)] = h
+            if rule.min_time is not None or rule.while_cond is None:
+                condition = TRUE
+            else:
+                condition = disj(x.constraint for x in self._held(schema, percepts, inst))
+            ac.append(z3.Implies(h, conj(do_c, condition)))
+        if len(held) > 1:
+            ac.append(z3.AtMost(*held.values(), 1))
+        commits = [h for j, h in held.items() if self.schemas[inst.key][j - 1].rule.while_kind == "commit_while"]
+        committed = disj(commits)
+        earlier = FALSE
+        for schema in schemas:
+            j = schema.index
+            sols = self._rule_solutions(schema, percepts, inst) if j in held else \
+                self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep)
+            guard_sols = self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep) if j in held else sols
+            g = disj(x.constraint for x in guard_sols)
+            st.guard[(inst.key, j)] = g
+            base = g
+            kept = FALSE
+            if j in held:
+                if schema.rule.while_kind == "commit_while":
+                    kept = held[j]
+                else:  # or_while (and the older `while`): continued unless an earlier rule fires
+                    base = disj([g, held[j]])
+            act = z3.Bool(f"active({inst.key}, {j})@{i}")
+            st.active[(inst.key, j)] = act
+            ac.append(act == conj(do_c, disj([kept, conj(neg(committed), base, neg(earlier))])))
+            earlier = disj([earlier, base])
+            st.choices[(inst.key, j)] = self._choices(inst, schema, sols, act, ac, i)
+
     def _choices(self, inst: CallInstance, schema: RuleSchema, sols, act, ac, i) -> list[RuleChoice]:
         groups: dict = {}
         order: list = []
-        for s in sols:
-            o = rule_outcome(self.program, schema.rule, s.bindings, schema.rule.span)
+        for s, o in ((s, o) for s in sols for o in rule_outcomes(self.program, schema.rule, s.bindings, schema.rule.span)):
             if o.is_call:
                 o.child = self.by_key.get(print_term(o.items[0]))
                 if o.child is None:

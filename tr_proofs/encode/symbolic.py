@@ -283,11 +283,14 @@ class Evaluator:
         return results
 
     def _rename_map(self, rule) -> dict[str, str]:
+        """Fresh names for every variable of a rel or fun rule."""
         k = next(self._fresh)
         names = set(A.term_vars(rule.head))
-        for part in (rule.guard, rule.body):
+        for part in (rule.guard, getattr(rule, "body", None)):
             if part is not None:
                 names |= set(condition_vars(part))
+        if isinstance(rule, A.FunRule):
+            names |= set(A.term_vars(rule.result))
         return {n: f"{n}~{k}" for n in names}
 
     def _builtin(self, name, args, ps, b, depth, span) -> list[Sol]:

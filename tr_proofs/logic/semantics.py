@@ -100,15 +100,44 @@ class TraceSemantics:
 
     # ------------------------------------------------------------- beliefs
     def evaluation(self, i: int):
+        """β_i's evaluation by the runtime.  A program with commit_while or
+        or_while rules keeps history: state i is evaluated after state i−1, as
+        a run would (state 0 after nothing)."""
         ev = self._evals.get(i)
         if ev is None:
-            from ..runtime.evaluate import evaluate_call
-            from ..runtime.store import BeliefStore
-
-            store = BeliefStore(self.program, self.trace.states[i].percepts)
-            ev = evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True)
+            previous = self.evaluation(i - 1) if (i > 0 and self.keeps_history) else None
+            ev = self._evaluate(i, previous)
             self._evals[i] = ev
         return ev
+
+    def _evaluate(self, i: int, previous):
+        from ..runtime.evaluate import evaluate_call
+        from ..runtime.store import BeliefStore
+
+        store = BeliefStore(self.program, self.trace.states[i].percepts)
+        return evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=previous)
+
+    @property
+    def keeps_history(self) -> bool:
+        return any(rule.while_kind is not None for info in self.program.procedures.values() for rule in info.rules)
+
+    def history_problem(self) -> Optional[str]:
+        """For a program that keeps history, a lasso is a run only if the loop
+        start evaluates the same after the last state as it did the first time."""
+        if not self.keeps_history:
+            return None
+        n, l = len(self.trace.states), self.trace.loop_start
+        first = self.evaluation(l)
+        again = self._evaluate(l, self.evaluation(n - 1))
+        # what the next evaluation depends on (the rule fired and its bindings)
+        # and what the state does; not why the rule fired (kept or chosen anew)
+        def shape(ev):
+            return ([(print_term(f.call), f.rule, tuple(sorted((k, print_term(v)) for k, v in f.bindings.items()))) for f in ev.firings],
+                    [print_term(a) for a in ev.actions])
+        if shape(first) != shape(again):
+            return (f"state {l + 1} is evaluated differently when the loop comes back to it after state {n} "
+                    "(a rule kept active by commit_while or or_while): the lasso is not a run")
+        return None
 
     def store(self, i: int):
         from ..runtime.store import BeliefStore
@@ -212,6 +241,9 @@ class TraceSemantics:
         for f in self.theory.init:
             if not self.state_holds(f, 0):
                 out.append(Violation("(init)", "at state 0"))
+        problem = self.history_problem()
+        if problem:
+            out.append(Violation("the loop", problem))
         return out
 
     def _assertion(self, f: L.Formula, i: int, env: dict, kind: str) -> bool:

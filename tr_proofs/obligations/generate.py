@@ -80,13 +80,6 @@ def survey(theory: Theory, task: A.Term) -> ProgramSurvey:
         out.instances = [root]
         return out
     out.instances, out.schemas, _ = reachable_instances(theory.program, task, evaluator, table, theory.task_span, out.problems)
-    for inst in out.instances:
-        for rule in inst.rules:
-            if rule.while_kind is not None:
-                out.problems.append(UnsupportedError(rule.while_kind, rule.span,
-                                                     "commit_while and or_while carry state across re-evaluations, which TeleoR traces do not model"))
-            elif rule.min_time is not None:
-                out.problems.append(UnsupportedError("min_time", rule.span))
     return out
 
 
