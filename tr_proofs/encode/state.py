@@ -141,9 +141,18 @@ class TheoryEncoding:
         return conj(*[z3.Not(h) for h in self.state(0).held.values()])
 
     def plain(self, n: int) -> tuple[z3.BoolRef, ...]:
-        """Assumptions that keep no rule active beyond its guard in states
-        0..n−1: the runs the runtime can replay most often."""
-        return tuple(z3.Not(h) for i in range(n) for h in self.state(i).held.values())
+        """Assumptions for states 0..n−1 that keep no rule active beyond its
+        guard and let no timed sequence run: the runs the runtime can replay
+        (it has no clock for a timed sequence, so a run where one is active is
+        never a counterexample it confirms)."""
+        timed = [(inst.key, sc.index) for inst in self.instances for sc in self.schemas[inst.key]
+                 if sc.rule.action is not None and sc.rule.action.timed is not None]
+        out = []
+        for i in range(n):
+            st = self.state(i)
+            out.extend(z3.Not(h) for h in st.held.values())
+            out.extend(z3.Not(st.active[key]) for key in timed)
+        return tuple(out)
 
     def _weakenings(self) -> list[str]:
         """Constructs encoded by an over-approximation: a proof stays a proof,
