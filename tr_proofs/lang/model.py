@@ -223,31 +223,25 @@ def _declare(prog: Program, item: A.Declaration, duplicate) -> None:
         elif kind in A.ACTION_KINDS or kind == "teleor action":
             if not duplicate("action", sig.name, sig.span):
                 prog.actions[sig.name] = ActionInfo(sig, "tel_action" if kind == "teleor action" else kind)
-        elif kind in A.PROCEDURE_KINDS:
-            if not duplicate("procedure", sig.name, sig.span):
-                info = prog.procedures.get(sig.name)
-                if info is None:
-                    prog.procedures[sig.name] = ProcedureInfo(sig.name, sig, kind)
-                else:
-                    info.sig, info.keyword = sig, kind
-        elif kind in A.RELATION_KINDS:
-            if not duplicate("relation", sig.name, sig.span):
-                info = prog.relations.get(sig.name)
-                if info is None:
-                    prog.relations[sig.name] = RelationInfo(sig.name, sig, kind)
-                else:
-                    info.sig, info.keyword = sig, kind
-        elif kind in A.FUNCTION_KINDS:
-            if not duplicate("function", sig.name, sig.span):
-                finfo = prog.functions.get(sig.name)
-                if finfo is None:
-                    prog.functions[sig.name] = FunctionInfo(sig.name, sig, kind)
-                else:
-                    finfo.sig, finfo.keyword = sig, kind
-        elif kind == "act":
-            if not duplicate("act", sig.name, sig.span):
-                ainfo = prog.acts.get(sig.name)
-                if ainfo is None:
-                    prog.acts[sig.name] = ActInfo(sig.name, sig)
-                else:
-                    ainfo.sig = sig
+        else:
+            for what, kinds, table, make in _DECLARED:
+                if kind in kinds:
+                    if not duplicate(what, sig.name, sig.span):
+                        # the rules may have come first: keep them, add the declaration
+                        info = table(prog).get(sig.name)
+                        if info is None:
+                            table(prog)[sig.name] = make(sig.name)
+                            info = table(prog)[sig.name]
+                        info.sig = sig
+                        if hasattr(info, "keyword"):
+                            info.keyword = kind
+                    break
+
+
+# declarations whose entries may also gather rules: (what, keywords, table, new entry)
+_DECLARED = (
+    ("procedure", A.PROCEDURE_KINDS, lambda p: p.procedures, ProcedureInfo),
+    ("relation", A.RELATION_KINDS, lambda p: p.relations, RelationInfo),
+    ("function", A.FUNCTION_KINDS, lambda p: p.functions, FunctionInfo),
+    ("act", ("act",), lambda p: p.acts, ActInfo),
+)
