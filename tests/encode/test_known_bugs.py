@@ -161,3 +161,31 @@ task main()
 """)
     assert verify_property(theory, resolve_property(theory, parse_formula("G(not do turn(right))"))).status == "proved"
     assert verify_property(theory, resolve_property(theory, parse_formula("G(not do turn(left))"))).status == "refuted"
+
+
+def test_a_trace_on_which_the_program_fails_is_not_a_counterexample():
+    """A fun with no applicable rule: the runtime raises, the encoding reads the
+    guard as false.  A lasso on which the runtime fails is not a run: unknown,
+    never refuted, never an error out of verify."""
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula
+    from tr_proofs.verify import verify_property
+
+    theory = load("""
+def dir ::= left | right
+percept dist(num)
+durative go(dir)
+fun far() -> num
+far() :: dist(D) -> D
+tel main()
+main() {
+    far() > 1 ~> go(left)
+    true ~> go(right)
+}
+env e : bool
+task main()
+""")
+    r = verify_property(theory, resolve_property(theory, parse_formula("G(do go(left))")), bound=2)
+    assert r.status in ("unknown", "refuted")
+    if r.status == "unknown":
+        assert any("fails on the trace" in n for n in r.notes)

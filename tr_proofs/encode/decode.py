@@ -20,7 +20,7 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import InternalError, UnsupportedError
+from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
@@ -102,6 +102,10 @@ def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula
     except UnsupportedError as exc:
         # the runtime cannot replay it (a timed sequence, min_time): not confirmed
         return Confirmation(False, [f"the runtime cannot replay the trace: {exc.message}"], True)
+    except RuntimeEvalError as exc:
+        # the program fails on it (a function with no applicable rule, ...):
+        # not a run, so not a counterexample
+        return Confirmation(False, [f"the runtime fails on the trace: {exc}"], True)
 
 
 def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:

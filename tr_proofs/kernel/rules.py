@@ -242,11 +242,17 @@ def witness(context: Context, encoding, trace, claim: Optional[L.Formula], descr
     reference semantics; the solver that found it is not trusted."""
     from ..logic.semantics import TraceSemantics
 
+    from ..diagnostics import RuntimeEvalError, UnsupportedError
+
     sem = TraceSemantics(encoding.theory, encoding.task, trace)
-    problems = [str(v) for v in sem.violations()]
+    try:
+        problems = [str(v) for v in sem.violations()]
+        holds = claim is None or sem.holds(claim)
+    except (RuntimeEvalError, UnsupportedError) as exc:
+        return Failure(f"the runtime cannot run the witness: {exc}")
     if problems:
         return Failure("the witness is not a consistent trace: " + "; ".join(problems))
-    if claim is not None and not sem.holds(claim):
+    if not holds:
         return Failure("the witness does not satisfy the claim")
     statement = claim if claim is not None else L.BoolConst(True)
     return Theorem(_KERNEL, context, statement, rule="witness", exists=True, note=description)
