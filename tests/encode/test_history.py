@@ -64,3 +64,36 @@ def test_a_timed_sequence_does_any_of_its_actions():
     assert verify(t, "G(not do c())").status == "proved"
     r = verify(t, "G(not do a())")
     assert r.status == "unknown" and any("timed" in n for n in r.notes)
+
+
+CYCLE = """
+percept a(), b()
+durative go()
+tel main()
+main() {
+    a() ~> sub1()
+    true ~> ()
+}
+tel sub1()
+sub1() {
+    b() ~> sub2()
+    true ~> go()
+}
+tel sub2()
+sub2() {
+    true ~> sub1()
+}
+env e : bool
+task main()
+"""
+
+
+def test_a_call_graph_with_a_cycle_is_encoded_with_chain_depths():
+    # sub1 -> sub2 -> sub1: with b() seen the chain would come back to sub1,
+    # the runtime reports the cycle, and no trace has such a state
+    t = theory_from_modules("<cycle>", [parse_theory_text(CYCLE, "<cycle>")])
+    assert verify(t, "G(do go() => bel a())").status == "proved"
+    r = verify(t, "G(not do go())")
+    assert r.status == "refuted"
+    assert [p.functor for p in r.counterexample.trace.states[0].percepts] == ["a"]
+    assert verify(t, "G(not (bel a() & bel b()))").status == "proved"  # the cycle's stores are no states

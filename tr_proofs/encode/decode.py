@@ -115,7 +115,8 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
     for i, fired in enumerate(decoded.model_firings):
         ev = sem.evaluation(i)
         ref = [(print_term(f.call), f.rule) for f in ev.firings]
-        if ref != fired:
+        # the model lists the active rules by call instance, the runtime down its chain
+        if sorted(ref) != sorted(fired):
             mismatch = True
             problems.append(f"state {i}: the model fires {_show(fired)} but the runtime fires {_show(ref)}")
     for v in sem.violations():

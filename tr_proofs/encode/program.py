@@ -240,7 +240,7 @@ def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, ta
                 schema.outcomes.append(o)
             rules.append(schema)
         schemas[inst.key] = rules
-    _check_acyclic(order, schemas)
+    # a call graph with cycles is fine here: the encoding gives calls depths
     return order, schemas, callers
 
 
@@ -284,10 +284,6 @@ def _solution_outcomes(program: Program, rule: A.TelRule, sols, problems):
             continue
         for o in outcomes:
             yield s, o
-
-
-def _check_acyclic(order: list[CallInstance], schemas: dict[str, list[RuleSchema]]) -> None:
-    check_acyclic({inst.key: {o.child.key for r in schemas[inst.key] for o in r.outcomes if o.child is not None} for inst in order})
 
 
 def check_acyclic(edges: dict[str, set[str]]) -> None:

@@ -235,7 +235,13 @@ class TheoryEncoding:
             if not added:
                 break
             self.table.finalise()
-        _check_call_graph(self.instances, self.callers)
+        # a call graph with a cycle (move_to_table(1) -> unpile(1) -> ...) needs
+        # chain depths, so that no call can support itself round the cycle
+        try:
+            _check_call_graph(self.instances, self.callers)
+            self.cyclic = False
+        except UnsupportedError:
+            self.cyclic = True
 
     def _add_instance(self, inst: CallInstance, survey: SurveySource) -> None:
         if len(self.instances) >= MAX_INSTANCES:
@@ -299,16 +305,29 @@ class TheoryEncoding:
         ac = st.action_constraints
         for inst in self.instances:
             self._call_rules(inst, st, percepts, ac, i)
-        # do C: the task, and every call some active rule's chosen outcome makes
+        # do C: the task, and every call some active rule's chosen outcome makes.
+        # Where the call graph has a cycle, each executing call also has its
+        # depth in the chain, one more than its caller's: a call cannot then
+        # support itself round the cycle, and a belief store on which the chain
+        # would come back to a call (the runtime reports the cycle and stops)
+        # is the state of no trace.
+        depth = {inst.key: z3.Int(f"depth {inst.key}@{i}") for inst in self.instances} if self.cyclic else None
         for inst in self.instances:
             if inst is self.instances[0]:
                 ac.append(st.do[inst.key] == TRUE)
+                if depth is not None:
+                    ac.append(depth[inst.key] == 0)
                 continue
             sources = []
             for parent_key, j in self.callers[inst.key]:
                 for ch in st.choices[(parent_key, j)]:
                     if ch.outcome.child is not None and ch.outcome.child.key == inst.key:
-                        sources.append(conj(st.active[(parent_key, j)], ch.sel if ch.sel is not None else TRUE))
+                        source = conj(st.active[(parent_key, j)], ch.sel if ch.sel is not None else TRUE)
+                        if depth is not None:
+                            # every caller on the chain puts C one below itself: a
+                            # call reached twice (a cycle) has no consistent depth
+                            ac.append(z3.Implies(source, depth[inst.key] == depth[parent_key] + 1))
+                        sources.append(source)
             ac.append(st.do[inst.key] == disj(sources))
         # the do facts: calls, and the primitive actions of the chosen outcomes
         for inst in self.instances:
