@@ -109,3 +109,14 @@ def test_step_mode_shows_one_line_per_enter(monkeypatch):
     cmd._walk("one\ntwo\nthree\nfour\nfive\n", out)
     assert stdout.getvalue() == "one\ntwo\nthree\nfour\nfive\n"
     assert "Enter" in stderr.getvalue()
+
+
+def test_the_derivation_in_the_docs_is_what_explain_prints(monkeypatch, capsys):
+    # docs/turn-regression-derivation.md is generated; regenerate it with
+    #   tr-prove explain proofs/turn_regression.trp --format md -o docs/turn-regression-derivation.md
+    repo = PROOFS.parent
+    monkeypatch.chdir(repo)
+    code, out, err = explain(["proofs/turn_regression.trp", "--format", "md"], capsys)
+    assert code == 0, err
+    committed = (repo / "docs" / "turn-regression-derivation.md").read_text(encoding="utf-8")
+    assert out == committed

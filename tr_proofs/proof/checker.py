@@ -633,7 +633,7 @@ class Checker:
         if th_x.sequent.goal != Fact(f.arg.left, goal.pos):
             raise StepFailure(f"{just.names[0]} is {self.show_fact(th_x.sequent.goal)}, but {a.tag} needs {self.show_fact(Fact(f.arg.left, goal.pos))}")
         th = K.modus_ponens(target, th_imp, th_x)
-        record.rule = f"{a.tag} instantiated at {goal.pos}, then modus ponens"
+        record.rule = f"{a.tag} instantiated at {goal.pos.paper()}, then modus ponens"
         record.labels_used, record.hyps_used = [a.tag], list(just.names)
         return th
 
