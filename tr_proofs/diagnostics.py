@@ -140,6 +140,7 @@ class RuntimeEvalError(TrProofsError):
     def __init__(self, message: str, span: Span | None = None, detail: str = ""):
         self.span = span
         self.detail = detail
+        self.evaluating = None  # the call whose rules were being evaluated, if known
         super().__init__(message)
 
     def diagnostic(self) -> Diagnostic:

@@ -58,6 +58,8 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     ctx = Context.of(theory, enc.task, ENCODING_VERSION)
     te = TraceEncoder(enc)
     body = inductive_body(prop)
+    # raises(C) is encoded as "may raise" (the solution order is left open)
+    over_approximate = any(isinstance(g, L.Raises) for g in L.subformulas(prop))
     notes: list[str] = []
     elapsed = lambda: time.perf_counter() - start  # noqa: E731
 
@@ -101,7 +103,7 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
             if check.ok:
                 return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
                                     counterexample=decoded, notes=notes)
-            if check.choice_mismatch or search.weakened or enc.weakenings:
+            if check.choice_mismatch or search.weakened or enc.weakenings or over_approximate:
                 # not a run the runtime makes; a longer lasso may be one
                 unconfirmed = f"a lasso of {k} states was found but not confirmed: " + "; ".join(check.problems)
                 if not any(n.startswith("a lasso of") for n in notes):

@@ -142,6 +142,14 @@ def lasso_summary(cex: dict, width: int = 110) -> str:
     """
     steps = cex["steps"]
     loop = cex["loop_start"]
+    stops = cex.get("stops")
+    if stops is not None:
+        # a run that stops with an error: the batches up to it, no loop
+        batches = [step["percepts"] for step in steps] + [stops["percepts"]]
+        text = "percepts " + " ".join("[" + ", ".join(b) + "]" for b in batches) + f", then the run stops at step {stops['step']}"
+        if len(text) > width:
+            text = f"a run that stops at step {stops['step']} (see --json or --save-counterexamples)"
+        return text
     parts = []
     for n, step in enumerate(steps, start=1):
         batch = "[" + ", ".join(step["percepts"]) + "]"

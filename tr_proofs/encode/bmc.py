@@ -6,7 +6,9 @@ into :class:`~tr_proofs.kernel.discharge.Query` objects:
 * :meth:`lasso_query` — k states and a loop back (selectors l_0..l_{k−1}) that
   satisfy every assumption and violate the property: a real infinite
   counterexample when satisfiable.  Per state: the Action formula, sensor and
-  action assertions, the frame; between states: the window system
+  action assertions, the frame, the system assumptions ``∀x̄. G φ`` with φ
+  about one state (so that state validity uses them too); between states: the
+  window system
   assumptions (``∀x̄. G φ`` with only X on state formulas), including from the
   last state back to the loop target; over the whole lasso: the other system
   assumptions (LTL over states) and the physics assumptions (LTL over the
@@ -57,6 +59,7 @@ class TraceEncoder:
         self.enc = enc
         self.per_state: list[Assumption] = []
         self.windows: list[tuple[Assumption, tuple, L.Formula]] = []
+        self.state_windows: list[tuple[Assumption, tuple, L.Formula]] = []  # G P with P about one state
         self.ltl_system: list[Assumption] = []
         self.physics: list[Assumption] = []
         for a in enc.theory.assumptions:
@@ -64,7 +67,9 @@ class TraceEncoder:
                 self.per_state.append(a)
             elif a.kind == "system":
                 w = window_assumption(a.formula)
-                if w is not None:
+                if w is not None and not L.is_temporal(w[1]):
+                    self.state_windows.append((a, w[0], w[1]))
+                elif w is not None:
                     self.windows.append((a, w[0], w[1]))
                 else:
                     self.ltl_system.append(a)
@@ -79,6 +84,9 @@ class TraceEncoder:
             q.add(ACTION, c)
         for a in self.per_state:
             q.add(a.tag, self.enc.assertion_constraint(a, i))
+        for a, vars_, body in self.state_windows:
+            # a system assumption G P with P a state formula holds in every state
+            q.add(a.tag, self.enc.window(vars_, body, i, i, {}))
         frame = self.enc.frame_constraint(i)
         q.add(FRAME, frame)
 
@@ -329,6 +337,8 @@ class IncrementalLasso:
             self._track(ACTION, c)
         for a in self.te.per_state:
             self._track(a.tag, self.enc.assertion_constraint(a, i))
+        for a, vars_, body in self.te.state_windows:
+            self._track(a.tag, self.enc.window(vars_, body, i, i, {}))
         self._track(FRAME, self.enc.frame_constraint(i))
         if i == 0:
             for f in self.enc.theory.init:

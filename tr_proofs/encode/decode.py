@@ -112,8 +112,18 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
     sem = TraceSemantics(enc.theory, enc.task, decoded.trace)
     problems: list[str] = []
     mismatch = False
+    stops = prop is not None and any(isinstance(g, L.Raises) for g in L.subformulas(prop))
     for i, fired in enumerate(decoded.model_firings):
-        ev = sem.evaluation(i)
+        if stops:
+            # a counterexample to G ¬raises(C): the run is compared up to the
+            # state where the runtime stops; the rest must still satisfy every
+            # assumption in the reference semantics (below), or it is not confirmed
+            try:
+                ev = sem.evaluation(i)
+            except RuntimeEvalError:
+                break
+        else:
+            ev = sem.evaluation(i)
         ref = [(print_term(f.call), f.rule) for f in ev.firings]
         # the model lists the active rules by call instance, the runtime down its chain
         if sorted(ref) != sorted(fired):

@@ -68,6 +68,7 @@ class SymState:
     templates: list[Template] = field(default_factory=list)
     action_constraints: list[z3.BoolRef] = field(default_factory=list)
     held: dict[tuple[str, int], z3.BoolRef] = field(default_factory=dict)  # rules kept active (commit_while ...)
+    raises: dict[str, z3.BoolRef] = field(default_factory=dict)  # C's evaluation may stop with an error
     typing: list[z3.BoolRef] = field(default_factory=list)
 
 
@@ -126,8 +127,16 @@ class TheoryEncoding:
         self._complete_reachability(survey)
         self.weakenings = self._weakenings()
         self.states: dict[int, SymState] = {}
+        self.raise_sites: dict[str, dict] = {}  # call -> where its evaluation may stop with an error
         self._fresh = 0
         self._open_uses = self._open_enumeration_uses(list(theory.assumptions), list(theory.init) + list(formulas))
+
+    def may_raise(self, key: str) -> list:
+        """Where the evaluation of call ``key``'s rules may stop with a
+        run-time error (:class:`~tr_proofs.encode.symbolic.Raise`, in source
+        order); empty when it never can."""
+        self.state(0)
+        return sorted(self.raise_sites.get(key, {}).values(), key=lambda r: (r.span.line, r.span.column) if r.span else (0, 0))
 
     def history(self, i: int, j: int) -> z3.BoolRef:
         """Part of the Action formula between consecutive states i and j: a rule
@@ -368,7 +377,8 @@ class TheoryEncoding:
         key = (inst.key, schema.index)
         survey = self._guard_surveys.get(key)
         if survey is None:
-            survey = self.evaluator.solve(schema.rule.guard, SurveySource(self.table), inst.params(), keep=schema.keep)
+            with self.evaluator.recording_raises(False):
+                survey = self.evaluator.solve(schema.rule.guard, SurveySource(self.table), inst.params(), keep=schema.keep)
             self._guard_surveys[key] = survey
         return held_solutions(self.evaluator, schema.rule, survey, percepts, schema.keep)
 
@@ -403,11 +413,20 @@ class TheoryEncoding:
         commits = [h for j, h in held.items() if self.schemas[inst.key][j - 1].rule.while_kind == "commit_while"]
         committed = disj(commits)
         earlier = FALSE
+        raises: list[z3.BoolRef] = []
         for schema in schemas:
             j = schema.index
-            sols = self._rule_solutions(schema, percepts, inst) if j in held else \
-                self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep)
-            guard_sols = self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep) if j in held else sols
+            with self.evaluator.recording_raises() as recorded:
+                sols = self._rule_solutions(schema, percepts, inst) if j in held else \
+                    self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep)
+                guard_sols = self.evaluator.solve(schema.rule.guard, percepts, inst.params(), keep=schema.keep) if j in held else sols
+            if recorded:
+                # the runtime evaluates rule j only when no earlier rule fired
+                # (held or not: an over-approximation either way)
+                sites = self.raise_sites.setdefault(inst.key, {})
+                for r in recorded:
+                    sites.setdefault((r.what, r.span.line if r.span else 0), r)
+                raises.append(conj(neg(earlier), disj(_unique(r.constraint for r in recorded))))
             g = disj(x.constraint for x in guard_sols)
             st.guard[(inst.key, j)] = g
             base = g
@@ -422,6 +441,8 @@ class TheoryEncoding:
             ac.append(act == conj(do_c, disj([kept, conj(neg(committed), base, neg(earlier))])))
             earlier = disj([earlier, base])
             st.choices[(inst.key, j)] = self._choices(inst, schema, sols, act, ac, i)
+        if raises:
+            st.raises[inst.key] = conj(do_c, disj(raises))
 
     def _choices(self, inst: CallInstance, schema: RuleSchema, sols, act, ac, i) -> list[RuleChoice]:
         groups: dict = {}
@@ -496,6 +517,8 @@ class TheoryEncoding:
             key = print_term(f.call)
             act = st.active.get((key, f.rule))
             return act if act is not None else FALSE
+        if isinstance(f, L.Raises):
+            return st.raises.get(print_term(f.call), FALSE)
         if isinstance(f, (L.Forall, L.Exists)):
             return self._quantifier(f, env, sf, st)
         if isinstance(f, (L.Next, L.Always, L.Eventually, L.Until, L.Unless)):
@@ -853,6 +876,13 @@ def _check_call_graph(instances: list[CallInstance], callers: dict[str, list[tup
         for parent, _ in sources:
             edges.setdefault(parent, set()).add(child)
     check_acyclic(edges)
+
+
+def _unique(cs: Iterable[z3.BoolRef]) -> list[z3.BoolRef]:
+    seen: dict[int, z3.BoolRef] = {}
+    for c in cs:
+        seen.setdefault(c.get_id(), c)
+    return list(seen.values())
 
 
 def _conjuncts(f: L.Formula) -> list[L.Formula]:

@@ -13,6 +13,14 @@ first is left open, as DESIGN.md pins it.  Values are concrete terms where
 they are known statically and :class:`ZVal` (a Z3 expression of a known type)
 where they come from a percept slot or a quantified variable.
 
+Where the runtime would stop with an error (a ``fun`` with no rule for its
+arguments, a division by zero) the encoding reads the branch as having no
+solution.  While :meth:`Evaluator.recording_raises` is on, each such place is
+recorded as a :class:`Raise`: a constraint under which evaluation may reach it
+(the path to it, less the solution order, which is left open: an
+over-approximation, so that ``G ¬raises(C)`` proved means the run never stops
+there).
+
 Whatever cannot be evaluated exactly raises :class:`UnsupportedError` naming the
 construct; a recursive relation unfolded past ``depth_limit`` is cut off and
 the evaluator's ``bounded`` set records it, so that nothing resting on it is
@@ -22,6 +30,7 @@ reported proved.
 from __future__ import annotations
 
 import itertools
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Callable, Iterable, Optional, Union
@@ -105,6 +114,16 @@ class PerceptSource:
         raise NotImplementedError
 
 
+@dataclass(frozen=True)
+class Raise:
+    """A place where the runtime may stop with an error, and a constraint on
+    the store under which evaluation may reach it."""
+
+    constraint: z3.BoolRef
+    what: str
+    span: Optional[Span]
+
+
 @dataclass
 class Evaluator:
     program: Program
@@ -112,6 +131,34 @@ class Evaluator:
     depth_limit: int = 8
     bounded: set[str] = field(default_factory=set)
     _fresh: itertools.count = field(default_factory=itertools.count)
+    _raises: Optional[list[Raise]] = None
+
+    # ------------------------------------------------------ run-time errors
+    @contextmanager
+    def recording_raises(self, on: bool = True):
+        """Record the places the evaluations inside may stop with an error
+        (``on=False``: record nothing, e.g. for a survey)."""
+        saved = self._raises
+        self._raises = [] if on else None
+        try:
+            yield self._raises
+        finally:
+            self._raises = saved
+
+    def _raise(self, constraint: z3.BoolRef, what: str, span: Optional[Span]) -> None:
+        if self._raises is not None and not z3.is_false(constraint):
+            self._raises.append(Raise(constraint, what, span))
+
+    def _mark(self) -> int:
+        return len(self._raises) if self._raises is not None else 0
+
+    def _under(self, path: z3.BoolRef, mark: int) -> None:
+        """The raises recorded since ``mark`` are reached only along ``path``."""
+        if self._raises is None or z3.is_true(path):
+            return
+        for k in range(mark, len(self._raises)):
+            r = self._raises[k]
+            self._raises[k] = Raise(conj(path, r.constraint), r.what, r.span)
 
     # ------------------------------------------------------------ entry
     def solve(self, cond: A.Condition, percepts: PerceptSource, bindings: Bindings, *, keep: frozenset[str] = frozenset()) -> list[Sol]:
@@ -171,10 +218,12 @@ class Evaluator:
                 later |= set(condition_vars(other))
             out: list[Sol] = []
             for s in sols:
+                mark = self._mark()
                 for t in self._solve(item, ps, dict(s.bindings), frozenset(later), depth):
                     c = conj(s.constraint, t.constraint)
                     if not z3.is_false(c):
                         out.append(Sol(c, t.bindings, s.support + t.support))
+                self._under(s.constraint, mark)
             sols = out
             if not sols:
                 break
@@ -259,12 +308,14 @@ class Evaluator:
                     if rule.body is not None:
                         body_parts.append(rename_cond(rule.body, renaming))
                     body = A.Conj(tuple(body_parts)) if body_parts else A.Truth(True)
+                    mark = self._mark()
                     for s in self._solve(body, ps, lb, frozenset(), depth + 1):
                         # pass the head's values back to the call's unbound arguments
                         for c3, ob2 in self._return(args, vals, head_args, s.bindings, ob, ps, depth):
                             cc = conj(c0, c, s.constraint, c3)
                             if not z3.is_false(cc):
                                 out.append(Sol(cc, ob2, s.support))
+                    self._under(conj(c0, c), mark)
         return out
 
     def _return(self, args, vals, head_args, local: Bindings, outer: Bindings, ps, depth):
@@ -465,7 +516,13 @@ class Evaluator:
         out = []
         for c1, lv, b1 in self._eval(t.left, ps, b, depth, allow_unbound=False):
             for c2, rv, b2 in self._eval(t.right, ps, b1, depth, allow_unbound=False):
+                if t.op in ("/", "//", "mod", "rem") and isinstance(rv, A.Num) and rv.value == 0:
+                    # the runtime stops here: no value, and a place it raises
+                    self._raise(conj(c1, c2), "division by zero", t.span)
+                    continue
+                mark = self._mark()
                 out.append((conj(c1, c2), self._apply_op(t.op, lv, rv, t.span), b2))
+                self._under(conj(c1, c2), mark)
         return out
 
     def _apply_op(self, op, lv, rv, span) -> SVal:
@@ -475,6 +532,8 @@ class Evaluator:
             return A.ListTerm(lv.items + rv.items, rv.tail)
         if op in ("+", "-", "*", "/"):
             l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
+            if op == "/":
+                self._raise(r == 0, "division by zero", span)
             expr = {"+": l + r, "-": l - r, "*": l * r, "/": l / r}[op]
             return ZVal(expr, "num")
         raise UnsupportedError(f"the operator {op} on values from percepts", span)
@@ -513,19 +572,25 @@ class Evaluator:
                 rule_matches = []
                 for c, lb in matches:
                     if rule.guard is not None:
+                        mark = self._mark()
                         for s in self._solve(rename_cond(rule.guard, renaming), ps, lb, frozenset(), depth + 1):
                             rule_matches.append((conj(c, s.constraint), s.bindings))
+                        self._under(conj(c0, neg(earlier), c), mark)
                     else:
                         rule_matches.append((c, lb))
                 this = disj(c for c, _ in rule_matches)
                 for c, lb in rule_matches:
+                    mark = self._mark()
                     for c5, value, _ in self._eval(rename(rule.result, renaming), ps, lb, depth + 1, allow_unbound=False):
                         cc = conj(c0, neg(earlier), c, c5)
                         if not z3.is_false(cc):
                             out.append((cc, value, b1))
+                    self._under(conj(c0, neg(earlier), c), mark)
                 earlier = disj([earlier, this])
                 if z3.is_true(earlier):
                     break
+            # no rule applies: the runtime stops with an error
+            self._raise(conj(c0, neg(earlier)), f"no rule of the function {t.functor} applies", t.span)
         return out
 
     # ------------------------------------------------------------ unification

@@ -610,6 +610,8 @@ class _FormulaPrinter:
             return "do " + print_term(f.action, _P_PRIMARY)
         if isinstance(f, L.Active):
             return f"active({print_term(f.call)}, {f.rule})"
+        if isinstance(f, L.Raises):
+            return f"raises({print_term(f.call)})"
         raise TypeError(f"cannot print formula {f!r}")
 
 

@@ -86,6 +86,15 @@ class Active(Formula):
 
 
 @dataclass(frozen=True)
+class Raises(Formula):
+    """The run-time evaluation of ``call``'s rules may stop with an error (a
+    ``fun`` with no rule for its arguments, a division by zero).  Internal:
+    there is no syntax for it; completeness needs ``G ¬raises(C)``."""
+
+    call: Term
+
+
+@dataclass(frozen=True)
 class Not(Formula):
     arg: Formula
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Iterable, Optional
 
-from ..diagnostics import InternalError, UnsupportedError
+from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
 from . import formula as L
@@ -139,6 +139,14 @@ class TraceSemantics:
                     "(a rule kept active by commit_while or or_while): the lasso is not a run")
         return None
 
+    def raises(self, i: int, call: A.Term) -> bool:
+        """The run stops with an error at β_i while evaluating the rules of ``call``."""
+        try:
+            self.evaluation(i)
+        except RuntimeEvalError as exc:
+            return exc.evaluating is not None and value_equal(exc.evaluating, call)
+        return False
+
     def store(self, i: int):
         from ..runtime.store import BeliefStore
 
@@ -173,6 +181,8 @@ class TraceSemantics:
             return any(match(f.action, fact, env) for fact in self.evaluation(i).do_facts) if not _empty(f.action) else not self.evaluation(i).actions
         if isinstance(f, L.Active):
             return any(value_equal(fi.call, f.call) and fi.rule == f.rule for fi in self.evaluation(i).firings)
+        if isinstance(f, L.Raises):
+            return self.raises(i, f.call)
         if isinstance(f, (L.Forall, L.Exists)):
             return self._quantified(f, env, lambda body, e: self.state_holds(body, i, e, post_env=post_env))
         raise InternalError(f"{type(f).__name__} is not a state formula")

@@ -6,7 +6,12 @@ what was tried).  The strategies, per kind:
 
 completeness   state validity (one symbolic state) first; a countermodel of a
                lone state is not a refutation until bounded model checking finds
-               a real lasso; k-induction otherwise
+               a real lasso; k-induction otherwise.  Where C's guards call a
+               ``fun`` that may have no rule for its arguments (or divide by a
+               value that may be 0), the run would stop with an error there,
+               which the guards formula reads as a false guard: completeness is
+               then proved only with a second theorem, ``G ¬raises(C)``, by
+               state validity or k-induction
 live_rule      search for a lasso on which the rule is active (a witness the
                kernel re-checks); if instead G ¬active is proved, the rule is dead
 regression     a dead rule regresses vacuously (kernel rule *vacuous*); otherwise
@@ -48,7 +53,7 @@ import z3
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
 from ..kernel.rules import (dead_rule_regression, eventually_from_progress, weaken_antecedent, k_induction, physics_progress, progress_shape,
-                             witness)
+                             state_validity, witness)
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_term
@@ -70,6 +75,7 @@ class Outcome:
     notes: list[str] = field(default_factory=list)
     warning: Optional[str] = None
     theorem: Optional[Theorem] = None
+    side_theorems: tuple[Theorem, ...] = ()  # completeness: G ¬raises(C)
 
 
 class Workspace:
@@ -158,6 +164,14 @@ def _check_proved(ob: Obligation, out: Outcome) -> None:
         raise SoundnessError(f"{ob.id}: the theorem has open hypotheses or rests on a sorry")
     if ob.kind in UNIVERSAL and thm.exists:
         raise SoundnessError(f"{ob.id} is about every trace, but its theorem is a witness for one")
+    for side in out.side_theorems:
+        if not isinstance(side, Theorem) or not side.closed or side.admitted or side.exists:
+            raise SoundnessError(f"{ob.id}: a side theorem is not a closed kernel theorem about every trace")
+
+
+def never_raises(ob: Obligation) -> L.Formula:
+    """``G ¬raises(C)``: the evaluation of C never stops with a run-time error."""
+    return L.Always(L.Not(L.Raises(ob.call_term)))
 
 
 # ------------------------------------------------------------------ kinds
@@ -202,7 +216,54 @@ def _completeness(ob: Obligation, ws: Workspace) -> Outcome:
         note = _stuck_note(ws, ob, out.counterexample)
         if note:
             out.notes.insert(0, note)
+    if out.status == "proved":
+        sites = ws.encoding().may_raise(ob.call)
+        if sites:
+            out = _without_run_time_errors(ob, ws, out, sites)
     return out
+
+
+def _without_run_time_errors(ob: Obligation, ws: Workspace, out: Outcome, sites) -> Outcome:
+    """Some rule's guard holds whenever C executes, in the formula's reading;
+    the run also gets there only if evaluating the guards never stops with an
+    error.  Proved when the kernel proves ``G ¬raises(C)``; refuted by a run
+    that the runtime stops in C's guards (the smallest lasso first: which
+    solution the runtime tries first depends on the order of the facts)."""
+    where = "; ".join(f"{r.what} at line {r.span.line}" if r.span else r.what for r in sites)
+    prop = never_raises(ob)
+    r = _verify(prop, ws)
+    if r.status == "proved":
+        labels = tuple(dict.fromkeys(out.labels + r.theorem.labels))
+        return dataclasses.replace(out, method=f"{out.method}; no run-time error in its guards ({r.method})", labels=labels,
+                                   side_theorems=(r.theorem,))
+    cex = canonical_counterexample(ws, prop, r.counterexample) if r.status == "refuted" else None
+    for k in range(1, min(ws.bound, 3) + 1):
+        if cex is not None:
+            break
+        cex = canonical_lasso(ws, prop, k)
+    if cex is not None:
+        note = _error_note(ws, ob, cex)
+        return Outcome("refuted", "bounded model checking: a run that stops with a run-time error", counterexample=cex,
+                       notes=[note] if note else [])
+    return Outcome("unknown", out.method + "; run-time errors", labels=out.labels,
+                   notes=[f"some guard holds whenever {ob.call} executes, but evaluating its guards may stop with a run-time error "
+                          f"({where}), which the guards formula reads as a false guard; G ¬raises({ob.call}) was not proved: "
+                          + "; ".join(r.notes)])
+
+
+def _error_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
+    """Where the counterexample's run stops with an error, and why."""
+    from ..diagnostics import RuntimeEvalError
+    from ..logic.semantics import TraceSemantics
+
+    sem = TraceSemantics(ws.theory, ws.task, decoded.trace)
+    for i, st in enumerate(decoded.trace.states):
+        try:
+            sem.evaluation(i)
+        except RuntimeEvalError as exc:
+            store = "[" + ", ".join(print_term(t) for t in st.percepts) + "]"
+            return f"at step {i + 1} the run stops while evaluating {ob.call} on the belief store {store}: {exc}"
+    return None
 
 
 def _stuck_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
@@ -363,15 +424,21 @@ def canonical_counterexample(ws: Workspace, prop: L.Formula, found, *, budget: f
     """The canonical lasso of the length of ``found`` that violates ``prop``
     (see the module docstring), or ``found`` if it cannot be had cheaply or does
     not re-check.  Only sat answers are used here: nothing is proved."""
+    canonical = canonical_lasso(ws, prop, len(found.trace.states), budget=budget)
+    return canonical if canonical is not None else found
+
+
+def canonical_lasso(ws: Workspace, prop: L.Formula, k: int, *, budget: float = 5.0):
+    """The canonical lasso of k states that violates ``prop``, if there is one,
+    it can be had cheaply and the reference semantics confirms it; else None."""
     from ..encode.bmc import TraceEncoder
     from ..encode.decode import confirm, decode_lasso
 
     enc = ws.encoding()
-    k = len(found.trace.states)
     lq = TraceEncoder(enc).lasso_query(prop, k, description=f"the canonical lasso of {k} states")
     search = _ModelSearch(lq.query, ws.settings, budget)
     if not search.start():
-        return found
+        return None
     states = [enc.state(i) for i in range(k)]
     flags = [b for st in states for b in st.percepts.present.values()]
     flags += [flag for st in states for rows in st.percepts.slots.values() for flag, _ in rows]
@@ -401,10 +468,10 @@ def canonical_counterexample(ws: Workspace, prop: L.Formula, found, *, budget: f
     try:
         decoded = decode_lasso(enc, lq, search.model)
     except UnsupportedError:
-        return found
+        return None
     if confirm(enc, decoded, prop).ok:
         return decoded
-    return found
+    return None
 
 
 class _ModelSearch:

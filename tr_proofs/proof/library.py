@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 
-from ..diagnostics import InputError, InternalError
+from ..diagnostics import InputError, InternalError, UnsupportedError
 from ..lang import ast as A
 from ..logic.theory import Theory
 
@@ -49,6 +49,15 @@ def proved_statements(theory: Theory, task: A.Term, directory: str, settings) ->
     return found, notes
 
 
+def _may_raise(theory: Theory, task: A.Term, call: str) -> bool:
+    from ..encode.state import TheoryEncoding
+
+    try:
+        return bool(TheoryEncoding(theory, task).may_raise(call))
+    except UnsupportedError:
+        return True
+
+
 def apply_proofs(run, theory: Theory, task: A.Term, directory: str, settings) -> list[str]:
     """Mark the obligations of ``run`` that a checked script proves; returns
     notes on the scripts that were skipped (other theories, parse errors)."""
@@ -64,6 +73,12 @@ def apply_proofs(run, theory: Theory, task: A.Term, directory: str, settings) ->
         for formula, path, th in found:
             if formula != f:
                 continue
+            if r.kind == "completeness" and r.status != "proved" and _may_raise(theory, task, r.call):
+                # the guards formula reads a guard that stops the run as false:
+                # completeness also needs G ¬raises(C), which no script states
+                r.notes.append(f"{path} proves the guards formula, but evaluating the guards of {r.call} may stop "
+                               "with a run-time error, so that does not make it complete")
+                break
             if r.status == "refuted":
                 # a checked proof of something a confirmed lasso refutes: a bug
                 raise InternalError(f"{path} proves {r.id}, which a confirmed counterexample refutes")

@@ -22,18 +22,33 @@ def replay(theory, task: A.Term, trace: LassoTrace):
     return simulate(theory, task, [s.percepts for s in trace.states], allow_incomplete=True)
 
 
+def replay_until_stop(theory, task: A.Term, trace: LassoTrace):
+    """The steps of the replay, and the error the run stops with (a
+    counterexample to ``G ¬raises(C)``), or None when it does not stop."""
+    from ..runtime.simulate import SimulationError
+
+    try:
+        return replay(theory, task, trace), None
+    except SimulationError as exc:
+        return list(exc.steps), exc
+
+
 def _env_text(env: dict) -> list[str]:
     return [f"{k} = {print_term(v)}" for k, v in env.items()] or ["-"]
 
 
 def counterexample_json(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None) -> dict:
     steps = []
-    for st, step in zip(trace.states, replay(theory, task, trace)):
+    replayed, stop = replay_until_stop(theory, task, trace)
+    for st, step in zip(trace.states, replayed):
         data = step.to_json()
         data["env"] = {k: print_term(v) for k, v in st.env.items()}
         data["env_after"] = {k: print_term(v) for k, v in st.post.items()}
         steps.append(data)
     out = {"steps": steps, "loop_start": trace.loop_start + 1}
+    if stop is not None:
+        st = trace.states[stop.step - 1]
+        out["stops"] = {"step": stop.step, "percepts": [print_term(t) for t in st.percepts], "error": str(stop.cause)}
     if rigid:
         out["rigid"] = {k: print_term(v) for k, v in rigid.items()}
     return out
@@ -44,7 +59,7 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
     the loop start is marked with ↺ and the last step says where it goes back."""
     headers = ("step", "env (ε)", "percepts", "firings", "actions", "control", "env after (ε′)")
     rows = [[[h] for h in headers]]
-    steps = replay(theory, task, trace)
+    steps, stop = replay_until_stop(theory, task, trace)
     n = len(trace.states)
     for i, (st, step) in enumerate(zip(trace.states, steps)):
         mark = f"{i + 1}" + (" ↺" if i == trace.loop_start else "")
@@ -66,7 +81,11 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
             lines.append("  ".join(parts).rstrip())
         if r == 0:
             lines.append("  ".join("-" * w for w in widths))
-    lines.append(f"after step {n} the trace goes back to step {trace.loop_start + 1} (marked ↺) and repeats forever")
+    if stop is not None:
+        shown = ", ".join(print_term(t) for t in trace.states[stop.step - 1].percepts) or "[]"
+        lines.append(f"at step {stop.step}, on the percepts {shown}, the run stops: {stop.cause}")
+    else:
+        lines.append(f"after step {n} the trace goes back to step {trace.loop_start + 1} (marked ↺) and repeats forever")
     if rigid:
         lines.append("with " + ", ".join(f"{k} = {print_term(v)}" for k, v in rigid.items()))
     return "\n".join(lines)

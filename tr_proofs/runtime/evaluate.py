@@ -161,7 +161,13 @@ def evaluate_call(
             )
         seen[key] = len(firings)
         info = program.procedures[A.call_key(current)[0]]
-        chosen = _active_rule(program, info, current, store, solver, previous)
+        try:
+            chosen = _active_rule(program, info, current, store, solver, previous)
+        except RuntimeEvalError as exc:
+            # the run stops while evaluating the rules of this call
+            if exc.evaluating is None:
+                exc.evaluating = current
+            raise
         if chosen is None:
             if allow_incomplete:
                 calls = [f.call for f in firings] + [current]
