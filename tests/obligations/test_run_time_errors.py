@@ -30,8 +30,7 @@ durative go(num), stop()
 fun val(thing) -> num
 """
 
-PARTIAL = HEAD + """val(a) -> 1
-
+PROCEDURE = """
 tel t()
 t() {
   see(X) & val(X) > 0 ~> go(1)
@@ -40,16 +39,8 @@ t() {
 task t()
 """
 
-TOTAL = HEAD + """val(a) -> 1
-val(b) -> 0
-
-tel t()
-t() {
-  see(X) & val(X) > 0 ~> go(1)
-  true ~> stop()
-}
-task t()
-"""
+PARTIAL = HEAD + "val(a) -> 1\n" + PROCEDURE
+TOTAL = HEAD + "val(a) -> 1\nval(b) -> 0\n" + PROCEDURE
 
 # rule 1 fires whenever val(b) would be asked for: the run never stops
 GUARDED = HEAD + """val(a) -> 1
