@@ -43,3 +43,9 @@ def test_a_script_with_a_sorry_proves_nothing(tmp_path, capsys):
     by_id = {o["id"]: o for o in doc["obligations"]}
     assert by_id["regression:get_close_to(bottle)#2"]["proof_script"] is None  # proved automatically, not by the script
     assert by_id["regression:get_close_to(bottle)#3"]["proof_script"].endswith("admitted.trp")
+
+
+def test_the_table_names_the_script_once(capsys):
+    main(["obligations", str(THEORIES / "bottle_approach.tr"), "--proofs", str(PROOFS), "--jobs", "1"])
+    lines = [line for line in capsys.readouterr().out.splitlines() if "regression rule 2" in line]
+    assert len(lines) == 1 and lines[0].count("approach_regression.trp") == 1

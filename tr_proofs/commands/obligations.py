@@ -107,7 +107,7 @@ def format_table(run_) -> str:
         detail = r.method
         if r.assumptions_used and r.status == "proved":
             detail += "; uses " + ", ".join(r.assumptions_used)
-        if r.proof_script:
+        if r.proof_script and r.proof_script not in detail:
             detail += f"; by {r.proof_script}"
         if r.status in ("unknown", "refuted") and r.notes:
             detail += "; " + r.notes[0]
