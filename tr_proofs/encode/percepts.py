@@ -50,6 +50,7 @@ class PerceptTable:
         self.layouts: dict[str, PerceptLayout] = {}
         self.open_positions: set[tuple[str, int]] = set()  # filled by surveys
         self.approximations: list[str] = []
+        self.slot_notes: dict[str, str] = {}  # percept -> its fact-slot bound, as a note
         # numeric arguments only ever compared with constants: exact representatives
         self.regions = numeric_regions(program, formulas)
         for name, info in program.percepts.items():
@@ -88,6 +89,7 @@ class PerceptTable:
                 layout.instances = tuple(itertools.product(*domains))
             else:
                 note = f"percept {layout.name}/{len(layout.types)} has a num or int argument and is represented with {layout.slots} fact slots per state"
+                self.slot_notes[layout.name] = note
                 if note not in self.approximations:
                     self.approximations.append(note)
 

@@ -128,8 +128,37 @@ class TheoryEncoding:
         self.weakenings = self._weakenings()
         self.states: dict[int, SymState] = {}
         self.raise_sites: dict[str, dict] = {}  # call -> where its evaluation may stop with an error
+        self._stated: Optional[dict[str, str]] = None
         self._fresh = 0
         self._open_uses = self._open_enumeration_uses(list(theory.assumptions), list(theory.init) + list(formulas))
+
+    @property
+    def stated_bounds(self) -> dict[str, str]:
+        """Percepts whose fact slots the theory's assumptions make exact: a
+        system assumption (:func:`uniqueness_assumption`) says such a percept
+        has at most one fact, or one per value of some finite key arguments,
+        and there are at least that many slots.  Percept name -> the label."""
+        if self._stated is None:
+            self._stated = {}
+            for a in self.theory.assumptions:
+                found = uniqueness_assumption(a, self.program)
+                if found is None or found[0] not in self.table.slot_notes:
+                    continue
+                p, keys = found
+                layout = self.table.layouts[p]
+                at_most = 1
+                for k in keys:  # one fact per value of the key positions
+                    info = self.sorts.info(layout.types[k])
+                    at_most *= len(info.values) if info.finite and not info.open else layout.slots + 1
+                if at_most <= layout.slots:
+                    self._stated.setdefault(p, a.tag)
+        return self._stated
+
+    @property
+    def bound_labels(self) -> tuple[str, ...]:
+        """The labels every theorem of this encoding rests on besides those its
+        queries used: the assumptions that make its fact slots exact."""
+        return tuple(dict.fromkeys(self.stated_bounds.values()))
 
     def may_raise(self, key: str) -> list:
         """Where the evaluation of call ``key``'s rules may stop with a
@@ -269,7 +298,8 @@ class TheoryEncoding:
     def restrictions(self) -> list[str]:
         """Bounds that restrict the state space: a proof resting on them is not a
         proof (reported unknown with the bound named)."""
-        notes = list(self.table.approximations) + list(self._open_uses)
+        stated = {self.table.slot_notes[p] for p in self.stated_bounds if p in self.table.slot_notes}
+        notes = [n for n in self.table.approximations if n not in stated] + list(self._open_uses)
         for name in sorted(self.evaluator.bounded):
             notes.append(f"the recursive definition of {name} unfolded to depth {self.evaluator.depth_limit}")
         return notes
@@ -876,6 +906,64 @@ def _check_call_graph(instances: list[CallInstance], callers: dict[str, list[tup
         for parent, _ in sources:
             edges.setdefault(parent, set()).add(child)
     check_acyclic(edges)
+
+
+def uniqueness_assumption(a: Assumption, program) -> Optional[tuple[str, tuple[int, ...]]]:
+    """``(p, keys)`` when ``a`` is a system assumption saying that in any belief
+    store the facts of p agree wherever they agree on the argument positions
+    ``keys`` (none: at most one fact of p)::
+
+        ∀x̄ ȳ. G(bel p(t̄) ∧ bel p(ū) ⇒ x1 = y1 ∧ … ∧ xm = ym)
+
+    where at each position ti and ui are the same variable k (a key) or two
+    distinct variables xj, yj equated on the right; the ∀ may stand inside or
+    outside the G, and every variable has exactly p's argument type there, so
+    the quantifiers range over every fact.  Else None."""
+    if a.kind != "system":
+        return None
+    f, qvars, always = a.formula, {}, 0
+    while isinstance(f, (L.Forall, L.Always)):
+        if isinstance(f, L.Always):
+            always += 1
+        else:
+            for v in f.vars:
+                qvars[v.name] = v.type
+        f = f.body if isinstance(f, L.Forall) else f.arg
+    if always != 1 or not isinstance(f, L.Implies) or not isinstance(f.left, L.And):
+        return None
+    sides = [f.left.left, f.left.right]
+    if not all(isinstance(s, L.Bel) and isinstance(s.query, A.Query) and isinstance(s.query.term, A.Compound) for s in sides):
+        return None
+    t1, t2 = (s.query.term for s in sides)
+    info = program.percepts.get(t1.functor)
+    if info is None or t2.functor != t1.functor or len(t1.args) != len(t2.args) or len(t1.args) != len(info.sig.params):
+        return None
+    if not all(isinstance(x, A.Var) and not x.anonymous and x.name in qvars for x in t1.args + t2.args):
+        return None
+    from ..lang.printer import print_type
+    from .percepts import _param_type_name
+
+    keys, needed, used = [], set(), []
+    for i, (x, y, p) in enumerate(zip(t1.args, t2.args, info.sig.params)):
+        want = _param_type_name(p)
+        if any(qvars[v.name] is None or print_type(qvars[v.name]) != want for v in (x, y)):
+            return None
+        if x.name == y.name:
+            keys.append(i)
+            used.append(x.name)
+        else:
+            needed.add(frozenset((x.name, y.name)))
+            used += [x.name, y.name]
+    if len(set(used)) != len(used):
+        return None  # a variable in two positions
+    got = set()
+    for c in _conjuncts(f.right):
+        if not (isinstance(c, L.Compare) and c.op == "=" and isinstance(c.left, A.Var) and isinstance(c.right, A.Var)):
+            return None
+        got.add(frozenset((c.left.name, c.right.name)))
+    if not needed or not needed <= got:
+        return None
+    return t1.functor, tuple(keys)
 
 
 def _unique(cs: Iterable[z3.BoolRef]) -> list[z3.BoolRef]:

@@ -389,7 +389,9 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
     if bounded:
         details["bounded"] = bounded
         return None, details
-    th = _theorem(ctx, target, "local (Z3)", labels=details["labels_used"], checks=(Check(q.description, v.labels_used, v.seconds),))
+    # the assumptions that make the fact slots exact are used too
+    details["labels_used"] = list(dict.fromkeys(details["labels_used"] + list(encoding.bound_labels)))
+    th = _theorem(ctx, target, "local (Z3)", labels=tuple(details["labels_used"]), checks=(Check(q.description, v.labels_used, v.seconds),))
     return th, details
 
 

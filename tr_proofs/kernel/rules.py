@@ -56,6 +56,12 @@ def _check(query: Query, verdict: Verdict) -> Check:
     return Check(query.description, verdict.labels_used, verdict.seconds)
 
 
+def _with_bounds(encoding, labels) -> tuple[str, ...]:
+    """A theorem's labels: those its queries used, and the assumptions that make
+    the encoding's fact slots exact (without them it would be no theorem)."""
+    return tuple(dict.fromkeys(tuple(labels) + tuple(getattr(encoding, "bound_labels", ()))))
+
+
 def _restricted(encoding) -> Optional[str]:
     notes = encoding.restrictions
     if notes:
@@ -88,7 +94,7 @@ def k_induction(context: Context, encoding, prop: L.Formula, k: int,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    labels = tuple(dict.fromkeys(base.labels_used + step.labels_used))
+    labels = _with_bounds(encoding, base.labels_used + step.labels_used)
     return Theorem(_KERNEL, context, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
 
 
@@ -110,7 +116,8 @@ def state_validity(context: Context, encoding, body: L.Formula,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(body), rule="state validity", labels=v.labels_used, checks=tuple(checks))
+    return Theorem(_KERNEL, context, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
+                   checks=tuple(checks))
 
 
 def _word(v: Verdict) -> str:
@@ -195,7 +202,8 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     from .proof_rules import negate
 
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
-    return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=tuple(labels), checks=tuple(checks))
+    return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
+                   checks=tuple(checks))
 
 
 def progress_shape(f: L.Formula):
@@ -317,4 +325,4 @@ def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formu
     if bounded:
         return Failure(bounded, None, checks)
     return Theorem(_KERNEL, context, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
-                   premises=(th,), labels=v.labels_used, checks=tuple(checks))
+                   premises=(th,), labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
