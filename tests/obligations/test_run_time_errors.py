@@ -185,3 +185,33 @@ def test_a_script_proving_the_guards_formula_does_not_make_it_complete(tmp_path,
     (c,) = [o for o in data["obligations"] if o["kind"] == "completeness"]
     assert c["status"] == "refuted" and c["proof_script"] is None
     assert any("proves the guards formula" in n for n in c["notes"])
+
+
+def test_the_corpus_wall_follower_stops_when_a_reading_is_missing(tmp_path, corpus_dir):
+    # tr_follower's scan(left_front) has a rule only when a left_front reading
+    # is there; with its readings stated to be unique (so that the slots are
+    # exact) completeness is refuted by the empty store, on which the runtime
+    # stops, and the assumptions are checked on the stopped robot
+    lines = [f'import "{corpus_dir / "tr_follower__follower.qlg"}"', "task wall_follower()"]
+    for p in ("front", "front_left", "left_front", "front_right"):
+        lines.append(f"assume ({p}) system: forall D, E. G(bel {p}(D) & bel {p}(E) => D = E)")
+    _, out = completeness(write(tmp_path, "follower.tr", "\n".join(lines) + "\n"))
+    assert out.status == "refuted"
+    assert "scan(left_front)" in out.notes[0] and "belief store []" in out.notes[0]
+
+
+def test_a_stopped_robot_does_nothing_in_the_reference_semantics(tmp_path):
+    theory = load_theory(str(write(tmp_path, "partial.tr", PARTIAL)))
+    trace = LassoTrace((TraceState({}, (parse_term("see(b)"),), {}),), 0)
+    sem = TraceSemantics(theory, theory.task, trace, stop_at_errors=True)
+    ev = sem.evaluation(0)
+    assert ev.actions == () and ev.error.startswith("no rule of the function val") and ev.stuck_call == theory.task
+    assert sem.raises(0, theory.task)
+    assert not sem.state_holds(parse_formula_in(theory, "do go(1) | do stop()"), 0)
+
+
+def parse_formula_in(theory, text):
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula
+
+    return resolve_property(theory, parse_formula(text))

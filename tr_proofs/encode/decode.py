@@ -109,21 +109,17 @@ def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula
 
 
 def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
-    sem = TraceSemantics(enc.theory, enc.task, decoded.trace)
+    # a counterexample to G ¬raises(C) is a run that stops: it is compared with
+    # the model up to the state where the runtime stops, and from there the
+    # robot is read as stopped (no actions) by the assumptions, which must hold
+    stops = prop is not None and any(isinstance(g, L.Raises) for g in L.subformulas(prop))
+    sem = TraceSemantics(enc.theory, enc.task, decoded.trace, stop_at_errors=stops)
     problems: list[str] = []
     mismatch = False
-    stops = prop is not None and any(isinstance(g, L.Raises) for g in L.subformulas(prop))
     for i, fired in enumerate(decoded.model_firings):
-        if stops:
-            # a counterexample to G ¬raises(C): the run is compared up to the
-            # state where the runtime stops; the rest must still satisfy every
-            # assumption in the reference semantics (below), or it is not confirmed
-            try:
-                ev = sem.evaluation(i)
-            except RuntimeEvalError:
-                break
-        else:
-            ev = sem.evaluation(i)
+        ev = sem.evaluation(i)
+        if ev.error is not None:
+            break
         ref = [(print_term(f.call), f.rule) for f in ev.firings]
         # the model lists the active rules by call instance, the runtime down its chain
         if sorted(ref) != sorted(fired):

@@ -87,9 +87,13 @@ class Violation:
 class TraceSemantics:
     """Formulas evaluated on one explicit lasso of one theory and task."""
 
-    def __init__(self, theory: Theory, task: A.Term, trace: LassoTrace):
+    def __init__(self, theory: Theory, task: A.Term, trace: LassoTrace, *, stop_at_errors: bool = False):
         from ..runtime.solve import Solver
 
+        # stop_at_errors: a state where evaluating a call's rules raises is a
+        # robot that has stopped there (the chain down to that call, no
+        # actions), not a failure of the semantics
+        self.stop_at_errors = stop_at_errors
         self.theory = theory
         self.program = theory.program
         self.task = task
@@ -115,7 +119,8 @@ class TraceSemantics:
         from ..runtime.store import BeliefStore
 
         store = BeliefStore(self.program, self.trace.states[i].percepts)
-        return evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=previous)
+        return evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=previous,
+                             stop_at_errors=self.stop_at_errors)
 
     @property
     def keeps_history(self) -> bool:
@@ -142,10 +147,10 @@ class TraceSemantics:
     def raises(self, i: int, call: A.Term) -> bool:
         """The run stops with an error at β_i while evaluating the rules of ``call``."""
         try:
-            self.evaluation(i)
+            ev = self.evaluation(i)
         except RuntimeEvalError as exc:
             return exc.evaluating is not None and value_equal(exc.evaluating, call)
-        return False
+        return ev.error is not None and value_equal(ev.stuck_call, call)
 
     def store(self, i: int):
         from ..runtime.store import BeliefStore

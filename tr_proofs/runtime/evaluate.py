@@ -90,6 +90,7 @@ class Evaluation:
     complete: bool
     stuck_call: Optional[A.Term]
     do_facts: frozenset
+    error: Optional[str] = None  # with stop_at_errors: why the run stopped at stuck_call
 
     @property
     def calls(self) -> tuple[A.Term, ...]:
@@ -137,11 +138,15 @@ def evaluate_call(
     allow_incomplete: bool = False,
     previous: Optional[Evaluation] = None,
     chain_limit: int = DEFAULT_CHAIN_LIMIT,
+    stop_at_errors: bool = False,
 ) -> Evaluation:
     """Evaluate the ground task ``call`` against ``store`` (see the module
     docstring).  ``previous`` is the evaluation of the step before, for
     ``commit_while``/``or_while``; without it every call chooses its active
-    rule afresh, which is the pinned semantics of one belief store."""
+    rule afresh, which is the pinned semantics of one belief store.
+    ``stop_at_errors``: a run-time error while evaluating a call's rules gives
+    an incomplete evaluation stopped at that call, with the error, instead of
+    raising (the robot has stopped: the chain down to the call, no actions)."""
     solver = solver or Solver(program)
     task = _check_call(program, call, solver, store, "task", InputError.at)
     firings: list[Firing] = []
@@ -167,6 +172,9 @@ def evaluate_call(
             # the run stops while evaluating the rules of this call
             if exc.evaluating is None:
                 exc.evaluating = current
+            if stop_at_errors:
+                calls = [f.call for f in firings] + [current]
+                return Evaluation(tuple(firings), (), False, current, frozenset(calls), error=str(exc))
             raise
         if chosen is None:
             if allow_incomplete:
