@@ -44,6 +44,7 @@ def run(args, out) -> int:
             "z3_version": result.z3_version,
             "theorems": [t.to_json() for t in result.theorems],
             "errors": [d.to_json() for d in result.errors],
+            "warnings": [d.to_json() for d in result.warnings],
         })
     else:
         out.print(f"{result.path}: theory {result.theory_path}, task {result.task}")
@@ -62,7 +63,7 @@ def run(args, out) -> int:
             summary += f", {result.sorries} sorry" + ("" if args.allow_sorry else " (failing the check; --allow-sorry accepts them)")
         summary += f" in {result.seconds:.2f} s (z3 {result.z3_version})"
         out.print(summary)
-    for d in result.errors:
+    for d in sorted(result.warnings + result.errors, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)):
         out.diagnostic(d)
     if not result.theorems:
         out.stderr.write(f"{result.path}: error: the script states no theorem, so it proves nothing\n")

@@ -389,6 +389,11 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
     if bounded:
         details["bounded"] = bounded
         return None, details
+    # a context that is unsatisfiable without the goal proves anything: say so
+    alone = Query(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
+    c = discharge(alone, settings)
+    if c.unsat:
+        details["context_unsat"] = list(c.labels_used)
     # the assumptions that make the fact slots exact are used too
     details["labels_used"] = list(dict.fromkeys(details["labels_used"] + list(encoding.bound_labels)))
     th = _theorem(ctx, target, "local (Z3)", labels=tuple(details["labels_used"]), checks=(Check(q.description, v.labels_used, v.seconds),))

@@ -69,12 +69,13 @@ class StepRecord:
     seconds: float = 0.0
     message: str = ""
     counterexample: Optional[str] = None
+    warning: Optional[str] = None
 
     def to_json(self) -> dict:
         return {"line": self.line, "kind": self.kind, "status": self.status, "rule": self.rule,
                 "fact": self.fact_text, "assumptions_used": self.labels_used, "assumptions_cited": self.cited,
                 "hypotheses_used": self.hyps_used, "goal_before": self.goal_before, "goal_after": self.goal_after,
-                "seconds": round(self.seconds, 3), "message": self.message or None}
+                "seconds": round(self.seconds, 3), "message": self.message or None, "warning": self.warning}
 
 
 @dataclass
@@ -104,6 +105,7 @@ class CheckResult:
     definitions: dict[str, L.Formula]
     seconds: float
     z3_version: str = field(default_factory=z3_version)
+    warnings: list[Diagnostic] = field(default_factory=list)
 
     @property
     def sorries(self) -> int:
@@ -286,6 +288,10 @@ class Checker:
                 span = Span.point(self.script.source, s.line, s.column)
                 out.append(Diagnostic("error", s.message, span))
         return out
+
+    def warnings_of(self, theorems: list[TheoremRecord]) -> list[Diagnostic]:
+        return [Diagnostic("warning", s.warning, Span.point(self.script.source, s.line, s.column))
+                for rec in theorems for s in rec.steps if s.warning]
 
     def check_theorem(self, spec: TheoremSpec) -> TheoremRecord:
         start = time.perf_counter()
@@ -647,6 +653,7 @@ class Checker:
         record.rule = "local (Z3)"
         record.labels_used = details["labels_used"]
         record.hyps_used = details["hyps_used"]
+        self._warn_context(record, details)
         if th is None:
             v = details["verdict"]
             if details.get("bounded"):
@@ -656,6 +663,21 @@ class Checker:
                                   + " and the hypotheses", self._countermodel(v.model, details["states"]))
             raise StepFailure(f"Z3 could not decide this step ({v.status}: {v.reason})")
         return th
+
+    @staticmethod
+    def _warn_context(record, details) -> None:
+        """A local step whose context is unsatisfiable without its goal proves
+        anything: a case that cannot happen, or assumptions that contradict
+        each other (DESIGN.md: a warning, not a failure)."""
+        core = details.get("context_unsat")
+        if core is None:
+            return
+        hyps = [x[4:] for x in core if x.startswith("hyp:")]
+        labels = [x for x in core if not x.startswith("hyp:")]
+        parts = ([", ".join(labels)] if labels else []) + ([f"hypothesis {', '.join(hyps)}"] if hyps else [])
+        record.warning = ("the step's context alone is unsatisfiable (" + (" and ".join(parts) or "the state constraints")
+                          + "), so it proves anything: " + ("a case that cannot happen, or assumptions that contradict each other"
+                                                             if hyps else "the assumptions cited contradict each other"))
 
     def _countermodel(self, model, n: int) -> str:
         from ..encode.decode import decode_states
@@ -757,6 +779,7 @@ class Checker:
         labels = [lab for lab in labels if not self._temporal_assumption(lab)]
         th, details = K.local(self.context, target, self.encoding(), labels, settings=self.settings)
         record.labels_used, record.hyps_used = details["labels_used"], details["hyps_used"]
+        self._warn_context(record, details)
         if th is None:
             raise StepFailure("auto: Z3 with every assumption does not prove this" + (f" ({details['verdict'].status})" if details["verdict"].status != "sat" else ""))
         record.rule = "auto: local (Z3)"
@@ -777,4 +800,5 @@ def check_script(path: str, settings: SolverSettings = SolverSettings()) -> Chec
         raise InputError.at(script.theory_span, f"{script.theory_path} has no task", "add `task CALL` after the theory line")
     checker = Checker(script, theory, task, settings)
     theorems, errors = checker.check()
-    return CheckResult(path, theory.path, print_term(task), theorems, errors, dict(checker.definitions), time.perf_counter() - start)
+    return CheckResult(path, theory.path, print_term(task), theorems, errors, dict(checker.definitions), time.perf_counter() - start,
+                       warnings=checker.warnings_of(theorems))
