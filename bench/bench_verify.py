@@ -117,10 +117,10 @@ def main() -> None:
     print()
     table(f"one-shot (a fresh query per k, as before), up to bound {args.one_shot_max}: the bound-K query alone",
           one_shot(theory, prop, bounds, settings, args.one_shot_max))
-    print("verify_property at bound K (what `tr-prove verify --bound K` runs):")
+    print("verify_property at bound K (what `tr-prove verify --no-physics --bound K` runs):")
     for k in bounds:
         t = time.perf_counter()
-        r = verify_property(theory, prop, bound=k, settings=settings)
+        r = verify_property(theory, prop, bound=k, settings=settings, progress=False)
         print(f"{k:>6}  {time.perf_counter() - t:8.3f}s  {r.status}: {r.notes[0] if r.notes else r.method}")
 
 

@@ -112,6 +112,7 @@ class Case:
     loop_start: Optional[int] = None  # refuted: 0-based loop start
     note: str = ""  # unknown: a fragment of the notes
     why: str = ""
+    physics: bool = True  # False: bounded model checking and k-induction only (verify --no-physics)
 
     def __str__(self) -> str:
         return self.name
@@ -124,15 +125,21 @@ CASES = [
          why="rule 1 of get_close_to fires and its action is (): the closed world of do"),
     Case("bottle: it does move sometimes", BOTTLE, "G(not (exists S. do move(S)))", "refuted", states=1, loop_start=0,
          why="one state in which a far or near bottle is seen is enough"),
-    Case("bottle: spinning brings a bottle into view (up to bound 20)", BOTTLE,
+    Case("bottle: spinning brings a bottle into view (by bounded search alone, up to bound 20)", BOTTLE,
          "G(active(get_close_to(bottle), 4) => F (exists D, R. bel see(bottle, D, R)))", "unknown",
-         note="no counterexample up to bound 20",
+         note="no counterexample up to bound 20", physics=False,
          why="true by the paper's Section 4.3 argument, which BMC cannot close: unknown, never proved"),
+    Case("bottle: spinning brings a bottle into view (by the paper's argument)", BOTTLE,
+         "G(active(get_close_to(bottle), 4) => F (exists D, R. bel see(bottle, D, R)))", "proved",
+         using=("(4)", "(Action)", "(1)", "(2)", "(7)", "(5)", "(frame)"), method="physics progress by (4), then stronger antecedent",
+         why="physics progress for R = no bottle seen, and rule 4 active implies R"),
     Case("bottle without (4): spinning forever in an empty world", BOTTLE,
          "G(active(get_close_to(bottle), 4) => F (exists D, R. bel see(bottle, D, R)))", "refuted", without=("4",),
          why="without the physics assumption the robot may spin forever and see nothing"),
     Case("bottle: rule-4 regression is not refuted by bounded search", BOTTLE, REGRESSION_4, "unknown", bound=10,
-         note="no counterexample up to bound 10"),
+         note="no counterexample up to bound 10", physics=False),
+    Case("bottle: rule-4 regression by the paper's argument", BOTTLE, REGRESSION_4, "proved", bound=10,
+         using=("(4)", "(Action)", "(1)", "(2)", "(7)", "(5)", "(frame)"), method="physics progress by (4)"),
     Case("bottle without (4): rule 4 need not regress", BOTTLE, REGRESSION_4, "refuted", without=("4",), states=1),
     Case("bottle: the task is always executing", BOTTLE, "G(do get_close_to(bottle))", "proved", using=("(Action)",)),
     Case("bottle: an eventually-always that fails", BOTTLE, "F G (exists D, R. bel see(bottle, D, R))", "refuted"),
@@ -207,6 +214,7 @@ def verify_case(c: Case, **kwargs):
     from tr_proofs.verify import verify_property
 
     theory, prop = load_case(c)
+    kwargs.setdefault("progress", c.physics)
     return verify_property(theory, prop, bound=kwargs.pop("bound", c.bound), **kwargs)
 
 

@@ -34,8 +34,12 @@ def test_the_done_when_list():
     assert_expected(case("close and centred"), verify_case(case("close and centred")))
     moving = verify_case(case("it does move sometimes"))
     assert_refuted_with(moving, states=1)
-    spin = case("spinning brings a bottle into view")
+    # "not refuted at bound 20": bounded search leaves it unknown, the paper's
+    # argument (physics progress, as tr-prove verify runs by default) proves it
+    spin = case("spinning brings a bottle into view (by bounded search alone")
     assert_unknown(verify_case(spin, bound=20), note="no counterexample up to bound 20")
+    assert_expected(case("spinning brings a bottle into view (by the paper's argument)"),
+                    verify_case(case("spinning brings a bottle into view (by the paper's argument)")))
     assert_refuted_with(verify_case(case("without (4): spinning forever")))
 
 
@@ -127,3 +131,25 @@ def test_the_encoding_grows_linearly_in_the_bound():
 def test_the_regression_formula_is_not_refuted_at_bound_20():
     result = verify_case(case("rule-4 regression is not refuted"), bound=20)
     assert_unknown(result, note="no counterexample up to bound 20")
+    c = case("rule-4 regression by the paper's argument")
+    _, prop = load_case(c)
+    proved = verify_case(c, bound=20)
+    assert proved.status == "proved" and proved.theorem.formula == prop
+
+
+def test_an_eventually_by_the_papers_argument(tmp_path):
+    """F B: physics progress for R = ¬B, then kernel rule eventually."""
+    from obligations.catalogue import ALL_PROVED, write
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.logic.theory import load_theory
+    from tr_proofs.syntax.parser import parse_formula
+    from tr_proofs.verify import verify_property
+
+    theory = load_theory(str(write(tmp_path, "face.tr", ALL_PROVED)))
+    prop = resolve_property(theory, parse_formula("F active(face(), 1)"))
+    r = verify_property(theory, prop, task=theory.task)
+    assert r.status == "proved" and r.theorem.formula == prop
+    assert r.method.startswith("physics progress by (2)") and r.method.endswith("eventually (from progress)")
+    assert "(2)" in r.labels
+    # without the argument, bounded search cannot prove an F
+    assert verify_property(theory, prop, task=theory.task, progress=False).status == "unknown"

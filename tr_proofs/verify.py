@@ -32,6 +32,64 @@ from .logic.theory import Theory
 ENCODING_VERSION = "tr-proofs-encoding-1"
 
 
+def progress_theorem(ctx: Context, enc: TheoryEncoding, prop: L.Formula, settings: SolverSettings):
+    """A kernel theorem of exactly ``prop`` by the paper's argument and how it
+    was had, or None, with what was tried.  For R a state formula, kernel rule *physics progress*
+    through a physics assumption G((A W B) ⇒ F B) or G(A ⇒ F B) gives
+    G(R ⇒ F ¬R); that is ``prop`` itself, or gives ``G(A ⇒ F B)`` with
+    R = ¬B when A implies ¬B in every state (kernel rule *stronger
+    antecedent*), or ``F B`` (kernel rule *eventually*)."""
+    from .kernel.proof_rules import negate
+    from .kernel.rules import eventually_from_progress, physics_progress, progress_shape, weaken_antecedent
+
+    shaped = [a for a in enc.theory.of_kind("physics") if progress_shape(a.formula) is not None]
+    if isinstance(prop, L.Eventually) and not L.is_temporal(prop.arg):
+        antecedent, target = None, prop.arg
+    elif (isinstance(prop, L.Always) and isinstance(prop.arg, L.Implies) and isinstance(prop.arg.right, L.Eventually)
+          and not L.is_temporal(prop.arg.left) and not L.is_temporal(prop.arg.right.arg)):
+        antecedent, target = prop.arg.left, prop.arg.right.arg
+    else:
+        return None, "", []
+    if not shaped:
+        return None, "", ["physics progress: no physics assumption of the form G((A W B) => F B) or G(A => F B)"]
+    tried = []
+    for r in dict.fromkeys([antecedent, negate(target)]):
+        if r is None:
+            continue
+        for a in shaped:
+            thm = physics_progress(ctx, enc, a.label, r, settings=settings)
+            if not isinstance(thm, Theorem):
+                tried.append(f"physics progress through {a.tag} for {_show(r)}: {thm.reason}")
+                continue
+            if antecedent is None:
+                thm = eventually_from_progress(thm)
+            elif r != antecedent:
+                weaker = weaken_antecedent(ctx, enc, thm, antecedent, settings)
+                if not isinstance(weaker, Theorem):
+                    tried.append(f"physics progress through {a.tag}, then a stronger antecedent: {weaker.reason}")
+                    continue
+                thm = weaker
+            if thm.formula == prop:
+                steps = [t.rule for t in _chain(thm)]
+                return thm, ", then ".join(steps), tried
+            tried.append(f"physics progress through {a.tag} proves {_show(thm.formula)}, not the property")
+    return None, "", tried
+
+
+def _chain(thm: Theorem) -> list[Theorem]:
+    """The theorem and its first premises, first premise first."""
+    out = [thm]
+    while out[0].premises:
+        out.insert(0, out[0].premises[0])
+    return out
+
+
+def _show(f: L.Formula) -> str:
+    from .lang.printer import print_formula
+
+    return print_formula(f)
+
+
 @dataclass
 class VerifyResult:
     status: str  # proved | refuted | unknown
@@ -46,11 +104,15 @@ class VerifyResult:
 
 
 def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
-                    settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None) -> VerifyResult:
+                    settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None,
+                    progress: bool = True) -> VerifyResult:
     """Prove, refute or leave unknown the LTL property ``prop`` (resolved) of
     ``theory`` running ``task``: lassos of k = 1 … ``bound`` states in one
     incremental solver, and k-induction (through the kernel) at each k for
-    ``G P``.  A timeout or an unknown answer ends the search as unknown."""
+    ``G P``.  With ``progress``, a property of the shape ``G(A ⇒ F B)`` or
+    ``F B`` (A, B state formulas) is first tried by the paper's argument
+    through a physics assumption (:func:`progress_theorem`).  A timeout or an
+    unknown answer ends the search as unknown."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
     start = time.perf_counter()
@@ -81,6 +143,11 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
             return unknown("state validity on a bounded encoding", bound)
         if not r.countermodel:
             notes.append(r.reason)
+    if progress:
+        thm, method, tried = progress_theorem(ctx, enc, prop, settings)
+        if thm is not None:
+            return VerifyResult("proved", method, elapsed(), bound, thm.labels, theorem=thm)
+        notes.extend(tried)
     induction = body is not None
     induction_note = ""
     search = te.incremental(prop, settings, description="lasso violating the property")

@@ -41,7 +41,7 @@ EXIT = {"proved": 0, "refuted": 1, "unknown": 1}
 @pytest.mark.parametrize("c", [c for c in CASES if c.bound <= 20 and "ranger" not in c.name][:10], ids=str)
 def test_the_catalogue_through_the_command_line(capsys, tmp_path, c):
     path = theory_file(c, tmp_path)
-    code, doc = verify_json(capsys, path, "--ltl", c.prop, "--bound", c.bound)
+    code, doc = verify_json(capsys, path, "--ltl", c.prop, "--bound", c.bound, *([] if c.physics else ["--no-physics"]))
     assert code == EXIT[c.expected], doc
     assert_expected(c, doc)
     assert doc["bound"] == c.bound and doc["z3_version"] and doc["task"]
@@ -77,8 +77,8 @@ def test_refuted_as_json(capsys, tmp_path):
 
 
 def test_unknown_says_what_was_tried(capsys):
-    c = case("spinning brings a bottle into view")
-    code, out, err = verify(capsys, BOTTLE, "--ltl", c.prop, "--bound", "20")
+    c = case("spinning brings a bottle into view (by bounded search alone")
+    code, out, err = verify(capsys, BOTTLE, "--ltl", c.prop, "--bound", "20", "--no-physics")
     assert code == 1
     assert "status:   unknown" in out
     assert "no counterexample up to bound 20" in out

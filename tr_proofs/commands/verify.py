@@ -27,6 +27,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--ltl", required=True, metavar="FORMULA", help="the property, e.g. 'G(bel see(bottle, close, centre) => not (exists S. do move(S)))'")
     parser.add_argument("--task", metavar="CALL", help="the task call (default: the theory's task)")
     parser.add_argument("--bound", type=int, default=20, metavar="K", help="the largest lasso and induction depth tried (default 20)")
+    parser.add_argument("--no-physics", action="store_true",
+                        help="do not try the paper's argument through a physics assumption for G(A => F B) and F B "
+                             "(bounded model checking and k-induction only)")
     add_solver_arguments(parser)
 
 
@@ -68,7 +71,7 @@ def run(args, out) -> int:
     theory = load_theory(args.theory)
     task = task_from(args, theory)
     prop = resolve_property(theory, parse_formula(args.ltl, "--ltl"))
-    result = verify_property(theory, prop, task=task, bound=args.bound, settings=settings)
+    result = verify_property(theory, prop, task=task, bound=args.bound, settings=settings, progress=not args.no_physics)
     cex = result.counterexample
     if out.json_mode:
         out.json({

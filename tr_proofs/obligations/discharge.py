@@ -191,8 +191,9 @@ def _ground_action(ob: Obligation, ws: Workspace) -> Outcome:
 def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
     from ..verify import verify_property
 
+    # the strategies below try the paper's argument themselves, in their order
     return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
-                           settings=ws.settings, encoding=ws.encoding())
+                           settings=ws.settings, encoding=ws.encoding(), progress=False)
 
 
 def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = None) -> Outcome:
