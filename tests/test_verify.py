@@ -153,3 +153,4 @@ def test_an_eventually_by_the_papers_argument(tmp_path):
     assert "(2)" in r.labels
     # without the argument, bounded search cannot prove an F
     assert verify_property(theory, prop, task=theory.task, progress=False).status == "unknown"
+

@@ -106,6 +106,9 @@ class InputError(TrProofsError):
         self.diagnostics: list[Diagnostic] = list(diagnostics)
         super().__init__("\n".join(d.render() for d in self.diagnostics))
 
+    def __reduce__(self):
+        return (type(self), (self.diagnostics,), self.__dict__)
+
     @staticmethod
     def at(span: Span | None, message: str, hint: str | None = None) -> "InputError":
         return InputError(Diagnostic("error", message, span, hint))
@@ -117,10 +120,15 @@ class UnsupportedError(TrProofsError):
     def __init__(self, construct: str, span: Span | None, detail: str = ""):
         self.construct = construct
         self.span = span
+        self.detail = detail
         where = f" at line {span.line}" if span is not None else ""
         extra = f": {detail}" if detail else ""
         self.message = f"not supported yet: {construct}{where}{extra}"
         super().__init__(self.message)
+
+    def __reduce__(self):
+        # picklable, so that it crosses from a worker process intact
+        return (type(self), (self.construct, self.span, self.detail), self.__dict__)
 
     def diagnostic(self) -> Diagnostic:
         return Diagnostic("error", self.message, self.span)

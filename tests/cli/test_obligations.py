@@ -371,3 +371,19 @@ def test_with_approach_assumptions_every_regression_is_proved_and_the_chase_rema
     loop = goal["counterexample"]["steps"][goal["counterexample"]["loop_start"] - 1:]
     assert any(s["percepts"] == [] for s in loop) and any(s["percepts"] for s in loop)
     assert all(s["firings"][0]["rule"] != 1 for s in goal["counterexample"]["steps"])
+
+
+def test_the_errors_cross_process_boundaries():
+    """The obligations pool sends errors back from its workers: each must pickle."""
+    import pickle
+
+    from tr_proofs.diagnostics import Diagnostic, InputError, RuntimeEvalError, UnsupportedError
+    from tr_proofs.runtime.simulate import SimulationError
+
+    cause = RuntimeEvalError("no rule", None, "detail")
+    cause.evaluating = "t()"
+    for exc in (cause, SimulationError(3, cause, ()), UnsupportedError("min_time", None, "needs a clock"),
+                InputError(Diagnostic("error", "bad", None))):
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and str(back) == str(exc)
+    assert pickle.loads(pickle.dumps(cause)).evaluating == "t()"

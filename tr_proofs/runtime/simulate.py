@@ -96,6 +96,9 @@ class SimulationError(RuntimeEvalError):
         self.cause = cause
         self.steps = tuple(steps)
 
+    def __reduce__(self):
+        return (type(self), (self.step, self.cause, self.steps), self.__dict__)
+
 
 def _program_of(theory_or_program) -> tuple[Program, Optional[A.Term]]:
     if isinstance(theory_or_program, Program):
