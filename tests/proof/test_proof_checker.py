@@ -287,3 +287,16 @@ def test_a_script_without_theorems_does_not_pass(tmp_path, capsys):
     path.write_text(f'theory "{THEORIES / "bottle_robot.tr"}"\ndefine s = exists D, R. bel see(bottle, D, R)\n')
     code, out, err = run_cli([path], capsys)
     assert code == 1 and "states no theorem" in err
+
+
+def test_a_one_state_step_may_cite_a_system_assumption_about_one_state(tmp_path, capsys):
+    theory = tmp_path / "safe.tr"
+    theory.write_text("def thing ::= a | b\npercept see(thing), safe()\ndurative stop()\n\ntel t()\nt() {\n  true ~> stop()\n}\n"
+                      "task t()\nassume (s) system: G(bel see(b) => bel safe())\n", encoding="utf-8")
+    script = tmp_path / "safe.trp"
+    script.write_text(f'theory "{theory}"\n\ntheorem guarded: G(bel see(b) => bel safe())\nproof\n  fix i\n'
+                      "  show (bel see(b) => bel safe()) at i by (s)\nqed\n", encoding="utf-8")
+    assert main(["check", str(script), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    step = next(s for s in doc["theorems"][0]["steps"] if s["line"] == 6)
+    assert step["status"] == "ok" and step["assumptions_used"] == ["(s)"]

@@ -365,12 +365,16 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
         for a in theory.assumptions:
             if a.tag in labels and a.kind in ("sensor", "action"):
                 q.add(a.tag, encoding.assertion_constraint(a, s))
-    if len(states) == 2:
-        from ..encode.state import window_assumption
+    from ..encode.state import window_assumption
 
-        for a in theory.assumptions:
-            if a.tag in labels and a.kind == "system":
-                w = window_assumption(a.formula)
+    for a in theory.assumptions:
+        if a.tag in labels and a.kind == "system":
+            w = window_assumption(a.formula)
+            if w is not None and not L.is_temporal(w[1]):
+                # G Q with Q about one state: it holds in each of them
+                for s in states:
+                    q.add(a.tag, encoding.window(w[0], w[1], s, s, {}))
+            elif len(states) == 2:
                 _need(w is not None, f"{a.tag} is not a G/X system assumption; instantiate it with `by {a.tag} from ...`")
                 q.add(a.tag, encoding.window(w[0], w[1], 0, 1, {}))
     for lab in labels:
