@@ -77,3 +77,12 @@ def test_the_papers_proof_has_no_warning(capsys):
     assert main(["check", str(PROOFS / "turn_regression.trp"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["warnings"] == []
+
+
+def test_explain_shows_the_warning_on_its_line(tmp_path, capsys):
+    check(tmp_path, capsys, SCRIPT)
+    main(["explain", str(tmp_path / "s.trp")])
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if "rot_spd = 9" in x)
+    following = out.splitlines()[out.splitlines().index(line) + 1]
+    assert "warning: the step's context alone is unsatisfiable" in line + following

@@ -169,6 +169,8 @@ class Renderer:
         note = ""
         if not_needed and s.status == "ok" and s.rule.startswith("local"):
             note = f"cited but not needed: {_label_words(not_needed)}"
+        if s.warning:
+            note = "; ".join(x for x in (note, "warning: " + s.warning) if x)
         if s.status == "failed":
             note = "FAILED: " + s.message.split("\n")[0]
         if s.kind == "fix":
