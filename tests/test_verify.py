@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 import z3
 
-from catalogue import CASES, REGRESSION_4, assert_expected, assert_refuted_with, assert_unknown, case, load_case, verify_case
+from catalogue import CASES, assert_expected, assert_refuted_with, assert_unknown, case, load_case, verify_case
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso
 from tr_proofs.encode.state import TheoryEncoding

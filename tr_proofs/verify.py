@@ -22,8 +22,8 @@ from .diagnostics import InternalError
 from .encode.bmc import TraceEncoder, inductive_body
 from .encode.decode import DecodedLasso, confirm, decode_lasso
 from .encode.state import TheoryEncoding
-from .kernel.discharge import SolverSettings, discharge, z3_version
-from .kernel.rules import Failure, k_induction, state_validity
+from .kernel.discharge import SolverSettings, z3_version
+from .kernel.rules import k_induction, state_validity
 from .kernel.theorem import Context, Theorem
 from .lang import ast as A
 from .logic import formula as L

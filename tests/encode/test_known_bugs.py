@@ -6,8 +6,6 @@ environment."""
 
 from __future__ import annotations
 
-import pytest
-
 from tr_proofs.lang import ast as A
 from tr_proofs.logic import formula as L
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState

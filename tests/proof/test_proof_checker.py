@@ -16,7 +16,7 @@ import pytest
 from tr_proofs.cli import main
 from tr_proofs.proof.checker import check_script
 
-from conftest import PROOFS, REPO, THEORIES
+from conftest import PROOFS, THEORIES
 
 PAPER_PROOF = PROOFS / "turn_regression.trp"
 APPROACH_PROOF = PROOFS / "approach_regression.trp"

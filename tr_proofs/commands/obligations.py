@@ -33,7 +33,6 @@ def add_arguments(parser) -> None:
 
 
 def run(args, out) -> int:
-    from ..lang.printer import print_term
     from ..logic.theory import load_theory
     from ..obligations.run import default_jobs, run_obligations
     from ..report.io import write_atomic

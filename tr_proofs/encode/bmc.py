@@ -29,7 +29,6 @@ from typing import Callable, Optional
 import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
-from ..lang import ast as A
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption
 from ..kernel.discharge import Query, SolverSettings

@@ -21,7 +21,7 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import Span, UnsupportedError
+from ..diagnostics import UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program
 from ..lang.printer import print_term

@@ -20,7 +20,7 @@ from ..diagnostics import InternalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program, ProcedureInfo
 from ..lang.printer import print_term
-from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, condition_vars, terms_equal
+from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, terms_equal
 
 MAX_INSTANCES = 400
 

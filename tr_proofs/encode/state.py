@@ -25,10 +25,10 @@ from ..diagnostics import InternalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
-from ..logic.theory import ACTION, FRAME, Assumption, Theory
+from ..logic.theory import Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
 from .program import (MAX_INSTANCES, CallInstance, Outcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
-                      held_solutions, outcome_key, reachable_instances, rule_outcome, rule_outcomes)
+                      held_solutions, outcome_key, reachable_instances, rule_outcomes)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
 

@@ -15,7 +15,7 @@ a token that the kernel's rules hold, and checks raise (never ``assert``).
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 from ..diagnostics import SoundnessError, Span

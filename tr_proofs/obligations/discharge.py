@@ -53,7 +53,7 @@ import z3
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
 from ..kernel.rules import (dead_rule_regression, eventually_from_progress, weaken_antecedent, k_induction, physics_progress, progress_shape,
-                             state_validity, witness)
+                             witness)
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_term

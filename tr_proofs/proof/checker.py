@@ -40,7 +40,7 @@ from typing import Callable, Optional, Union
 from ..diagnostics import Diagnostic, InputError, SoundnessError, Span, UnsupportedError
 from ..kernel import proof_rules as K
 from ..kernel.discharge import SolverSettings, z3_version
-from ..kernel.sequent import ENV, STATE, Fact, Index, OrFact, Pos, Sequent
+from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
@@ -718,7 +718,7 @@ class Checker:
         elif len(ths) == 2:
             a, b = ths
             for x, y in ((a, b), (b, a)):
-                fx, fy = x.sequent.goal, y.sequent.goal
+                fx = x.sequent.goal
                 if isinstance(fx.formula, L.Implies):
                     candidates.append(("modus ponens", lambda x=x, y=y: K.modus_ponens(target, x, y)))
                 if isinstance(fx.formula, L.Eventually):

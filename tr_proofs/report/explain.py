@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
-from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos
+from ..kernel.sequent import ENV, Fact, OrFact, Pos
 from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
 from ..logic import formula as L
