@@ -81,6 +81,10 @@ MISTAKES = [
     ("stray character", "program", "tel p()\np() {\n    true ~> ()\n}\n€\n", (5, 1), ["'€'"]),
     ("unicode connective in a guard", "program", "rel r(int)\nr(X) <= a(X) ∧ b(X)\n", (2, 14), ["'&'"]),
     ("unterminated string", "program", 'rel r(string)\nr("abc)\n', (2, 3), ["unterminated string"]),
+    ("a call as a formula", "formula", "G(see(bottle, near, centre) => F bot)", (1, 3),
+     ["see(...) is a call", "formula cannot use one"]),
+    ("a call in an assumption", "theory", "env bot : bool\nassume (5) sensor: bot |- see(bottle, near, centre)\n", (2, 27),
+     ["see(...) is a call"]),
 ]
 
 

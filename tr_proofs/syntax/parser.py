@@ -902,6 +902,16 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
             "in formulas G, F, X, U and W are temporal operators; rename the variable, e.g. " + letter + "1",
         )
 
+    if (tok.type == "LPAR" and previous is not None and previous.type == "NAME" and accepts & {"U", "UNLESS"}
+            and previous.end_pos == tok.start_pos):
+        # formula position (U and W could follow): a call is not a formula
+        name = str(previous)
+        return Diagnostic(
+            "error", f"{name}(...) is a call, and a formula cannot use one directly",
+            Span(source, previous.line, previous.column, previous.line, previous.column + len(name)),
+            f"write bel {name}(...) for a belief (a percept or relation), do {name}(...) for an action or a call being done",
+        )
+
     word = _previous_name(error)
     if word is not None and str(word) == "exists":
         return Diagnostic(
