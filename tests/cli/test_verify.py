@@ -85,7 +85,9 @@ def test_unknown_says_what_was_tried(capsys):
 
 
 def test_a_tiny_timeout_is_unknown_and_exit_1(capsys):
-    code, doc = verify_json(capsys, BOTTLE, "--ltl", REGRESSION_4, "--bound", "80", "--timeout", "0.001")
+    # bounded search only: the paper's argument takes a handful of small
+    # queries, which may well be answered within a millisecond
+    code, doc = verify_json(capsys, BOTTLE, "--ltl", REGRESSION_4, "--bound", "80", "--timeout", "0.001", "--no-physics")
     assert code == 1
     assert_unknown(doc, note="Z3 answered unknown")
     assert any("timeout" in n or "canceled" in n for n in doc["notes"])

@@ -6,6 +6,8 @@ environment."""
 
 from __future__ import annotations
 
+import pytest
+
 from tr_proofs.lang import ast as A
 from tr_proofs.logic import formula as L
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
@@ -187,3 +189,46 @@ task main()
     assert r.status in ("unknown", "refuted")
     if r.status == "unknown":
         assert any("fails on the trace" in n for n in r.notes)
+
+
+FUNCTION_IN_ACTION = """
+def dir ::= left | right
+percept see(dir), tilt(num)
+durative turn(dir)
+fun op(dir) -> dir
+op(left) -> right
+op(right) -> left
+fun lean(num) -> dir
+lean(X) :: X > 0 -> right
+lean(_) -> left
+tel t()
+t() {
+    see(D) ~> turn(op(D))
+    true ~> turn(left)
+}
+task t()
+"""
+
+
+def test_a_function_in_an_action_is_evaluated_as_the_runtime_does():
+    # the encoding read turn(op(left)) as an action other than turn(right)
+    # and so "proved" G ¬do turn(right), which the first step refutes
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula
+    from tr_proofs.verify import verify_property
+
+    theory = load(FUNCTION_IN_ACTION)
+    r = verify_property(theory, resolve_property(theory, parse_formula("G(not do turn(right))")), task=theory.task)
+    assert r.status == "refuted"
+    assert r.counterexample.trace.states[0].percepts == (A.Compound("see", (A.Atom("left"),)),)
+    assert verify_property(theory, resolve_property(theory, parse_formula("G(bel see(left) & not bel see(right) => do turn(right))")),
+                           task=theory.task).status == "proved"
+
+
+def test_a_function_in_an_action_on_a_percept_value_is_not_encoded():
+    from tr_proofs.diagnostics import UnsupportedError
+    from tr_proofs.encode.state import TheoryEncoding
+
+    text = FUNCTION_IN_ACTION.replace("see(D) ~> turn(op(D))", "tilt(X) ~> turn(lean(X))")
+    with pytest.raises(UnsupportedError, match="lean"):
+        TheoryEncoding(load(text))

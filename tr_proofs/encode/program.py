@@ -116,18 +116,19 @@ def action_vars(rule: A.TelRule) -> frozenset[str]:
     return frozenset(names)
 
 
-def rule_outcomes(program: Program, rule: A.TelRule, bindings: dict, span) -> list[Outcome]:
+def rule_outcomes(program: Program, rule: A.TelRule, bindings: dict, span, evaluator: Optional[Evaluator] = None) -> list[Outcome]:
     """The possible actions of ``rule`` under guard solution ``bindings``: its
     action, or for a timed sequence ``[a:7, b:2]`` each of its actions, since a
-    trace has no clock to say which is the current one."""
+    trace has no clock to say which is the current one.  ``evaluator``
+    evaluates the ``fun`` calls in the action, as the runtime does."""
     action = rule.action
     if action is not None and action.timed is not None and not rule.pp_only:
-        return [rule_outcome(program, replace(rule, action=A.TelAction((item,), span=action.span)), bindings, span)
+        return [rule_outcome(program, replace(rule, action=A.TelAction((item,), span=action.span)), bindings, span, evaluator)
                 for item, _ in action.timed]
-    return [rule_outcome(program, rule, bindings, span)]
+    return [rule_outcome(program, rule, bindings, span, evaluator)]
 
 
-def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span) -> Outcome:
+def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span, evaluator: Optional[Evaluator] = None) -> Outcome:
     """The action of ``rule`` under guard solution ``bindings``."""
     action = rule.action
     if rule.pp_only or action is None:
@@ -136,7 +137,7 @@ def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span) -> Out
         raise InternalError("a timed sequence has several outcomes: use rule_outcomes")
     items = []
     for item in action.items:
-        items.append(_substitute(item, bindings, rule))
+        items.append(_substitute(item, bindings, rule, program, evaluator))
     if len(items) == 1 and isinstance(items[0], A.Compound | A.Atom) and A.call_key(items[0])[0] in program.procedures:
         return Outcome(tuple(items), None, True)
     for it in items:
@@ -146,22 +147,42 @@ def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span) -> Out
     return Outcome(tuple(items))
 
 
-def _substitute(term: A.Term, bindings: dict, rule: A.TelRule):
+def _substitute(term: A.Term, bindings: dict, rule: A.TelRule, program: Program, evaluator: Optional[Evaluator]):
+    sub = lambda t: _substitute(t, bindings, rule, program, evaluator)  # noqa: E731
     if isinstance(term, A.Var):
         if term.name not in bindings:
             raise UnsupportedError(f"the action variable {term.name} that the guard does not bind", rule.span)
         return bindings[term.name]
     if isinstance(term, A.Compound):
-        args = tuple(_substitute(a, bindings, rule) for a in term.args)
+        args = tuple(sub(a) for a in term.args)
+        if term.functor in program.functions:
+            # the runtime evaluates a function call in an action: so must we
+            return _function_value(A.Compound(term.functor, args), rule, evaluator, term.span)
         if any(isinstance(a, ZVal) for a in args):
             return SymbolicItem(term.functor, args)
         return A.Compound(term.functor, args)
     if isinstance(term, A.BinOp) or isinstance(term, A.UnOp):
         raise UnsupportedError("arithmetic in an action", rule.span)
     if isinstance(term, A.ListTerm):
-        return A.ListTerm(tuple(_substitute(a, bindings, rule) for a in term.items),
-                          _substitute(term.tail, bindings, rule) if term.tail is not None else None)
+        return A.ListTerm(tuple(sub(a) for a in term.items), sub(term.tail) if term.tail is not None else None)
     return term
+
+
+def _function_value(call: A.Compound, rule: A.TelRule, evaluator: Optional[Evaluator], span) -> A.Term:
+    """The value of a ``fun`` call in an action, when it is one value whatever
+    the belief store; anything else is not encoded (never left uninterpreted,
+    which would make turn(op_dir(left)) a different action from turn(right))."""
+    where = span or rule.span
+    if evaluator is None or any(isinstance(a, ZVal) for a in call.args):
+        raise UnsupportedError(f"the function call {call.functor}(...) in an action, on values from percepts", where)
+    with evaluator.recording_raises(False):
+        alts = evaluator.evaluate_static(call, where)
+    if len(alts) == 1 and z3.is_true(alts[0][0]) and not isinstance(alts[0][1], ZVal) and alts[0][1] is not None:
+        return alts[0][1]
+    if not alts:
+        raise UnsupportedError(f"{print_term(call)} in an action: no rule of the function {call.functor} applies "
+                               "(the run would stop there)", where)
+    raise UnsupportedError(f"{print_term(call)} in an action, whose value depends on the belief store", where)
 
 
 def outcome_key(o: Outcome):
@@ -216,7 +237,7 @@ def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, ta
                 problems.append(exc)
                 sols = _static_solutions(rule, inst)
             seen_outcomes: set = set()
-            for s, o in _solution_outcomes(program, rule, sols, problems):
+            for s, o in _solution_outcomes(program, rule, sols, problems, evaluator):
                 k = outcome_key(o)
                 if k is not None and k in seen_outcomes:
                     continue
@@ -270,12 +291,12 @@ def held_solutions(evaluator: Evaluator, rule: A.TelRule, guard_survey: list[Sol
     return out
 
 
-def _solution_outcomes(program: Program, rule: A.TelRule, sols, problems):
+def _solution_outcomes(program: Program, rule: A.TelRule, sols, problems, evaluator: Optional[Evaluator] = None):
     """(solution, outcome) for every possible outcome of every solution; an
     outcome that cannot be encoded is recorded in ``problems`` (or raised)."""
     for s in sols:
         try:
-            outcomes = rule_outcomes(program, rule, s.bindings, rule.span)
+            outcomes = rule_outcomes(program, rule, s.bindings, rule.span, evaluator)
         except UnsupportedError as exc:
             if problems is None:
                 raise

@@ -256,7 +256,7 @@ class TheoryEncoding:
             for inst in list(self.instances):
                 for schema in self.schemas[inst.key]:
                     sols = self._rule_solutions(schema, probe, inst)
-                    for o in (o for sol in sols for o in rule_outcomes(self.program, schema.rule, sol.bindings, schema.rule.span)):
+                    for o in (o for sol in sols for o in rule_outcomes(self.program, schema.rule, sol.bindings, schema.rule.span, self.evaluator)):
                         if not o.is_call:
                             continue
                         call = o.items[0]
@@ -477,7 +477,7 @@ class TheoryEncoding:
     def _choices(self, inst: CallInstance, schema: RuleSchema, sols, act, ac, i) -> list[RuleChoice]:
         groups: dict = {}
         order: list = []
-        for s, o in ((s, o) for s in sols for o in rule_outcomes(self.program, schema.rule, s.bindings, schema.rule.span)):
+        for s, o in ((s, o) for s in sols for o in rule_outcomes(self.program, schema.rule, s.bindings, schema.rule.span, self.evaluator)):
             if o.is_call:
                 o.child = self.by_key.get(print_term(o.items[0]))
                 if o.child is None:

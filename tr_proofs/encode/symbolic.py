@@ -167,6 +167,11 @@ class Evaluator:
         may not bind."""
         return self._solve(cond, percepts, dict(bindings), keep, 0)
 
+    def evaluate_static(self, term: A.Term, span: Optional[Span]) -> list[tuple[z3.BoolRef, Optional[SVal], Bindings]]:
+        """A ground term's alternatives (constraint, value) without a belief
+        store: a rule that reads a percept on the way is not encoded."""
+        return self._eval(term, _NO_PERCEPTS_HERE, {}, 0, allow_unbound=False)
+
     def holds(self, cond: A.Condition, percepts: PerceptSource, bindings: Bindings) -> z3.BoolRef:
         return disj(s.constraint for s in self.solve(cond, percepts, bindings))
 
@@ -649,11 +654,15 @@ class Evaluator:
 
 
 class _NoPercepts(PerceptSource):
+    def __init__(self, what: str = "a percept query inside a rule head expression"):
+        self.what = what
+
     def query(self, name, args, span):
-        raise UnsupportedError("a percept query inside a rule head expression", span)
+        raise UnsupportedError(self.what, span)
 
 
 _NO_PERCEPTS = _NoPercepts()
+_NO_PERCEPTS_HERE = _NoPercepts("a function that reads percepts, called in an action")
 
 
 # ------------------------------------------------------------------ helpers
