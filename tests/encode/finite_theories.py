@@ -164,28 +164,38 @@ def _relation(draw, percepts: tuple[str, ...]) -> str:
 
 
 @st.composite
-def _action(draw, scope: _Scope, actions: tuple[str, ...], callee: str | None) -> str:
+def _action(draw, scope: _Scope, actions: tuple[str, ...], callee: str | None, fun: bool = False) -> str:
     kinds = ["empty", "prims", "prims"] + (["call", "call"] if callee else [])
     kind = draw(st.sampled_from(kinds))
     if kind == "empty":
         return "()"
+
+    def arg(t: str) -> str:
+        a = draw(_arg(scope, t, may_bind=False, anonymous=False))
+        # the runtime evaluates a function call in an action
+        return f"flip({a})" if fun and t == "c" and draw(st.booleans()) else a
+
     if kind == "call":
-        return f"{callee}({draw(_arg(scope, 'c', may_bind=False, anonymous=False))})"
+        return f"{callee}({arg('c')})"
     chosen = draw(st.lists(st.sampled_from(actions), min_size=1, max_size=2, unique=True))
     items = []
     for name in chosen:
-        args = [draw(_arg(scope, t, may_bind=False, anonymous=False)) for t in ACTIONS[name][1]]
-        items.append(f"{name}({', '.join(args)})")
+        items.append(f"{name}({', '.join(arg(t) for t in ACTIONS[name][1])})")
     return ", ".join(items)
 
 
+# a total function on c (the catch-all rule covers unnamed values of an open c)
+FLIP = "fun flip(c) -> c\nflip(a) -> b\nflip(_) -> a"
+
+
 @st.composite
-def _procedure(draw, name: str, param: str, n_rules: int, percepts, actions, callee, relation: bool = False) -> str:
+def _procedure(draw, name: str, param: str, n_rules: int, percepts, actions, callee, relation: bool = False,
+               fun: bool = False) -> str:
     lines = [f"{name}({param}) {{"]
     for j in range(n_rules):
         scope = _Scope({param: "c"})
         guard = draw(_guard(scope, percepts, last=(j == n_rules - 1), relation=relation))
-        action = draw(_action(scope, actions, callee))
+        action = draw(_action(scope, actions, callee, fun))
         lines.append(f"    {guard} ~> {action}")
     lines.append("}")
     return "\n".join(lines)
@@ -357,11 +367,14 @@ def theory_specs(draw) -> TheorySpec:
             lines.append(f"{kw} " + ", ".join(f"{a}({', '.join(ACTIONS[a][1])})" for a in mine))
     if relation:
         lines.append(draw(_relation(percepts)))
+    fun = draw(st.integers(0, 2)) == 0
+    if fun:
+        lines.append(FLIP)
     lines.append("tel main(c)")
-    lines.append(draw(_procedure("main", "X", n_main, percepts, actions, "sub" if with_sub else None, relation)))
+    lines.append(draw(_procedure("main", "X", n_main, percepts, actions, "sub" if with_sub else None, relation, fun)))
     if with_sub:
         lines.append("tel sub(c)")
-        lines.append(draw(_procedure("sub", "Y", n_sub, percepts, actions, None, relation)))
+        lines.append(draw(_procedure("sub", "Y", n_sub, percepts, actions, None, relation, fun)))
     lines.append("env " + ", ".join(f"{e} : {ENV[e]}" for e in env))
     actuated: list[str] = []
     if draw(st.booleans()):
