@@ -9,7 +9,8 @@ actions, a task procedure ``main(c)`` of two or three rules and an optional
 random sensor, action, system and physics assumptions (with an ``init`` now
 and then).  Guards are conjunctions of percept and relation queries (binding
 new variables, matching bound ones or constants), negations, ``exists``,
-``forall``, membership and comparisons;
+``forall``, membership and comparisons (now and then through a total
+function ``flip``, which actions may call too);
 they are well-moded by construction, so every generated theory loads (the
 tests require it: a theory that does not load is a bug of the generator or
 of the loader, never a reason to skip).
@@ -91,7 +92,7 @@ def _bind_new(args: list[str], scope: _Scope) -> list[str]:
 
 
 @st.composite
-def _literal(draw, scope: _Scope, percepts: tuple[str, ...], relation: bool = False) -> str:
+def _literal(draw, scope: _Scope, percepts: tuple[str, ...], relation: bool = False, fun: bool = False) -> str:
     kinds = ["percept", "percept", "not"]
     typed = [t for t in TYPES if scope.of_type(t)]
     if typed:
@@ -133,15 +134,17 @@ def _literal(draw, scope: _Scope, percepts: tuple[str, ...], relation: bool = Fa
         return f"{scope.new(t)} = {value}"
     right = draw(st.sampled_from(list(TYPES[t]) + scope.of_type(t)))
     op = draw(st.sampled_from(["=", "\\="]))
+    if fun and t == "c" and draw(st.booleans()):
+        left = f"flip({left})"  # a function in a guard: its first matching rule
     return f"{left} {op} {right}"
 
 
 @st.composite
-def _guard(draw, scope: _Scope, percepts: tuple[str, ...], last: bool, relation: bool = False) -> str:
+def _guard(draw, scope: _Scope, percepts: tuple[str, ...], last: bool, relation: bool = False, fun: bool = False) -> str:
     if last and draw(st.integers(0, 9)) < 7:
         return "true"
     n = draw(st.integers(1, 2))
-    return " & ".join(draw(_literal(scope, percepts, relation)) for _ in range(n))
+    return " & ".join(draw(_literal(scope, percepts, relation, fun)) for _ in range(n))
 
 
 @st.composite
@@ -194,7 +197,7 @@ def _procedure(draw, name: str, param: str, n_rules: int, percepts, actions, cal
     lines = [f"{name}({param}) {{"]
     for j in range(n_rules):
         scope = _Scope({param: "c"})
-        guard = draw(_guard(scope, percepts, last=(j == n_rules - 1), relation=relation))
+        guard = draw(_guard(scope, percepts, last=(j == n_rules - 1), relation=relation, fun=fun))
         action = draw(_action(scope, actions, callee, fun))
         lines.append(f"    {guard} ~> {action}")
     lines.append("}")
