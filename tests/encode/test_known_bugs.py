@@ -6,7 +6,10 @@ environment."""
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from tr_proofs.lang import ast as A
 from tr_proofs.logic import formula as L
@@ -232,3 +235,65 @@ def test_a_function_in_an_action_on_a_percept_value_is_not_encoded():
     text = FUNCTION_IN_ACTION.replace("see(D) ~> turn(op(D))", "tilt(X) ~> turn(lean(X))")
     with pytest.raises(UnsupportedError, match="lean"):
         TheoryEncoding(load(text))
+
+
+BUILTIN_IN_GUARD = """
+def lvl ::= 0 .. 3
+percept level(lvl), dist(num)
+durative go(num), stop()
+tel t()
+t() {
+    level(L) & abs(L - 2) = 1 ~> go(1)
+    dist(D) & round(D) = 2 ~> go(2)
+    true ~> stop()
+}
+task t()
+"""
+
+
+def _verify(text: str, formula: str):
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula
+    from tr_proofs.verify import verify_property
+
+    theory = load(text)
+    return verify_property(theory, resolve_property(theory, parse_formula(formula)), task=theory.task)
+
+
+def test_a_builtin_function_in_a_guard_is_evaluated_as_the_runtime_does():
+    # abs(L - 2) was a data term, never equal to 1: G ¬do go(1) was "proved"
+    assert _verify(BUILTIN_IN_GUARD, "G(not do go(1))").status == "refuted"
+    one_dist = BUILTIN_IN_GUARD + "assume (one) system: forall D, E. G(bel dist(D) & bel dist(E) => D = E)\n"
+    assert _verify(one_dist, "G(bel level(1) => do go(1))").status == "proved"
+    r = _verify(BUILTIN_IN_GUARD, "G(not do go(2))")
+    assert r.status == "refuted"
+    (fact,) = [f for f in r.counterexample.trace.states[0].percepts if f.functor == "dist"]
+    assert Fraction(3, 2) <= fact.args[0].value < Fraction(5, 2)
+
+
+def test_a_builtin_the_encoding_cannot_evaluate_exactly_is_not_encoded():
+    from tr_proofs.diagnostics import UnsupportedError
+    from tr_proofs.encode.state import TheoryEncoding
+
+    with pytest.raises(UnsupportedError, match="sqrt"):
+        TheoryEncoding(load(BUILTIN_IN_GUARD.replace("round(D) = 2", "sqrt(D) = 2")))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.fractions(min_value=-20, max_value=20, max_denominator=12), st.sampled_from(["abs", "floor", "ceiling", "round"]))
+def test_the_builtins_agree_with_the_runtime(x, name):
+    import z3
+
+    from tr_proofs.encode.sorts import num_val
+    from tr_proofs.encode.symbolic import _static_builtin, _symbolic_builtin
+    from tr_proofs.runtime.solve import Solver
+    from tr_proofs.runtime.store import BeliefStore
+    from tr_proofs.syntax.parser import parse_term
+
+    theory = load(BUILTIN_IN_GUARD)
+    value = Solver(theory.program).evaluate(parse_term(f"{name}({x.numerator} / {x.denominator})"),
+                                            BeliefStore(theory.program, []), {})
+    assert _static_builtin(name, A.Num(x, False, "")).value == value.value
+    symbolic = z3.simplify(z3.ToReal(_symbolic_builtin(name, num_val(x), "num").expr) if name != "abs"
+                           else _symbolic_builtin(name, num_val(x), "num").expr)
+    assert Fraction(symbolic.as_fraction()) == value.value

@@ -20,7 +20,7 @@ from ..diagnostics import InternalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program, ProcedureInfo
 from ..lang.printer import print_term
-from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, terms_equal
+from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, is_builtin_function, terms_equal
 
 MAX_INSTANCES = 400
 
@@ -155,7 +155,7 @@ def _substitute(term: A.Term, bindings: dict, rule: A.TelRule, program: Program,
         return bindings[term.name]
     if isinstance(term, A.Compound):
         args = tuple(sub(a) for a in term.args)
-        if term.functor in program.functions:
+        if term.functor in program.functions or is_builtin_function(term.functor, len(args)):
             # the runtime evaluates a function call in an action: so must we
             return _function_value(A.Compound(term.functor, args), rule, evaluator, term.span)
         if any(isinstance(a, ZVal) for a in args):
@@ -165,6 +165,11 @@ def _substitute(term: A.Term, bindings: dict, rule: A.TelRule, program: Program,
         raise UnsupportedError("arithmetic in an action", rule.span)
     if isinstance(term, A.ListTerm):
         return A.ListTerm(tuple(sub(a) for a in term.items), sub(term.tail) if term.tail is not None else None)
+    if isinstance(term, A.TupleTerm):
+        return A.TupleTerm(tuple(sub(a) for a in term.items))
+    if not isinstance(term, (A.Atom, A.Num, A.Str)) and (A.term_vars(term) or isinstance(term, (A.Apply, A.SetTerm, A.Comprehension))):
+        # not substituted or evaluated here: never left uninterpreted
+        raise UnsupportedError(f"the term {print_term(term)} in an action", rule.span)
     return term
 
 

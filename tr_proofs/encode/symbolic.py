@@ -481,6 +481,8 @@ class Evaluator:
         if isinstance(t, A.Compound):
             if t.functor in self.program.functions:
                 return self._function(t, ps, b, depth)
+            if is_builtin_function(t.functor, len(t.args)):
+                return self._builtin_function(t, ps, b, depth)
             return self._structure(t, ps, b, depth, allow_unbound, lambda items: A.Compound(t.functor, tuple(items)))
         if isinstance(t, A.TupleTerm):
             return self._structure_items(t.items, ps, b, depth, allow_unbound, lambda items: A.TupleTerm(tuple(items)))
@@ -502,6 +504,25 @@ class Evaluator:
         if isinstance(t, A.UnOp):
             return self._unop(t, ps, b, depth)
         raise UnsupportedError(f"the term {type(t).__name__} in a guard", t.span)
+
+    def _builtin_function(self, t: A.Compound, ps, b, depth):
+        """abs, floor, ceiling and round, as the runtime evaluates them (never
+        left as a data term); the others (sqrt, random_int, ...) are not encoded."""
+        name = t.functor
+        if name not in _EXACT_BUILTINS or len(t.args) != 1:
+            raise UnsupportedError(f"the function {name}", t.span)
+        out = []
+        for c, v, b1 in self._eval(t.args[0], ps, b, depth, allow_unbound=False):
+            if isinstance(v, A.Num):
+                out.append((c, _static_builtin(name, v), b1))
+            elif isinstance(v, ZVal):
+                x = self._arith_expr(v, t.span)
+                out.append((c, _symbolic_builtin(name, x, v.type), b1))
+            else:
+                from ..lang.printer import print_term
+
+                raise UnsupportedError(f"{name} of {print_term(v)}", t.span)
+        return out
 
     def _structure(self, t, ps, b, depth, allow_unbound, build):
         return self._structure_items(t.args, ps, b, depth, allow_unbound, build)
@@ -666,6 +687,41 @@ _NO_PERCEPTS_HERE = _NoPercepts("a function that reads percepts, called in an ac
 
 
 # ------------------------------------------------------------------ helpers
+
+
+_EXACT_BUILTINS = ("abs", "floor", "ceiling", "round")
+
+
+def is_builtin_function(name: str, arity: int) -> bool:
+    """A built-in function the runtime evaluates (or rejects), so that a call
+    of it is a value, not a data term."""
+    from ..runtime.solve import BUILTIN_FUNCTIONS, UNSUPPORTED_FUNCTIONS
+
+    return (name, arity) in BUILTIN_FUNCTIONS or name in UNSUPPORTED_FUNCTIONS
+
+
+def _static_builtin(name: str, v: A.Num) -> A.Num:
+    import math
+
+    from ..runtime.solve import _round_half_away
+
+    x = v.value
+    if name == "abs":
+        return A.Num(abs(x), v.is_int, "")
+    value = {"floor": math.floor, "ceiling": math.ceil, "round": _round_half_away}[name](x)
+    return A.Num(Fraction(value), True, "")
+
+
+def _symbolic_builtin(name: str, x: z3.ArithRef, type_name: str) -> ZVal:
+    if name == "abs":
+        return ZVal(z3.If(x < 0, -x, x), "int" if type_name in ("int", "nat") else "num")
+    if name == "floor":
+        return ZVal(z3.ToInt(x), "int")
+    if name == "ceiling":
+        return ZVal(-z3.ToInt(-x), "int")
+    # round half away from zero, as the runtime does
+    half = z3.RealVal("1/2")
+    return ZVal(z3.If(x >= 0, z3.ToInt(x + half), -z3.ToInt(-x + half)), "int")
 
 
 def _numeric(type_name: str) -> bool:
