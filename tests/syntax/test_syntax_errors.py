@@ -83,6 +83,7 @@ MISTAKES = [
     ("unterminated string", "program", 'rel r(string)\nr("abc)\n', (2, 3), ["unterminated string"]),
     ("a call as a formula", "formula", "G(see(bottle, near, centre) => F bot)", (1, 3),
      ["see(...) is a call", "formula cannot use one"]),
+    ("a built-in function in a formula", "formula", "G(abs(x) >= 0)", (1, 3), ["abs(...) is a call"]),
     ("a call in an assumption", "theory", "env bot : bool\nassume (5) sensor: bot |- see(bottle, near, centre)\n", (2, 27),
      ["see(...) is a call"]),
 ]
@@ -195,3 +196,9 @@ def test_redundant_brackets_do_not_nest():
     (_, rule) = parse_program(text).items
     assert rule.body.right == A.Num.of(1)
 
+
+
+def test_the_hint_for_a_function_in_a_formula_says_formulas_have_no_function_calls():
+    d = syntax_error("G(abs(x) >= 0)", "formula")
+    assert "no function calls" in d.hint and "bel (" in d.hint
+    assert "bel see(...)" in syntax_error("G(see(a) => F b)", "formula").hint

@@ -906,10 +906,16 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
             and previous.end_pos == tok.start_pos):
         # formula position (U and W could follow): a call is not a formula
         name = str(previous)
+        from ..runtime.solve import BUILTIN_FUNCTIONS, UNSUPPORTED_FUNCTIONS
+
+        if name in UNSUPPORTED_FUNCTIONS or any(n == name for n, _ in BUILTIN_FUNCTIONS):
+            hint = (f"formula terms have arithmetic (+ - * /) but no function calls; "
+                    f"compare inside a belief instead, e.g. bel (see(D) & {name}(D) < 1)")
+        else:
+            hint = f"write bel {name}(...) for a belief (a percept or relation), do {name}(...) for an action or a call being done"
         return Diagnostic(
             "error", f"{name}(...) is a call, and a formula cannot use one directly",
-            Span(source, previous.line, previous.column, previous.line, previous.column + len(name)),
-            f"write bel {name}(...) for a belief (a percept or relation), do {name}(...) for an action or a call being done",
+            Span(source, previous.line, previous.column, previous.line, previous.column + len(name)), hint,
         )
 
     word = _previous_name(error)
