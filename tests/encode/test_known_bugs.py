@@ -297,3 +297,31 @@ def test_the_builtins_agree_with_the_runtime(x, name):
     symbolic = z3.simplify(z3.ToReal(_symbolic_builtin(name, num_val(x), "num").expr) if name != "abs"
                            else _symbolic_builtin(name, num_val(x), "num").expr)
     assert Fraction(symbolic.as_fraction()) == value.value
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.one_of(st.integers(-10**18, 10**18).map(Fraction), st.fractions(min_value=-50, max_value=50, max_denominator=9)),
+       st.one_of(st.integers(-40, 40).map(Fraction), st.fractions(min_value=-50, max_value=50, max_denominator=9)),
+       st.sampled_from(["+", "-", "*", "/", "//", "mod", "rem", "**"]))
+def test_static_arithmetic_agrees_with_the_runtime(x, y, op):
+    """Where the encoding computes a value statically it is the runtime's
+    value; where the runtime stops or refuses, the encoding does not encode."""
+    from tr_proofs.diagnostics import RuntimeEvalError, UnsupportedError
+    from tr_proofs.encode.symbolic import _static_arith
+    from tr_proofs.runtime.solve import _ARITHMETIC
+
+    if op == "**" and (x.denominator != 1 or abs(x) > 1000):
+        return  # keep the powers small
+    l, r = A.Num(x, x.denominator == 1, ""), A.Num(y, y.denominator == 1, "")
+    try:
+        expected = _ARITHMETIC[op](l, r, A.BinOp(op, l, r))
+    except (RuntimeEvalError, UnsupportedError):
+        expected = None
+    try:
+        got = _static_arith(op, l, r, None)
+    except UnsupportedError:
+        got = None
+    if got is None:
+        return  # not encoded: never a wrong value
+    assert expected is not None, (x, op, y)
+    assert (got.value, got.is_int) == (expected.value, expected.is_int), (x, op, y)

@@ -755,15 +755,20 @@ def _static_arith(op, l: A.Num, r: A.Num, span) -> A.Num:
         if not both_int or b == 0:
             raise UnsupportedError(f"{op} needs non-zero ints", span)
         ai, bi = int(a), int(b)
+        q = abs(ai) // abs(bi)
+        trunc = q if (ai >= 0) == (bi >= 0) else -q  # exact: no float division
         if op == "//":
-            q = abs(ai) // abs(bi)
-            return A.Num(Fraction(q if (ai >= 0) == (bi >= 0) else -q), True)
+            return A.Num(Fraction(trunc), True)
         if op == "mod":
             return A.Num(Fraction(ai % bi), True)
-        return A.Num(Fraction(ai - bi * int(ai / bi)), True)
+        return A.Num(Fraction(ai - bi * trunc), True)
     if op == "**":
         if b.denominator != 1:
             raise UnsupportedError("** with a non-integer exponent", span)
+        if a == 0 and b < 0:
+            raise UnsupportedError("division by zero (0 to a negative power)", span)
+        if abs(b) > 10_000:
+            raise UnsupportedError("an exponent this large", span)
         return A.Num(a ** int(b), both_int and b >= 0)
     raise UnsupportedError(f"the operator {op}", span)
 
