@@ -179,7 +179,7 @@ def dir ::= left | right
 percept dist(num)
 durative go(dir)
 fun far() -> num
-far() :: dist(D) -> D
+far() :: dist(D) & D > 1 -> 2
 tel main()
 main() {
     far() > 1 ~> go(left)
@@ -299,29 +299,79 @@ def test_the_builtins_agree_with_the_runtime(x, name):
     assert Fraction(symbolic.as_fraction()) == value.value
 
 
-@settings(max_examples=400, deadline=None)
-@given(st.one_of(st.integers(-10**18, 10**18).map(Fraction), st.fractions(min_value=-50, max_value=50, max_denominator=9)),
-       st.one_of(st.integers(-40, 40).map(Fraction), st.fractions(min_value=-50, max_value=50, max_denominator=9)),
-       st.sampled_from(["+", "-", "*", "/", "//", "mod", "rem", "**"]))
-def test_static_arithmetic_agrees_with_the_runtime(x, y, op):
-    """Where the encoding computes a value statically it is the runtime's
-    value; where the runtime stops or refuses, the encoding does not encode."""
+def _static_outcome(term):
+    """How the runtime and the encoder evaluate a term known statically: a
+    value, "stops" (a run-time error; for the encoder: a raise site and no
+    value) or "refused" (UnsupportedError)."""
     from tr_proofs.diagnostics import RuntimeEvalError, UnsupportedError
-    from tr_proofs.encode.symbolic import _static_arith
-    from tr_proofs.runtime.solve import _ARITHMETIC
+    from tr_proofs.encode.sorts import Sorts
+    from tr_proofs.encode.symbolic import Evaluator
+    from tr_proofs.runtime.solve import Solver
+    from tr_proofs.runtime.store import BeliefStore
 
-    if op == "**" and (x.denominator != 1 or abs(x) > 1000):
-        return  # keep the powers small
-    l, r = A.Num(x, x.denominator == 1, ""), A.Num(y, y.denominator == 1, "")
+    program = load(BUILTIN_IN_GUARD).program
     try:
-        expected = _ARITHMETIC[op](l, r, A.BinOp(op, l, r))
-    except (RuntimeEvalError, UnsupportedError):
-        expected = None
-    try:
-        got = _static_arith(op, l, r, None)
+        expected = Solver(program).evaluate(term, BeliefStore(program, []), {})
+    except RuntimeEvalError:
+        expected = "stops"
     except UnsupportedError:
-        got = None
-    if got is None:
-        return  # not encoded: never a wrong value
-    assert expected is not None, (x, op, y)
-    assert (got.value, got.is_int) == (expected.value, expected.is_int), (x, op, y)
+        expected = "refused"
+    ev = Evaluator(program, Sorts(program))
+    try:
+        with ev.recording_raises() as raised:
+            alts = ev.evaluate_static(term, None)
+        if alts:
+            (c, got, _), = alts
+            assert str(c) == "True"
+        else:
+            assert raised and all(str(r.constraint) == "True" for r in raised)
+            got = "stops"
+    except UnsupportedError:
+        got = "refused"
+    return expected, got
+
+
+def _same(expected, got) -> bool:
+    from tr_proofs.runtime.terms import same_value
+
+    if isinstance(expected, str) or isinstance(got, str):
+        return expected == got
+    if isinstance(expected, A.Num):
+        return isinstance(got, A.Num) and (got.value, got.is_int) == (expected.value, expected.is_int)
+    return same_value(expected, got)
+
+
+_NUMBERS = st.one_of(st.integers(-10**18, 10**18).map(Fraction), st.integers(-40, 40).map(Fraction),
+                     st.fractions(min_value=-50, max_value=50, max_denominator=9))
+
+
+@settings(max_examples=600, deadline=None)
+@given(_NUMBERS, _NUMBERS, st.booleans(), st.booleans(),
+       st.sampled_from(["+", "-", "*", "/", "//", "mod", "rem", "**", ">>", "<<", "/\\", "\\/"]))
+def test_static_arithmetic_agrees_with_the_runtime(x, y, x_int, y_int, op):
+    """Where the encoding computes a value statically it is the runtime's
+    value (its int-ness included); where the runtime stops, the encoding
+    records a raise site and has no value; where the runtime refuses, so does
+    the encoding.  Through the evaluator, not a copy of the operator."""
+    if op in ("**", "<<") and abs(x) > 1000 and abs(y) > 64:
+        y = Fraction(int(y) % 64 if y.denominator == 1 else y)  # keep the values small enough to compute
+    l = A.Num(x, x_int and x.denominator == 1, "")
+    r = A.Num(y, y_int and y.denominator == 1, "")
+    expected, got = _static_outcome(A.BinOp(op, l, r))
+    assert _same(expected, got), (x, op, y, expected, got)
+
+
+@pytest.mark.parametrize("text", [
+    "2 ** 20000", "2 ** -20000", "0 ** -1", "2 ** (1/2)", "4 ** 0.5", "7 // 2.5", "7.0 mod 2", "7 rem 0", "7 / 0", "0.0 / 0",
+    "1 << -1", "1 >> -1", "5 /\\ 3", "5.5 \\/ 1", "-(3)", "- 2.5", "#[1, 2, 3]", "#\"abc\"", "#3", "\\ 5", "\\ 2.5",
+    "abs(-3)", "abs(-2.5)", "floor(-2.5)", "ceiling(2.1)", "round(2.5)", "round(-2.5)", "abs(a)", "floor([1])",
+    "min(3, 4)", "max(3, 4)", "sqrt(4)", "[1, 2] <> [3]", "[1] <> 3", "\"ab\" ++ \"c\"", "\"ab\" ++ c", "a + 1", "a * b",
+    "100000000000000003 rem 3", "-7 // 2", "-7 mod 2", "-7 rem 2", "7 mod -2",
+])
+def test_every_static_operator_and_builtin_is_the_runtimes(text):
+    from tr_proofs.syntax.parser import parse_term
+
+    # the bitwise complement has no concrete syntax: built as the parser would
+    term = A.UnOp("\\", parse_term(text[2:])) if text.startswith("\\ ") else parse_term(text)
+    expected, got = _static_outcome(term)
+    assert _same(expected, got), (text, expected, got)

@@ -32,12 +32,11 @@ from __future__ import annotations
 import itertools
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Iterable, Optional, Union
 
 import z3
 
-from ..diagnostics import Span, UnsupportedError
+from ..diagnostics import RuntimeEvalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program
 from .sorts import Sorts, num_val
@@ -132,6 +131,7 @@ class Evaluator:
     bounded: set[str] = field(default_factory=set)
     _fresh: itertools.count = field(default_factory=itertools.count)
     _raises: Optional[list[Raise]] = None
+    _runtime: Optional[tuple] = None  # the runtime's solver and an empty store, for static values
 
     # ------------------------------------------------------ run-time errors
     @contextmanager
@@ -186,6 +186,10 @@ class Evaluator:
         if isinstance(cond, A.Comparison):
             return self._compare(cond, ps, b, depth)
         if isinstance(cond, A.Negation):
+            if self._unbound_at(cond.body, b, ()):
+                # the runtime stops: "negation as failure needs a ground goal"
+                self._raise(TRUE, "negation as failure on an unbound variable", cond.span)
+                return []
             inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
             c = neg(disj(s.constraint for s in inner))
             return [] if z3.is_false(c) else [Sol(c, b)]
@@ -194,10 +198,20 @@ class Evaluator:
             inner = self._solve(cond.body, ps, local, keep, depth)
             return self._project(inner, b, cond.vars)
         if isinstance(cond, A.ForallCond):
+            if self._unbound_at(A.Conj((cond.antecedent, cond.consequent)), b, cond.vars):
+                # the runtime stops: "forall needs its other variables ground"
+                self._raise(TRUE, "forall with an unbound variable", cond.span)
+                return []
             local = self._localise(cond.vars, b)
-            counter = A.Conj((cond.antecedent, A.Negation(cond.consequent, span=cond.span)), span=cond.span)
-            inner = self._solve(counter, ps, local, frozenset(), depth)
-            c = neg(disj(s.constraint for s in inner))
+            # a counterexample: a solution of the antecedent that the consequent
+            # (solved as a sub-query, no groundness check of its own) lacks
+            counter = []
+            for a in self._solve(cond.antecedent, ps, local, frozenset(), depth):
+                mark = self._mark()
+                inner = self._solve(cond.consequent, ps, dict(a.bindings), frozenset(), depth)
+                self._under(a.constraint, mark)
+                counter.append(conj(a.constraint, neg(disj(s.constraint for s in inner))))
+            c = neg(disj(counter))
             return [] if z3.is_false(c) else [Sol(c, b)]
         if isinstance(cond, A.Once):
             inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
@@ -233,6 +247,16 @@ class Evaluator:
             if not sols:
                 break
         return sols
+
+    @staticmethod
+    def _unbound_at(cond: A.Condition, b: Bindings, local) -> bool:
+        """Whether the runtime finds a variable of ``cond`` unbound where it must
+        be ground (``not``, ``forall``): its ``_outer_unbound`` check, with the
+        runtime's own reading of the free variables.  Bound values are ground
+        here (a binding to a term with variables is not encoded)."""
+        from ..runtime.solve import _free_names
+
+        return any(n not in local and not n.startswith("_") and n not in b for n in _free_names(cond))
 
     def _localise(self, names, b: Bindings) -> Bindings:
         local = dict(b)
@@ -281,6 +305,10 @@ class Evaluator:
         return out
 
     def _relation(self, name, args, ps, b, depth, span) -> list[Sol]:
+        """A call of a relation: its rules in source order.  A rule with a
+        ``::`` guard commits (Prolog's ``H :- C, !, B``): once its head matches
+        and its guard has a solution, no later rule is tried, and the body runs
+        with the guard's *first* solution."""
         if depth >= self.depth_limit:
             self.bounded.add(name)
             return []
@@ -288,40 +316,94 @@ class Evaluator:
         alts = self._eval_args(args, ps, b, depth, allow_unbound=True)
         out: list[Sol] = []
         for c0, vals, b1 in alts:
+            committed = FALSE  # an earlier rule with a guard has committed
             for rule in info.rules:
                 renaming = self._rename_map(rule)
                 head_args = [rename(a, renaming) for a in A.head_args(rule.head)]
                 if len(head_args) != len(args):
                     continue
+                for h in head_args:
+                    _refuse_expression_in_head(h, name)
                 # unify the rule head with the call: the call's unbound variables
                 # become bound to the head's terms (in the rule's namespace)
-                local: Bindings = {}
-                sols = [(TRUE, local, b1)]
-                for h, v, a in zip(head_args, vals, args):
-                    nxt = []
-                    for c, lb, ob in sols:
-                        if v is not None:
-                            for c2, lb2 in self._unify(h, v, lb):
-                                nxt.append((conj(c, c2), lb2, ob))
-                        else:
-                            nxt.append((c, lb, ob))  # bound after the body, below
-                    sols = nxt
-                for c, lb, ob in sols:
-                    body_parts = []
-                    if rule.guard is not None:
-                        body_parts.append(rename_cond(rule.guard, renaming))
-                    if rule.body is not None:
-                        body_parts.append(rename_cond(rule.body, renaming))
-                    body = A.Conj(tuple(body_parts)) if body_parts else A.Truth(True)
+                heads = [(TRUE, {})]
+                for h, v in zip(head_args, vals):
+                    if v is None:
+                        continue  # bound after the body, below
+                    heads = [(conj(c, c2), lb2) for c, lb in heads for c2, lb2 in self._unify(h, v, lb)]
+                body = None if rule.body is None else rename_cond(rule.body, renaming)
+                starts: list[Sol] = []  # where the body starts, and with which bindings
+                if rule.guard is None:
+                    starts = [Sol(c, lb) for c, lb in heads]
+                else:
+                    guard = rename_cond(rule.guard, renaming)
+                    sols: list[Sol] = []
+                    for c, lb in heads:
+                        mark = self._mark()
+                        for s in self._solve(guard, ps, lb, frozenset(), depth + 1):
+                            sols.append(Sol(conj(c, s.constraint), s.bindings, s.support))
+                        self._under(conj(c0, neg(committed), c), mark)
+                    used = set(condition_vars(body)) if body is not None else set()
+                    for h in head_args:
+                        used |= set(A.term_vars(h))
+                    starts = self._first_solution(sols, used, f"the relation {name}: a :: guard", rule.guard.span)
+                for st in starts:
+                    path = conj(c0, neg(committed), st.constraint)
+                    if z3.is_false(path):
+                        continue
                     mark = self._mark()
-                    for s in self._solve(body, ps, lb, frozenset(), depth + 1):
+                    for s in (self._solve(body, ps, st.bindings, frozenset(), depth + 1) if body is not None else [Sol(TRUE, st.bindings)]):
                         # pass the head's values back to the call's unbound arguments
-                        for c3, ob2 in self._return(args, vals, head_args, s.bindings, ob, ps, depth):
-                            cc = conj(c0, c, s.constraint, c3)
+                        for c3, ob2 in self._return(args, vals, head_args, s.bindings, b1, ps, depth):
+                            cc = conj(path, s.constraint, c3)
                             if not z3.is_false(cc):
-                                out.append(Sol(cc, ob2, s.support))
-                    self._under(conj(c0, c), mark)
+                                out.append(Sol(cc, ob2, st.support + s.support))
+                    self._under(path, mark)
+                if rule.guard is not None:
+                    committed = disj([committed, disj(st.constraint for st in starts)])
+                    if z3.is_true(committed):
+                        break
         return out
+
+    def _first_solution(self, sols: list[Sol], used, what: str, span) -> list[Sol]:
+        """The runtime's first solution of a sub-query (a ``::`` guard, a
+        ``fun``'s guard): each returned solution's constraint says that it is
+        the first.  Exact when the variables ``used`` later have one value in
+        all solutions, when the solutions' order is the program's (no percept
+        fact is used positively: the list is in Prolog order), or when no two
+        solutions hold together; otherwise the first one depends on the order
+        of the percept facts, and the sub-query is not encoded."""
+        if len(sols) <= 1:
+            return sols
+        first = sols[0]
+        if all(_same_bindings(first.bindings, s.bindings, used) for s in sols[1:]):
+            return [Sol(disj(s.constraint for s in sols), first.bindings, first.support)]
+        if not any(s.support for s in sols):
+            out, earlier = [], FALSE
+            for s in sols:
+                c = conj(s.constraint, neg(earlier))
+                if not z3.is_false(c):
+                    out.append(Sol(c, s.bindings, s.support))
+                earlier = disj([earlier, s.constraint])
+            return out
+        if self._exclusive(sols):
+            return sols
+        raise UnsupportedError(what + " with several solutions that depend on the order of the percept facts", span,
+                               "the runtime uses the first solution in the order the facts arrived, which the encoding does not model")
+
+    @staticmethod
+    def _exclusive(sols: list[Sol]) -> bool:
+        """No two of the solutions hold in one store (Z3 proves each pair apart)."""
+        if len(sols) > 12:
+            return False
+        for i in range(len(sols)):
+            for j in range(i + 1, len(sols)):
+                s = z3.Solver()
+                s.set("timeout", 5000)
+                s.add(sols[i].constraint, sols[j].constraint)
+                if s.check() != z3.unsat:
+                    return False
+        return True
 
     def _return(self, args, vals, head_args, local: Bindings, outer: Bindings, ps, depth):
         results = [(TRUE, dict(outer))]
@@ -370,9 +452,9 @@ class Evaluator:
                     if lv is None and rv is None:
                         raise UnsupportedError("= between two unbound variables", cmp.span)
                     if lv is None:
-                        pairs = self._unify(cmp.left, rv, b2)
+                        pairs = self._unify(self._pattern(cmp.left), rv, b2)
                     elif rv is None:
-                        pairs = self._unify(cmp.right, lv, b2)
+                        pairs = self._unify(self._pattern(cmp.right), lv, b2)
                     else:
                         pairs = [(c, b2) for c in [self._equal(lv, rv)]]
                     for c3, b3 in pairs:
@@ -382,28 +464,45 @@ class Evaluator:
                     continue
                 if lv is None or rv is None:
                     raise UnsupportedError(f"{op} on an unbound variable", cmp.span)
+                mark = self._mark()
                 c3 = self._relop(op, lv, rv, cmp.span)
+                self._under(conj(c1, c2), mark)
                 c = conj(c1, c2, c3)
                 if not z3.is_false(c):
                     out.append(Sol(c, b2))
         return out
 
     def _member(self, cmp, ps, b, depth) -> list[Sol]:
+        """``X in L`` over a list known statically, in the list's order (the
+        runtime evaluates the element first, then the list)."""
         out = []
-        for c1, lst, b1 in self._eval(cmp.right, ps, b, depth, allow_unbound=False):
-            if not isinstance(lst, A.ListTerm) or lst.tail is not None:
-                raise UnsupportedError("in over a list that is not known statically", cmp.span)
-            for item in lst.items:
-                lv_alts = self._eval(cmp.left, ps, b1, depth, allow_unbound=True)
-                for c2, lv, b2 in lv_alts:
-                    pairs = self._unify(cmp.left, item, b2) if lv is None else [(self._equal(lv, item), b2)]
+        for c1, lv, b1 in self._eval(cmp.left, ps, b, depth, allow_unbound=True):
+            for c2, lst, b2 in self._eval(cmp.right, ps, b1, depth, allow_unbound=False):
+                if not isinstance(lst, A.ListTerm) or lst.tail is not None:
+                    raise UnsupportedError("in over a list that is not known statically", cmp.span)
+                for item in lst.items:
+                    pairs = self._unify(self._pattern(cmp.left), item, b2) if lv is None else [(self._equal(lv, item), b2)]
                     for c3, b3 in pairs:
                         c = conj(c1, c2, c3)
                         if not z3.is_false(c):
                             out.append(Sol(c, b3))
         return out
 
+    def _pattern(self, t: A.Term) -> A.Term:
+        """A term with unbound variables, unified as it stands: the runtime
+        would evaluate its arithmetic and function calls first, which the
+        encoding does not do for a term that is not all bound."""
+        if _evaluable(t, self.program):
+            raise UnsupportedError("an expression with an unbound variable unified with a value", getattr(t, "span", None))
+        return t
+
     def _relop(self, op, lv: SVal, rv: SVal, span) -> z3.BoolRef:
+        if not isinstance(lv, ZVal) and not isinstance(rv, ZVal):
+            # both known: the runtime's own comparison, its errors included
+            ok = object()
+            cmp = A.Comparison(op, lv, rv, span=span)
+            out = self._by_the_runtime(lambda ctx: ctx.compare(cmp, ok), (lv, rv), cmp)
+            return TRUE if out is ok else FALSE
         if op in ("==", "=@"):
             return self._equal(lv, rv)
         if op in ("\\=", "\\=="):
@@ -413,8 +512,6 @@ class Evaluator:
             l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
             return (l == r) if op == "=:=" else (l != r)
         if op in ("<", ">", "=<", ">="):
-            if isinstance(lv, A.Num) and isinstance(rv, A.Num):
-                return z3.BoolVal(_static_cmp(op, lv.value, rv.value))
             l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
             return {"<": l < r, ">": l > r, "=<": l <= r, ">=": l >= r}[op]
         if op in ("@<", "@>", "@=<", "@>="):
@@ -432,18 +529,51 @@ class Evaluator:
         return z3.BoolVal(terms_equal(a, b))
 
     def _zequal(self, a: SVal, b: SVal) -> z3.BoolRef:
+        """Equality by value (the runtime's ``same_value``) with a symbolic side."""
         if isinstance(a, ZVal) and isinstance(b, ZVal):
-            if _numeric(a.type) and _numeric(b.type):
+            ka, kb = self._kind(a.type), self._kind(b.type)
+            if ka in _NUMBERS and kb in _NUMBERS:
                 return _as_real(a.expr) == _as_real(b.expr)
-            if a.expr.sort() != b.expr.sort():
-                return FALSE
-            return a.expr == b.expr
+            if a.type == b.type:
+                return a.expr == b.expr
+            if (ka in _NUMBERS) != (kb in _NUMBERS) and self._no_numbers(a.type, b.type):
+                return FALSE  # a number is never an atom
+            ia, ib = self.sorts.info(a.type), self.sorts.info(b.type)
+            if ia.finite and ib.finite and not ia.open and not ib.open:
+                # two finite types: the pairs of equal values
+                return disj(conj(a.expr == self.sorts.const(x, a.type), b.expr == self.sorts.const(y, b.type))
+                            for x in ia.values for y in ib.values if terms_equal(x, y))
+            raise UnsupportedError(f"comparing a value of type {a.type} with a value of type {b.type}", None)
         z, c = (a, b) if isinstance(a, ZVal) else (b, a)
-        if isinstance(c, A.Num) and _numeric(z.type):
-            return _as_real(z.expr) == num_val(c.value)
-        if not self.sorts.fits(c, z.type):
-            return FALSE
-        return z.expr == self.sorts.const(c, z.type)
+        kind = self._kind(z.type)
+        if kind in _NUMBERS:
+            if isinstance(c, A.Num):
+                return _as_real(z.expr) == num_val(c.value)
+            return FALSE  # a number is never an atom, a string or a structure
+        info = self.sorts.info(z.type)
+        for v in info.values:
+            if terms_equal(v, c):
+                return z.expr == self.sorts.const(v, z.type)
+        if info.finite and not info.open:
+            return FALSE  # not one of the type's values
+        from ..lang.printer import print_term
+
+        raise UnsupportedError(f"comparing a value of the open type {z.type} with {print_term(c)}", getattr(c, "span", None),
+                               "the constant is not one of the values the encoding gives the type")
+
+    def _kind(self, type_name: str) -> str:
+        if type_name in ("num", "int", "nat"):
+            return "num"
+        return self.sorts.info(type_name).kind
+
+    def _no_numbers(self, *types: str) -> bool:
+        """The non-numeric ones of ``types`` have no number among their values."""
+        for t in types:
+            if self._kind(t) not in _NUMBERS:
+                info = self.sorts.info(t)
+                if not info.finite or any(isinstance(v, A.Num) for v in info.values):
+                    return False
+        return True
 
     def _arith_expr(self, v: SVal, span) -> z3.ArithRef:
         if isinstance(v, ZVal):
@@ -506,23 +636,54 @@ class Evaluator:
         raise UnsupportedError(f"the term {type(t).__name__} in a guard", t.span)
 
     def _builtin_function(self, t: A.Compound, ps, b, depth):
-        """abs, floor, ceiling and round, as the runtime evaluates them (never
-        left as a data term); the others (sqrt, random_int, ...) are not encoded."""
+        """A built-in function (abs, floor, ceiling, round), as the runtime
+        evaluates it: by the runtime's own function on a value known statically,
+        symbolically on a percept value; the others (sqrt, random_int, ...) are
+        not encoded."""
+        from ..runtime.solve import BUILTIN_FUNCTIONS
+
         name = t.functor
-        if name not in _EXACT_BUILTINS or len(t.args) != 1:
+        fn = BUILTIN_FUNCTIONS.get((name, len(t.args)))
+        if fn is None:
             raise UnsupportedError(f"the function {name}", t.span)
         out = []
-        for c, v, b1 in self._eval(t.args[0], ps, b, depth, allow_unbound=False):
-            if isinstance(v, A.Num):
-                out.append((c, _static_builtin(name, v), b1))
-            elif isinstance(v, ZVal):
-                x = self._arith_expr(v, t.span)
-                out.append((c, _symbolic_builtin(name, x, v.type), b1))
+        for c, vals, b1 in self._eval_args(t.args, ps, b, depth, allow_unbound=False):
+            if not any(isinstance(v, ZVal) for v in vals):
+                mark = self._mark()
+                call = A.Compound(name, tuple(vals), span=t.span)
+                value = self._by_the_runtime(lambda ctx: fn(ctx, tuple(vals), call), vals, t)
+                self._under(c, mark)
+                if value is not None:
+                    out.append((c, value, b1))
+            elif name in _EXACT_BUILTINS and len(vals) == 1:
+                x = self._arith_expr(vals[0], t.span)
+                out.append((c, _symbolic_builtin(name, x, vals[0].type), b1))
             else:
+                raise UnsupportedError(f"the function {name} on values from percepts", t.span)
+        return out
+
+    def _by_the_runtime(self, compute, values, where) -> Optional[A.Term]:
+        """A value known statically, computed by the runtime's own function; where
+        the runtime stops with an error, a raise site and no value."""
+        from ..runtime.solve import _Context, Solver
+        from ..runtime.store import BeliefStore
+        from ..runtime.terms import Bindings as RB
+
+        for v in values:
+            if _evaluable(v, self.program) or not A.is_ground(v):
                 from ..lang.printer import print_term
 
-                raise UnsupportedError(f"{name} of {print_term(v)}", t.span)
-        return out
+                raise UnsupportedError(f"the value {print_term(v)} in an expression", getattr(where, "span", None))
+        if self._runtime is None:
+            solver = Solver(self.program)
+            self._runtime = (solver, BeliefStore(self.program, []))
+        solver, store = self._runtime
+        ctx = _Context(solver, store, RB())
+        try:
+            return compute(ctx)
+        except RuntimeEvalError as e:
+            self._raise(TRUE, _error_kind(str(e)), getattr(where, "span", None))
+            return None
 
     def _structure(self, t, ps, b, depth, allow_unbound, build):
         return self._structure_items(t.args, ps, b, depth, allow_unbound, build)
@@ -542,20 +703,23 @@ class Evaluator:
         out = []
         for c1, lv, b1 in self._eval(t.left, ps, b, depth, allow_unbound=False):
             for c2, rv, b2 in self._eval(t.right, ps, b1, depth, allow_unbound=False):
-                if t.op in ("/", "//", "mod", "rem") and isinstance(rv, A.Num) and rv.value == 0:
-                    # the runtime stops here: no value, and a place it raises
-                    self._raise(conj(c1, c2), "division by zero", t.span)
-                    continue
+                path = conj(c1, c2)
                 mark = self._mark()
-                out.append((conj(c1, c2), self._apply_op(t.op, lv, rv, t.span), b2))
-                self._under(conj(c1, c2), mark)
+                value = self._apply_op(t, lv, rv)
+                self._under(path, mark)
+                if value is not None:
+                    out.append((path, value, b2))
         return out
 
-    def _apply_op(self, op, lv, rv, span) -> SVal:
-        if isinstance(lv, A.Num) and isinstance(rv, A.Num):
-            return _static_arith(op, lv, rv, span)
-        if op == "<>" and isinstance(lv, A.ListTerm) and isinstance(rv, A.ListTerm) and lv.tail is None:
-            return A.ListTerm(lv.items + rv.items, rv.tail)
+    def _apply_op(self, t: A.BinOp, lv, rv) -> Optional[SVal]:
+        op, span = t.op, t.span
+        if not isinstance(lv, ZVal) and not isinstance(rv, ZVal):
+            # both known: the runtime's own operator, its errors included
+            return self._by_the_runtime(lambda ctx: ctx.binop(A.BinOp(op, lv, rv, span=span)), (lv, rv), t)
+        if op in ("/", "//", "mod", "rem") and isinstance(rv, A.Num) and rv.value == 0:
+            # the runtime stops here: no value, and a place it raises
+            self._raise(TRUE, "division by zero", span)
+            return None
         if op in ("+", "-", "*", "/"):
             l, r = self._arith_expr(lv, span), self._arith_expr(rv, span)
             if op == "/":
@@ -567,15 +731,16 @@ class Evaluator:
     def _unop(self, t: A.UnOp, ps, b, depth):
         out = []
         for c, v, b1 in self._eval(t.arg, ps, b, depth, allow_unbound=False):
-            if t.op == "-":
-                if isinstance(v, A.Num):
-                    out.append((c, A.Num(-v.value, v.is_int, ""), b1))
-                else:
-                    out.append((c, ZVal(-self._arith_expr(v, t.span), "num"), b1))
-            elif t.op == "#" and isinstance(v, A.ListTerm) and v.tail is None:
-                out.append((c, A.Num.of(len(v.items)), b1))
+            if not isinstance(v, ZVal):
+                mark = self._mark()
+                value = self._by_the_runtime(lambda ctx: ctx.unop(A.UnOp(t.op, v, span=t.span)), (v,), t)
+                self._under(c, mark)
+                if value is not None:
+                    out.append((c, value, b1))
+            elif t.op == "-":
+                out.append((c, ZVal(-self._arith_expr(v, t.span), "num"), b1))
             else:
-                raise UnsupportedError(f"the operator {t.op} here", t.span)
+                raise UnsupportedError(f"the operator {t.op} on values from percepts", t.span)
         return out
 
     def _function(self, t: A.Compound, ps, b, depth):
@@ -592,18 +757,25 @@ class Evaluator:
                 head_args = [rename(a, renaming) for a in A.head_args(rule.head)]
                 if len(head_args) != len(vals):
                     continue
+                for h in head_args:
+                    _refuse_expression_in_head(h, t.functor)
                 matches = [(TRUE, {})]
                 for h, v in zip(head_args, vals):
                     matches = [(conj(c, c2), lb2) for c, lb in matches for c2, lb2 in self._unify(h, v, lb)]
                 rule_matches = []
-                for c, lb in matches:
-                    if rule.guard is not None:
+                if rule.guard is not None:
+                    sols: list[Sol] = []
+                    for c, lb in matches:
                         mark = self._mark()
                         for s in self._solve(rename_cond(rule.guard, renaming), ps, lb, frozenset(), depth + 1):
-                            rule_matches.append((conj(c, s.constraint), s.bindings))
+                            sols.append(Sol(conj(c, s.constraint), s.bindings, s.support))
                         self._under(conj(c0, neg(earlier), c), mark)
-                    else:
-                        rule_matches.append((c, lb))
+                    # the result is the one of the guard's first solution
+                    used = set(A.term_vars(rename(rule.result, renaming)))
+                    for s in self._first_solution(sols, used, f"the function {t.functor}: a guard", rule.guard.span):
+                        rule_matches.append((s.constraint, s.bindings))
+                else:
+                    rule_matches = list(matches)
                 this = disj(c for c, _ in rule_matches)
                 for c, lb in rule_matches:
                     mark = self._mark()
@@ -638,11 +810,11 @@ class Evaluator:
             nb[pattern.name] = value
             return [(TRUE, nb)]
         if isinstance(value, ZVal):
-            if isinstance(pattern, (A.Atom, A.Num, A.Str)):
+            if isinstance(pattern, (A.Atom, A.Num, A.Str)) or (isinstance(pattern, A.Compound) and not pattern.args):
                 c = self._zequal(value, pattern)
                 return [] if z3.is_false(c) else [(c, b)]
             raise UnsupportedError("matching a structured pattern against a percept value", pattern.span)
-        if isinstance(pattern, (A.Atom, A.Num, A.Str)):
+        if isinstance(pattern, (A.Atom, A.Num, A.Str)) or (isinstance(pattern, A.Compound) and not pattern.args):
             return [(TRUE, b)] if terms_equal(pattern, value) else []
         if isinstance(pattern, A.Compound):
             if not isinstance(value, A.Compound) or value.functor != pattern.functor or len(value.args) != len(pattern.args):
@@ -668,10 +840,50 @@ class Evaluator:
                 return []
             return res
         if isinstance(pattern, (A.BinOp, A.UnOp)):
-            # an expression in a head or pattern is evaluated, then compared
-            alts = self._eval(pattern, _NO_PERCEPTS, b, 0, allow_unbound=False)
-            return [(conj(c, self._equal(v, value)), bb) for c, v, bb in alts]
+            # the runtime evaluates a comparison's sides before it unifies them,
+            # and matches a rule head as data: callers refuse both (above)
+            raise UnsupportedError("an expression in a pattern", pattern.span)
         raise UnsupportedError(f"unification with {type(pattern).__name__}", pattern.span)
+
+
+def _same_bindings(a: Bindings, b: Bindings, names) -> bool:
+    """The two solutions give each of ``names`` the same value (or none)."""
+    for n in names:
+        x, y = a.get(n), b.get(n)
+        if x is None or y is None:
+            if x is not y:
+                return False
+        elif isinstance(x, ZVal) or isinstance(y, ZVal):
+            if not (isinstance(x, ZVal) and x == y):
+                return False
+        elif not terms_equal(x, y):
+            return False
+    return True
+
+
+def _evaluable(t: A.Term, program: Optional[Program] = None) -> bool:
+    """Whether the runtime's evaluation of ``t`` changes it (arithmetic, a
+    function call, a set): such a term is not a pattern the encoding unifies."""
+    if isinstance(t, (A.BinOp, A.UnOp, A.SetTerm, A.Comprehension, A.Apply)):
+        return True
+    if isinstance(t, A.Compound):
+        if is_builtin_function(t.functor, len(t.args)) or (program is not None and t.functor in program.functions):
+            return True
+        return any(_evaluable(a, program) for a in t.args)
+    if isinstance(t, A.TupleTerm):
+        return any(_evaluable(a, program) for a in t.items)
+    if isinstance(t, A.ListTerm):
+        return any(_evaluable(a, program) for a in t.items) or (t.tail is not None and _evaluable(t.tail, program))
+    return False
+
+
+def _refuse_expression_in_head(h: A.Term, name: str) -> None:
+    """The runtime matches a rule head as data (an expression in it is never
+    equal to a number, and an unbound argument is bound to the unevaluated
+    expression): not encoded."""
+    if _evaluable(h):
+        raise UnsupportedError(f"an expression in a head of {name}", getattr(h, "span", None),
+                               "the runtime matches rule heads as data, without evaluating them")
 
 
 class _NoPercepts(PerceptSource):
@@ -682,7 +894,6 @@ class _NoPercepts(PerceptSource):
         raise UnsupportedError(self.what, span)
 
 
-_NO_PERCEPTS = _NoPercepts()
 _NO_PERCEPTS_HERE = _NoPercepts("a function that reads percepts, called in an action")
 
 
@@ -701,15 +912,15 @@ def is_builtin_function(name: str, arity: int) -> bool:
 
 
 def _static_builtin(name: str, v: A.Num) -> A.Num:
-    import math
+    """The runtime's built-in function on a number (its own function)."""
+    from ..runtime.solve import BUILTIN_FUNCTIONS
 
-    from ..runtime.solve import _round_half_away
+    from ..runtime.solve import _Context
+    from ..runtime.terms import Bindings as RB
 
-    x = v.value
-    if name == "abs":
-        return A.Num(abs(x), v.is_int, "")
-    value = {"floor": math.floor, "ceiling": math.ceil, "round": _round_half_away}[name](x)
-    return A.Num(Fraction(value), True, "")
+    ctx = _Context.__new__(_Context)  # a built-in function on a number reads no store
+    ctx.b = RB()
+    return BUILTIN_FUNCTIONS[(name, 1)](ctx, (v,), A.Compound(name, (v,)))
 
 
 def _symbolic_builtin(name: str, x: z3.ArithRef, type_name: str) -> ZVal:
@@ -724,6 +935,14 @@ def _symbolic_builtin(name: str, x: z3.ArithRef, type_name: str) -> ZVal:
     return ZVal(z3.If(x >= 0, z3.ToInt(x + half), -z3.ToInt(-x + half)), "int")
 
 
+_NUMBERS = ("num", "int", "range")
+
+
+def _error_kind(message: str) -> str:
+    """The runtime's error message without the expression and line it names."""
+    return message.rsplit(": ", 1)[-1] if ": " in message else message
+
+
 def _numeric(type_name: str) -> bool:
     return type_name in ("num", "int", "nat")
 
@@ -732,45 +951,6 @@ def _as_real(e: z3.ExprRef) -> z3.ArithRef:
     if e.sort() == z3.IntSort():
         return z3.ToReal(e)
     return e
-
-
-def _static_cmp(op, a: Fraction, b: Fraction) -> bool:
-    return {"<": a < b, ">": a > b, "=<": a <= b, ">=": a >= b}[op]
-
-
-def _static_arith(op, l: A.Num, r: A.Num, span) -> A.Num:
-    a, b = l.value, r.value
-    both_int = l.is_int and r.is_int
-    if op == "+":
-        return A.Num(a + b, both_int)
-    if op == "-":
-        return A.Num(a - b, both_int)
-    if op == "*":
-        return A.Num(a * b, both_int)
-    if op == "/":
-        if b == 0:
-            raise UnsupportedError("division by zero", span)
-        return A.Num(a / b, False)
-    if op in ("//", "mod", "rem"):
-        if not both_int or b == 0:
-            raise UnsupportedError(f"{op} needs non-zero ints", span)
-        ai, bi = int(a), int(b)
-        q = abs(ai) // abs(bi)
-        trunc = q if (ai >= 0) == (bi >= 0) else -q  # exact: no float division
-        if op == "//":
-            return A.Num(Fraction(trunc), True)
-        if op == "mod":
-            return A.Num(Fraction(ai % bi), True)
-        return A.Num(Fraction(ai - bi * trunc), True)
-    if op == "**":
-        if b.denominator != 1:
-            raise UnsupportedError("** with a non-integer exponent", span)
-        if a == 0 and b < 0:
-            raise UnsupportedError("division by zero (0 to a negative power)", span)
-        if abs(b) > 10_000:
-            raise UnsupportedError("an exponent this large", span)
-        return A.Num(a ** int(b), both_int and b >= 0)
-    raise UnsupportedError(f"the operator {op}", span)
 
 
 def terms_equal(a: A.Term, b: A.Term) -> bool:
