@@ -353,8 +353,8 @@ def test_static_arithmetic_agrees_with_the_runtime(x, y, x_int, y_int, op):
     value (its int-ness included); where the runtime stops, the encoding
     records a raise site and has no value; where the runtime refuses, so does
     the encoding.  Through the evaluator, not a copy of the operator."""
-    if op in ("**", "<<") and abs(x) > 1000 and abs(y) > 64:
-        y = Fraction(int(y) % 64 if y.denominator == 1 else y)  # keep the values small enough to compute
+    if (op == "<<" or (op == "**" and abs(x) > 1000)) and y.denominator == 1 and abs(y) > 64:
+        y = Fraction(int(y) % 64)  # keep the values small enough to compute
     l = A.Num(x, x_int and x.denominator == 1, "")
     r = A.Num(y, y_int and y.denominator == 1, "")
     expected, got = _static_outcome(A.BinOp(op, l, r))
@@ -363,7 +363,7 @@ def test_static_arithmetic_agrees_with_the_runtime(x, y, x_int, y_int, op):
 
 @pytest.mark.parametrize("text", [
     "2 ** 20000", "2 ** -20000", "0 ** -1", "2 ** (1/2)", "4 ** 0.5", "7 // 2.5", "7.0 mod 2", "7 rem 0", "7 / 0", "0.0 / 0",
-    "1 << -1", "1 >> -1", "5 /\\ 3", "5.5 \\/ 1", "-(3)", "- 2.5", "#[1, 2, 3]", "#\"abc\"", "#3", "\\ 5", "\\ 2.5",
+    "1 << -1", "1 >> -1", "1 << 100", "-5 >> 1", "5 /\\ 3", "5.5 \\/ 1", "-(3)", "- 2.5", "#[1, 2, 3]", "#\"abc\"", "#3", "\\ 5", "\\ 2.5",
     "abs(-3)", "abs(-2.5)", "floor(-2.5)", "ceiling(2.1)", "round(2.5)", "round(-2.5)", "abs(a)", "floor([1])",
     "min(3, 4)", "max(3, 4)", "sqrt(4)", "[1, 2] <> [3]", "[1] <> 3", "\"ab\" ++ \"c\"", "\"ab\" ++ c", "a + 1", "a * b",
     "100000000000000003 rem 3", "-7 // 2", "-7 mod 2", "-7 rem 2", "7 mod -2",

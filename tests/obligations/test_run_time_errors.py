@@ -187,17 +187,19 @@ def test_a_script_proving_the_guards_formula_does_not_make_it_complete(tmp_path,
     assert any("proves the guards formula" in n for n in c["notes"])
 
 
-def test_the_corpus_wall_follower_stops_when_a_reading_is_missing(tmp_path, corpus_dir):
-    # tr_follower's scan(left_front) has a rule only when a left_front reading
-    # is there; with its readings stated to be unique (so that the slots are
-    # exact) completeness is refuted by the empty store, on which the runtime
-    # stops, and the assumptions are checked on the stopped robot
+def test_the_corpus_wall_follower_is_not_encoded_since_scan_returns_the_first_reading(tmp_path, corpus_dir):
+    # tr_follower's scan(left_front) :: left_front(D) -> D returns the first
+    # left_front reading in the order the facts arrived: with two readings it
+    # depends on that order, which the encoding does not model (issue 9 E), so
+    # completeness is unknown, naming the function, even with the readings
+    # stated to be unique (the guard evaluator does not see assumptions).  It
+    # was refuted by the empty store, on which the runtime does stop.
     lines = [f'import "{corpus_dir / "tr_follower__follower.qlg"}"', "task wall_follower()"]
     for p in ("front", "front_left", "left_front", "front_right"):
         lines.append(f"assume ({p}) system: forall D, E. G(bel {p}(D) & bel {p}(E) => D = E)")
     _, out = completeness(write(tmp_path, "follower.tr", "\n".join(lines) + "\n"))
-    assert out.status == "refuted"
-    assert "scan(left_front)" in out.notes[0] and "belief store []" in out.notes[0]
+    assert out.status == "unknown"
+    assert "the function scan" in out.notes[0] and "order of the percept facts" in out.notes[0]
 
 
 def test_a_stopped_robot_does_nothing_in_the_reference_semantics(tmp_path):
