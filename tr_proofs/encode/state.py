@@ -664,14 +664,30 @@ class TheoryEncoding:
             if z3.is_arith(lz) and z3.is_arith(rz):
                 lz = z3.ToReal(lz) if lz.sort() == z3.IntSort() else lz
                 rz = z3.ToReal(rz) if rz.sort() == z3.IntSort() else rz
+            elif f.op in ("=", "\\="):
+                eq = self._equal_across(lz, lt or t, rz, rt or t, f)
+                return eq if f.op == "=" else neg(eq)
             else:
-                return FALSE if f.op == "=" else TRUE if f.op == "\\=" else FALSE
+                raise UnsupportedError(f"the comparison {f.op} of values of types {lt or t} and {rt or t}", f.span)
         op = f.op
         if op == "=":
             return lz == rz
         if op == "\\=":
             return lz != rz
         return {"<": lz < rz, ">": lz > rz, "=<": lz <= rz, ">=": lz >= rz}[op]
+
+    def _equal_across(self, lz, lt: Optional[str], rz, rt: Optional[str], f: L.Compare) -> z3.BoolRef:
+        """``l = r`` for values of two different closed enumerations (or bool):
+        the runtime compares atoms by name, so they are equal exactly when both
+        are the same atom, one both types name.  With an open enumeration (its
+        unnamed values may be any atom) or other types, not encoded."""
+        infos = [self.sorts.info(x) if x is not None else None for x in (lt, rt)]
+        if any(i is None or i.kind not in ("enum", "bool") or i.open for i in infos):
+            raise UnsupportedError(f"the comparison {f.op} of values of types {lt or '?'} and {rt or '?'}", f.span,
+                                   "equality across these types is not encoded")
+        li, ri = infos
+        common = [v for v in li.values if isinstance(v, A.Atom) and v in ri.values]
+        return disj([conj(lz == self.sorts.const(v, li.name), rz == self.sorts.const(v, ri.name)) for v in common])
 
     def _const(self, v: A.Term, t: Optional[str], f) -> z3.ExprRef:
         if isinstance(v, A.Num):
@@ -711,6 +727,12 @@ class TheoryEncoding:
         if isinstance(t, A.BinOp):
             l = self._arith(self._term(t.left, ref_fn, env, "num"))
             r = self._arith(self._term(t.right, ref_fn, env, "num"))
+            if t.op == "/" and not (isinstance(r, z3.RatNumRef) and r.as_fraction() != 0):
+                # Z3's division is total (x / 0 is some number); the reference
+                # semantics refuses division by zero: only a non-zero constant
+                # divisor means the same in both
+                raise UnsupportedError("division by a value that is not a non-zero constant in a formula", t.span,
+                                       "multiply instead, e.g. x = 2 * y for x / y = 2 with y \\= 0")
             return {"+": l + r, "-": l - r, "*": l * r, "/": l / r}[t.op]
         if isinstance(t, A.UnOp) and t.op == "-":
             return -self._arith(self._term(t.arg, ref_fn, env, "num"))
@@ -751,11 +773,13 @@ class TheoryEncoding:
             return self.evaluator._equal(env[p.name], v)
         if isinstance(v, ZVal):
             return self.evaluator._equal(p, v)
-        if isinstance(p, A.Compound) and isinstance(v, A.Compound):
+        if isinstance(p, A.Compound) and isinstance(v, A.Compound) and p.args:
             if p.functor != v.functor or len(p.args) != len(v.args):
-                return FALSE
+                return FALSE  # different functors or arities are different terms
             return conj(*[self._match(a, b, env) for a, b in zip(p.args, v.args)])
-        return z3.BoolVal(terms_equal(p, v))
+        if any(True for _ in A.term_vars(p)):
+            raise UnsupportedError(f"the pattern {print_term(p)} in do (a variable inside a list or tuple)", p.span)
+        return z3.BoolVal(terms_equal(p, v))  # two ground terms: equal by value, as the runtime compares
 
     # ---------------------------------------------------------- assumptions
     def assertion_constraint(self, a: Assumption, i: int) -> z3.BoolRef:
@@ -810,6 +834,13 @@ class TheoryEncoding:
             return z3.Implies(w(f.left), w(f.right))
         if isinstance(f, L.Iff):
             return w(f.left) == w(f.right)
+        if isinstance(f, (L.Forall, L.Exists)):
+            # a rigid variable inside the window: quantified over the two states at once
+            if isinstance(f, L.Forall):
+                one = self._window_one_point(f.vars, f.body, now, nxt, env)
+                if one is not None:
+                    return one
+            return self._quantifier(f, env, lambda body, e: self._window(body, now, nxt, e), None)
         raise InternalError(f"{type(f).__name__} in a window formula")
 
     def _window_one_point(self, vars_, f, now: SymState, nxt: SymState, env) -> Optional[z3.BoolRef]:

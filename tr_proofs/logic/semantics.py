@@ -36,6 +36,7 @@ from typing import Iterable, Optional
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
+from ..runtime.terms import term_key
 from . import formula as L
 from .ltl import Lasso, holds as ltl_holds
 from .theory import Theory
@@ -136,9 +137,10 @@ class TraceSemantics:
         again = self._evaluate(l, self.evaluation(n - 1))
         # what the next evaluation depends on (the rule fired and its bindings)
         # and what the state does; not why the rule fired (kept or chosen anew)
+        # by value, as the runtime compares calls and actions (move(3) then move(3.0) continues)
         def shape(ev):
-            return ([(print_term(f.call), f.rule, tuple(sorted((k, print_term(v)) for k, v in f.bindings.items()))) for f in ev.firings],
-                    [print_term(a) for a in ev.actions])
+            return ([(term_key(f.call), f.rule, tuple(sorted((k, term_key(v)) for k, v in f.bindings.items()))) for f in ev.firings],
+                    [term_key(a) for a in ev.actions])
         if shape(first) != shape(again):
             return (f"state {l + 1} is evaluated differently when the loop comes back to it after state {n} "
                     "(a rule kept active by commit_while or or_while): the lasso is not a run")
@@ -185,9 +187,10 @@ class TraceSemantics:
         if isinstance(f, L.Do):
             return any(match(f.action, fact, env) for fact in self.evaluation(i).do_facts) if not _empty(f.action) else not self.evaluation(i).actions
         if isinstance(f, L.Active):
-            return any(value_equal(fi.call, f.call) and fi.rule == f.rule for fi in self.evaluation(i).firings)
+            call = _ground_call(f.call, env, f)
+            return any(value_equal(fi.call, call) and fi.rule == f.rule for fi in self.evaluation(i).firings)
         if isinstance(f, L.Raises):
-            return self.raises(i, f.call)
+            return self.raises(i, _ground_call(f.call, env, f))
         if isinstance(f, (L.Forall, L.Exists)):
             return self._quantified(f, env, lambda body, e: self.state_holds(body, i, e, post_env=post_env))
         raise InternalError(f"{type(f).__name__} is not a state formula")
@@ -396,6 +399,15 @@ def match(pattern: A.Term, fact: A.Term, env: dict) -> bool:
         # `do beep` names the 0-ary action beep(): a call is its name and arity
         return not fact.args and fact.functor == pattern.name
     return value_equal(pattern, fact)
+
+
+def _ground_call(call: A.Term, env: dict, f: L.Formula) -> A.Term:
+    """The call of ``active(C, j)`` or ``raises(C)`` with the quantified
+    variables' values put in."""
+    call = A.substitute_term(call, {n: env[n] for n in set(A.term_vars(call)) if n in env})
+    if set(A.term_vars(call)):
+        raise InternalError(f"unbound variable in the call {print_term(call)}")
+    return call
 
 
 def _empty(t: A.Term) -> bool:
