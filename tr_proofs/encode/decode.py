@@ -25,6 +25,7 @@ from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
+from .program import value_key
 from .state import TheoryEncoding
 from .symbolic import ZVal
 
@@ -120,7 +121,7 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
         ev = sem.evaluation(i)
         if ev.error is not None:
             break
-        ref = [(print_term(f.call), f.rule) for f in ev.firings]
+        ref = [(value_key(f.call), f.rule) for f in ev.firings]
         # the model lists the active rules by call instance, the runtime down its chain
         if sorted(ref) != sorted(fired):
             mismatch = True
@@ -192,7 +193,7 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
                     out.append(z3.Not(flag))
         ev = sem.evaluation(i)
         for n, firing in enumerate(ev.firings):
-            key = (print_term(firing.call), firing.rule)
+            key = (value_key(firing.call), firing.rule)
             choices = st.choices.get(key)
             if not choices or all(ch.sel is None for ch in choices):
                 continue
@@ -200,7 +201,7 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
             options = []
             for ch in choices:
                 if ch.outcome.is_call:
-                    if nxt is not None and ch.outcome.child is not None and ch.outcome.child.key == print_term(nxt):
+                    if nxt is not None and ch.outcome.child is not None and ch.outcome.child.key == value_key(nxt):
                         options.append(ch.sel)
                 elif nxt is None:
                     same = _same_actions(enc, ch.outcome.items, ev.actions)

@@ -11,8 +11,8 @@ produce them) are what the Action formula chooses among.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Optional
+from dataclasses import dataclass, field, fields, is_dataclass, replace
+from typing import Iterator, Optional
 
 import z3
 
@@ -35,6 +35,14 @@ class CallInstance:
 
     @property
     def key(self) -> str:
+        """The instance's identity: its call by value (:func:`value_key`), so
+        that ``approach_until(close, bottle, 3, 1)`` and ``... 3.0, 1.0)`` are
+        one instance, as the runtime compares calls."""
+        return value_key(self.call)
+
+    @property
+    def text(self) -> str:
+        """The call as written (by the first rule that reaches it), for users."""
         return print_term(self.call)
 
     @property
@@ -60,6 +68,124 @@ class SymbolicItem:
 
     functor: str
     args: tuple[SVal, ...]
+
+
+def value_key(term: A.Term) -> str:
+    """A text that two ground terms share exactly when they are equal by value
+    (the runtime's ``same_value``: 3 = 3.0, ``beep`` = ``beep()``): the term
+    printed with every number in one normal form, and with a 0-ary call always
+    written ``name()`` at the top and ``name`` inside.  It keys call instances,
+    their ``do`` and ``active`` symbols and outcomes; users see the term as
+    written (:attr:`CallInstance.text`).
+
+    >>> value_key(A.Compound("f", (A.Num.of("3.0"), A.Compound("a", ()))))
+    'f(3, a)'
+    """
+    if isinstance(term, (A.Atom, A.Compound)) and not A.head_args(term):
+        return print_term(A.Compound(A.head_name(term), ()))
+    return print_term(_normal(term))
+
+
+def _normal(t: A.Term) -> A.Term:
+    if isinstance(t, A.Num):
+        return A.Num(t.value, t.value.denominator == 1, "")
+    if isinstance(t, A.Compound):
+        if not t.args:
+            return A.Atom(t.functor)
+        return A.Compound(t.functor, tuple(_normal(a) for a in t.args))
+    if isinstance(t, A.ListTerm):
+        return A.ListTerm(tuple(_normal(a) for a in t.items), None if t.tail is None else _normal(t.tail), t.bar)
+    if isinstance(t, A.TupleTerm):
+        return A.TupleTerm(tuple(_normal(a) for a in t.items))
+    if isinstance(t, (A.Atom, A.Str)):
+        return t
+    raise UnsupportedError(f"the term {print_term(t)} as (part of) a call instance", t.span,
+                           "call instances are compared by value: numbers, atoms, strings, compounds, lists and tuples")
+
+
+def same_instance(program: Program, inst: CallInstance, call: A.Term, span: Optional[Span]) -> CallInstance:
+    """``inst``, reached again by ``call``, a call of the same value (same
+    :func:`value_key`).  The runtime treats the two as one call (``active``,
+    ``do`` and the history of commit_while compare by value), but it evaluates
+    the rules with the arguments as spelt, and an int and a num of one value
+    differ there (``3.0 rem 2`` is an error, ``3 rem 2`` is 1; type tests).
+    The instance keeps its first spelling, which is exact only when every
+    parameter spelt differently is used where only its value counts: a direct
+    argument of a percept query or of an action, or an operand of ``<``, ``>``,
+    ``=<``, ``>=``.  Anything else is not encoded."""
+    if call == inst.call:
+        return inst
+    new = dict(zip((p.name for p in inst.proc.definition.params if isinstance(p, A.Var)), A.head_args(call)))
+    differ = {name for name, value in inst.bindings if name in new and new[name] != value}
+    for rule in inst.rules:
+        where = _spelling_matters(program, rule, differ)
+        if where is not None:
+            raise UnsupportedError(f"the call {print_term(call)}, reached also as {inst.text}: one value spelt as an int and as a num",
+                                   where or span, f"the rules of {A.head_name(call)} use the parameter there in a way "
+                                   "that may depend on the spelling (arithmetic, a type test, a relation, a binding)")
+    return inst
+
+
+_ORDER = ("<", ">", "=<", ">=")
+
+
+def _spelling_matters(program: Program, rule: A.TelRule, names: set[str]) -> Optional[Span]:
+    """A span (or the rule's) where a parameter in ``names`` is used other than
+    by value (see :func:`same_instance`); None when there is no such use."""
+    if not names:
+        return None
+    conds = [rule.guard] + ([rule.while_cond] if rule.while_cond is not None else [])
+    for c in conds:
+        for node in _conditions(c):
+            if isinstance(node, A.Query):
+                t = node.term
+                ok = isinstance(t, A.Compound) and t.functor in program.percepts
+                args = t.args if ok else (t,)
+            elif isinstance(node, A.Comparison):
+                ok = node.op in _ORDER
+                args = (node.left, node.right)
+            elif isinstance(node, (A.Conj, A.Truth)):
+                continue
+            else:
+                ok, args = False, (node,)
+            for a in args:
+                if not (ok and isinstance(a, A.Var)) and _uses(a, names):
+                    return getattr(node, "span", None) or rule.span
+    if rule.min_time is not None and _uses(rule.min_time, names):
+        return rule.span
+    if rule.pp and _uses(rule.pp, names):
+        return rule.span
+    if rule.action is not None:
+        items = list(rule.action.items) + [x for pair in (rule.action.timed or ()) for x in pair if x is not None]
+        for item in items:
+            direct = isinstance(item, A.Compound) and (item.functor in program.actions or item.functor in program.procedures)
+            for a in (item.args if direct else (item,)):
+                if not (direct and isinstance(a, A.Var)) and _uses(a, names):
+                    return rule.span
+    return None
+
+
+def _conditions(c: A.Condition) -> Iterator[A.Condition]:
+    """The condition and, inside a conjunction, its parts (other compound
+    conditions are taken whole: a parameter inside one counts as a use)."""
+    yield c
+    if isinstance(c, A.Conj):
+        for item in c.items:
+            yield from _conditions(item)
+
+
+def _uses(node, names: set[str]) -> bool:
+    """Does ``node`` (any AST node or tuple of them) mention a variable of
+    ``names``, or hold text that might (an opaque condition)?"""
+    if isinstance(node, A.Var):
+        return node.name in names
+    if isinstance(node, A.OpaqueCondition):
+        return True
+    if isinstance(node, (tuple, list)):
+        return any(_uses(x, names) for x in node)
+    if is_dataclass(node):
+        return any(_uses(getattr(node, f.name), names) for f in fields(node) if f.name != "span")
+    return False
 
 
 def instantiate_call(program: Program, call: A.Term, span: Optional[Span] = None) -> CallInstance:
@@ -96,7 +222,7 @@ class SurveySource(PerceptSource):
     def query(self, name, args, span):
         out = []
         for vals in self.table.all_values(name, args, span):
-            key = (name, tuple(str(v) for v in vals))
+            key = (name, tuple(value_key(v) for v in vals))
             flag = self._present.get(key)
             if flag is None:
                 flag = self._present[key] = z3.Bool(f"survey {name}{key[1]}")
@@ -195,7 +321,7 @@ def outcome_key(o: Outcome):
     for it in o.items:
         if isinstance(it, SymbolicItem):
             return None  # symbolic values: not grouped
-        parts.append(print_term(it))
+        parts.append(value_key(it))
     return tuple(parts)
 
 
@@ -252,8 +378,10 @@ def reachable_instances(program: Program, task: A.Term, evaluator: Evaluator, ta
                     child_call = o.items[0]
                     if isinstance(child_call, SymbolicItem):
                         raise UnsupportedError("a procedure call whose arguments come from percepts of infinite type", rule.span)
-                    child = seen.get(print_term(child_call))
-                    if child is None:
+                    child = seen.get(value_key(child_call))
+                    if child is not None:
+                        child = same_instance(program, child, child_call, rule.span)
+                    else:
                         child = instantiate_call(program, child_call, rule.span)
                         seen[child.key] = child
                         order.append(child)

@@ -28,7 +28,7 @@ from ..logic import formula as L
 from ..logic.theory import Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
 from .program import (MAX_INSTANCES, CallInstance, Outcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
-                      held_solutions, outcome_key, reachable_instances, rule_outcomes)
+                      held_solutions, outcome_key, reachable_instances, rule_outcomes, same_instance, value_key)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
 
@@ -262,11 +262,13 @@ class TheoryEncoding:
                         call = o.items[0]
                         if isinstance(call, SymbolicItem):
                             raise UnsupportedError("a procedure call whose arguments come from percepts of infinite type", schema.rule.span)
-                        key = print_term(call)
+                        key = value_key(call)
                         if key not in self.by_key:
                             self._add_instance(instantiate_call(self.program, call, schema.rule.span), survey)
                             callers[key] = []
                             added = True
+                        else:
+                            same_instance(self.program, self.by_key[key], call, schema.rule.span)
                         if (inst.key, schema.index) not in callers[key]:
                             callers[key].append((inst.key, schema.index))
             self.callers = callers
@@ -479,9 +481,10 @@ class TheoryEncoding:
         order: list = []
         for s, o in ((s, o) for s in sols for o in rule_outcomes(self.program, schema.rule, s.bindings, schema.rule.span, self.evaluator)):
             if o.is_call:
-                o.child = self.by_key.get(print_term(o.items[0]))
+                o.child = self.by_key.get(value_key(o.items[0]))
                 if o.child is None:
                     raise InternalError(f"call {print_term(o.items[0])} missing from the reachable instances")
+                same_instance(self.program, o.child, o.items[0], schema.rule.span)
             key = outcome_key(o)
             if key is None:
                 key = ("#sym", len(order))
@@ -544,16 +547,35 @@ class TheoryEncoding:
         if isinstance(f, L.Do):
             return self._do(f.action, st, env)
         if isinstance(f, L.Active):
-            key = print_term(f.call)
-            act = st.active.get((key, f.rule))
+            # a call that is no reachable instance never executes, so it has no
+            # active rule: exact, since the instances include every call some
+            # belief store can reach (_complete_reachability); the resolver
+            # checks that the rule number exists
+            act = st.active.get((self._call_key(f.call, env, f), f.rule))
             return act if act is not None else FALSE
         if isinstance(f, L.Raises):
-            return st.raises.get(print_term(f.call), FALSE)
+            # no recorded raise site (or no reachable instance): the evaluation
+            # of the call's rules never stops with an error
+            return st.raises.get(self._call_key(f.call, env, f), FALSE)
         if isinstance(f, (L.Forall, L.Exists)):
             return self._quantifier(f, env, sf, st)
         if isinstance(f, (L.Next, L.Always, L.Eventually, L.Until, L.Unless)):
             raise InternalError("a temporal operator reached the state-formula encoder")
         raise InternalError(f"cannot encode {type(f).__name__}")
+
+    def _call_key(self, call: A.Term, env: Env, f: L.Formula) -> str:
+        """The instance key (by value) of the call in ``active(C, j)`` or
+        ``raises(C)``, with the quantified variables of ``env`` that have
+        concrete values put in; a call still holding a variable (one ranging
+        over an infinite type) is not encoded."""
+        names = set(A.term_vars(call))
+        if names:
+            values = {n: env[n] for n in names if isinstance(env.get(n), A.Term)}
+            call = A.substitute_term(call, values)
+            if set(A.term_vars(call)):
+                raise UnsupportedError(f"the call {print_term(call)} with a variable over an infinite type in {type(f).__name__.lower()}(...)",
+                                       f.span, "quantify the variable over a finite type, or name the call")
+        return value_key(call)
 
     def env_formula(self, f: L.Formula, position: int, env: Env) -> z3.BoolRef:
         """A temporal-free environment formula at env position p (ε_{p/2} for even
@@ -593,6 +615,7 @@ class TheoryEncoding:
         # finite domains are expanded; infinite ones become Z3 quantifiers
         envs: list[Env] = [dict(env)]
         bound: list[z3.ExprRef] = []
+        ranges: list[z3.BoolRef] = []
         for v in f.vars:
             dom = self.sorts.domain(v.type)
             info = self.sorts.info(v.type)
@@ -601,11 +624,55 @@ class TheoryEncoding:
             else:
                 x = z3.Const(self.fresh(v.name), info.sort)
                 bound.append(x)
+                rc = self.sorts.range_constraint(x, v.type)  # nat: 0 =< x
+                if rc is not None:
+                    ranges.append(rc)
                 envs = [dict(e, **{v.name: ZVal(x, info.name)}) for e in envs]
         body = combine([body_fn(f.body, e) for e in envs])
         if not bound:
             return body
+        if ranges:
+            body = z3.Implies(conj(*ranges), body) if is_forall else conj(conj(*ranges), body)
         return z3.ForAll(bound, body) if is_forall else z3.Exists(bound, body)
+
+    def _member(self, value: SVal, q: L.QVar, span) -> z3.BoolRef:
+        """The value is one of the quantified variable's type, compared by value
+        as the reference semantics does (3.0 is the int 3): the condition under
+        which the one-point rule ∀x:T. (x = t ⇒ B) ⟶ (t ∈ T ⇒ B[x := t]) may
+        instantiate x := t (no x of type T equals a t outside T, and then the
+        quantifier holds vacuously)."""
+        info = self.sorts.info(q.type)
+        if isinstance(value, ZVal):
+            x = value.expr
+            if info.kind in ("num", "int", "range") and z3.is_arith(x):
+                parts = [] if info.kind == "num" or x.sort() == z3.IntSort() else [z3.IsInt(x)]
+                if info.name == "nat":
+                    parts.append(x >= 0)
+                if info.kind == "range":
+                    parts.append(disj([x == v.value.numerator for v in info.values]))
+                return conj(*parts)
+            if info.kind in ("enum", "bool") and x.sort() == info.sort:
+                return TRUE
+        elif isinstance(value, A.Num) and info.kind in ("num", "int", "range"):
+            n = value.value
+            if info.kind == "num":
+                return TRUE
+            if info.kind == "int":
+                return z3.BoolVal(n.denominator == 1 and (info.name != "nat" or n >= 0))
+            return z3.BoolVal(any(n == v.value for v in info.values))
+        elif isinstance(value, (A.Atom, A.Compound)) and info.kind in ("enum", "bool") and not A.head_args(value):
+            name = A.head_name(value)
+            if any(v.name == name for v in info.values[:info.named]):
+                return TRUE
+            if info.open:
+                # an atom that no closed enumeration names may be an unnamed
+                # value of an open one (the reference semantics' candidates)
+                return z3.BoolVal(not any(name == v.name for td in self.program.types.values()
+                                          if isinstance(td.body, A.EnumType) and not td.body.open
+                                          for v in td.body.values if isinstance(v, A.Atom)))
+            return FALSE  # a closed enumeration (or bool) has exactly its named values
+        raise UnsupportedError(f"the one-point rule for {q.name}: {q.name} has type {info.name}, "
+                               f"but the value it is matched with is not of that kind", span or q.span)
 
     def _do_one_point(self, f, env: Env, body_fn, st: SymState) -> Optional[z3.BoolRef]:
         """∃x̄. do p(..x̄..) ∧ B  ⟶  ⋁ over the possible do facts p(..v̄..): present ∧ B(v̄),
@@ -626,7 +693,8 @@ class TheoryEncoding:
         if not isinstance(do, L.Do) or not isinstance(do.action, A.Compound):
             return None
         pattern = do.action
-        names = {v.name for v in f.vars}
+        qvars = {v.name: v for v in f.vars}
+        names = set(qvars)
         positions: dict[str, int] = {}
         for k, a in enumerate(pattern.args):
             if isinstance(a, A.Var) and a.name in names and a.name not in positions:
@@ -640,7 +708,9 @@ class TheoryEncoding:
             e = dict(env)
             for name, k in positions.items():
                 e[name] = t.args[k]
-            present = conj(t.cond, *[self._match(p, v, e) for p, v in zip(pattern.args, t.args)])
+            # x̄ := the fact's arguments only where they are values of x̄'s types
+            member = [self._member(t.args[k], qvars[name], do.span) for name, k in positions.items()]
+            present = conj(t.cond, *member, *[self._match(p, v, e) for p, v in zip(pattern.args, t.args)])
             if z3.is_false(present):
                 continue
             b = body_fn(rest, e)
@@ -727,12 +797,6 @@ class TheoryEncoding:
         if isinstance(t, A.BinOp):
             l = self._arith(self._term(t.left, ref_fn, env, "num"))
             r = self._arith(self._term(t.right, ref_fn, env, "num"))
-            if t.op == "/" and not (isinstance(r, z3.RatNumRef) and r.as_fraction() != 0):
-                # Z3's division is total (x / 0 is some number); the reference
-                # semantics refuses division by zero: only a non-zero constant
-                # divisor means the same in both
-                raise UnsupportedError("division by a value that is not a non-zero constant in a formula", t.span,
-                                       "multiply instead, e.g. x = 2 * y for x / y = 2 with y \\= 0")
             return {"+": l + r, "-": l - r, "*": l * r, "/": l / r}[t.op]
         if isinstance(t, A.UnOp) and t.op == "-":
             return -self._arith(self._term(t.arg, ref_fn, env, "num"))
@@ -857,14 +921,20 @@ class TheoryEncoding:
         if set(found) != set(names):
             return None
         e = dict(env)
-        for name, (term, _) in found.items():
-            t_type = self._term_type(term, env) or self.sorts.info(names[name].type).name
+        member = []
+        for name, (term, c) in found.items():
+            declared = self.sorts.info(names[name].type)
+            t_type = self._term_type(term, env) or declared.name
             val = self._term(term, lambda ref: (now.post if ref.primed else now.env)[ref.name], env, t_type)
             if isinstance(val, A.Term):
                 e[name] = val
             else:
-                e[name] = ZVal(val, self.sorts.info(names[name].type).name)
-        return self._window(f, now, nxt, e)
+                # the value keeps its own type (a num read where x is an int)
+                own = declared.name if val.sort() == declared.sort else t_type
+                e[name] = ZVal(val, own)
+            member.append(self._member(e[name], names[name], c.span))
+        # ∀x:T. (t = x ∧ C) ⇒ B  ⟶  t ∈ T ⇒ (C ⇒ B)[x := t]
+        return z3.Implies(conj(*member), self._window(f, now, nxt, e))
 
 
 class LoopTarget:

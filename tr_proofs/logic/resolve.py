@@ -506,6 +506,7 @@ class Resolver:
                     self.sink.error(arg.span or span, f"free variable {var}", f"bind it with exists {var}. or forall {var}.")
             if isinstance(arg, A.Var) and ptype is not None:
                 self._note_type(arg.name, ptype, arg.span)
+                self._declared_fits(arg, ptype, name, span)
             elif ptype is not None and not isinstance(arg, A.Var):
                 from ..lang.check import term_fits_type
 
@@ -513,6 +514,21 @@ class Resolver:
                 if problem:
                     self.sink.error(arg.span or span, problem)
         return info
+
+    def _declared_fits(self, arg: A.Var, ptype: A.TypeExpr, name: str, span) -> None:
+        """A quantified variable declared with a type that shares no value with
+        the parameter type where it is used (``forall S: dir. do move(S)``,
+        move taking a num) matches nothing there: the formula is then about no
+        fact, certainly not what was meant."""
+        v = self._lookup(arg.name)
+        if v is None or v.type is None or isinstance(ptype, A.TypeVar):
+            return
+        declared = v.type.type if isinstance(v.type, A.ModedType) else v.type
+        if isinstance(ptype, A.ModedType):
+            ptype = ptype.type
+        if not _may_share_values(self.program, declared, ptype):
+            self.sink.error(arg.span or span, f"{arg.name} is declared {_show_type(declared)}, but {name} takes {_show_type(ptype)} there: "
+                            f"no value of {_show_type(declared)} is one", f"declare {arg.name}: {_show_type(ptype)}, or leave the type out")
 
     def _names_hint(self, kinds) -> Optional[str]:
         tables = {"percept": self.program.percepts, "relation": self.program.relations,
@@ -536,6 +552,47 @@ def _queries(cond: A.Condition) -> Iterator[A.Query]:
     elif isinstance(cond, A.ForallCond):
         yield from _queries(cond.antecedent)
         yield from _queries(cond.consequent)
+
+
+def _type_values(program, t) -> Optional[tuple[str, object]]:
+    """What :func:`_may_share_values` knows of a type: ("number", None),
+    ("atoms", (named atoms, open)) or None (another kind: not judged)."""
+    if not isinstance(t, A.TypeName) or t.args:
+        return None
+    if t.name in ("num", "int", "nat"):
+        return ("number", None)
+    if t.name == "bool":
+        return ("atoms", ({"true", "false"}, False))
+    td = program.types.get(t.name)
+    if td is None:
+        return None
+    body = td.body
+    if isinstance(body, A.RangeType):
+        return ("number", None)
+    if isinstance(body, A.EnumType):
+        if all(isinstance(x, A.Num) for x in body.values):
+            return ("number", None)
+        if all(isinstance(x, A.Atom) for x in body.values):
+            return ("atoms", ({x.name for x in body.values}, body.open))
+    return None
+
+
+def _may_share_values(program, a: A.TypeExpr, b: A.TypeExpr) -> bool:
+    """Can some value be of both types?  Numbers of every numeric type may
+    (int ⊂ num); two enumerations when they name a common atom, or both are
+    open (their unnamed values are any atoms no closed enumeration names);
+    a number is never an atom.  Types of other kinds: assumed yes."""
+    if a == b:
+        return True
+    x, y = _type_values(program, a), _type_values(program, b)
+    if x is None or y is None:
+        return True
+    if x[0] != y[0]:
+        return False
+    if x[0] == "number":
+        return True
+    (xs, x_open), (ys, y_open) = x[1], y[1]
+    return bool(xs & ys) or (x_open and y_open)
 
 
 def _compatible(a: A.TypeExpr, b: A.TypeExpr) -> bool:
