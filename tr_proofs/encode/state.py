@@ -734,10 +734,10 @@ class TheoryEncoding:
             if z3.is_arith(lz) and z3.is_arith(rz):
                 lz = z3.ToReal(lz) if lz.sort() == z3.IntSort() else lz
                 rz = z3.ToReal(rz) if rz.sort() == z3.IntSort() else rz
-            elif f.op in ("=", "\\="):
-                eq = self._equal_across(lz, lt or t, rz, rt or t, f)
-                return eq if f.op == "=" else neg(eq)
             else:
+                # values of two different sorts: the resolver rejects comparing
+                # two types, and atoms of two enumerations may share a name, so
+                # no constant answer is the runtime's
                 raise UnsupportedError(f"the comparison {f.op} of values of types {lt or t} and {rt or t}", f.span)
         op = f.op
         if op == "=":
@@ -745,19 +745,6 @@ class TheoryEncoding:
         if op == "\\=":
             return lz != rz
         return {"<": lz < rz, ">": lz > rz, "=<": lz <= rz, ">=": lz >= rz}[op]
-
-    def _equal_across(self, lz, lt: Optional[str], rz, rt: Optional[str], f: L.Compare) -> z3.BoolRef:
-        """``l = r`` for values of two different closed enumerations (or bool):
-        the runtime compares atoms by name, so they are equal exactly when both
-        are the same atom, one both types name.  With an open enumeration (its
-        unnamed values may be any atom) or other types, not encoded."""
-        infos = [self.sorts.info(x) if x is not None else None for x in (lt, rt)]
-        if any(i is None or i.kind not in ("enum", "bool") or i.open for i in infos):
-            raise UnsupportedError(f"the comparison {f.op} of values of types {lt or '?'} and {rt or '?'}", f.span,
-                                   "equality across these types is not encoded")
-        li, ri = infos
-        common = [v for v in li.values if isinstance(v, A.Atom) and v in ri.values]
-        return disj([conj(lz == self.sorts.const(v, li.name), rz == self.sorts.const(v, ri.name)) for v in common])
 
     def _const(self, v: A.Term, t: Optional[str], f) -> z3.ExprRef:
         if isinstance(v, A.Num):

@@ -338,10 +338,11 @@ class Resolver:
         for side, other, t in ((left, right, rt), (right, left, lt)):
             if isinstance(side, A.Var) and t is not None:
                 self._note_type(side.name, t, f.span)
-        if lt is not None and rt is not None and not _compatible(lt, rt):
+        if lt is not None and rt is not None and not _compatible(lt, rt) and not _both_numeric(self.program, lt, rt):
             self.sink.error(f.span, f"comparison of {_show_type(lt)} with {_show_type(rt)}")
             return None
-        if f.op in ("<", ">", "=<", ">=") and any(t is not None and t not in (NUM, INT) for t in (lt, rt)):
+        if f.op in ("<", ">", "=<", ">=") and any(t is not None and t not in (NUM, INT) and _type_values(self.program, t) != ("number", None)
+                                                  for t in (lt, rt)):
             self.sink.error(f.span, f"{f.op} compares numbers")
             return None
         return replace(f, left=left, right=right)
@@ -593,6 +594,12 @@ def _may_share_values(program, a: A.TypeExpr, b: A.TypeExpr) -> bool:
         return True
     (xs, x_open), (ys, y_open) = x[1], y[1]
     return bool(xs & ys) or (x_open and y_open)
+
+
+def _both_numeric(program, a: A.TypeExpr, b: A.TypeExpr) -> bool:
+    """nat and int ranges compare with num and int: numbers by value."""
+    x, y = _type_values(program, a), _type_values(program, b)
+    return x is not None and y is not None and x[0] == y[0] == "number"
 
 
 def _compatible(a: A.TypeExpr, b: A.TypeExpr) -> bool:
