@@ -163,6 +163,29 @@ def test_a_nat_quantifier_ranges_over_the_naturals_only(capsys, tmp_path):
     assert_false_on(path, "G(not (x' = -1))", [TraceState({"x": num(0)}, (), {"x": num(-1)})])
 
 
+def test_a_nat_sensor_assumption_says_nothing_of_negative_readings(capsys, tmp_path):
+    # (n) ranges over 0, 1, 2, ...: a belief q(-1) is consistent with it
+    path = write(tmp_path, "nat.tr", """percept q(int)
+durative go(num)
+
+tel t()
+t() {
+    true ~> go(1)
+}
+
+env flag : bool
+
+assume (n) sensor: forall N: nat. flag |- not bel q(N)
+init flag
+
+task t()
+""")
+    code, doc = verify_json(capsys, path, "not bel q(-1)")
+    assert code == 1 and doc["status"] == "refuted", doc
+    on = {"flag": A.Atom("true")}
+    assert_false_on(path, "not bel q(-1)", [TraceState(on, (A.Compound("q", (num(-1),)),), on)])
+
+
 def test_a_declared_type_that_cannot_match_the_action_is_a_located_error(capsys, tmp_path):
     text = """def dir ::= left | right
 percept p()

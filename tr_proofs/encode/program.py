@@ -222,7 +222,7 @@ class SurveySource(PerceptSource):
     def query(self, name, args, span):
         out = []
         for vals in self.table.all_values(name, args, span):
-            key = (name, tuple(value_key(v) for v in vals))
+            key = (name, tuple(str(v) if isinstance(v, ZVal) else value_key(v) for v in vals))
             flag = self._present.get(key)
             if flag is None:
                 flag = self._present[key] = z3.Bool(f"survey {name}{key[1]}")

@@ -160,11 +160,19 @@ class TheoryEncoding:
         queries used: the assumptions that make its fact slots exact."""
         return tuple(dict.fromkeys(self.stated_bounds.values()))
 
-    def may_raise(self, key: str) -> list:
-        """Where the evaluation of call ``key``'s rules may stop with a
-        run-time error (:class:`~tr_proofs.encode.symbolic.Raise`, in source
-        order); empty when it never can."""
+    def may_raise(self, call: "A.Term | str") -> list:
+        """Where the evaluation of ``call``'s rules may stop with a run-time
+        error (:class:`~tr_proofs.encode.symbolic.Raise`, in source order);
+        empty when it never can.  ``call`` is a term, or a reachable instance's
+        key or text as written (an obligation's call)."""
         self.state(0)
+        if isinstance(call, str):
+            texts = {inst.text: inst.key for inst in self.instances}
+            if call not in self.by_key and call not in texts:
+                raise InternalError(f"may_raise of {call}, which is no reachable call instance")
+            key = texts.get(call, call) if call not in self.by_key else call
+        else:
+            key = value_key(call)
         return sorted(self.raise_sites.get(key, {}).values(), key=lambda r: (r.span.line, r.span.column) if r.span else (0, 0))
 
     def history(self, i: int, j: int) -> z3.BoolRef:

@@ -26,7 +26,7 @@ from typing import Optional
 from ..diagnostics import UnsupportedError
 from ..lang import ast as A
 from ..lang.ast import substitute_condition
-from ..lang.printer import print_term
+from ..encode.program import value_key
 from ..logic import formula as L
 from ..logic.theory import Theory
 
@@ -91,10 +91,9 @@ def guard_formula(inst, rule: A.TelRule) -> L.Formula:
 def obligations(theory: Theory, task: A.Term, *, progress: bool = False, found: Optional[ProgramSurvey] = None) -> list[Obligation]:
     found = found or survey(theory, task)
     out: list[Obligation] = [Obligation("vacuity", "vacuity", None, None, None)]
-    task_key = print_term(task)
     for inst in found.instances:
         call = inst.call
-        key = inst.key
+        key = inst.text  # as written: the instance is identified by value (inst.key)
         rules = inst.rules
         out.append(Obligation(f"completeness:{key}", "completeness", key, None,
                               L.Always(L.Implies(L.Do(call), L.disj([guard_formula(inst, r) for r in rules]))), call))
@@ -110,6 +109,6 @@ def obligations(theory: Theory, task: A.Term, *, progress: bool = False, found: 
                 up = L.disj([L.Active(call, i) for i in range(1, j)] + [L.Not(L.Do(call))])
                 out.append(Obligation(f"progress:{key}#{j}", "progress", key, j,
                                       L.Always(L.Implies(act, L.Eventually(up))), call))
-        if key == task_key:
+        if inst.key == value_key(task):
             out.append(Obligation(f"goal:{key}", "goal", key, None, L.Eventually(L.Active(call, 1)), call))
     return out
