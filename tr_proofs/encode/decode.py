@@ -56,7 +56,7 @@ def decode_states(enc: TheoryEncoding, model: z3.ModelRef, n: int) -> tuple[list
                 act = st.active[(inst.key, schema.index)]
                 if not z3.is_true(model.eval(act, model_completion=True)):
                     continue
-                fired.append((inst.key, schema.index))
+                fired.append((inst.text, schema.index))  # as written; compared by value below
                 for ch in st.choices[(inst.key, schema.index)]:
                     # only a rule with several possible actions depends on which
                     # solution comes first; its chosen one is put first
@@ -117,13 +117,14 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
     sem = TraceSemantics(enc.theory, enc.task, decoded.trace, stop_at_errors=stops)
     problems: list[str] = []
     mismatch = False
+    keys = {inst.text: inst.key for inst in enc.instances}
     for i, fired in enumerate(decoded.model_firings):
         ev = sem.evaluation(i)
         if ev.error is not None:
             break
-        ref = [(value_key(f.call), f.rule) for f in ev.firings]
+        ref = [(print_term(f.call), f.rule) for f in ev.firings]
         # the model lists the active rules by call instance, the runtime down its chain
-        if sorted(ref) != sorted(fired):
+        if sorted((value_key(f.call), f.rule) for f in ev.firings) != sorted((keys[c], j) for c, j in fired):
             mismatch = True
             problems.append(f"state {i}: the model fires {_show(fired)} but the runtime fires {_show(ref)}")
     for v in sem.violations():
