@@ -59,6 +59,7 @@ from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import Theory
+from ..runtime.terms import same_value
 from .generate import Obligation
 
 PROGRESS_SHAPES = "G((A W B) => F B) or G(A => F B)"
@@ -273,7 +274,7 @@ def _stuck_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
 
     for step in replay(ws.theory, ws.task, decoded.trace):
         stuck = step.evaluation.stuck_call
-        if stuck is not None and print_term(stuck) == ob.call:
+        if stuck is not None and ob.call_term is not None and same_value(stuck, ob.call_term):  # by value, as the runtime
             store = "[" + ", ".join(print_term(t) for t in step.percepts) + "]"
             return f"at step {step.index} no guard of {ob.call} is inferable from the belief store {store}"
     return None
