@@ -832,9 +832,9 @@ class TheoryEncoding:
             return self.evaluator._equal(env[p.name], v)
         if isinstance(v, ZVal):
             return self.evaluator._equal(p, v)
-        if isinstance(p, A.Compound) and isinstance(v, A.Compound) and p.args:
-            if p.functor != v.functor or len(p.args) != len(v.args):
-                return FALSE  # different functors or arities are different terms
+        if isinstance(p, A.Compound) and p.args:
+            if not isinstance(v, A.Compound) or p.functor != v.functor or len(p.args) != len(v.args):
+                return FALSE  # another functor, arity or kind of term: never equal by value
             return conj(*[self._match(a, b, env) for a, b in zip(p.args, v.args)])
         if any(True for _ in A.term_vars(p)):
             raise UnsupportedError(f"the pattern {print_term(p)} in do (a variable inside a list or tuple)", p.span)
