@@ -25,6 +25,7 @@ from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
+from .program import value_key
 from .state import TheoryEncoding
 from .symbolic import ZVal
 
@@ -55,7 +56,7 @@ def decode_states(enc: TheoryEncoding, model: z3.ModelRef, n: int) -> tuple[list
                 act = st.active[(inst.key, schema.index)]
                 if not z3.is_true(model.eval(act, model_completion=True)):
                     continue
-                fired.append((inst.key, schema.index))
+                fired.append((inst.text, schema.index))  # as written; compared by value below
                 for ch in st.choices[(inst.key, schema.index)]:
                     # only a rule with several possible actions depends on which
                     # solution comes first; its chosen one is put first
@@ -116,13 +117,14 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
     sem = TraceSemantics(enc.theory, enc.task, decoded.trace, stop_at_errors=stops)
     problems: list[str] = []
     mismatch = False
+    keys = {inst.text: inst.key for inst in enc.instances}
     for i, fired in enumerate(decoded.model_firings):
         ev = sem.evaluation(i)
         if ev.error is not None:
             break
         ref = [(print_term(f.call), f.rule) for f in ev.firings]
         # the model lists the active rules by call instance, the runtime down its chain
-        if sorted(ref) != sorted(fired):
+        if sorted((value_key(f.call), f.rule) for f in ev.firings) != sorted((keys[c], j) for c, j in fired):
             mismatch = True
             problems.append(f"state {i}: the model fires {_show(fired)} but the runtime fires {_show(ref)}")
     for v in sem.violations():
@@ -192,7 +194,7 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
                     out.append(z3.Not(flag))
         ev = sem.evaluation(i)
         for n, firing in enumerate(ev.firings):
-            key = (print_term(firing.call), firing.rule)
+            key = (value_key(firing.call), firing.rule)
             choices = st.choices.get(key)
             if not choices or all(ch.sel is None for ch in choices):
                 continue
@@ -200,7 +202,7 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
             options = []
             for ch in choices:
                 if ch.outcome.is_call:
-                    if nxt is not None and ch.outcome.child is not None and ch.outcome.child.key == print_term(nxt):
+                    if nxt is not None and ch.outcome.child is not None and ch.outcome.child.key == value_key(nxt):
                         options.append(ch.sel)
                 elif nxt is None:
                     same = _same_actions(enc, ch.outcome.items, ev.actions)
