@@ -648,10 +648,18 @@ class TheoryEncoding:
         return conj(*out) if is_forall else disj(out)
 
     def _compare(self, f: L.Compare, ref_fn: Callable, env: Env) -> z3.BoolRef:
+        """A comparison in a formula holds only where every divisor in it is
+        non-zero (docs/language.md): ``x / 0 = x / 0`` is false, as in
+        logic/semantics.py, never Z3's total division."""
+        divisors: list[z3.ArithRef] = []
+        cmp = self._compare_defined(f, ref_fn, env, divisors)
+        return conj(*[d != 0 for d in divisors], cmp)
+
+    def _compare_defined(self, f: L.Compare, ref_fn: Callable, env: Env, divisors: list) -> z3.BoolRef:
         lt, rt = self._term_type(f.left, env), self._term_type(f.right, env)
         t = lt or rt
-        lv = self._term(f.left, ref_fn, env, t)
-        rv = self._term(f.right, ref_fn, env, t)
+        lv = self._term(f.left, ref_fn, env, t, divisors)
+        rv = self._term(f.right, ref_fn, env, t, divisors)
         if isinstance(lv, A.Term) and isinstance(rv, A.Term):
             eq = terms_equal(lv, rv)
             if f.op == "=":
@@ -698,7 +706,9 @@ class TheoryEncoding:
             return "num"
         return None
 
-    def _term(self, t: A.Term, ref_fn: Callable, env: Env, t_type: Optional[str]):
+    def _term(self, t: A.Term, ref_fn: Callable, env: Env, t_type: Optional[str], divisors: Optional[list] = None):
+        """The term's value; the divisor of every ``/`` is added to ``divisors``
+        (the caller makes the formula false where one is 0)."""
         if isinstance(t, L.EnvRef):
             return ref_fn(t)
         if isinstance(t, A.Var):
@@ -709,11 +719,13 @@ class TheoryEncoding:
         if isinstance(t, (A.Num, A.Atom)):
             return t
         if isinstance(t, A.BinOp):
-            l = self._arith(self._term(t.left, ref_fn, env, "num"))
-            r = self._arith(self._term(t.right, ref_fn, env, "num"))
+            l = self._arith(self._term(t.left, ref_fn, env, "num", divisors))
+            r = self._arith(self._term(t.right, ref_fn, env, "num", divisors))
+            if t.op == "/" and divisors is not None:
+                divisors.append(r)
             return {"+": l + r, "-": l - r, "*": l * r, "/": l / r}[t.op]
         if isinstance(t, A.UnOp) and t.op == "-":
-            return -self._arith(self._term(t.arg, ref_fn, env, "num"))
+            return -self._arith(self._term(t.arg, ref_fn, env, "num", divisors))
         raise UnsupportedError(f"the term {print_term(t)} in a formula", t.span)
 
     def _arith(self, v) -> z3.ArithRef:
@@ -828,6 +840,8 @@ class TheoryEncoding:
         e = dict(env)
         for name, (term, _) in found.items():
             t_type = self._term_type(term, env) or self.sorts.info(names[name].type).name
+            # a divisor of t that is 0 makes the conjunct `t = x` false, and it
+            # is still encoded in the implication below: the instance is exact
             val = self._term(term, lambda ref: (now.post if ref.primed else now.env)[ref.name], env, t_type)
             if isinstance(val, A.Term):
                 e[name] = val

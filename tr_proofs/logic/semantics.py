@@ -346,7 +346,12 @@ class TraceSemantics:
         return out
 
     def _compare(self, f: L.Compare, ref_fn, env: dict) -> bool:
-        lv, rv = self._value(f.left, ref_fn, env), self._value(f.right, ref_fn, env)
+        """A comparison with a division by zero on either side is false, whatever
+        its operator (docs/language.md); the encoding says the same."""
+        try:
+            lv, rv = self._value(f.left, ref_fn, env), self._value(f.right, ref_fn, env)
+        except _DivisionByZero:
+            return False
         if f.op == "=":
             return value_equal(lv, rv)
         if f.op == "\\=":
@@ -371,12 +376,16 @@ class TraceSemantics:
                 raise InternalError("arithmetic on non-numbers")
             x, y = a.value, b.value
             if t.op == "/" and y == 0:
-                raise UnsupportedError("division by zero in a formula", t.span)
+                raise _DivisionByZero()
             return A.Num({"+": x + y, "-": x - y, "*": x * y, "/": x / y if y else Fraction(0)}[t.op], False)
         if isinstance(t, A.UnOp) and t.op == "-":
             a = self._value(t.arg, ref_fn, env)
             return A.Num(-a.value, a.is_int)
         raise UnsupportedError(f"the term {print_term(t)} in a formula", t.span)
+
+
+class _DivisionByZero(Exception):
+    """A term of a formula divides by zero: the comparison holding it is false."""
 
 
 def match(pattern: A.Term, fact: A.Term, env: dict) -> bool:
