@@ -32,7 +32,7 @@ from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption
 from ..kernel.discharge import Query, SolverSettings
-from .ltl import LassoUnrolling, LoopStructure, encode_lasso, term_count
+from .ltl import LassoUnrolling, LoopStructure, encode_lasso, encode_prefix, term_count
 from .state import INIT, LoopTarget, TheoryEncoding, is_window, window_assumption
 from .symbolic import ZVal, conj, disj
 
@@ -213,6 +213,29 @@ class TraceEncoder:
         self.add_init(q)
         q.goal.append(disj([z3.Not(self._local(body, i)) for i in range(k)]))
         return q
+
+    def prefix_query(self, k: int) -> tuple[Query, list[str]]:
+        """Is there a trace prefix of k states at all?  Unsat means no
+        consistent trace exists.  The first k states with their per-state
+        constraints, windows and ``init``, and of every other assumption what
+        a prefix must already satisfy (:func:`~tr_proofs.encode.ltl.encode_prefix`):
+        the system assumptions over states 0..k−1, the physics assumptions over
+        ε_0 ε′_0 … ε′_{k−1}.  Also the notes: assumptions that could not be
+        encoded so (left out, which only weakens the query)."""
+        q = Query(f"a trace prefix of {k} states")
+        for i in range(k):
+            self.add_state(q, i)
+        for i in range(k - 1):
+            self.add_transition(q, i, i + 1)
+        self.add_init(q)
+        left_out: list[str] = []
+        for a, over, n in [(a, "states", k) for a in self.ltl_system] + [(a, "env", 2 * k) for a in self.physics]:
+            make = lambda g, leaf, n=n: encode_prefix(g, n, leaf)  # noqa: E731
+            try:
+                q.add(a.tag, self.positive(a.formula, {}, over, make, None, a.tag))
+            except UnsupportedError as exc:
+                left_out.append(f"{a.tag} is not used on prefixes: {exc.message}")
+        return q, left_out
 
     def step_query(self, body: L.Formula, k: int) -> Query:
         """From any window where P holds at k consecutive positions, it holds at

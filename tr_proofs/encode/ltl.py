@@ -107,6 +107,8 @@ from ..logic.formula import (
     And,
     BoolConst,
     Eventually,
+    Exists,
+    Forall,
     Formula,
     Iff,
     Implies,
@@ -115,6 +117,7 @@ from ..logic.formula import (
     Or,
     Unless,
     Until,
+    is_temporal,
 )
 from ..logic.ltl import TEMPORAL, Lasso, is_leaf, ltl_nodes
 
@@ -128,6 +131,7 @@ __all__ = [
     "UnrolledFormula",
     "encode_holds",
     "encode_lasso",
+    "encode_prefix",
     "term_count",
 ]
 
@@ -523,6 +527,137 @@ def encode_holds(formula: Formula, k: int, loop: LoopStructure, leaf: LeafEncodi
         raise LassoEncodingError(
             f"encode_holds: bound {k} with a loop structure of {getattr(loop, 'length', loop)!r} positions")
     return encode_lasso(formula, loop, leaf).as_bool()
+
+
+# ---------------------------------------------------------------------------
+# Finite prefixes: what an infinite word must already satisfy on its first n positions
+
+
+def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding) -> z3.BoolRef:
+    """A Boolean over the leaves at positions 0..n−1 that holds on the prefix
+    of every infinite word satisfying ``formula`` at position 0: the part of
+    ``formula`` that a finite prefix can already violate (its safety closure,
+    approximated).  Unsatisfiable with other prefix constraints, it shows that
+    no infinite word extends the prefix.
+
+    Each node φ gets two values at each position p, *possible* ⟨φ⟩_p and
+    *necessary* [φ]_p, such that on every infinite word w extending the prefix
+
+        w, p ⊨ φ  ⇒  ⟨φ⟩_p            [φ]_p  ⇒  w, p ⊨ φ
+
+    For p < n: a leaf is its own value (both); ¬ swaps them (⟨¬φ⟩ = ¬[φ]);
+    ∧ ∨ ⇒ ⇔ combine them monotonically; X φ reads position p+1; F, G, U and W
+    follow their expansion laws, valid on infinite words,
+
+        F φ = φ ∨ X F φ    G φ = φ ∧ X G φ    φ U ψ, φ W ψ = ψ ∨ (φ ∧ X(self))
+
+    so only the laws' last step leaves the prefix.  For p ≥ n nothing is
+    known of the leaves, so ⟨φ⟩_p is false only where φ is false on every word
+    and [φ]_p true only where it is true on every word, by constant folding
+    (``F false`` and ``true U false`` are false, ``G true`` true).  A rigid
+    quantifier over a temporal body is not looked into: possible, not
+    necessary.  Linear in n × |φ|.
+
+    >>> from tr_proofs.logic.formula import Prop
+    >>> p = Prop("p")
+    >>> s = z3.Solver()
+    >>> s.add(encode_prefix(Always(Implies(BoolConst(True), Eventually(BoolConst(False)))), 1, lambda a, i: z3.Bool(f"p@{i}")))
+    >>> s.check()
+    unsat
+    >>> s = z3.Solver()
+    >>> s.add(encode_prefix(Always(p), 2, lambda a, i: z3.Bool(f"p@{i}")), z3.Not(z3.Bool("p@1")))
+    >>> s.check()
+    unsat
+    >>> s = z3.Solver()
+    >>> s.add(encode_prefix(Eventually(p), 2, lambda a, i: z3.Bool(f"p@{i}")), z3.Not(z3.Bool("p@0")), z3.Not(z3.Bool("p@1")))
+    >>> s.check()
+    sat
+    """
+    _check_int("n", n, 1)
+    return _Prefix(n, leaf).value(formula, 0, True)
+
+
+def _constant(f: Formula) -> Optional[bool]:
+    """The truth value of ``f`` on every infinite word, where constant folding
+    finds one; None otherwise."""
+    if isinstance(f, BoolConst):
+        return f.value
+    if isinstance(f, Not):
+        c = _constant(f.arg)
+        return None if c is None else not c
+    if isinstance(f, (And, Or, Implies, Iff)):
+        a, b = _constant(f.left), _constant(f.right)
+        if isinstance(f, Implies):
+            a = None if a is None else not a
+        if isinstance(f, Iff):
+            return None if a is None or b is None else a == b
+        if isinstance(f, And):
+            return False if False in (a, b) else True if (a, b) == (True, True) else None
+        return True if True in (a, b) else False if (a, b) == (False, False) else None
+    if isinstance(f, (Next, Always, Eventually)):
+        return _constant(f.arg)
+    if isinstance(f, (Until, Unless)):
+        a, b = _constant(f.left), _constant(f.right)
+        if b is True:
+            return True
+        if isinstance(f, Unless) and a is True:
+            return True  # G true
+        if b is False:
+            return False if isinstance(f, Until) else a  # φ U false = false; φ W false = G φ
+        if a is False or (a is True and isinstance(f, Until)):
+            return b  # false U ψ = ψ, true U ψ = F ψ
+        return None
+    return None
+
+
+class _Prefix:
+    def __init__(self, n: int, leaf: LeafEncoding):
+        self.n = n
+        self.leaf = leaf
+        self.memo: dict[tuple[Formula, int, bool], z3.BoolRef] = {}
+
+    def value(self, f: Formula, p: int, possible: bool) -> z3.BoolRef:
+        """⟨f⟩_p if ``possible``, else [f]_p."""
+        key = (f, p, possible)
+        got = self.memo.get(key)
+        if got is None:
+            got = self.memo[key] = self._value(f, p, possible)
+        return got
+
+    def _value(self, f: Formula, p: int, possible: bool) -> z3.BoolRef:
+        v = self.value
+        if isinstance(f, BoolConst):
+            return z3.BoolVal(f.value)
+        if p >= self.n:
+            c = _constant(f)
+            return z3.BoolVal(c is not False) if possible else z3.BoolVal(c is True)
+        if isinstance(f, Not):
+            return z3.Not(v(f.arg, p, not possible))
+        if isinstance(f, And):
+            return z3.And(v(f.left, p, possible), v(f.right, p, possible))
+        if isinstance(f, Or):
+            return z3.Or(v(f.left, p, possible), v(f.right, p, possible))
+        if isinstance(f, Implies):
+            return z3.Or(z3.Not(v(f.left, p, not possible)), v(f.right, p, possible))
+        if isinstance(f, Iff):
+            other = not possible
+            both = z3.And(v(f.left, p, possible), v(f.right, p, possible))
+            neither = z3.And(z3.Not(v(f.left, p, other)), z3.Not(v(f.right, p, other)))
+            return z3.Or(both, neither)
+        if isinstance(f, Next):
+            return v(f.arg, p + 1, possible)
+        if isinstance(f, Eventually):
+            return z3.Or(v(f.arg, p, possible), v(f, p + 1, possible))
+        if isinstance(f, Always):
+            return z3.And(v(f.arg, p, possible), v(f, p + 1, possible))
+        if isinstance(f, (Until, Unless)):
+            return z3.Or(v(f.right, p, possible), z3.And(v(f.left, p, possible), v(f, p + 1, possible)))
+        if isinstance(f, (Forall, Exists)) and is_temporal(f.body):
+            return z3.BoolVal(possible)
+        if is_leaf(f):
+            x = self.leaf(f, p)
+            return z3.BoolVal(x) if isinstance(x, bool) else x
+        raise InternalError(f"{type(f).__name__} in a formula over a prefix")
 
 
 # ---------------------------------------------------------------------------

@@ -98,6 +98,36 @@ def k_induction(context: Context, encoding, prop: L.Formula, k: int,
     return Theorem(_KERNEL, context, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
 
 
+def inconsistent_prefix(context: Context, encoding, k: int,
+                        settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
+    """T, C ⊢ G false: the assumptions admit no trace, because no prefix of k
+    states satisfies what each of them requires of a prefix::
+
+      Init ∧ Cons(0..k−1) ∧ ⋀ pre_k(system) ∧ ⋀ pre_2k(physics) ⊨ ⊥   (Z3 unsat)
+    ─────────────────────────────────────────────────────────────────  inconsistent prefix
+                          T, C ⊢ G false
+
+    where pre_n(φ) (encode.ltl.encode_prefix) holds on the first n positions
+    of every infinite word satisfying φ.  Soundness: a consistent trace would
+    give a model of the premise (its first k states, and its first k states or
+    2k environment positions satisfy each pre), so there is none, and G false
+    holds of every consistent trace."""
+    from ..encode.bmc import TraceEncoder
+
+    if k < 1:
+        raise SoundnessError(f"a prefix needs at least one state, not {k}")
+    q, _left_out = TraceEncoder(encoding).prefix_query(k)
+    v = discharge(q, settings)
+    checks = [_check(q, v)]
+    if not v.unsat:
+        return Failure(f"a prefix of {k} states is {'possible' if v.status == 'sat' else _word(v)}", v, checks)
+    bounded = _restricted(encoding)
+    if bounded:
+        return Failure(bounded, None, checks)
+    return Theorem(_KERNEL, context, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
+                   labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
+
+
 def state_validity(context: Context, encoding, body: L.Formula,
                    settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P for a state formula P that holds in every consistent state."""

@@ -25,9 +25,11 @@ goal           F active(T, 1) by the paper's argument for R = ¬active(T, 1)
 progress       bounded model checking for a counterexample
 ground_action  the mode check (static)
 vacuity        a consistent lasso is the witness; when there is none of k states,
-               a prefix of k states that is already unsatisfiable is the kernel
-               theorem ``G false`` (k-induction), whose minimised unsat core is
-               a minimal conflicting set of labels
+               a prefix of k states that is already unsatisfiable, under what
+               every assumption requires of a prefix (physics and LTL system
+               assumptions included), is the kernel theorem ``G false`` (rule
+               *inconsistent prefix*), whose minimised unsat core is a minimal
+               conflicting set of labels
 
 Counterexamples are made *canonical* before they are reported
 (:func:`canonical_counterexample`): among the lassos of the length bounded
@@ -52,8 +54,8 @@ import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
-from ..kernel.rules import (dead_rule_regression, eventually_from_progress, weaken_antecedent, k_induction, physics_progress, progress_shape,
-                             witness)
+from ..kernel.rules import (dead_rule_regression, eventually_from_progress, inconsistent_prefix, weaken_antecedent, physics_progress,
+                             progress_shape, witness)
 from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_term
@@ -84,7 +86,7 @@ class Workspace:
     the constructs the survey found that cannot be encoded."""
 
     def __init__(self, theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
-                 problems: tuple[str, ...] = ()):
+                 problems: tuple[str, ...] = (), encoding=None):
         from ..verify import ENCODING_VERSION
 
         self.theory = theory
@@ -93,9 +95,9 @@ class Workspace:
         self.settings = settings
         self.problems = tuple(problems)
         self.context = Context.of(theory, task, ENCODING_VERSION)
-        self._encoding = None
+        self._encoding = encoding
         self._problem: Optional[UnsupportedError] = None
-        self._built = False
+        self._built = encoding is not None
         self._numbers: Optional[list[Fraction]] = None
 
     def encoding(self):
@@ -395,9 +397,10 @@ def _vacuity(ws: Workspace) -> Outcome:
             return Outcome("unknown", "witness", notes=[thm.reason])
         if v.status == "unknown":
             return Outcome("unknown", "lasso search", notes=[f"Z3 answered unknown for a consistent lasso of {k} states ({v.reason})"] + notes)
-        # no lasso of k states: is a prefix of k states already impossible?
-        # That is the theorem G false, by k-induction (its step is trivial).
-        r = k_induction(ws.context, enc, L.Always(L.BoolConst(False)), k, ws.settings)
+        # no lasso of k states: is a prefix of k states already impossible,
+        # under what every assumption (physics and LTL system ones included)
+        # requires of a prefix?  That is the kernel theorem G false.
+        r = inconsistent_prefix(ws.context, enc, k, ws.settings)
         if isinstance(r, Theorem):
             labels = r.labels
             states = _states(k)
@@ -410,8 +413,30 @@ def _vacuity(ws: Workspace) -> Outcome:
             return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {_states(k)}, but only in a bounded encoding: {r.reason}"])
         if r.verdict.status == "unknown":
             notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
+    _, left_out = te.prefix_query(1)
     return Outcome("unknown", "lasso search",
-                   notes=[f"no consistent lasso of up to {ws.bound} states, and no prefix of up to {ws.bound} states shown impossible"] + notes)
+                   notes=[f"no consistent lasso of up to {ws.bound} states, and no prefix of up to {ws.bound} states shown impossible"]
+                   + notes + left_out)
+
+
+def theory_vacuity(theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
+                   encoding=None) -> Outcome:
+    """The vacuity obligation of ``theory`` running ``task``, as ``obligations``
+    discharges it: proved (a consistent lasso), refuted (inconsistent
+    assumptions: the conflicting labels in ``labels``; every theorem of the
+    theory is then vacuous) or unknown.  ``verify`` and ``check`` report it."""
+    ws = Workspace(theory, task, bound=bound, settings=settings, encoding=encoding)
+    try:
+        return _vacuity(ws)
+    except UnsupportedError as exc:
+        return Outcome("unknown", "not encoded", notes=[exc.message])
+
+
+def vacuity_json(out: Optional[Outcome]) -> Optional[dict]:
+    """The ``vacuity`` object of ``verify --json`` and ``check --json``."""
+    if out is None:
+        return None
+    return {"status": out.status, "method": out.method, "assumptions_used": list(out.labels), "notes": list(out.notes)}
 
 
 def _states(k: int) -> str:
