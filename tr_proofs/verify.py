@@ -28,6 +28,7 @@ from .kernel.theorem import Context, Theorem
 from .lang import ast as A
 from .logic import formula as L
 from .logic.theory import Theory
+from .obligations.discharge import Outcome, theory_vacuity
 
 ENCODING_VERSION = "tr-proofs-encoding-1"
 
@@ -101,22 +102,43 @@ class VerifyResult:
     theorem: Optional[Theorem] = None
     notes: list[str] = field(default_factory=list)
     z3_version: str = field(default_factory=z3_version)
+    vacuity: Optional[Outcome] = None  # the theory's vacuity obligation, where it was checked
+
+    @property
+    def vacuous(self) -> bool:
+        """The assumptions admit no trace: whatever was proved holds vacuously."""
+        return self.vacuity is not None and self.vacuity.status == "refuted"
 
 
 def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
                     settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None,
-                    progress: bool = True) -> VerifyResult:
+                    progress: bool = True, vacuity: bool = True) -> VerifyResult:
     """Prove, refute or leave unknown the LTL property ``prop`` (resolved) of
     ``theory`` running ``task``: lassos of k = 1 … ``bound`` states in one
     incremental solver, and k-induction (through the kernel) at each k for
     ``G P``.  With ``progress``, a property of the shape ``G(A ⇒ F B)`` or
     ``F B`` (A, B state formulas) is first tried by the paper's argument
     through a physics assumption (:func:`progress_theorem`).  A timeout or an
-    unknown answer ends the search as unknown."""
+    unknown answer ends the search as unknown.
+
+    With ``vacuity``, a result that is not refuted (a refutation is a
+    consistent trace) also carries the theory's vacuity obligation
+    (:func:`~tr_proofs.obligations.discharge.theory_vacuity`): when it is
+    refuted, the assumptions admit no trace and ``vacuous`` is true."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
-    start = time.perf_counter()
     enc = encoding or TheoryEncoding(theory, task, formulas=[prop])
+    result = _verify(theory, prop, enc, bound, settings, progress)
+    if vacuity and result.status != "refuted":
+        start = time.perf_counter()
+        result.vacuity = theory_vacuity(theory, enc.task, bound=bound, settings=settings, encoding=enc)
+        result.seconds += time.perf_counter() - start
+    return result
+
+
+def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, settings: SolverSettings,
+            progress: bool) -> VerifyResult:
+    start = time.perf_counter()
     ctx = Context.of(theory, enc.task, ENCODING_VERSION)
     te = TraceEncoder(enc)
     body = inductive_body(prop)

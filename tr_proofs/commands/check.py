@@ -6,14 +6,21 @@ and prints a status per step.  A failing step is reported as
 one, a countermodel.  ``sorry`` is counted and fails the check unless
 ``--allow-sorry``.
 
+The theory's vacuity obligation is checked as ``obligations`` does: when the
+assumptions admit no trace, every theorem is vacuous; the summary line says
+so, ``--json`` has ``"vacuous_theory": true`` and the ``vacuity`` object, and
+the check fails.
+
 Exit status: 0 every theorem proved; 1 a step failed (or a sorry without
---allow-sorry); 2 bad input (the script or its theory does not parse).
+--allow-sorry, or the assumptions are inconsistent); 2 bad input (the script
+or its theory does not parse).
 """
 
 from __future__ import annotations
 
 from ..diagnostics import InputError
-from .verify import add_solver_arguments, settings_from
+from ..obligations.discharge import vacuity_json
+from .verify import add_solver_arguments, inconsistency_sentence, settings_from
 
 EXIT_OK, EXIT_FAILED = 0, 1
 
@@ -45,6 +52,8 @@ def run(args, out) -> int:
             "theorems": [t.to_json() for t in result.theorems],
             "errors": [d.to_json() for d in result.errors],
             "warnings": [d.to_json() for d in result.warnings],
+            "vacuous_theory": result.vacuous,
+            "vacuity": vacuity_json(result.vacuity),
         })
     else:
         out.print(f"{result.path}: theory {result.theory_path}, task {result.task}")
@@ -61,6 +70,8 @@ def run(args, out) -> int:
         summary = f"{proved}/{len(result.theorems)} theorems proved"
         if result.sorries:
             summary += f", {result.sorries} sorry" + ("" if args.allow_sorry else " (failing the check; --allow-sorry accepts them)")
+        if result.vacuous:
+            summary += ", all vacuously (failing the check): " + inconsistency_sentence(result.vacuity)
         summary += f" in {result.seconds:.2f} s (z3 {result.z3_version})"
         out.print(summary)
     for d in sorted(result.warnings + result.errors, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)):

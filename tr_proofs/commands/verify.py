@@ -5,7 +5,14 @@ proved it (state validity or k-induction), with the assumptions it used;
 "refuted" comes with a lasso counterexample that the reference semantics has
 confirmed; anything else is "unknown", with what was tried.
 
-Exit status: 0 proved; 1 refuted or unknown; 2 bad input.
+When the property is not refuted, the theory's vacuity obligation is checked
+too: if the assumptions admit no trace, the status line says "vacuously",
+``--json`` has ``"vacuous_theory": true`` and the ``vacuity`` object (status,
+method, the conflicting labels in ``assumptions_used``, notes), and the exit
+status is 1.
+
+Exit status: 0 proved (of a theory that has a trace, or whose vacuity is
+unknown); 1 refuted, unknown, or proved of inconsistent assumptions; 2 bad input.
 """
 
 from __future__ import annotations
@@ -61,6 +68,7 @@ def run(args, out) -> int:
     from ..lang.printer import print_formula, print_term
     from ..logic.resolve import resolve_property
     from ..logic.theory import load_theory
+    from ..obligations.discharge import vacuity_json
     from ..report.trace import counterexample_json, format_counterexample
     from ..syntax.parser import parse_formula
     from ..verify import verify_property
@@ -86,13 +94,18 @@ def run(args, out) -> int:
             "notes": result.notes,
             "z3_version": result.z3_version,
             "counterexample": counterexample_json(theory, task, cex.trace, cex.rigid) if cex else None,
+            "vacuous_theory": result.vacuous,
+            "vacuity": vacuity_json(result.vacuity),
         })
     else:
         out.print(f"{theory.path}: task {print_term(task)}")
         out.print(f"  property: {print_formula(prop, unicode=True)}")
-        out.print(f"  status:   {result.status} ({result.method})")
+        vacuous = {"proved": ", vacuously: the assumptions admit no trace", "unknown": "; the assumptions admit no trace"}
+        out.print(f"  status:   {result.status} ({result.method})" + (vacuous[result.status] if result.vacuous else ""))
         if result.status == "proved":
             out.print(f"  assumptions used: {', '.join(result.labels) or 'none'}")
+        if result.vacuous:
+            out.print(f"  vacuous:  {inconsistency_sentence(result.vacuity)}")
         for note in result.notes:
             out.print(f"  note: {note}")
         out.print(f"  time: {result.seconds:.2f} s, bound {result.bound}, z3 {result.z3_version}")
@@ -100,4 +113,11 @@ def run(args, out) -> int:
             out.print("")
             out.print("counterexample:")
             out.print(format_counterexample(theory, task, cex.trace, cex.rigid))
-    return EXIT_OK if result.status == "proved" else EXIT_FAILED
+    # a theory without a trace proves everything: that is no pass
+    return EXIT_OK if result.status == "proved" and not result.vacuous else EXIT_FAILED
+
+
+def inconsistency_sentence(vacuity) -> str:
+    """What `verify` and `check` say when the vacuity obligation is refuted."""
+    labels = ", ".join(vacuity.labels) or "the theory's own constraints"
+    return f"{labels} conflict ({vacuity.method}): no trace satisfies them, so every theorem of this theory is vacuous"

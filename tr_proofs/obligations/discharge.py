@@ -195,7 +195,7 @@ def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
 
     # the strategies below try the paper's argument themselves, in their order
     return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
-                           settings=ws.settings, encoding=ws.encoding(), progress=False)
+                           settings=ws.settings, encoding=ws.encoding(), progress=False, vacuity=False)
 
 
 def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = None) -> Outcome:

@@ -46,6 +46,7 @@ from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Theory, load_theory
+from ..obligations.discharge import Outcome, theory_vacuity
 from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
 
 
@@ -106,6 +107,12 @@ class CheckResult:
     seconds: float
     z3_version: str = field(default_factory=z3_version)
     warnings: list[Diagnostic] = field(default_factory=list)
+    vacuity: Optional[Outcome] = None  # the theory's vacuity obligation
+
+    @property
+    def vacuous(self) -> bool:
+        """The assumptions admit no trace: every theorem holds vacuously."""
+        return self.vacuity is not None and self.vacuity.status == "refuted"
 
     @property
     def sorries(self) -> int:
@@ -114,7 +121,7 @@ class CheckResult:
     def ok(self, allow_sorry: bool = False) -> bool:
         """Every theorem proved (and at least one: a script that proves nothing
         does not pass)."""
-        if self.errors or not self.theorems:
+        if self.errors or not self.theorems or self.vacuous:
             return False
         return all(t.status == "proved" or (allow_sorry and t.status == "sorry") for t in self.theorems)
 
@@ -800,5 +807,7 @@ def check_script(path: str, settings: SolverSettings = SolverSettings()) -> Chec
         raise InputError.at(script.theory_span, f"{script.theory_path} has no task", "add `task CALL` after the theory line")
     checker = Checker(script, theory, task, settings)
     theorems, errors = checker.check()
+    # inconsistent assumptions make every theorem vacuous: the summary says so
+    vacuity = theory_vacuity(theory, task, settings=settings) if theorems else None
     return CheckResult(path, theory.path, print_term(task), theorems, errors, dict(checker.definitions), time.perf_counter() - start,
-                       warnings=checker.warnings_of(theorems))
+                       warnings=checker.warnings_of(theorems), vacuity=vacuity)
