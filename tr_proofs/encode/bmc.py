@@ -220,7 +220,9 @@ class TraceEncoder:
         constraints, windows and ``init``, and of every other assumption what
         a prefix must already satisfy (:func:`~tr_proofs.encode.ltl.encode_prefix`):
         the system assumptions over states 0..k−1, the physics assumptions over
-        ε_0 ε′_0 … ε′_{k−1}.  Also the notes: assumptions that could not be
+        ε_0 ε′_0 … ε′_{k−1}; an eventuality beyond the prefix is met at a fresh
+        state k, k+1, … with its per-state constraints (no window links it to
+        the prefix: any later state of a consistent trace is one).  Also the notes: assumptions that could not be
         encoded so (left out, which only weakens the query)."""
         q = Query(f"a trace prefix of {k} states")
         for i in range(k):
@@ -229,10 +231,23 @@ class TraceEncoder:
             self.add_transition(q, i, i + 1)
         self.add_init(q)
         left_out: list[str] = []
+        later = [k]  # the next free state index: states after the prefix
+
+        def fresh_state() -> int:
+            m = later[0]
+            later[0] += 1
+            self.add_state(q, m)  # a state of the trace after the prefix: consistent
+            return m
+
+        def make(g: L.Formula, leaf: Callable, over: str, n: int) -> z3.BoolRef:
+            def beyond(h: L.Formula) -> z3.BoolRef:
+                m = fresh_state()
+                return leaf(h, m) if over == "states" else z3.Or(leaf(h, 2 * m), leaf(h, 2 * m + 1))
+            return encode_prefix(g, n, leaf, beyond)
+
         for a, over, n in [(a, "states", k) for a in self.ltl_system] + [(a, "env", 2 * k) for a in self.physics]:
-            make = lambda g, leaf, n=n: encode_prefix(g, n, leaf)  # noqa: E731
             try:
-                q.add(a.tag, self.positive(a.formula, {}, over, make, None, a.tag))
+                q.add(a.tag, self.positive(a.formula, {}, over, lambda g, leaf, o=over, n=n: make(g, leaf, o, n), None, a.tag))
             except UnsupportedError as exc:
                 left_out.append(f"{a.tag} is not used on prefixes: {exc.message}")
         return q, left_out

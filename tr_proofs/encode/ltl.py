@@ -533,7 +533,8 @@ def encode_holds(formula: Formula, k: int, loop: LoopStructure, leaf: LeafEncodi
 # Finite prefixes: what an infinite word must already satisfy on its first n positions
 
 
-def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding) -> z3.BoolRef:
+def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding,
+                  beyond: Optional[Callable[[Formula], z3.BoolRef]] = None) -> z3.BoolRef:
     """A Boolean over the leaves at positions 0..n−1 that holds on the prefix
     of every infinite word satisfying ``formula`` at position 0: the part of
     ``formula`` that a finite prefix can already violate (its safety closure,
@@ -551,12 +552,16 @@ def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding) -> z3.BoolRef:
 
         F φ = φ ∨ X F φ    G φ = φ ∧ X G φ    φ U ψ, φ W ψ = ψ ∨ (φ ∧ X(self))
 
-    so only the laws' last step leaves the prefix.  For p ≥ n nothing is
-    known of the leaves, so ⟨φ⟩_p is false only where φ is false on every word
-    and [φ]_p true only where it is true on every word, by constant folding
-    (``F false`` and ``true U false`` are false, ``G true`` true).  A rigid
-    quantifier over a temporal body is not looked into: possible, not
-    necessary.  Linear in n × |φ|.
+    so only the laws' last step leaves the prefix.  For p ≥ n, [φ]_p is true
+    only where φ is true on every word, by constant folding (``G true``), and
+    ⟨φ⟩_p is what φ needs of *some* position q ≥ n: a temporal-free φ holds
+    at q, which ``beyond(φ)`` encodes (a Boolean that some position after the
+    prefix can satisfy: the caller's fresh consistent state; without
+    ``beyond``, true unless φ folds to false); X φ, F φ and G φ need ⟨φ⟩ at
+    some q, φ U ψ needs ⟨ψ⟩, φ W ψ ⟨ψ⟩ or ⟨φ⟩.  A possible value is only ever
+    used positively (¬ turns it into a necessary one), so each fresh position
+    is existential, as it must be.  A rigid quantifier over a temporal body is
+    not looked into: possible, not necessary.  Linear in n × |φ|.
 
     >>> from tr_proofs.logic.formula import Prop
     >>> p = Prop("p")
@@ -574,7 +579,7 @@ def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding) -> z3.BoolRef:
     sat
     """
     _check_int("n", n, 1)
-    return _Prefix(n, leaf).value(formula, 0, True)
+    return _Prefix(n, leaf, beyond).value(formula, 0, True)
 
 
 def _constant(f: Formula) -> Optional[bool]:
@@ -611,10 +616,45 @@ def _constant(f: Formula) -> Optional[bool]:
 
 
 class _Prefix:
-    def __init__(self, n: int, leaf: LeafEncoding):
+    def __init__(self, n: int, leaf: LeafEncoding, beyond: Optional[Callable[[Formula], z3.BoolRef]]):
         self.n = n
         self.leaf = leaf
+        self.beyond = beyond
         self.memo: dict[tuple[Formula, int, bool], z3.BoolRef] = {}
+        self.later: dict[Formula, z3.BoolRef] = {}
+
+    def possible_later(self, f: Formula) -> z3.BoolRef:
+        """⟨f⟩_q for some position q ≥ n."""
+        c = _constant(f)
+        if c is not None:
+            return z3.BoolVal(c)
+        got = self.later.get(f)
+        if got is None:
+            got = self.later[f] = self._possible_later(f)
+        return got
+
+    def _possible_later(self, f: Formula) -> z3.BoolRef:
+        later = self.possible_later
+        necessary = lambda g: z3.BoolVal(_constant(g) is True)  # noqa: E731
+        if not is_temporal(f):
+            return self.beyond(f) if self.beyond is not None else z3.BoolVal(True)
+        if isinstance(f, Not):
+            return z3.Not(necessary(f.arg))
+        if isinstance(f, And):
+            return z3.And(later(f.left), later(f.right))
+        if isinstance(f, Or):
+            return z3.Or(later(f.left), later(f.right))
+        if isinstance(f, Implies):
+            return z3.Or(z3.Not(necessary(f.left)), later(f.right))
+        if isinstance(f, Iff):
+            return z3.Or(z3.And(later(f.left), later(f.right)), z3.And(z3.Not(necessary(f.left)), z3.Not(necessary(f.right))))
+        if isinstance(f, (Next, Eventually, Always)):
+            return later(f.arg)
+        if isinstance(f, Until):
+            return later(f.right)
+        if isinstance(f, Unless):
+            return z3.Or(later(f.right), later(f.left))
+        return z3.BoolVal(True)  # a rigid quantifier over a temporal body
 
     def value(self, f: Formula, p: int, possible: bool) -> z3.BoolRef:
         """⟨f⟩_p if ``possible``, else [f]_p."""
@@ -629,8 +669,7 @@ class _Prefix:
         if isinstance(f, BoolConst):
             return z3.BoolVal(f.value)
         if p >= self.n:
-            c = _constant(f)
-            return z3.BoolVal(c is not False) if possible else z3.BoolVal(c is True)
+            return self.possible_later(f) if possible else z3.BoolVal(_constant(f) is True)
         if isinstance(f, Not):
             return z3.Not(v(f.arg, p, not possible))
         if isinstance(f, And):
