@@ -15,11 +15,16 @@ from __future__ import annotations
 import json
 
 import pytest
+import z3
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tr_proofs.cli import main
+from tr_proofs.lang import ast as A
+from tr_proofs.logic import formula as L
+from tr_proofs.logic.ltl import Lasso, holds
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
 from tr_proofs.logic.theory import load_theory
-from tr_proofs.lang import ast as A
 
 PROGRAM = """\
 percept q()
@@ -153,3 +158,53 @@ def test_check_of_a_vacuous_theory_fails_and_says_why_in_its_summary(capsys, tmp
     summary = next(line for line in out.splitlines() if "theorems proved" in line)
     assert "all vacuously" in summary and "(gl)" in summary
     assert code == 1
+
+
+# ------------------------------------------- the prefix encoding against the LTL oracle
+# (encode_prefix is imported here: the code before it has none, and the tests
+# above must still run there)
+from tr_proofs.encode.ltl import encode_prefix  # noqa: E402
+
+ATOMS = (L.Prop("p"), L.Prop("q"))
+
+
+def _formulas():
+    leaves = st.sampled_from(ATOMS + (L.BoolConst(True), L.BoolConst(False)))
+    unary = (L.Not, L.Next, L.Eventually, L.Always)
+    binary = (L.And, L.Or, L.Implies, L.Iff, L.Until, L.Unless)
+    return st.recursive(leaves, lambda sub: st.one_of(
+        st.builds(lambda op, a: op(a), st.sampled_from(unary), sub),
+        st.builds(lambda op, a, b: op(a, b), st.sampled_from(binary), sub, sub)), max_leaves=6)
+
+
+def _propositional(f: L.Formula, atom) -> z3.BoolRef:
+    if isinstance(f, L.BoolConst):
+        return z3.BoolVal(f.value)
+    if isinstance(f, L.Prop):
+        return atom(f.name)
+    if isinstance(f, L.Not):
+        return z3.Not(_propositional(f.arg, atom))
+    a, b = _propositional(f.left, atom), _propositional(f.right, atom)
+    return {L.And: z3.And, L.Or: z3.Or, L.Implies: z3.Implies, L.Iff: lambda x, y: x == y}[type(f)](a, b)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
+@given(_formulas(), st.integers(1, 4), st.data())
+def test_every_lasso_that_satisfies_a_formula_satisfies_its_prefix_encoding(f, length, data):
+    loop = data.draw(st.integers(0, length - 1))
+    values = [{a.name: data.draw(st.booleans()) for a in ATOMS} for _ in range(length)]
+    lasso = Lasso(length, loop)
+    n = data.draw(st.integers(1, 6))
+    if not holds(f, lasso, lambda a, i: values[i][a.name]):
+        return
+    at = lambda p: p if p < length else loop + (p - loop) % (length - loop)  # noqa: E731
+    fresh = iter(range(10 ** 6))
+
+    def beyond(h):  # some position after the prefix: any valuation of the atoms
+        k = next(fresh)
+        return _propositional(h, lambda name: z3.Bool(f"{name}#later{k}"))
+
+    for later in (beyond, None):
+        s = z3.Solver()
+        s.add(encode_prefix(f, n, lambda a, p: z3.BoolVal(values[at(p)][a.name]), later))
+        assert s.check() == z3.sat, f"{f} holds on {lasso} {values}, but its prefix of {n} positions is called impossible"
