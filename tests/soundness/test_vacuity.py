@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tr_proofs.cli import main
+from tr_proofs.encode.ltl import encode_prefix
 from tr_proofs.lang import ast as A
 from tr_proofs.logic import formula as L
 from tr_proofs.logic.ltl import Lasso, holds
@@ -161,9 +162,6 @@ def test_check_of_a_vacuous_theory_fails_and_says_why_in_its_summary(capsys, tmp
 
 
 # ------------------------------------------- the prefix encoding against the LTL oracle
-# (encode_prefix is imported here: the code before it has none, and the tests
-# above must still run there)
-from tr_proofs.encode.ltl import encode_prefix  # noqa: E402
 
 ATOMS = (L.Prop("p"), L.Prop("q"))
 
