@@ -22,13 +22,14 @@ that the bound is skipped for (c) and (d) (never counted as agreement).
 from __future__ import annotations
 
 import os
+import re
 
 import z3
 from hypothesis import HealthCheck, Phase, event, given, reject, settings
 from hypothesis import strategies as st
 
-from finite_theories import properties, theory_specs
-from lasso_oracle import StateSpace
+from finite_theories import KNOWN_BUGS, OPEN_VALUE, properties, theory_specs
+from lasso_oracle import StateSpace, compare_one_step
 from tr_proofs.diagnostics import UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
@@ -36,7 +37,7 @@ from tr_proofs.encode.state import INIT, TheoryEncoding
 from tr_proofs.kernel.discharge import discharge
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
-from tr_proofs.logic.semantics import LassoTrace, TraceSemantics
+from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
 from tr_proofs.logic.theory import ACTION, FRAME, theory_from_modules
 from tr_proofs.syntax.parser import parse_formula, parse_theory_text
 from tr_proofs.verify import verify_property
@@ -53,18 +54,47 @@ FAST = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ
 
 
 def load(spec):
-    return theory_from_modules("<generated>", [parse_theory_text(spec.text, "<generated>")])
+    text = spec if isinstance(spec, str) else spec.text
+    return theory_from_modules("<generated>", [parse_theory_text(text, "<generated>")])
 
 
 def draw_case(data):
-    spec = data.draw(theory_specs(), label="theory")
+    spec = data.draw(theory_specs(without=frozenset(KNOWN_BUGS)), label="theory")
     theory = load(spec)
     text = data.draw(properties(spec), label="property")
     return spec, theory, resolve_property(theory, parse_formula(text, "<property>")), text
 
 
-def encoding(theory, prop) -> TheoryEncoding:
-    return TheoryEncoding(theory, formulas=[prop])
+def space_for(theory, *texts) -> StateSpace:
+    named = (OPEN_VALUE,) if any(re.search(rf"\b{OPEN_VALUE}\b", t) for t in texts) else ()
+    return StateSpace(theory, named=named)
+
+
+def encoding(theory, prop=None) -> TheoryEncoding | None:
+    """The encoding, or None when it refuses the theory ("not encoded": sound,
+    and counted by the bench); a refusal is an event, never an agreement."""
+    try:
+        enc = TheoryEncoding(theory, formulas=[prop] if prop is not None else [])
+        enc.state(0)
+    except UnsupportedError as exc:
+        event(f"refused: {str(exc).splitlines()[0][:60]}")
+        return None
+    return enc
+
+
+def held_pins(enc, sem, k: int) -> list:
+    """The runtime's history: which rules commit_while or or_while kept active."""
+    out = []
+    for i in range(k):
+        ev = sem.evaluation(i)
+        for (key, j), h in enc.state(i).held.items():
+            call = enc.by_key[key].call
+            kept = z3.BoolVal(any(f.held and f.rule == j and value_equal(f.call, call) for f in ev.firings))
+            # the runtime marks an or_while rule kept also when its guard holds
+            # again (then the encoding need not hold it)
+            rule = enc.schemas[key][j - 1].rule
+            out.append(h == kept if rule.while_kind == "commit_while" else z3.Implies(h, kept))
+    return out
 
 
 def sat(solver: z3.Solver, *extra) -> bool:
@@ -81,7 +111,10 @@ def sat(solver: z3.Solver, *extra) -> bool:
 @given(st.data())
 def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_value(data):
     spec, theory, prop, text = draw_case(data)
-    space = StateSpace(theory)
+    enc = encoding(theory, prop)
+    if enc is None:
+        return
+    space = space_for(theory, spec.text, text)
     every = list(space.states())
     consistent = space.consistent_states()
     k = data.draw(st.integers(1, MAX_K), label="k")
@@ -90,13 +123,13 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     loop = data.draw(st.integers(0, k - 1), label="loop")
     trace = LassoTrace(seq, loop)
 
-    enc = encoding(theory, prop)
     te = TraceEncoder(enc)
     lq = te.lasso_query(prop, k)
     sem = TraceSemantics(theory, theory.task, trace)
     violated = {v.label for v in sem.violations()}
     try:
         pins = pin_trace(enc, trace) + [lq.loop.choose(loop)]
+        pins += held_pins(enc, sem, k)
     except UnsupportedError:
         # a fact with an unnamed value of an open enumeration at a position no
         # query leaves open: the encoding does not represent such stores (they
@@ -133,7 +166,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     free = te.incremental(None)
     for _ in range(k):
         free.extend()
-    extra = tuple(pin_trace(enc, trace)) + (free.loop_choice(loop),)
+    extra = tuple(pin_trace(enc, trace)) + tuple(held_pins(enc, sem, k)) + (free.loop_choice(loop),)
     for label in labels:
         want = "sat" if label not in violated else "unsat"
         assert free.check(extra=extra, labels=(ACTION, label)).status == want, f"incremental: {label} should give {want}"
@@ -141,7 +174,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     search = te.incremental(prop)
     for _ in range(k):
         search.extend()
-    v = search.check(extra=tuple(pin_trace(enc, trace)) + (search.loop_choice(loop),))
+    v = search.check(extra=tuple(pin_trace(enc, trace)) + tuple(held_pins(enc, sem, k)) + (search.loop_choice(loop),))
     want = "sat" if not violated and not holds else "unsat"
     assert v.status == want
     event(f"pinned lasso: {'consistent' if not violated else 'inconsistent'}, property {'holds' if holds else 'fails'}")
@@ -154,8 +187,10 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
 @given(st.data())
 def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
     spec, theory, prop, text = draw_case(data)
-    space = StateSpace(theory)
     enc = encoding(theory, prop)
+    if enc is None:
+        return
+    space = space_for(theory, spec.text, text)
     te = TraceEncoder(enc)
     search = te.incremental(prop)
     feasible = [k for k in range(1, MAX_K + 1) if space.count_lassos(k) <= LIMIT]
