@@ -194,11 +194,15 @@ def _literal(draw, scope: _Scope, parts: _Parts) -> str:
     if parts.unbound_negation and unary:
         kinds.append("unbound not")
     if scope.of_type("n") or scope.of_type("num"):
-        kinds += ["arith", "arith"]
+        kinds += ["arith"] * 6
     if "m" in percepts:
         kinds += ["exists arith"]
     if any(scope.of_type(t) and v in scope.static for t in ("c", "d") for v in scope.of_type(t)):
-        kinds += ["static"]
+        kinds += ["static"] * 3
+    if scope.of_type("num") and draw(st.integers(0, 9)) < 8:
+        kinds = ["arith"]  # calc(K) is there for its arithmetic
+    elif draw(st.integers(0, 29)) == 0:
+        return "false"
     kind = draw(st.sampled_from(kinds))
     if kind in ("rel", "not rel"):
         arg = _bind_new([draw(_arg(scope, "c", may_bind=(kind == "rel"), anonymous=False))], scope)[0]
@@ -525,7 +529,7 @@ def theory_specs(draw, without: frozenset[str] = frozenset()) -> TheorySpec:
     # now and then c is open (a | b | ...): the runtime accepts other atoms,
     # and brute force tries one of them (z) in percepts and the environment
     open_c = feature("open", 4)
-    numeric = feature("calc", 3)
+    numeric = feature("calc", 2)
     if numeric:
         types.append("n")
     usable = [p for p in PERCEPTS if all(t in types for t in PERCEPTS[p]) and p != "m"]
@@ -546,7 +550,7 @@ def theory_specs(draw, without: frozenset[str] = frozenset()) -> TheorySpec:
     with_sub = draw(st.booleans())
     n_main = draw(st.integers(2, 3))
     n_sub = draw(st.integers(1, 2)) if with_sub else 0
-    n_calc = draw(st.integers(1, 2)) if numeric else 0
+    n_calc = 2 if numeric else 0
     task_arg = draw(st.sampled_from(TYPES["c"]))
     rules = {"main": n_main}
     calls = [f"main({task_arg})"]

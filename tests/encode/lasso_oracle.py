@@ -89,6 +89,8 @@ def _domain(theory: Theory, t: A.TypeExpr, named: tuple[str, ...] = ()) -> list[
     if t.name == "bool":
         return [A.Atom("false"), A.Atom("true")]
     td = theory.program.types[t.name]
+    if isinstance(td.body, A.MacroType) and len(td.body.alternatives) == 1:
+        return _domain(theory, td.body.alternatives[0], named)  # an alias
     if isinstance(td.body, A.RangeType):
         return [A.Num.of(k) for k in range(td.body.low, td.body.high + 1)]
     if not isinstance(td.body, A.EnumType):

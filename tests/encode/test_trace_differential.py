@@ -24,6 +24,7 @@ from __future__ import annotations
 import os
 import re
 
+import pytest
 import z3
 from hypothesis import HealthCheck, Phase, event, given, reject, settings
 from hypothesis import strategies as st
@@ -274,3 +275,124 @@ def test_every_small_lasso_pinned_gets_the_reference_verdict_for_each_assumption
             assert search.check(extra=pins + (search.loop_choice(trace.loop_start),)).status == want, trace
             checked += 1
     assert checked == 8 + 8 ** 2 * 2 + len(space.consistent_states()) ** 3 * 3
+
+
+# ------------------------------------------- one step, on every belief store
+
+STORES = settings(FAST, max_examples=max(EXAMPLES // 2, 1))
+
+
+def assert_one_step_agrees(theory):
+    enc = encoding(theory)
+    if enc is None:
+        return None
+    report = compare_one_step(StateSpace(theory), enc)
+    assert not report.problems, "the encoding differs from the runtime:\n" + "\n".join(report.problems[:8])
+    return report
+
+
+@STORES
+@given(theory_specs(without=frozenset(KNOWN_BUGS)))
+def test_one_step_on_every_store_the_encoding_is_the_runtime(spec):
+    """State 0 on every ordered belief store of the small universe: the
+    active rules, the do facts (calls and primitive actions) and the places the
+    run stops are the runtime's."""
+    report = assert_one_step_agrees(load(spec))
+    if report is not None:
+        event(f"one step: {'some store stops the run' if report.raising else 'no store stops the run'}")
+
+
+# ----------------------------------------------- fixed cases (issue 9, open)
+# The smallest theories the generator's parts in KNOWN_BUGS fail on, each a
+# strict xfail: it passes (and so fails) once the encoder is fixed; then
+# delete the marker and the KNOWN_BUGS entry.
+
+COMMITTED_RELATION = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+rel ok(?c)
+ok(U) :: p(U) <= false
+ok(U) <= U = b
+tel main(c)
+main(X) {
+    ok(V1) ~> go(V1)
+    true ~> ()
+}
+task main(a)
+"""
+
+SEVERAL_SOLUTIONS_FUN = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+fun pick() -> c
+pick() :: p(Y) -> Y
+pick() -> a
+tel main(c)
+main(X) {
+    not pick() = b ~> go(a)
+    true ~> ()
+}
+task main(a)
+"""
+
+ONE_CALL_TWO_SPELLINGS = """\
+def c ::= a | b
+def n ::= 0 .. 2
+percept m(n)
+durative go(c)
+tel main(c)
+main(X) {
+    m(1) ~> calc(1)
+    true ~> calc(1.0)
+}
+tel calc(num)
+calc(K) {
+    m(0) ~> go(a)
+    true ~> go(b)
+}
+task main(a)
+"""
+
+UNBOUND_NEGATION = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    not p(W) ~> go(a)
+    true ~> ()
+}
+task main(a)
+"""
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["committed"])
+def test_a_committed_relation_rule_that_fails_is_not_followed_by_the_next():
+    # with p(a) the runtime commits to the first rule of ok and fails: rule 2 fires
+    assert_one_step_agrees(load(COMMITTED_RELATION))
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["pick"])
+def test_a_function_takes_the_first_solution_of_its_guard():
+    # with [p(a), p(b)] pick() is a: not pick() = b holds and go(a) is done
+    assert_one_step_agrees(load(SEVERAL_SOLUTIONS_FUN))
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["spelling"])
+def test_calc_1_and_calc_1_0_are_one_call():
+    # with [] the runtime runs calc(1.0), the call value calc(1) is
+    assert_one_step_agrees(load(ONE_CALL_TWO_SPELLINGS))
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["unbound_negation"])
+def test_a_negation_of_an_unbound_goal_is_a_place_the_run_stops():
+    assert_one_step_agrees(load(UNBOUND_NEGATION))
+
+
+@pytest.mark.parametrize("part", sorted(KNOWN_BUGS))
+def test_each_known_bug_is_a_part_the_generator_has(part):
+    from finite_theories import FEATURES
+
+    assert part in FEATURES

@@ -1,0 +1,34 @@
+"""The differential generator draws every construct the encoder handles.
+
+The encoder's node kinds and built-in names are read from its source
+(tests/encode/encoder_coverage.py); a few hundred theories and properties drawn with a
+fixed seed must contain each of them.  A construct the encoder learns to
+handle and the generator never draws fails this test, named."""
+
+from __future__ import annotations
+
+from encoder_coverage import NOT_DRAWN, NOT_ENCODED, case_trees, drawn_constructs, encoder_constructs, sample_cases
+
+CASES = 200
+SEED = 0
+
+
+def test_the_generator_draws_every_node_kind_and_built_in_the_encoder_handles():
+    kinds, names = encoder_constructs()
+    drawn_kinds, drawn_names = drawn_constructs(case_trees(sample_cases(CASES, SEED)))
+    missing_kinds = sorted(kinds - drawn_kinds - set(NOT_DRAWN))
+    missing_names = sorted(names - drawn_names)
+    assert not missing_kinds and not missing_names, (
+        f"the encoder handles constructs that {CASES} generated cases never contain: "
+        f"node kinds {missing_kinds}, built-in names {missing_names}")
+
+
+def test_the_measure_sees_the_encoders_dispatch():
+    # the measure itself: kinds and operators the encoder is known to handle
+    # are found, refused ones and ones it never names are not
+    kinds, names = encoder_constructs()
+    assert {"Query", "Comparison", "Negation", "ForallCond", "Once", "BinOp", "FunRule"} <= kinds
+    assert {"+", "rem", "**", "abs", "=:=", "in"} <= names
+    assert "NOf" not in kinds and "OpaqueCondition" not in kinds and "TypeTest" not in kinds
+    assert "inter" not in names and ">>" not in names
+    assert set(NOT_ENCODED) & kinds == set() and set(NOT_DRAWN) <= kinds
