@@ -22,13 +22,15 @@ that the bound is skipped for (c) and (d) (never counted as agreement).
 from __future__ import annotations
 
 import os
+import re
 
+import pytest
 import z3
 from hypothesis import HealthCheck, Phase, event, given, reject, settings
 from hypothesis import strategies as st
 
-from finite_theories import properties, theory_specs
-from lasso_oracle import StateSpace
+from finite_theories import KNOWN_BUGS, OPEN_VALUE, properties, theory_specs
+from lasso_oracle import StateSpace, compare_one_step
 from tr_proofs.diagnostics import UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
@@ -36,7 +38,7 @@ from tr_proofs.encode.state import INIT, TheoryEncoding
 from tr_proofs.kernel.discharge import discharge
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
-from tr_proofs.logic.semantics import LassoTrace, TraceSemantics
+from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
 from tr_proofs.logic.theory import ACTION, FRAME, theory_from_modules
 from tr_proofs.syntax.parser import parse_formula, parse_theory_text
 from tr_proofs.verify import verify_property
@@ -53,18 +55,47 @@ FAST = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ
 
 
 def load(spec):
-    return theory_from_modules("<generated>", [parse_theory_text(spec.text, "<generated>")])
+    text = spec if isinstance(spec, str) else spec.text
+    return theory_from_modules("<generated>", [parse_theory_text(text, "<generated>")])
 
 
 def draw_case(data):
-    spec = data.draw(theory_specs(), label="theory")
+    spec = data.draw(theory_specs(without=frozenset(KNOWN_BUGS)), label="theory")
     theory = load(spec)
     text = data.draw(properties(spec), label="property")
     return spec, theory, resolve_property(theory, parse_formula(text, "<property>")), text
 
 
-def encoding(theory, prop) -> TheoryEncoding:
-    return TheoryEncoding(theory, formulas=[prop])
+def space_for(theory, *texts) -> StateSpace:
+    named = (OPEN_VALUE,) if any(re.search(rf"\b{OPEN_VALUE}\b", t) for t in texts) else ()
+    return StateSpace(theory, named=named)
+
+
+def encoding(theory, prop=None) -> TheoryEncoding | None:
+    """The encoding, or None when it refuses the theory ("not encoded": sound,
+    and counted by the bench); a refusal is an event, never an agreement."""
+    try:
+        enc = TheoryEncoding(theory, formulas=[prop] if prop is not None else [])
+        enc.state(0)
+    except UnsupportedError as exc:
+        event(f"refused: {str(exc).splitlines()[0][:60]}")
+        return None
+    return enc
+
+
+def held_pins(enc, sem, k: int) -> list:
+    """The runtime's history: which rules commit_while or or_while kept active."""
+    out = []
+    for i in range(k):
+        ev = sem.evaluation(i)
+        for (key, j), h in enc.state(i).held.items():
+            call = enc.by_key[key].call
+            kept = z3.BoolVal(any(f.held and f.rule == j and value_equal(f.call, call) for f in ev.firings))
+            # the runtime marks an or_while rule kept also when its guard holds
+            # again (then the encoding need not hold it)
+            rule = enc.schemas[key][j - 1].rule
+            out.append(h == kept if rule.while_kind == "commit_while" else z3.Implies(h, kept))
+    return out
 
 
 def sat(solver: z3.Solver, *extra) -> bool:
@@ -81,7 +112,10 @@ def sat(solver: z3.Solver, *extra) -> bool:
 @given(st.data())
 def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_value(data):
     spec, theory, prop, text = draw_case(data)
-    space = StateSpace(theory)
+    enc = encoding(theory, prop)
+    if enc is None:
+        return
+    space = space_for(theory, spec.text, text)
     every = list(space.states())
     consistent = space.consistent_states()
     k = data.draw(st.integers(1, MAX_K), label="k")
@@ -90,13 +124,13 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     loop = data.draw(st.integers(0, k - 1), label="loop")
     trace = LassoTrace(seq, loop)
 
-    enc = encoding(theory, prop)
     te = TraceEncoder(enc)
     lq = te.lasso_query(prop, k)
     sem = TraceSemantics(theory, theory.task, trace)
     violated = {v.label for v in sem.violations()}
     try:
         pins = pin_trace(enc, trace) + [lq.loop.choose(loop)]
+        pins += held_pins(enc, sem, k)
     except UnsupportedError:
         # a fact with an unnamed value of an open enumeration at a position no
         # query leaves open: the encoding does not represent such stores (they
@@ -133,7 +167,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     free = te.incremental(None)
     for _ in range(k):
         free.extend()
-    extra = tuple(pin_trace(enc, trace)) + (free.loop_choice(loop),)
+    extra = tuple(pin_trace(enc, trace)) + tuple(held_pins(enc, sem, k)) + (free.loop_choice(loop),)
     for label in labels:
         want = "sat" if label not in violated else "unsat"
         assert free.check(extra=extra, labels=(ACTION, label)).status == want, f"incremental: {label} should give {want}"
@@ -141,7 +175,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     search = te.incremental(prop)
     for _ in range(k):
         search.extend()
-    v = search.check(extra=tuple(pin_trace(enc, trace)) + (search.loop_choice(loop),))
+    v = search.check(extra=tuple(pin_trace(enc, trace)) + tuple(held_pins(enc, sem, k)) + (search.loop_choice(loop),))
     want = "sat" if not violated and not holds else "unsat"
     assert v.status == want
     event(f"pinned lasso: {'consistent' if not violated else 'inconsistent'}, property {'holds' if holds else 'fails'}")
@@ -154,8 +188,10 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
 @given(st.data())
 def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
     spec, theory, prop, text = draw_case(data)
-    space = StateSpace(theory)
     enc = encoding(theory, prop)
+    if enc is None:
+        return
+    space = space_for(theory, spec.text, text)
     te = TraceEncoder(enc)
     search = te.incremental(prop)
     feasible = [k for k in range(1, MAX_K + 1) if space.count_lassos(k) <= LIMIT]
@@ -239,3 +275,124 @@ def test_every_small_lasso_pinned_gets_the_reference_verdict_for_each_assumption
             assert search.check(extra=pins + (search.loop_choice(trace.loop_start),)).status == want, trace
             checked += 1
     assert checked == 8 + 8 ** 2 * 2 + len(space.consistent_states()) ** 3 * 3
+
+
+# ------------------------------------------- one step, on every belief store
+
+STORES = settings(FAST, max_examples=max(EXAMPLES // 2, 1))
+
+
+def assert_one_step_agrees(theory):
+    enc = encoding(theory)
+    if enc is None:
+        return None
+    report = compare_one_step(StateSpace(theory), enc)
+    assert not report.problems, "the encoding differs from the runtime:\n" + "\n".join(report.problems[:8])
+    return report
+
+
+@STORES
+@given(theory_specs(without=frozenset(KNOWN_BUGS)))
+def test_one_step_on_every_store_the_encoding_is_the_runtime(spec):
+    """State 0 on every ordered belief store of the small universe: the
+    active rules, the do facts (calls and primitive actions) and the places the
+    run stops are the runtime's."""
+    report = assert_one_step_agrees(load(spec))
+    if report is not None:
+        event(f"one step: {'some store stops the run' if report.raising else 'no store stops the run'}")
+
+
+# ----------------------------------------------- fixed cases (issue 9, open)
+# The smallest theories the generator's parts in KNOWN_BUGS fail on, each a
+# strict xfail: it passes (and so fails) once the encoder is fixed; then
+# delete the marker and the KNOWN_BUGS entry.
+
+COMMITTED_RELATION = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+rel ok(?c)
+ok(U) :: p(U) <= false
+ok(U) <= U = b
+tel main(c)
+main(X) {
+    ok(V1) ~> go(V1)
+    true ~> ()
+}
+task main(a)
+"""
+
+SEVERAL_SOLUTIONS_FUN = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+fun pick() -> c
+pick() :: p(Y) -> Y
+pick() -> a
+tel main(c)
+main(X) {
+    not pick() = b ~> go(a)
+    true ~> ()
+}
+task main(a)
+"""
+
+ONE_CALL_TWO_SPELLINGS = """\
+def c ::= a | b
+def n ::= 0 .. 2
+percept m(n)
+durative go(c)
+tel main(c)
+main(X) {
+    m(1) ~> calc(1)
+    true ~> calc(1.0)
+}
+tel calc(num)
+calc(K) {
+    m(0) ~> go(a)
+    true ~> go(b)
+}
+task main(a)
+"""
+
+UNBOUND_NEGATION = """\
+def c ::= a | b
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    not p(W) ~> go(a)
+    true ~> ()
+}
+task main(a)
+"""
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["committed"])
+def test_a_committed_relation_rule_that_fails_is_not_followed_by_the_next():
+    # with p(a) the runtime commits to the first rule of ok and fails: rule 2 fires
+    assert_one_step_agrees(load(COMMITTED_RELATION))
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["pick"])
+def test_a_function_takes_the_first_solution_of_its_guard():
+    # with [p(a), p(b)] pick() is a: not pick() = b holds and go(a) is done
+    assert_one_step_agrees(load(SEVERAL_SOLUTIONS_FUN))
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["spelling"])
+def test_calc_1_and_calc_1_0_are_one_call():
+    # with [] the runtime runs calc(1.0), the call value calc(1) is
+    assert_one_step_agrees(load(ONE_CALL_TWO_SPELLINGS))
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["unbound_negation"])
+def test_a_negation_of_an_unbound_goal_is_a_place_the_run_stops():
+    assert_one_step_agrees(load(UNBOUND_NEGATION))
+
+
+@pytest.mark.parametrize("part", sorted(KNOWN_BUGS))
+def test_each_known_bug_is_a_part_the_generator_has(part):
+    from finite_theories import FEATURES
+
+    assert part in FEATURES
