@@ -6,6 +6,7 @@ lasso (a consistent trace that violates it) shows why.
   ``forall S: int. do turn(S) |- rot = S`` says nothing of ``turn(0.5)``, and
   ``forall K: int. G(x' = K => X(x = K))`` nothing of x' = 0.5.
 * ``nat`` quantifiers range over the naturals only.
+* A do pattern with a variable inside a list is matched with its value put in.
 * A declared type that shares no value with the parameter it is used at is a
   located error; a quantifier inside a window formula in a proof script is
   handled, not an internal error.
@@ -237,3 +238,27 @@ qed
     code, out = run(capsys, "check", script)
     assert code == 1, out
     assert "theorem carried (line 3): proved" not in out
+
+
+SAYS = """
+def c ::= a | b
+percept p()
+durative say(list(c))
+
+tel t()
+t() {
+    true ~> say([a])
+}
+
+task t()
+"""
+
+
+def test_a_do_pattern_with_a_variable_inside_a_list_matches_by_value(capsys, tmp_path):
+    # the robot says [a]: some V of c has do say([V]) (the pattern was compared
+    # with its variable left in, so never matched)
+    path = write(tmp_path, "says.tr", SAYS)
+    prop = "G(not (exists V: c. do say([V])))"
+    code, doc = verify_json(capsys, path, prop)
+    assert code == 1 and doc["status"] == "refuted", doc
+    assert_false_on(path, prop, [TraceState({}, (), {})])

@@ -836,8 +836,12 @@ class TheoryEncoding:
             if not isinstance(v, A.Compound) or p.functor != v.functor or len(p.args) != len(v.args):
                 return FALSE  # another functor, arity or kind of term: never equal by value
             return conj(*[self._match(a, b, env) for a, b in zip(p.args, v.args)])
-        if any(True for _ in A.term_vars(p)):
-            raise UnsupportedError(f"the pattern {print_term(p)} in do (a variable inside a list or tuple)", p.span)
+        names = set(A.term_vars(p))
+        if names:
+            # a list or tuple pattern: its variables' concrete values put in
+            p = A.substitute_term(p, {n: env[n] for n in names if isinstance(env.get(n), A.Term)})
+            if any(True for _ in A.term_vars(p)) or isinstance(v, ZVal) or not A.is_ground(v):
+                raise UnsupportedError(f"the pattern {print_term(p)} in do (a variable over an infinite type inside a list or tuple)", p.span)
         return z3.BoolVal(terms_equal(p, v))  # two ground terms: equal by value, as the runtime compares
 
     # ---------------------------------------------------------- assumptions

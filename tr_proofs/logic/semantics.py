@@ -398,7 +398,11 @@ def match(pattern: A.Term, fact: A.Term, env: dict) -> bool:
     if isinstance(pattern, A.Atom) and isinstance(fact, A.Compound):
         # `do beep` names the 0-ary action beep(): a call is its name and arity
         return not fact.args and fact.functor == pattern.name
-    return value_equal(pattern, fact)
+    # a list or tuple pattern: with the quantified variables' values put in
+    names = set(A.term_vars(pattern))
+    if names - set(env):
+        raise UnsupportedError(f"the pattern {print_term(pattern)} in do, with an unbound variable inside", pattern.span)
+    return value_equal(A.substitute_term(pattern, {n: env[n] for n in names}), fact)
 
 
 def _ground_call(call: A.Term, env: dict, f: L.Formula) -> A.Term:
