@@ -115,3 +115,22 @@ def test_obligations_name_calls_as_written(capsys):
     ids = [ob["id"] for ob in json.loads(out)["obligations"]]
     assert "regression:approach_until(close, bottle, 3.0, 1.0)#2" in ids
     assert "goal:get_close_to(bottle)" in ids
+
+
+def test_an_active_call_with_a_quantified_argument_is_the_call_of_its_value(capsys):
+    # D = close names approach_until(close, bottle, 3.0, 1.0) (the call with D
+    # left in was no instance, so active(...) was false for every D)
+    prop = "G(not (exists D: dist. active(approach_until(D, bottle, 3.0, 1.0), 2)))"
+    code, doc = verify_json(capsys, BOTTLE, prop)
+    assert code == 1 and doc["status"] == "refuted", doc
+    env = {"rot_spd": n("0"), "fwd_spd": n("3.0"), "bot_in_front": A.Atom("true")}
+    seen = (A.Compound("see", (A.Atom("bottle"), A.Atom("near"), A.Atom("centre"))),)
+    assert_false_on(BOTTLE, prop, [TraceState(env, seen, env)])
+
+
+def test_an_active_call_with_a_variable_over_an_infinite_type_is_not_encoded(capsys):
+    code = main(["verify", str(BOTTLE), "--ltl", "G(not (exists S: num. active(approach_until(close, bottle, S, 1.0), 2)))", "--json"])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in out + err and "internal error" not in out + err
+    assert code == 2
+    assert "with a variable over an infinite type" in out + err
