@@ -239,3 +239,152 @@ def abbreviate(f: Formula, definitions: dict[str, Formula]) -> Formula:
         if isinstance(v, Formula):
             changes[fl.name] = abbreviate(v, definitions)
     return replace(f, **changes) if changes else f
+
+
+# ------------------------------------------------- definitions, capture-avoiding
+
+
+def _map_nodes(x, fn):
+    """``x`` with ``fn`` applied bottom-up to every dataclass node inside it
+    (formulas, terms, conditions, quantified variables), tuples included."""
+    from dataclasses import fields, is_dataclass, replace
+
+    if isinstance(x, tuple):
+        return tuple(_map_nodes(y, fn) for y in x)
+    if not is_dataclass(x) or isinstance(x, type):
+        return x
+    changes = {}
+    for fl in fields(x):
+        if fl.name == "span":
+            continue
+        v = getattr(x, fl.name)
+        w = _map_nodes(v, fn)
+        if w is not v:
+            changes[fl.name] = w
+    return fn(replace(x, **changes) if changes else x)
+
+
+def _binder_names(node) -> tuple[str, ...]:
+    """The variable names a QuLog condition node binds by name (``exists X``,
+    ``forall X``, ``N of X``)."""
+    from ..lang import ast as A
+
+    if isinstance(node, (A.ExistsCond, A.ForallCond, A.NOf)):
+        return tuple(node.vars)
+    return ()
+
+
+def variable_names(x) -> set[str]:
+    """Every variable name in a formula (or term, or condition): free, bound
+    by a formula quantifier, or local to a ``bel`` query."""
+    from ..lang import ast as A
+
+    names: set[str] = set()
+
+    def note(node):
+        if isinstance(node, A.Var) and not node.anonymous:
+            names.add(node.name)
+        elif isinstance(node, QVar):
+            names.add(node.name)
+        names.update(_binder_names(node))
+        return node
+
+    _map_nodes(x, note)
+    return names
+
+
+def rename_variables(x, mapping: dict[str, str]):
+    """``x`` with every variable named in ``mapping`` renamed, uniformly: uses,
+    formula binders and QuLog binders alike.  With fresh target names this is
+    an alpha-renaming (it keeps the meaning of everything but what refers to
+    the renamed names from outside ``x``)."""
+    from dataclasses import replace
+
+    from ..lang import ast as A
+
+    if not mapping:
+        return x
+
+    def rename(node):
+        if isinstance(node, A.Var) and node.name in mapping:
+            return replace(node, name=mapping[node.name])
+        if isinstance(node, QVar) and node.name in mapping:
+            return replace(node, name=mapping[node.name])
+        if _binder_names(node) and any(v in mapping for v in node.vars):
+            return replace(node, vars=tuple(mapping.get(v, v) for v in node.vars))
+        return node
+
+    return _map_nodes(x, rename)
+
+
+def fresh_name(base: str, taken: set[str]) -> str:
+    """``base`` with the smallest number suffix that is not in ``taken``."""
+    stem = base.rstrip("0123456789") or base
+    n = 1
+    while f"{stem}{n}" in taken:
+        n += 1
+    return f"{stem}{n}"
+
+
+class DefinitionCycle(Exception):
+    """A definition that refers to itself, directly or through others."""
+
+    def __init__(self, chain: tuple[str, ...]):
+        super().__init__(" -> ".join(chain))
+        self.chain = chain
+
+
+def expand_definitions(f: Formula, definitions: dict[str, Formula], *, bound: frozenset = frozenset(),
+                       chain: tuple[str, ...] = ()) -> Formula:
+    """``f`` with every use of a definition (a bare name, :class:`Prop`) replaced
+    by its body, without capture.
+
+    A body is closed but for the variables local to its ``bel`` queries (the
+    rest of a ``bel`` query's variables are existential there).  Put under a
+    quantifier of ``f`` that binds the same name, such a variable would be
+    captured (``exists R. (R = left & any_far)`` with ``any_far = bel
+    see(bottle, far, R)`` would mean ``bel see(bottle, far, left)``), so every
+    variable of the body that a binder around the use also binds is first
+    renamed to a fresh name: substitution is capture-avoiding.
+
+    >>> from ..syntax.parser import parse_formula
+    >>> body = parse_formula("bel see(bottle, far, R)")
+    >>> f = expand_definitions(parse_formula("exists R. (R = left & any_far)"), {"any_far": body})
+    >>> from ..lang.printer import print_formula
+    >>> print_formula(f)
+    'exists R. R = left & bel see(bottle, far, R1)'
+    """
+    from dataclasses import fields, replace
+
+    if isinstance(f, Prop) and not f.primed and f.name in definitions:
+        if f.name in chain:
+            raise DefinitionCycle(chain[chain.index(f.name):] + (f.name,))
+        body = definitions[f.name]
+        clash = variable_names(body) & set(bound)
+        if clash:
+            taken = set(bound) | variable_names(body)
+            mapping = {}
+            for name in sorted(clash):
+                new = fresh_name(name, taken)
+                taken.add(new)
+                mapping[name] = new
+            body = rename_variables(body, mapping)
+        return expand_definitions(body, definitions, bound=bound, chain=chain + (f.name,))
+    inner = bound | {v.name for v in f.vars} if isinstance(f, (Forall, Exists)) else bound
+    changes = {}
+    for fl in fields(f):
+        v = getattr(f, fl.name)
+        if isinstance(v, Formula):
+            w = expand_definitions(v, definitions, bound=inner, chain=chain)
+            if w is not v:
+                changes[fl.name] = w
+    return replace(f, **changes) if changes else f
+
+
+def definitions_used(f: Formula, names) -> list[str]:
+    """The names among ``names`` that ``f`` uses as formulas (bare names), in order."""
+    out: list[str] = []
+    for g in subformulas(f):
+        if isinstance(g, Prop) and not g.primed and g.name in names and g.name not in out:
+            out.append(g.name)
+    return out

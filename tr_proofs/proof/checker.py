@@ -183,59 +183,141 @@ class Checker:
         self.raw_definitions: dict[str, L.Formula] = {}
         self.proved: dict[str, Theorem] = {}
         self._encoding = None
+        self._encoded: dict[L.Formula, None] = {}  # the script formulas the encoding is built from, in order
         self.records: list[StepRecord] = []
         self.depth = 0
 
     # ---------------------------------------------------------- formulas
-    def prepare(self, f: L.Formula, span: Optional[Span]) -> L.Formula:
-        """Expand definitions, then resolve names and infer types as the theory's
-        formulas are."""
+    def prepare(self, f: L.Formula, span: Optional[Span], definitions: Optional[dict[str, L.Formula]] = None) -> L.Formula:
+        """Expand definitions (those read so far, without capture), then resolve
+        names and infer types as the theory's formulas are.  A formula that the
+        encoding was not built from makes it be rebuilt at the next Z3 step."""
         from ..logic.resolve import resolve_property
 
-        return resolve_property(self.theory, self._expand(f, set()))
+        out = resolve_property(self.theory, self._expand(f, self.raw_definitions if definitions is None else definitions))
+        if definitions is None and self._encoding is not None and out not in self._encoded:
+            self._encoded[out] = None
+            self._encoding = None
+        return out
 
-    def _expand(self, f: L.Formula, active: set) -> L.Formula:
-        if isinstance(f, L.Prop) and not f.primed and f.name in self.raw_definitions and f.name not in self.theory.env:
-            if f.name in active:
-                raise InputError.at(f.span, f"the definition {f.name} refers to itself")
-            return self._expand(self.raw_definitions[f.name], active | {f.name})
-        from dataclasses import fields, replace
-
-        changes = {}
-        for fl in fields(f):
-            v = getattr(f, fl.name)
-            if isinstance(v, L.Formula):
-                changes[fl.name] = self._expand(v, active)
-        return replace(f, **changes) if changes else f
+    @staticmethod
+    def _expand(f: L.Formula, definitions: dict[str, L.Formula]) -> L.Formula:
+        try:
+            return L.expand_definitions(f, definitions)
+        except L.DefinitionCycle as exc:
+            raise InputError.at(f.span, f"the definitions form a cycle: {exc}") from None
 
     def encoding(self):
+        """The encoding of the theory with every formula of the script: its
+        constants reach the numeric regions and the open enumerations, its
+        ``bel`` queries are surveyed (DESIGN: the encoding is built from what
+        is encoded, or it means something else)."""
         if self._encoding is None:
             from ..encode.state import TheoryEncoding
 
-            self._encoding = TheoryEncoding(self.theory, self.task, formulas=self._all_formulas())
+            self._encoded.update(dict.fromkeys(self._all_formulas()))
+            self._encoding = TheoryEncoding(self.theory, self.task, formulas=list(self._encoded))
         return self._encoding
 
     def _all_formulas(self) -> list[L.Formula]:
-        out: list[L.Formula] = list(self.definitions.values())
+        """Every formula of the script, each with the definitions above it (as
+        :meth:`check` reads them): definitions, statements, and the formulas of
+        every step.  A formula that does not resolve is not encoded: its own
+        step fails on it before any Z3 step could use it, and a formula first
+        resolved later rebuilds the encoding (:meth:`prepare`)."""
+        out: list[L.Formula] = []
+        defs: dict[str, L.Formula] = {}
+
+        def add(f: L.Formula, span) -> None:
+            try:
+                out.append(self.prepare(f, span, defs))
+            except InputError:
+                pass
 
         def walk(steps):
             for st in steps or ():
                 for f in (st.fact.formula if st.fact else None, st.formula):
                     if f is not None:
-                        try:
-                            out.append(self.prepare(f, st.span))
-                        except InputError:
-                            pass
+                        add(f, st.span)
                 walk(st.block)
 
         for item in self.script.items:
-            if isinstance(item, TheoremSpec):
-                try:
-                    out.append(self.prepare(item.statement, item.span))
-                except InputError:
-                    pass
+            if isinstance(item, Definition):
+                if item.name not in defs and item.name not in self.theory.env:
+                    add(item.formula, item.span)
+                    defs[item.name] = item.formula
+            elif isinstance(item, TheoremSpec):
+                add(item.statement, item.span)
                 walk(item.steps)
         return out
+
+    def static_errors(self) -> list[Diagnostic]:
+        """What is wrong with the script as a whole, before any step runs (bad
+        input, exit 2): a theorem name or a definition given twice, a
+        definition named like an environment variable, definitions that refer
+        to each other in a cycle (reported once, at the first of them) or to
+        one further down."""
+        from ..logic.theory import word_span
+
+        errors: list[Diagnostic] = []
+        theorems: dict[str, TheoremSpec] = {}
+        defined: dict[str, Definition] = {}
+        all_defs = {}
+        for item in self.script.items:
+            if isinstance(item, Definition) and item.name not in all_defs:
+                all_defs[item.name] = item
+        in_cycle: set[str] = set()
+        for item in self.script.items:
+            if isinstance(item, TheoremSpec):
+                first = theorems.get(item.name)
+                if first is not None:
+                    errors.append(Diagnostic("error", f"a theorem named {item.name} is already stated at line {first.span.line if first.span else '?'}",
+                                             word_span(item.span, item.name), "give each theorem of a script its own name"))
+                else:
+                    theorems[item.name] = item
+                continue
+            if item.name in defined:
+                first = defined[item.name]
+                errors.append(Diagnostic("error", f"{item.name} is defined twice (first at line {first.span.line if first.span else '?'})",
+                                         word_span(item.span, item.name)))
+                continue
+            defined[item.name] = item
+            if item.name in self.theory.env:
+                errors.append(Diagnostic("error", f"{item.name} is an environment variable of the theory", word_span(item.span, item.name),
+                                         "choose another name for the definition"))
+                continue
+            if item.name in in_cycle:
+                continue  # reported at the first definition of its cycle
+            for used in L.definitions_used(item.formula, all_defs):
+                if used in defined and used != item.name:
+                    continue  # defined above: fine
+                cycle = self._cycle_through(item.name, used, all_defs)
+                if cycle is not None:
+                    in_cycle.update(cycle)
+                    errors.append(Diagnostic("error", "the definitions form a cycle: " + " -> ".join(cycle),
+                                             word_span(item.span, item.name), "a definition may use only the definitions above it"))
+                    break
+                later = all_defs[used]
+                errors.append(Diagnostic("error", f"{item.name} uses {used}, which is defined further down (line {later.span.line if later.span else '?'})",
+                                         word_span(item.span, item.name), "a definition may use only the definitions above it"))
+                break
+        return errors
+
+    @staticmethod
+    def _cycle_through(start: str, first: str, definitions: dict[str, Definition]) -> Optional[tuple[str, ...]]:
+        """A chain start -> first -> ... -> start of definitions using each other, or None."""
+        stack = [(first, (start, first))]
+        seen = set()
+        while stack:
+            name, chain = stack.pop()
+            if name == start:
+                return chain
+            if name in seen:
+                continue
+            seen.add(name)
+            for nxt in reversed(L.definitions_used(definitions[name].formula, definitions)):
+                stack.append((nxt, chain + (nxt,)))
+        return None
 
     # ---------------------------------------------------------- positions
     def position(self, spec: PosSpec, seq: Sequent, *, allow_new: Optional[str] = None) -> Pos:
@@ -262,14 +344,11 @@ class Checker:
     def check(self) -> tuple[list[TheoremRecord], list[Diagnostic]]:
         theorems: list[TheoremRecord] = []
         errors: list[Diagnostic] = []
+        static = self.static_errors()
+        if static:
+            raise InputError(static)
         for item in self.script.items:
             if isinstance(item, Definition):
-                if item.name in self.raw_definitions:
-                    errors.append(Diagnostic("error", f"{item.name} is defined twice", item.span))
-                    continue
-                if item.name in self.theory.env:
-                    errors.append(Diagnostic("error", f"{item.name} is an environment variable of the theory", item.span))
-                    continue
                 self.raw_definitions[item.name] = item.formula
                 try:
                     self.definitions[item.name] = self.prepare(item.formula, item.span)
@@ -312,6 +391,13 @@ class Checker:
         failed = any(s.status == "failed" for s in rec.steps)
         if result and not failed:
             th = result[0]
+            problem = self._states_the_statement(th, statement)
+            if problem is not None:
+                line, col = (spec.span.line, spec.span.column) if spec.span else (rec.line, 1)
+                rec.steps.append(StepRecord(line, col, "theorem", "failed", 0, message=problem))
+                rec.status = "failed"
+                self.proved[spec.name] = K.sorry(self.context, Sequent.closed(statement))
+                return rec
             rec.theorem = th
             rec.status = "sorry" if th.admitted else "proved"
             self.proved[spec.name] = th
@@ -320,6 +406,21 @@ class Checker:
             # later theorems may still use it; they rest on an admitted step then
             self.proved[spec.name] = K.sorry(self.context, Sequent.closed(statement))
         return rec
+
+    def _states_the_statement(self, th: Theorem, statement: L.Formula) -> Optional[str]:
+        """None when the kernel's theorem is the theorem as stated: closed, about
+        this theory and task, for every trace, and of exactly the statement
+        (syntactically, spans aside; an equivalent formula is not enough).
+        Otherwise why not."""
+        if th.context != self.context:
+            return "the kernel's theorem is about another theory or task"
+        if th.exists:
+            return "the kernel's theorem is about one trace (a witness), not every trace"
+        if th.sequent != Sequent.closed(statement):
+            return (f"the kernel's theorem states {print_formula(th.sequent.goal.formula)} at {th.sequent.goal.pos}"
+                    + (" under hypotheses" if th.sequent.hyps or th.sequent.indices else "")
+                    + f", not the statement {print_formula(statement)}")
+        return None
 
     # ------------------------------------------------------------ blocks
     def run_block(self, steps: list[Step], goal: Open, end: Optional[Span]) -> None:
