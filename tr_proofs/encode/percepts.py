@@ -115,6 +115,7 @@ class PerceptTable:
                 info = self.sorts.info(t)
                 values = info.values[: info.named] if not info.open or a is not None else info.values
                 if a is not None and not isinstance(a, ZVal):
+                    self.sorts.require_value(a, t, span)
                     values = tuple(v for v in info.values if terms_equal(v, a))
                 domains.append(values)
             for combo in itertools.product(*domains):
@@ -196,6 +197,7 @@ class StatePercepts(PerceptSource):
                     if isinstance(a, ZVal):
                         c = conj(c, a.expr == self.table.sorts.const(v, t)) if self.table.sorts.info(t).sort == a.expr.sort() else FALSE
                     elif not terms_equal(a, v):
+                        self.table.sorts.require_value(a, t, span)
                         ok = False
                         break
                 if ok and not z3.is_false(c):

@@ -105,8 +105,9 @@ class TheoryEncoding:
         self._guard_surveys: dict = {}  # (call, rule) -> the guard's survey solutions
         self.theory = theory
         self.program = theory.program
-        self.sorts = Sorts(self.program, extra_open=extra_open)
         everything = [a.formula for a in theory.assumptions] + list(theory.init) + formulas
+        # the constants of every formula and of the task join the open enumerations
+        self.sorts = Sorts(self.program, extra_open=extra_open, sources=everything + [task if task is not None else theory.task])
         self.table = PerceptTable(self.program, self.sorts, slots=slots, formulas=everything)
         self.evaluator = Evaluator(self.program, self.sorts)
         self.task = task if task is not None else theory.task

@@ -66,7 +66,7 @@ def survey(theory: Theory, task: A.Term) -> ProgramSurvey:
     from ..encode.symbolic import Evaluator
 
     out = ProgramSurvey()
-    sorts = Sorts(theory.program)
+    sorts = Sorts(theory.program, sources=[a.formula for a in theory.assumptions] + list(theory.init) + [task])
     try:
         table = PerceptTable(theory.program, sorts)
     except UnsupportedError as exc:
