@@ -154,3 +154,38 @@ def test_the_gathered_constants_are_distinct_named_values():
     names = [v.name for v in info.values[: info.named]]
     assert names[:2] == ["bottle", "drop"] and set(names[2:]) == {"cup", "mug"}
     assert info.open and len(info.values) > info.named  # still room for values nothing names
+
+
+# ------------------------------------------------------------------ comparisons
+
+
+OBJECT = """\
+def thing ::= bottle | drop | ...
+percept see(thing)
+durative go(num)
+
+tel watch()
+watch() {
+    see(T) ~> go(1)
+    true ~> go(0)
+}
+
+env obj : thing
+assume (s) sensor: obj = cup |- bel see(cup)
+task watch()
+"""
+
+
+def test_an_environment_variable_of_an_open_type_can_be_an_unnamed_value(tmp_path, capsys):
+    theory = tmp_path / "object.tr"
+    theory.write_text(OBJECT, encoding="utf-8")
+    code, out, _ = run(capsys, "verify", theory, "--ltl", "G(not (obj = cup))", "--json")
+    doc = json.loads(out)
+    assert doc["status"] == "refuted" and code == 1
+    first = doc["counterexample"]["steps"][0]
+    assert "see(cup)" in first["percepts"], first
+    # comparing it by order is still an error, and so is a name nothing declares
+    code, _, err = run(capsys, "verify", theory, "--ltl", "G(obj < cup)")
+    assert code == 2 and "< compares numbers" in err
+    code, _, err = run(capsys, "verify", theory, "--ltl", "G(speed = cup)")
+    assert code == 2 and "undeclared environment variable or value speed" in err

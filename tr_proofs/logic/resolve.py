@@ -330,10 +330,16 @@ class Resolver:
         return f
 
     def _compare(self, f: L.Compare, parts, kind) -> Optional[L.Formula]:
-        left = self._expr(f.left, parts, kind)
-        right = self._expr(f.right, parts, kind)
+        # an atom that no enumeration declares is a value of every open one
+        # (``obj = cup`` with obj of type thing ::= bottle | ...), read at that type
+        lo, ro = (self._open_typed(f.right) if self._undeclared_atom(f.left) else None,
+                  self._open_typed(f.left) if self._undeclared_atom(f.right) else None)
+        left = f.left if lo is not None else self._expr(f.left, parts, kind)
+        right = f.right if ro is not None else self._expr(f.right, parts, kind)
         if left is None or right is None:
             return None
+        if lo is not None or ro is not None:
+            return replace(f, left=left, right=right) if f.op in ("=", "\\=") else self._order_error(f)
         lt, rt = self._expr_type(left), self._expr_type(right)
         for side, other, t in ((left, right, rt), (right, left, lt)):
             if isinstance(side, A.Var) and t is not None:
@@ -345,6 +351,29 @@ class Resolver:
             self.sink.error(f.span, f"{f.op} compares numbers")
             return None
         return replace(f, left=left, right=right)
+
+    def _undeclared_atom(self, t: A.Term) -> bool:
+        return (isinstance(t, A.Atom) and t.name not in self.theory.env and t.name not in ("true", "false")
+                and self._enum_of(t) is None)
+
+    def _open_typed(self, t: A.Term) -> Optional[str]:
+        """The open enumeration that ``t`` (an env variable or a typed quantified
+        variable) ranges over, or None."""
+        ty = None
+        if isinstance(t, (L.EnvRef, A.Atom)) and t.name in self.theory.env:
+            ty = self.theory.env[t.name].type
+        elif isinstance(t, A.Var):
+            v = self._lookup(t.name)
+            ty = v.type if v is not None else None
+        if isinstance(ty, A.TypeName) and not ty.args:
+            td = self.program.types.get(ty.name)
+            if td is not None and isinstance(td.body, A.EnumType) and td.body.open:
+                return ty.name
+        return None
+
+    def _order_error(self, f: L.Compare) -> None:
+        self.sink.error(f.span, f"{f.op} compares numbers")
+        return None
 
     def _expr(self, t: A.Term, parts, kind) -> Optional[A.Term]:
         if isinstance(t, A.Atom):
