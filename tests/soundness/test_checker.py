@@ -180,9 +180,8 @@ qed
     code, doc = check_json(capsys, script)
     assert statuses(doc)["blind_sees"] == "failed"
     assert code == 1
-    messages = [e["message"] for e in doc["errors"]]
-    assert any("not the statement" in m for m in messages), messages
-    assert doc["errors"][0]["line"] == 5
+    first = doc["errors"][0]
+    assert first["line"] == 7 and "which is not the goal as stated" in first["message"], doc["errors"]
 
 
 # ------------------------------------------------- bad scripts: located errors, exit 2

@@ -417,9 +417,9 @@ class Checker:
         if th.exists:
             return "the kernel's theorem is about one trace (a witness), not every trace"
         if th.sequent != Sequent.closed(statement):
-            return (f"the kernel's theorem states {print_formula(th.sequent.goal.formula)} at {th.sequent.goal.pos}"
+            return (f"the kernel's theorem states {self.show_formula(th.sequent.goal.formula)} at {th.sequent.goal.pos}"
                     + (" under hypotheses" if th.sequent.hyps or th.sequent.indices else "")
-                    + f", not the statement {print_formula(statement)}")
+                    + f", not the statement {self.show_formula(statement)}")
         return None
 
     # ------------------------------------------------------------ blocks
@@ -845,36 +845,14 @@ class Checker:
         return K.suffix(target, th)
 
     def auto(self, target: Sequent, record) -> Theorem:
-        from ..kernel import rules as R
-
         record.rule = "auto"
         goal = target.goal
         if target.is_closed:
-            enc = self.encoding()
-            f = goal.formula
-            tried = []
-            if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
-                    and f.arg.right.arg == L.Not(f.arg.left) and not L.is_temporal(f.arg.left):
-                for a in self.theory.of_kind("physics"):
-                    if R.progress_shape(a.formula) is None:
-                        continue
-                    th = R.physics_progress(self.context, enc, a.label, f.arg.left, settings=self.settings)
-                    if isinstance(th, Theorem):
-                        record.rule = f"auto: {th.rule}"
-                        record.labels_used = list(th.labels)
-                        return th
-                    tried.append(f"progress through {a.tag}: {th.reason}")
-            from ..encode.bmc import inductive_body
-
-            if inductive_body(f) is not None:
-                for k in range(1, 6):
-                    th = R.k_induction(self.context, enc, f, k, self.settings)
-                    if isinstance(th, Theorem):
-                        record.rule = f"auto: {th.rule}"
-                        record.labels_used = list(th.labels)
-                        return th
-                tried.append("k-induction up to k = 5")
-            raise StepFailure("auto found no proof (" + ("; ".join(tried) or "no strategy applies to this formula") + ")")
+            th = self._auto_closed(target, record)
+            if th.sequent != target:
+                raise StepFailure(f"auto proves {self.show_formula(th.sequent.goal.formula)}, which is not the goal as stated "
+                                  f"({self.show_formula(goal.formula)}): state the theorem as the kernel's rule gives it")
+            return th
         # a local goal: Z3 with every assumption, reporting what it used
         labels = self.theory.labels() + [ACTION, FRAME]
         labels = [lab for lab in labels if not self._temporal_assumption(lab)]
@@ -885,6 +863,38 @@ class Checker:
             raise StepFailure("auto: Z3 with every assumption does not prove this" + (f" ({details['verdict'].status})" if details["verdict"].status != "sat" else ""))
         record.rule = "auto: local (Z3)"
         return th
+
+    def _auto_closed(self, target: Sequent, record) -> Theorem:
+        """The automatic strategies on a closed goal; the theorem they give may
+        state an equivalent formula (``F ¬¬P`` as ``F P``): the caller checks."""
+        from ..kernel import rules as R
+
+        goal = target.goal
+        enc = self.encoding()
+        f = goal.formula
+        tried = []
+        if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
+                and f.arg.right.arg == L.Not(f.arg.left) and not L.is_temporal(f.arg.left):
+            for a in self.theory.of_kind("physics"):
+                if R.progress_shape(a.formula) is None:
+                    continue
+                th = R.physics_progress(self.context, enc, a.label, f.arg.left, settings=self.settings)
+                if isinstance(th, Theorem):
+                    record.rule = f"auto: {th.rule}"
+                    record.labels_used = list(th.labels)
+                    return th
+                tried.append(f"progress through {a.tag}: {th.reason}")
+        from ..encode.bmc import inductive_body
+
+        if inductive_body(f) is not None:
+            for k in range(1, 6):
+                th = R.k_induction(self.context, enc, f, k, self.settings)
+                if isinstance(th, Theorem):
+                    record.rule = f"auto: {th.rule}"
+                    record.labels_used = list(th.labels)
+                    return th
+            tried.append("k-induction up to k = 5")
+        raise StepFailure("auto found no proof (" + ("; ".join(tried) or "no strategy applies to this formula") + ")")
 
 
 def check_script(path: str, settings: SolverSettings = SolverSettings()) -> CheckResult:
