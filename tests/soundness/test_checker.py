@@ -243,3 +243,25 @@ qed
     code, out, err = run(capsys, "check", script)
     assert code == 2
     assert f"{script}:3:8: error: the definitions form a cycle: a -> a" in err, err
+
+
+def test_the_checker_does_not_trust_a_tactic_to_return_the_goal(tmp_path, monkeypatch):
+    # a tactic (here auto, with its own check removed) that hands back a theorem of
+    # an equivalent formula: the theorem as stated is still not proved
+    from tr_proofs.proof import checker as C
+
+    monkeypatch.setattr(C.Checker, "auto", lambda self, target, record: self._auto_closed(target, record))
+    script = write(tmp_path, "trusting.trp", f"""\
+theory "{BOTTLE}"
+
+define sees_bottle = exists D, R. bel see(bottle, D, R)
+
+theorem blind_sees: G(not sees_bottle => F not not sees_bottle)
+proof
+  auto
+qed
+""")
+    result = C.check_script(str(script))
+    assert result.theorems[0].status == "failed" and not result.ok()
+    assert result.errors[0].span.line == 5
+    assert "not the statement G(not sees_bottle => F not not sees_bottle)" in result.errors[0].message
