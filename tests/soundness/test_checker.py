@@ -120,6 +120,34 @@ qed
     assert verify_status(capsys, theory, "G(bel (reading(D) & D > 7) => do go(0))") == "refuted"
 
 
+def test_a_formula_the_encoding_was_not_built_from_rebuilds_it(tmp_path, capsys, monkeypatch):
+    # the same script, with the survey of the script's formulas made to miss
+    # everything: the formulas the steps resolve still reach the encoding
+    from tr_proofs.proof import checker as C
+
+    monkeypatch.setattr(C.Checker, "_all_formulas", lambda self: [])
+    theory = write(tmp_path, "reading.tr", READING)
+    script = write(tmp_path, "late.trp", f"""\
+theory "{theory}"
+
+theorem warmup: G(do watch())
+proof
+  fix i
+  show do watch() at i by (Action)
+qed
+
+define big = bel (reading(D) & D > 7)
+
+theorem never_big: G(not big)
+proof
+  fix i
+  show not big at i by (Action)
+qed
+""")
+    result = C.check_script(str(script))
+    assert [t.status for t in result.theorems] == ["proved", "failed"]
+
+
 # ------------------------------------------------- definitions expand without capture
 
 
