@@ -293,3 +293,19 @@ qed
     assert result.theorems[0].status == "failed" and not result.ok()
     assert result.errors[0].span.line == 5
     assert "not the statement G(not sees_bottle => F not not sees_bottle)" in result.errors[0].message
+
+
+def test_a_theorem_that_uses_a_definition_further_down_says_so(tmp_path, capsys):
+    script = write(tmp_path, "forward.trp", f"""\
+theory "{BOTTLE}"
+
+theorem t: G(not spinning)
+proof
+  sorry
+qed
+
+define spinning = rot_spd = 0.5 & fwd_spd = 0
+""")
+    code, doc = check_json(capsys, script)
+    assert code == 1 and statuses(doc)["t"] == "failed"
+    assert doc["errors"][0]["line"] == 3 and "spinning is defined further down (line 8)" in doc["errors"][0]["message"]

@@ -194,7 +194,13 @@ class Checker:
         encoding was not built from makes it be rebuilt at the next Z3 step."""
         from ..logic.resolve import resolve_property
 
-        out = resolve_property(self.theory, self._expand(f, self.raw_definitions if definitions is None else definitions))
+        defs = self.raw_definitions if definitions is None else definitions
+        later = {d.name: d for d in self.script.items if isinstance(d, Definition) and d.name not in defs and d.name not in self.theory.env}
+        for name in L.definitions_used(f, later):
+            where = later[name].span
+            raise InputError.at(f.span or span, f"{name} is defined further down (line {where.line if where else '?'})",
+                                "a formula may use only the definitions above it")
+        out = resolve_property(self.theory, self._expand(f, defs))
         if definitions is None and self._encoding is not None and out not in self._encoded:
             self._encoded[out] = None
             self._encoding = None
