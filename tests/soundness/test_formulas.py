@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 from fractions import Fraction
 
 import pytest
@@ -146,3 +147,58 @@ def test_a_comparison_with_a_division_has_the_reference_value_on_explicit_lassos
         assert _sat(s, *lq.query.goal) == (not holds), f"X({text}) should {'hold' if holds else 'fail'} on {trace}"
         undefined += any(st.env["y"] == A.Num(Fraction(0), True) for st in trace.states)
     assert undefined  # the sample has divisors that are zero
+
+
+# ------------------------------------------------------ unsupported input is an error
+
+TYPED = """\
+def dir ::= left | right
+percept p(dir)
+durative go(dir)
+env x : num, lit : bool, d : dir
+actuated x
+tel t()
+t() {
+    p(D) ~> go(D)
+    true ~> ()
+}
+task t()
+"""
+
+
+def _error(capsys, *args: str) -> tuple[int, str]:
+    code = main([*map(str, args)])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in out + err
+    assert "internal error" not in out + err, err
+    return code, err
+
+
+@pytest.mark.parametrize("prop, what", [("G(d + 1 = x)", "arithmetic on dir: d is not a number"),
+                                        ("G(x + left = 1)", "arithmetic on dir: left is not a number"),
+                                        ("G(-d = x)", "arithmetic on dir"),
+                                        ("forall K: dir. G(K * 2 = x)", "arithmetic on dir: K is not a number")])
+def test_arithmetic_on_a_value_that_is_not_a_number_is_a_located_error(capsys, tmp_path, prop, what):
+    # d + 1 with d of an enumeration type reached Z3 as a sort mismatch: "internal error"
+    path = tmp_path / "typed.tr"
+    path.write_text(TYPED)
+    code, err = _error(capsys, "verify", path, "--ltl", prop)
+    assert code == 2
+    assert re.search(r"^--ltl:1:\d+: error: ", err, re.M) and what in err, err
+
+
+def test_arithmetic_on_a_boolean_in_an_assumption_is_a_located_error(capsys, tmp_path):
+    path = tmp_path / "typed.tr"
+    path.write_text(TYPED + "assume (bad) physics: G(lit * 2 = x)\n")
+    code, err = _error(capsys, "verify", path, "--ltl", "G(x = 1)")
+    assert code == 2
+    assert f"{path}:12:" in err and "arithmetic on bool: lit is not a number" in err, err
+
+
+def test_a_quantifier_nested_around_a_temporal_formula_is_refused_at_its_place(capsys, tmp_path):
+    # refused before too, but with no place: the negated property has no span
+    path = tmp_path / "typed.tr"
+    path.write_text(TYPED)
+    code, err = _error(capsys, "verify", path, "--ltl", "G(forall K: dir. d = K => X(d = K))")
+    assert code == 2
+    assert err.startswith("--ltl:1:3: error: not supported yet: a quantifier around a temporal formula"), err

@@ -186,7 +186,9 @@ class TraceEncoder:
         if isinstance(f, L.Implies) and _has_rigid(f):
             return rec(L.Or(L.Not(f.left), f.right))
         if _has_rigid(f):
-            raise UnsupportedError(f"a quantifier around a temporal formula nested inside another in {label}", f.span)
+            # located at the quantifier (a negated property has no span of its own)
+            inner = next(g for g in L.subformulas(f) if isinstance(g, (L.Forall, L.Exists)) and L.is_temporal(g.body))
+            raise UnsupportedError(f"a quantifier around a temporal formula nested inside another in {label}", inner.span or f.span)
         if over == "states":
             leaf: Callable = lambda g, p: enc.state_formula(g, p, env)  # noqa: E731
         else:

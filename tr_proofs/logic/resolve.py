@@ -384,12 +384,27 @@ class Resolver:
             for side in (a, b):
                 if isinstance(side, A.Var):
                     self._note_type(side.name, NUM, t.span)
+            if not self._numeric(a, t) or not self._numeric(b, t):
+                return None
             return replace(t, left=a, right=b)
         if isinstance(t, A.UnOp) and t.op == "-":
             a = self._expr(t.arg, parts, kind)
-            return None if a is None else replace(t, arg=a)
+            return None if a is None or not self._numeric(a, t) else replace(t, arg=a)
         self.sink.error(t.span, "unexpected term in a comparison")
         return None
+
+    def _numeric(self, operand: A.Term, op: A.Term) -> bool:
+        """An operand of + - * / is a number (an error otherwise: the solver has
+        no arithmetic on a bool or an enumeration value)."""
+        t = self._expr_type(operand)
+        if t is None or t in (NUM, INT) or (isinstance(t, A.TypeName) and t.name == "nat"):
+            return True
+        td = self.program.types.get(t.name) if isinstance(t, A.TypeName) else None
+        if td is not None and isinstance(td.body, A.RangeType):
+            return True
+        what = getattr(operand, "name", "the operand")
+        self.sink.error(op.span, f"arithmetic on {_show_type(t)}: {what} is not a number", "+ - * / take numbers (num or int)")
+        return False
 
     def _expr_type(self, t: A.Term) -> Optional[A.TypeExpr]:
         if isinstance(t, L.EnvRef):
