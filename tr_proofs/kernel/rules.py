@@ -23,6 +23,12 @@ State validity (the case k = 0: no hypothesis, no base)::
       Cons(0) ⊨ P                                      (Z3 unsat)
     ───────────────────────────────────────────────────  state validity
                           T, C ⊢ G P
+
+Inconsistent prefix (the vacuity check; pre_n below, at the rule)::
+
+      Init ∧ Cons(0..k−1) ∧ ⋀ pre(LTL assumptions) ⊨ ⊥   (Z3 unsat)
+    ───────────────────────────────────────────────────  inconsistent prefix
+                        T, C ⊢ G false
 """
 
 from __future__ import annotations
