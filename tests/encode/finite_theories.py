@@ -186,13 +186,13 @@ def _literal(draw, scope: _Scope, parts: _Parts) -> str:
     if unary:
         kinds += ["exists", "not exists", "forall", "once"]
     if parts.relation:
-        kinds += ["rel", "not rel"]
+        kinds += ["rel", "not rel"] * 2
     if parts.chain:
         kinds += ["chain", "not chain"]
     if parts.pick:
-        kinds += ["pick", "not pick"]
+        kinds += ["pick", "not pick"] * 3
     if parts.unbound_negation and unary:
-        kinds.append("unbound not")
+        kinds += ["unbound not"] * 4
     if scope.of_type("n") or scope.of_type("num"):
         kinds += ["arith"] * 6
     if "m" in percepts:
