@@ -136,10 +136,27 @@ IDENTITY = ("==", "\\==", "=@")
 STATIC_CMPS = NUMERIC_CMPS + ("==", "\\==", "=@", "@<", "@>", "@=<", "@>=")
 
 
+_OPERANDS = {"+": ("100000000000000000", "1"), "-": ("1", BIG), "*": (BIG, "2"), "/": ("3", "0.5"), "//": ("2", "-2", "0"),
+             "mod": ("2", "-2"), "rem": ("2", "-2", "0"), "**": ("2", "-1", "64")}
+_FUNCTIONS = ("", "", "abs", "floor", "ceiling", "round")
+
+
 @st.composite
 def _numeric_literal(draw, v: str, static: bool) -> str:
-    template = draw(st.sampled_from(STATIC_EXPRS if static else SYMBOLIC_EXPRS))
-    expr = template.format(v=v)
+    """``f(V op K) cmp value``: symbolically (a percept value) with + - * /,
+    statically (a parameter) with every operator; f a built-in function or
+    none; numbers big, exact and spelt variously."""
+    if draw(st.integers(0, 4)) == 0:
+        template = draw(st.sampled_from(STATIC_EXPRS if static else SYMBOLIC_EXPRS))
+        expr = template.format(v=v)
+    else:
+        op = draw(st.sampled_from(["+", "-", "*", "/"] + (["//", "mod", "rem", "**"] if static else [])))
+        k = draw(st.sampled_from(_OPERANDS[op]))
+        fn = draw(st.sampled_from(_FUNCTIONS))
+        inner = f"{v} {op} {k}" if draw(st.booleans()) or op == "**" else f"{k} {op} {v}"
+        template = expr = f"{fn}({inner})" if fn else inner
+        if not fn and draw(st.integers(0, 3)) == 0:
+            expr = template = f"-({inner})"
     op = draw(st.sampled_from(STATIC_CMPS if static else NUMERIC_CMPS))
     # an int expression compared for equality with a non-int can never hold
     # (the checker says so): int values there
@@ -157,7 +174,8 @@ def _static_literal(draw, v: str, t: str) -> str:
     """Terms and comparisons on a parameter's (static) value of enumeration t."""
     other = draw(st.sampled_from(TYPES[t]))
     eq = draw(st.sampled_from(["=", "\\="]))
-    kind = draw(st.sampled_from(["order", "identity", "tuple", "compound", "concat", "length", "member", "string"]))
+    kind = draw(st.sampled_from(["order", "order", "order", "identity", "identity", "tuple", "compound", "concat", "length",
+                                 "member", "string"]))
     if kind == "order":
         return f"{v} {draw(st.sampled_from(['@<', '@>', '@=<', '@>=']))} {other}"
     if kind == "identity":
@@ -184,7 +202,7 @@ def _literal(draw, scope: _Scope, parts: _Parts) -> str:
         kinds += ["compare", "bind", "in"]
     unary = [p for p in percepts if PERCEPTS[p] == ("c",)]
     if unary:
-        kinds += ["exists", "not exists", "forall", "once"]
+        kinds += ["exists", "not exists", "forall", "once", "once"]
     if parts.relation:
         kinds += ["rel", "not rel"] * 2
     if parts.chain:

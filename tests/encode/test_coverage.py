@@ -9,17 +9,24 @@ from __future__ import annotations
 
 from encoder_coverage import NOT_DRAWN, NOT_ENCODED, case_trees, drawn_constructs, encoder_constructs, sample_cases
 
-CASES = 200
-SEED = 0
+BATCH = 100
+SEEDS = (0, 1, 2)
 
 
 def test_the_generator_draws_every_node_kind_and_built_in_the_encoder_handles():
     kinds, names = encoder_constructs()
-    drawn_kinds, drawn_names = drawn_constructs(case_trees(sample_cases(CASES, SEED)))
-    missing_kinds = sorted(kinds - drawn_kinds - set(NOT_DRAWN))
-    missing_names = sorted(names - drawn_names)
+    drawn_kinds: set[str] = set()
+    drawn_names: set[str] = set()
+    for seed in SEEDS:  # batches of cases with fixed seeds, until every construct is drawn
+        k, n = drawn_constructs(case_trees(sample_cases(BATCH, seed)))
+        drawn_kinds |= k
+        drawn_names |= n
+        missing_kinds = sorted(kinds - drawn_kinds - set(NOT_DRAWN))
+        missing_names = sorted(names - drawn_names)
+        if not missing_kinds and not missing_names:
+            break
     assert not missing_kinds and not missing_names, (
-        f"the encoder handles constructs that {CASES} generated cases never contain: "
+        f"the encoder handles constructs that {BATCH * len(SEEDS)} generated cases never contain: "
         f"node kinds {missing_kinds}, built-in names {missing_names}")
 
 
