@@ -476,7 +476,7 @@ def properties(draw, spec: TheorySpec) -> str:
         return f"G(({draw(state_formulas(spec, 1))}) => X({draw(state_formulas(spec, 1))}))"
     if kind == "ltl":
         return draw(formulas(atoms, 3))
-    quant = draw(st.sampled_from(["exists", "forall"]))
+    quant = draw(st.sampled_from(["exists", "forall"] if "open_exists" in spec.features or not spec.open_c else ["forall"]))
     uses = [f"bel {p}(Y{', _' * (len(PERCEPTS[p]) - 1)})" for p in spec.percepts if PERCEPTS[p][:1] == ("c",)]
     uses += [f"do {a}(Y)" for a in spec.actions if ACTIONS[a][1][0] == "c"]
     uses += [f"{e} = Y" for e in spec.env if ENV[e] == "c"]
@@ -535,7 +535,7 @@ def _assumptions(draw, spec: TheorySpec, actuated: list[str]) -> list[str]:
 
 #: optional parts a theory may have; ``theory_specs(without=...)`` leaves some out
 FEATURES = ("relation", "committed", "chain", "fun", "pick", "calc", "spelling", "history", "unbound_negation", "open",
-            "open_value")
+            "open_value", "open_exists")
 
 
 @st.composite
@@ -587,7 +587,8 @@ def theory_specs(draw, without: frozenset[str] = frozenset()) -> TheorySpec:
     history = feature("history", 4)
     spec.relation = parts.relation
     spelling = numeric and "spelling" not in without
-    spec.features = {name for name, on in [("spelling", spelling), ("open_value", open_c and "open_value" not in without),("relation", parts.relation), ("committed", committed), ("chain", parts.chain),
+    spec.features = {name for name, on in [("spelling", spelling), ("open_value", open_c and "open_value" not in without),
+                                           ("open_exists", open_c and "open_exists" not in without),("relation", parts.relation), ("committed", committed), ("chain", parts.chain),
                                            ("fun", parts.fun), ("pick", parts.pick), ("calc", numeric), ("history", history),
                                            ("unbound_negation", parts.unbound_negation), ("open", open_c)] if on}
 
@@ -648,5 +649,7 @@ KNOWN_BUGS = {
     "pick": "issue 9 E: a fun whose guard has several solutions is read as returning any of them",
     "spelling": "issue 9 F: calc(1) and calc(1.0) are two call instances, not one call value",
     "unbound_negation": "issue 9 I: `not p(W)` with W unbound stops the runtime but is no raises site",
-    "open_value": "issue 9 H: a formula naming an unnamed value of an open enumeration reads it as false",
+    "open_value": "issue 9 H: an unnamed value of an open enumeration named in init is read as false (init bel p(z))",
+    "open_exists": "an exists over an open enumeration in a property ranges over its named values and two unnamed ones: "
+                   "BMC refutes a property the reference semantics says holds, and verify stops with an internal error",
 }

@@ -36,6 +36,7 @@ from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
 from tr_proofs.encode.state import INIT, TheoryEncoding
 from tr_proofs.kernel.discharge import discharge
+from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
@@ -394,6 +395,56 @@ def test_calc_1_and_calc_1_0_are_one_call():
 @pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["unbound_negation"])
 def test_a_negation_of_an_unbound_goal_is_a_place_the_run_stops():
     assert_one_step_agrees(load(UNBOUND_NEGATION))
+
+
+OPEN_VALUE_IN_INIT = """\
+def c ::= a | b | ...
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    true ~> ()
+}
+env e1 : bool
+init bel p(z)
+assume (s) system: G(e1' => X e1)
+task main(a)
+"""
+
+OPEN_EXISTS = """\
+def c ::= a | b | ...
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    true ~> ()
+}
+env e1 : bool
+task main(a)
+"""
+
+
+def verify_text(text: str, prop_text: str, bound: int = 2):
+    theory = load(text)
+    prop = resolve_property(theory, parse_formula(prop_text, "<property>"))
+    return theory, prop, verify_property(theory, prop, bound=bound)
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["open_value"])
+def test_an_open_enumeration_value_named_in_init_is_a_value_not_false():
+    # init bel p(z) holds on [p(z)]; with e1 false there G(e1) fails, and the
+    # run is consistent: proving G(e1) (by k-induction, the base case vacuous) is false
+    theory, prop, r = verify_text(OPEN_VALUE_IN_INIT, "G(e1)")
+    witness = space_for(theory, OPEN_VALUE_IN_INIT).violating_lasso(prop, 1)
+    assert witness is not None and witness.states[0].percepts == (A.Compound("p", (A.Atom("z"),)),)
+    assert r.status != "proved"
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["open_exists"])
+def test_an_exists_over_an_open_enumeration_has_a_value_no_store_names():
+    # a finite store leaves some value of c without a p fact: the property holds
+    _, _, r = verify_text(OPEN_EXISTS, "exists Y: c. G(bel p(Y) => e1)")
+    assert r.status != "refuted"
 
 
 @pytest.mark.parametrize("part", sorted(KNOWN_BUGS))
