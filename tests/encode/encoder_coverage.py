@@ -130,8 +130,9 @@ NOT_DRAWN = {
 }
 
 
-def sample_cases(n: int, seed: int) -> list[tuple[object, str]]:
-    """``n`` (theory spec, property text) pairs drawn with a fixed seed."""
+def sample_cases(n: int, seed: int, without: frozenset[str] = frozenset()) -> list[tuple[object, str]]:
+    """``n`` (theory spec, property text) pairs drawn with a fixed seed
+    (``without``: parts of the generator left out)."""
     from hypothesis import HealthCheck, Phase, given, settings
     from hypothesis import seed as fixed_seed
     from hypothesis import strategies as st
@@ -145,7 +146,7 @@ def sample_cases(n: int, seed: int) -> list[tuple[object, str]]:
               suppress_health_check=list(HealthCheck))
     @given(st.data())
     def draw(data):
-        spec = data.draw(theory_specs())
+        spec = data.draw(theory_specs(without=without))
         out.append((spec, data.draw(properties(spec))))
 
     draw()
