@@ -13,6 +13,14 @@ domains (tests/encode/finite_theories.py) and random properties.
 (d) when verify_property proves a property (through the kernel), brute force
     finds no consistent lasso violating it.
 
+(e) one step, on every ordered belief store of the theory's small universe,
+    the encoding's active rules, do facts and raises are the runtime's
+    (lasso_oracle.compare_one_step).
+
+Theories are drawn without the generator's parts that find open bugs
+(finite_theories.KNOWN_BUGS); each has a strict-xfail fixed case below.  A
+theory the encoder refuses ("not encoded") is an event, never an agreement.
+
 The incremental search (IncrementalLasso) and the one-shot query
 (TraceEncoder.lasso_query) must also give the same verdict at every bound.
 Brute force is exhaustive only where the lassos number at most LIMIT; above
