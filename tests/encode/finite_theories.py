@@ -136,10 +136,27 @@ IDENTITY = ("==", "\\==", "=@")
 STATIC_CMPS = NUMERIC_CMPS + ("==", "\\==", "=@", "@<", "@>", "@=<", "@>=")
 
 
+_OPERANDS = {"+": ("100000000000000000", "1"), "-": ("1", BIG), "*": (BIG, "2"), "/": ("3", "0.5"), "//": ("2", "-2", "0"),
+             "mod": ("2", "-2"), "rem": ("2", "-2", "0"), "**": ("2", "-1", "64")}
+_FUNCTIONS = ("", "", "abs", "floor", "ceiling", "round")
+
+
 @st.composite
 def _numeric_literal(draw, v: str, static: bool) -> str:
-    template = draw(st.sampled_from(STATIC_EXPRS if static else SYMBOLIC_EXPRS))
-    expr = template.format(v=v)
+    """``f(V op K) cmp value``: symbolically (a percept value) with + - * /,
+    statically (a parameter) with every operator; f a built-in function or
+    none; numbers big, exact and spelt variously."""
+    if draw(st.integers(0, 4)) == 0:
+        template = draw(st.sampled_from(STATIC_EXPRS if static else SYMBOLIC_EXPRS))
+        expr = template.format(v=v)
+    else:
+        op = draw(st.sampled_from(["+", "-", "*", "/"] + (["//", "mod", "rem", "**"] if static else [])))
+        k = draw(st.sampled_from(_OPERANDS[op]))
+        fn = draw(st.sampled_from(_FUNCTIONS))
+        inner = f"{v} {op} {k}" if draw(st.booleans()) or op == "**" else f"{k} {op} {v}"
+        template = expr = f"{fn}({inner})" if fn else inner
+        if not fn and draw(st.integers(0, 3)) == 0:
+            expr = template = f"-({inner})"
     op = draw(st.sampled_from(STATIC_CMPS if static else NUMERIC_CMPS))
     # an int expression compared for equality with a non-int can never hold
     # (the checker says so): int values there
@@ -157,7 +174,8 @@ def _static_literal(draw, v: str, t: str) -> str:
     """Terms and comparisons on a parameter's (static) value of enumeration t."""
     other = draw(st.sampled_from(TYPES[t]))
     eq = draw(st.sampled_from(["=", "\\="]))
-    kind = draw(st.sampled_from(["order", "identity", "tuple", "compound", "concat", "length", "member", "string"]))
+    kind = draw(st.sampled_from(["order", "order", "order", "identity", "identity", "tuple", "compound", "concat", "length",
+                                 "member", "string"]))
     if kind == "order":
         return f"{v} {draw(st.sampled_from(['@<', '@>', '@=<', '@>=']))} {other}"
     if kind == "identity":
@@ -184,15 +202,15 @@ def _literal(draw, scope: _Scope, parts: _Parts) -> str:
         kinds += ["compare", "bind", "in"]
     unary = [p for p in percepts if PERCEPTS[p] == ("c",)]
     if unary:
-        kinds += ["exists", "not exists", "forall", "once"]
+        kinds += ["exists", "not exists", "forall", "once", "once"]
     if parts.relation:
-        kinds += ["rel", "not rel"]
+        kinds += ["rel", "not rel"] * 2
     if parts.chain:
         kinds += ["chain", "not chain"]
     if parts.pick:
-        kinds += ["pick", "not pick"]
+        kinds += ["pick", "not pick"] * 3
     if parts.unbound_negation and unary:
-        kinds.append("unbound not")
+        kinds += ["unbound not"] * 4
     if scope.of_type("n") or scope.of_type("num"):
         kinds += ["arith"] * 6
     if "m" in percepts:
@@ -458,7 +476,7 @@ def properties(draw, spec: TheorySpec) -> str:
         return f"G(({draw(state_formulas(spec, 1))}) => X({draw(state_formulas(spec, 1))}))"
     if kind == "ltl":
         return draw(formulas(atoms, 3))
-    quant = draw(st.sampled_from(["exists", "forall"]))
+    quant = draw(st.sampled_from(["exists", "forall"] if "open_exists" in spec.features or not spec.open_c else ["forall"]))
     uses = [f"bel {p}(Y{', _' * (len(PERCEPTS[p]) - 1)})" for p in spec.percepts if PERCEPTS[p][:1] == ("c",)]
     uses += [f"do {a}(Y)" for a in spec.actions if ACTIONS[a][1][0] == "c"]
     uses += [f"{e} = Y" for e in spec.env if ENV[e] == "c"]
@@ -517,7 +535,7 @@ def _assumptions(draw, spec: TheorySpec, actuated: list[str]) -> list[str]:
 
 #: optional parts a theory may have; ``theory_specs(without=...)`` leaves some out
 FEATURES = ("relation", "committed", "chain", "fun", "pick", "calc", "spelling", "history", "unbound_negation", "open",
-            "open_value")
+            "open_value", "open_exists")
 
 
 @st.composite
@@ -569,7 +587,8 @@ def theory_specs(draw, without: frozenset[str] = frozenset()) -> TheorySpec:
     history = feature("history", 4)
     spec.relation = parts.relation
     spelling = numeric and "spelling" not in without
-    spec.features = {name for name, on in [("spelling", spelling), ("open_value", open_c and "open_value" not in without),("relation", parts.relation), ("committed", committed), ("chain", parts.chain),
+    spec.features = {name for name, on in [("spelling", spelling), ("open_value", open_c and "open_value" not in without),
+                                           ("open_exists", open_c and "open_exists" not in without),("relation", parts.relation), ("committed", committed), ("chain", parts.chain),
                                            ("fun", parts.fun), ("pick", parts.pick), ("calc", numeric), ("history", history),
                                            ("unbound_negation", parts.unbound_negation), ("open", open_c)] if on}
 
@@ -630,5 +649,7 @@ KNOWN_BUGS = {
     "pick": "issue 9 E: a fun whose guard has several solutions is read as returning any of them",
     "spelling": "issue 9 F: calc(1) and calc(1.0) are two call instances, not one call value",
     "unbound_negation": "issue 9 I: `not p(W)` with W unbound stops the runtime but is no raises site",
-    "open_value": "issue 9 H: a formula naming an unnamed value of an open enumeration reads it as false",
+    "open_value": "issue 9 H: an unnamed value of an open enumeration named in init is read as false (init bel p(z))",
+    "open_exists": "an exists over an open enumeration in a property ranges over its named values and two unnamed ones: "
+                   "BMC refutes a property the reference semantics says holds, and verify stops with an internal error",
 }

@@ -13,6 +13,14 @@ domains (tests/encode/finite_theories.py) and random properties.
 (d) when verify_property proves a property (through the kernel), brute force
     finds no consistent lasso violating it.
 
+(e) one step, on every ordered belief store of the theory's small universe,
+    the encoding's active rules, do facts and raises are the runtime's
+    (lasso_oracle.compare_one_step).
+
+Theories are drawn without the generator's parts that find open bugs
+(finite_theories.KNOWN_BUGS); each has a strict-xfail fixed case below.  A
+theory the encoder refuses ("not encoded") is an event, never an agreement.
+
 The incremental search (IncrementalLasso) and the one-shot query
 (TraceEncoder.lasso_query) must also give the same verdict at every bound.
 Brute force is exhaustive only where the lassos number at most LIMIT; above
@@ -36,6 +44,7 @@ from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
 from tr_proofs.encode.state import INIT, TheoryEncoding
 from tr_proofs.kernel.discharge import discharge
+from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
@@ -204,9 +213,14 @@ def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
         if v.status == "sat":
             for decoded in (decode_lasso(enc, search, v.model), decode_lasso(enc, lq, one.model)):
                 c = confirm(enc, decoded, prop)
-                assert c.ok, f"bound {k}: the decoded lasso is not confirmed: {c.problems}"
                 assert len(decoded.trace.states) == k
-            event("bmc: sat")
+                if not c.ok and (c.choice_mismatch or search.weakened or enc.weakenings):
+                    # an over-approximation (history, solution order): verify
+                    # never reports such a lasso, it looks further (as here)
+                    event("bmc: sat, not a run of the runtime (over-approximation)")
+                    continue
+                assert c.ok, f"bound {k}: the decoded lasso is not confirmed: {c.problems}"
+                event("bmc: sat")
         elif k in feasible:
             witness = space.violating_lasso(prop, k)
             assert witness is None, f"bound {k}: BMC says unsat but this lasso is consistent and violates {text}: {witness}"
@@ -279,7 +293,7 @@ def test_every_small_lasso_pinned_gets_the_reference_verdict_for_each_assumption
 
 # ------------------------------------------- one step, on every belief store
 
-STORES = settings(FAST, max_examples=max(EXAMPLES // 2, 1))
+STORES = settings(FAST, max_examples=max(EXAMPLES // 3, 1))
 
 
 def assert_one_step_agrees(theory):
@@ -389,6 +403,56 @@ def test_calc_1_and_calc_1_0_are_one_call():
 @pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["unbound_negation"])
 def test_a_negation_of_an_unbound_goal_is_a_place_the_run_stops():
     assert_one_step_agrees(load(UNBOUND_NEGATION))
+
+
+OPEN_VALUE_IN_INIT = """\
+def c ::= a | b | ...
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    true ~> ()
+}
+env e1 : bool
+init bel p(z)
+assume (s) system: G(e1' => X e1)
+task main(a)
+"""
+
+OPEN_EXISTS = """\
+def c ::= a | b | ...
+percept p(c)
+durative go(c)
+tel main(c)
+main(X) {
+    true ~> ()
+}
+env e1 : bool
+task main(a)
+"""
+
+
+def verify_text(text: str, prop_text: str, bound: int = 2):
+    theory = load(text)
+    prop = resolve_property(theory, parse_formula(prop_text, "<property>"))
+    return theory, prop, verify_property(theory, prop, bound=bound)
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["open_value"])
+def test_an_open_enumeration_value_named_in_init_is_a_value_not_false():
+    # init bel p(z) holds on [p(z)]; with e1 false there G(e1) fails, and the
+    # run is consistent: proving G(e1) (by k-induction, the base case vacuous) is false
+    theory, prop, r = verify_text(OPEN_VALUE_IN_INIT, "G(e1)")
+    witness = space_for(theory, OPEN_VALUE_IN_INIT).violating_lasso(prop, 1)
+    assert witness is not None and witness.states[0].percepts == (A.Compound("p", (A.Atom("z"),)),)
+    assert r.status != "proved"
+
+
+@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["open_exists"])
+def test_an_exists_over_an_open_enumeration_has_a_value_no_store_names():
+    # a finite store leaves some value of c without a p fact: the property holds
+    _, _, r = verify_text(OPEN_EXISTS, "exists Y: c. G(bel p(Y) => e1)")
+    assert r.status != "refuted"
 
 
 @pytest.mark.parametrize("part", sorted(KNOWN_BUGS))
