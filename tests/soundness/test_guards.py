@@ -291,6 +291,30 @@ def test_a_function_whose_solutions_agree_on_its_result_is_encoded(tmp_path):
     assert runtime_behaviours_are_encoded(theory, ["p(left)", "p(right)"], ["do go(left)", "do stop()"]) == 5
 
 
+ONCE_OVER_FACTS = """def side ::= left | right
+percept p(side)
+durative go(side), stop()
+rel q(?side)
+q(right)
+q(left)
+tel t()
+t() {
+  once q(X) & X = left ~> go(left)
+  true ~> stop()
+}
+task t()
+"""
+
+
+def test_once_over_program_facts_keeps_the_first_solution(tmp_path, capsys):
+    # once q(X) binds X to right, the first fact: the first rule never fires
+    path = write(tmp_path, "once.tr", ONCE_OVER_FACTS)
+    code, data = verify_status(capsys, path, "G(do stop())")
+    assert data["status"] == "proved"
+    theory = load_theory(str(path))
+    assert runtime_behaviours_are_encoded(theory, ["p(left)"], ["do go(left)", "do stop()"]) == 2
+
+
 # ------------------------------------------------------------------ I
 
 

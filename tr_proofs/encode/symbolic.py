@@ -8,14 +8,21 @@ the stores where ``constraint`` holds, and the guard holds iff the disjunction o
 the constraints does.
 
 Guard truth is exact (negation as failure, ``forall``, a ``fun``'s first
-matching rule); only *which* solution the percept handler's fact order makes the
-first is left open, as DESIGN.md pins it.  Values are concrete terms where
+matching rule, a relation rule's ``::`` commitment); only *which* solution of a
+TR rule's guard the percept handler's fact order makes the first is left open,
+as DESIGN.md pins it.  Where a sub-query's first solution decides a value (a
+``fun``'s guard, a ``::`` guard, ``once``) it is exact (see
+:meth:`Evaluator._first_solution`) or not encoded.  Values known statically are
+computed by the runtime's own functions (its operators, comparisons and
+built-in functions), errors included.  Values are concrete terms where
 they are known statically and :class:`ZVal` (a Z3 expression of a known type)
 where they come from a percept slot or a quantified variable.
 
 Where the runtime would stop with an error (a ``fun`` with no rule for its
-arguments, a division by zero) the encoding reads the branch as having no
-solution.  While :meth:`Evaluator.recording_raises` is on, each such place is
+arguments, a division by zero, ``not``/``forall`` reached with a variable
+unbound, an operator the runtime rejects on static values) the encoding reads
+the branch as having no solution.  (tests/soundness/test_guards.py lists every
+run-time error of guard evaluation and what the encoding does with it.)  While :meth:`Evaluator.recording_raises` is on, each such place is
 recorded as a :class:`Raise`: a constraint under which evaluation may reach it
 (the path to it, less the solution order, which is left open: an
 over-approximation, so that ``G ¬raises(C)`` proved means the run never stops
@@ -217,8 +224,8 @@ class Evaluator:
             inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
             newly = {v for s in inner for v in s.bindings if v not in b}
             if newly & keep:
-                raise UnsupportedError("once whose bindings are used later", cond.span,
-                                       f"once commits to the first solution for {', '.join(sorted(newly & keep))}; the encoding does not model that order")
+                # the bindings of the first solution are used later
+                return self._first_solution(inner, newly & keep, "once", cond.span)
             c = disj(s.constraint for s in inner)
             return [] if z3.is_false(c) else [Sol(c, b)]
         if isinstance(cond, A.TypeTest):
@@ -281,6 +288,8 @@ class Evaluator:
             raise UnsupportedError("a variable used as a condition", q.span)
         if isinstance(term, A.Apply):
             raise UnsupportedError("higher-order calls in guards", q.span)
+        if not isinstance(term, (A.Compound, A.Atom)):
+            raise UnsupportedError("a term that is not a condition, used as one", q.span)
         name, arity = A.call_key(term)
         args = term.args if isinstance(term, A.Compound) else ()
         prog = self.program
