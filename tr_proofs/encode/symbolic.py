@@ -441,10 +441,7 @@ class Evaluator:
         return {n: f"{n}~{k}" for n in names}
 
     def _builtin(self, name, args, ps, b, depth, span) -> list[Sol]:
-        if name == "true" and not args:
-            return [Sol(TRUE, b)]
-        if name == "false" and not args:
-            return []
+        # (true and false are conditions, A.Truth; the runtime knows no relation true/0)
         if name == "member" and len(args) == 2:
             return self._compare(A.Comparison("in", args[0], args[1], span=span), ps, b, depth)
         raise UnsupportedError(f"the built-in or undefined relation {name}/{len(args)} in a guard", span)
