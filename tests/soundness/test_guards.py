@@ -214,6 +214,36 @@ def test_committed_choice_agrees_with_the_runtime_on_every_store(tmp_path):
     assert n == 65
 
 
+COMMITTED_FIRST = """def side ::= left | right
+percept p(side)
+durative go(side), stop()
+rel r(?side)
+r(right)
+r(left)
+rel pick(?side)
+pick(X) :: r(X) <= true
+tel t()
+t() {
+  pick(Y) & Y = left ~> go(left)
+  pick(left) ~> go(right)
+  true ~> stop()
+}
+task t()
+"""
+
+
+def test_a_committed_guard_keeps_only_its_first_solution(tmp_path, capsys):
+    # pick(Y) commits to r's first fact: Y is right, never left; pick(left)
+    # holds (the head binds X = left, and r(left) is a fact)
+    path = write(tmp_path, "first.tr", COMMITTED_FIRST)
+    code, data = verify_status(capsys, path, "G(do go(left))")
+    assert data["status"] == "refuted"
+    code, data = verify_status(capsys, path, "G(do go(right))")
+    assert data["status"] == "proved"
+    theory = load_theory(str(path))
+    assert runtime_behaviours_are_encoded(theory, ["p(left)"], ["do go(left)", "do go(right)", "do stop()"]) == 2
+
+
 # ------------------------------------------------------------------ E
 
 
