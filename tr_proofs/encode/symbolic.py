@@ -21,9 +21,10 @@ where they come from a percept slot or a quantified variable.
 Where the runtime would stop with an error (a ``fun`` with no rule for its
 arguments, a division by zero, ``not``/``forall`` reached with a variable
 unbound, an operator the runtime rejects on static values) the encoding reads
-the branch as having no solution.  (tests/soundness/test_guards.py lists every
-run-time error of guard evaluation and what the encoding does with it.)  While :meth:`Evaluator.recording_raises` is on, each such place is
-recorded as a :class:`Raise`: a constraint under which evaluation may reach it
+the branch as having no solution (tests/soundness/test_guards.py lists every
+run-time error of guard evaluation and what the encoding does with it).  While
+:meth:`Evaluator.recording_raises` is on, each such place is recorded as a
+:class:`Raise`: a constraint under which evaluation may reach it
 (the path to it, less the solution order, which is left open: an
 over-approximation, so that ``G ¬raises(C)`` proved means the run never stops
 there).
