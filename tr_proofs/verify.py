@@ -192,7 +192,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
             if check.ok:
                 return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
                                     counterexample=decoded, notes=notes)
-            if check.choice_mismatch or search.weakened or enc.weakenings or over_approximate:
+            if check.choice_mismatch or search.weakened or search.rigid.partial or enc.weakenings or over_approximate:
                 # not a run the runtime makes; a longer lasso may be one
                 unconfirmed = f"a lasso of {k} states was found but not confirmed: " + "; ".join(check.problems)
                 if not any(n.startswith("a lasso of") for n in notes):

@@ -640,16 +640,10 @@ def _instances(p: str, open_c: bool) -> int:
     return n
 
 
-#: Parts of the generator that find encoder bugs of issue 9 not yet fixed.  The
+#: Parts of the generator that find encoder bugs not yet fixed.  The
 #: differential tests draw theories without them; each has a fixed case (the
 #: smallest failing theory, a strict xfail in test_trace_differential.py) that
-#: starts to pass when the encoder is fixed: then delete the entry here.
-KNOWN_BUGS = {
-    "committed": "issue 9 D: `::` in a relation rule is read as a conjunction, not a commitment",
-    "pick": "issue 9 E: a fun whose guard has several solutions is read as returning any of them",
-    "spelling": "issue 9 F: calc(1) and calc(1.0) are two call instances, not one call value",
-    "unbound_negation": "issue 9 I: `not p(W)` with W unbound stops the runtime but is no raises site",
-    "open_value": "issue 9 H: an unnamed value of an open enumeration named in init is read as false (init bel p(z))",
-    "open_exists": "an exists over an open enumeration in a property ranges over its named values and two unnamed ones: "
-                   "BMC refutes a property the reference semantics says holds, and verify stops with an internal error",
-}
+#: starts to pass when the encoder is fixed: then delete the entry here.  The
+#: six that issue 9's generator found (D, E, F, I, H in init, ∃ over an open
+#: enumeration) are fixed, and their fixed cases are plain tests.
+KNOWN_BUGS: dict[str, str] = {}

@@ -18,8 +18,8 @@ domains (tests/encode/finite_theories.py) and random properties.
     (lasso_oracle.compare_one_step).
 
 Theories are drawn without the generator's parts that find open bugs
-(finite_theories.KNOWN_BUGS); each has a strict-xfail fixed case below.  A
-theory the encoder refuses ("not encoded") is an event, never an agreement.
+(finite_theories.KNOWN_BUGS, empty today); the bugs found so far have fixed
+cases below.  A theory the encoder refuses ("not encoded") is an event, never an agreement.
 
 The incremental search (IncrementalLasso) and the one-shot query
 (TraceEncoder.lasso_query) must also give the same verdict at every bound.
@@ -42,6 +42,7 @@ from lasso_oracle import StateSpace, compare_one_step
 from tr_proofs.diagnostics import UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
+from tr_proofs.encode.program import value_key
 from tr_proofs.encode.state import INIT, TheoryEncoding
 from tr_proofs.kernel.discharge import discharge
 from tr_proofs.lang import ast as A
@@ -154,8 +155,8 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
     m = s.model()
     for i in range(k):
         st_i, ev = enc.state(i), sem.evaluation(i)
-        fired = {(print_term(f.call), f.rule) for f in ev.firings}
-        calls = {print_term(c) for c in ev.calls}
+        fired = {(value_key(f.call), f.rule) for f in ev.firings}
+        calls = {value_key(c) for c in ev.calls}
         for key, act in st_i.active.items():
             want = key in fired
             assert z3.is_true(m.eval(act, model_completion=True)) == want, f"state {i}: active{key} should be {want}"
@@ -316,10 +317,19 @@ def test_one_step_on_every_store_the_encoding_is_the_runtime(spec):
         event(f"one step: {'some store stops the run' if report.raising else 'no store stops the run'}")
 
 
-# ----------------------------------------------- fixed cases (issue 9, open)
-# The smallest theories the generator's parts in KNOWN_BUGS fail on, each a
-# strict xfail: it passes (and so fails) once the encoder is fixed; then
-# delete the marker and the KNOWN_BUGS entry.
+# ------------------------------------------------------ fixed cases (issue 9)
+# The smallest theories the generator's parts found bugs on.  Each must now
+# agree with the runtime, or be refused ("not encoded"): never disagree.
+
+
+def assert_agrees_or_is_refused(text: str) -> str:
+    theory = load(text)
+    try:
+        TheoryEncoding(theory).state(0)
+    except UnsupportedError:
+        return "refused"
+    assert_one_step_agrees(theory)
+    return "agrees"
 
 COMMITTED_RELATION = """\
 def c ::= a | b
@@ -382,27 +392,25 @@ task main(a)
 """
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["committed"])
 def test_a_committed_relation_rule_that_fails_is_not_followed_by_the_next():
-    # with p(a) the runtime commits to the first rule of ok and fails: rule 2 fires
-    assert_one_step_agrees(load(COMMITTED_RELATION))
+    # with p(a) the runtime commits to the first rule of ok and fails: rule 2
+    # fires; which p fact commits depends on the facts' order, so it is refused
+    assert assert_agrees_or_is_refused(COMMITTED_RELATION) == "refused"
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["pick"])
 def test_a_function_takes_the_first_solution_of_its_guard():
-    # with [p(a), p(b)] pick() is a: not pick() = b holds and go(a) is done
-    assert_one_step_agrees(load(SEVERAL_SOLUTIONS_FUN))
+    # with [p(a), p(b)] pick() is a: not pick() = b holds and go(a) is done;
+    # the first solution depends on the facts' order, so it is refused
+    assert assert_agrees_or_is_refused(SEVERAL_SOLUTIONS_FUN) == "refused"
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["spelling"])
 def test_calc_1_and_calc_1_0_are_one_call():
     # with [] the runtime runs calc(1.0), the call value calc(1) is
-    assert_one_step_agrees(load(ONE_CALL_TWO_SPELLINGS))
+    assert assert_agrees_or_is_refused(ONE_CALL_TWO_SPELLINGS) == "agrees"
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["unbound_negation"])
 def test_a_negation_of_an_unbound_goal_is_a_place_the_run_stops():
-    assert_one_step_agrees(load(UNBOUND_NEGATION))
+    assert assert_agrees_or_is_refused(UNBOUND_NEGATION) == "agrees"
 
 
 OPEN_VALUE_IN_INIT = """\
@@ -438,7 +446,6 @@ def verify_text(text: str, prop_text: str, bound: int = 2):
     return theory, prop, verify_property(theory, prop, bound=bound)
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["open_value"])
 def test_an_open_enumeration_value_named_in_init_is_a_value_not_false():
     # init bel p(z) holds on [p(z)]; with e1 false there G(e1) fails, and the
     # run is consistent: proving G(e1) (by k-induction, the base case vacuous) is false
@@ -448,15 +455,7 @@ def test_an_open_enumeration_value_named_in_init_is_a_value_not_false():
     assert r.status != "proved"
 
 
-@pytest.mark.xfail(strict=True, reason=KNOWN_BUGS["open_exists"])
 def test_an_exists_over_an_open_enumeration_has_a_value_no_store_names():
     # a finite store leaves some value of c without a p fact: the property holds
     _, _, r = verify_text(OPEN_EXISTS, "exists Y: c. G(bel p(Y) => e1)")
     assert r.status != "refuted"
-
-
-@pytest.mark.parametrize("part", sorted(KNOWN_BUGS))
-def test_each_known_bug_is_a_part_the_generator_has(part):
-    from finite_theories import FEATURES
-
-    assert part in FEATURES

@@ -42,6 +42,10 @@ class RigidValues:
     """Skolem constants chosen for rigid variables of a negated property."""
 
     names: list[tuple[str, z3.ExprRef, str]] = field(default_factory=list)  # (name, const, type)
+    # rigid ∀s of the negated property instantiated with only some of their
+    # type's values (an open enumeration has values no encoding names): a lasso
+    # found then may not violate the property, and must be confirmed
+    partial: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -166,6 +170,9 @@ class TraceEncoder:
                 dom = enc.sorts.domain(v.type)
                 if dom is not None:
                     envs = [dict(e, **{v.name: val}) for e in envs for val in dom]
+                    if isinstance(f, L.Forall) and rigid is not None and enc.sorts.info(v.type).open:
+                        rigid.partial.append(f"∀{v.name} over the open enumeration {enc.sorts.info(v.type).name} "
+                                             "is tried on its named values and two unnamed ones")
                 elif isinstance(f, L.Exists):
                     info = enc.sorts.info(v.type)
                     const = z3.Const(enc.fresh(f"rigid {v.name}"), info.sort)
