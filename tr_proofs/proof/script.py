@@ -244,7 +244,7 @@ def parse_script_text(text: str, path: str = "<script>") -> ProofScript:
 
 
 def parse_script_file(path: str) -> ProofScript:
-    source = P.read_source(path)
+    source = P.read_source(path, (".trp",))
     if not source.text.strip():
         raise InputError(Diagnostic("error", "the file is empty", Span.point(source, 1, 1)))
     return parse_script_text(source.text, path)

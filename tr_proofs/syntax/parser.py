@@ -839,6 +839,9 @@ def _explain(error: UnexpectedInput, source: Source, start: str, parser: Optiona
     ``parser`` is the Lark instance that raised it; without it the usual
     mistakes of ``program``, ``theory`` and ``formula_top`` are matched against
     the shared TeleoR parser, and other start symbols get the plain message."""
+    unclosed = _unclosed_block_comment(error, source)
+    if unclosed is not None:
+        return unclosed
     terminals = _terminals_of(error, parser)
     if parser is None and start in _ERROR_EXAMPLES:
         parser = lark_parser()
@@ -849,6 +852,28 @@ def _explain(error: UnexpectedInput, source: Source, start: str, parser: Optiona
     if not isinstance(error, UnexpectedToken):
         return Diagnostic("error", "syntax error", _error_span(source, error))
     return _unexpected_token(error, source, start, parser, terminals)
+
+
+def _unclosed_block_comment(error: UnexpectedInput, source: Source) -> Optional[Diagnostic]:
+    """A ``/*`` that no ``*/`` closes is not a comment, so the parser stops at
+    or just after its ``/``: name the opening instead of the operator."""
+    token = getattr(error, "token", None)
+    pos = getattr(token, "start_pos", None) if token is not None else None
+    if not isinstance(pos, int):
+        pos = getattr(error, "pos_in_stream", None)
+    if not isinstance(pos, int):
+        return None
+    text = source.text
+    at = text.rfind("/*", 0, pos + 2)
+    if at < 0 or "*/" in text[at + 2:]:
+        return None
+    line_start = text.rfind("\n", 0, at) + 1
+    if "%" in text[line_start:at]:
+        return None
+    line = text.count("\n", 0, at) + 1
+    return Diagnostic("error", "unterminated block comment: this `/*` is never closed by `*/`",
+                      Span(source, line, at - line_start + 1, line, at - line_start + 3),
+                      "close the comment with */, or use % for a line comment")
 
 
 def _error_span(source: Source, error) -> Span:
@@ -1092,21 +1117,78 @@ def _decode(path: str, data: bytes) -> Source:
         raise InputError(Diagnostic("error", f"invalid UTF-8 (byte 0x{data[exc.start]:02x})", Span.point(src, line, col))) from None
 
 
-def read_source(path: str) -> Source:
-    """Read a file for parsing; a missing file, a directory, unreadable bytes or
-    invalid UTF-8 is an :class:`InputError` (exit 2), never a traceback."""
+#: The largest source file read (theories, programs, percept files, proof
+#: scripts): a file past it is refused rather than read into memory.
+MAX_SOURCE_BYTES = 16 * 1024 * 1024
+
+#: The file names each kind of source file has.
+SOURCE_SUFFIXES = {".tr": "a theory", ".qlg": "a program", ".trp": "a proof script", ".percepts": "a percept file"}
+
+
+def read_source(path: str, kinds: tuple[str, ...] = ()) -> Source:
+    """Read a file for parsing: the single place where tr-proofs reads a
+    source file.  Only a regular file is read (a FIFO, a device, a directory is
+    refused without blocking), at most :data:`MAX_SOURCE_BYTES`; a missing or
+    unreadable file, a name without one of the suffixes ``kinds``, a byte order
+    mark or invalid UTF-8 is an :class:`InputError` (exit 2), never a
+    traceback.  Line ends ``\\r\\n`` and a lone ``\\r`` are read as ``\\n``."""
     import os
+    import stat
 
     if os.path.isdir(path):
         raise InputError(Diagnostic("error", f"{path}: is a directory, not a file"))
+    if kinds and not path.endswith(kinds):
+        wanted = " or ".join(f"{SOURCE_SUFFIXES.get(k, 'a file')} ({k})" for k in kinds)
+        raise InputError(Diagnostic("error", f"{path}: not a source file name: expected {wanted}",
+                                    hint="name the file with its kind's suffix"))
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
-        with open(path, "rb") as fh:
-            data = fh.read()
+        fd = os.open(path, flags)
     except FileNotFoundError:
         raise InputError(Diagnostic("error", f"{path}: no such file")) from None
+    except IsADirectoryError:
+        raise InputError(Diagnostic("error", f"{path}: is a directory, not a file")) from None
     except OSError as exc:
         raise InputError(Diagnostic("error", f"{path}: cannot read: {exc.strerror}")) from None
-    return _decode(path, data)
+    try:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise InputError(Diagnostic("error", f"{path}: is a directory, not a file"))
+        if not stat.S_ISREG(info.st_mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode)
+                    else "a socket" if stat.S_ISSOCK(info.st_mode) else "a special file")
+            raise InputError(Diagnostic("error", f"{path}: is {kind}, not a regular file; only regular files are read"))
+        if info.st_size > MAX_SOURCE_BYTES:
+            raise InputError(_too_big(path))
+        chunks, total = [], 0
+        while True:
+            try:
+                chunk = os.read(fd, 1 << 20)
+            except BlockingIOError:
+                continue
+            if not chunk:
+                break
+            total += len(chunk)
+            if total > MAX_SOURCE_BYTES:
+                raise InputError(_too_big(path))
+            chunks.append(chunk)
+    except OSError as exc:
+        raise InputError(Diagnostic("error", f"{path}: cannot read: {exc.strerror}")) from None
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    if data.startswith(b"\xef\xbb\xbf"):
+        src = Source(path, data[3:].decode("utf-8", errors="replace"))
+        raise InputError(Diagnostic("error", "the file starts with a byte order mark (U+FEFF)", Span.point(src, 1, 1),
+                                    "save it as UTF-8 without a BOM"))
+    source = _decode(path, data)
+    if "\r" in source.text:
+        source = Source(path, source.text.replace("\r\n", "\n").replace("\r", "\n"))
+    return source
+
+
+def _too_big(path: str) -> Diagnostic:
+    return Diagnostic("error", f"{path}: larger than {MAX_SOURCE_BYTES // (1024 * 1024)} MiB, the largest source file read")
 
 
 def parse_source(source: Source, start: str, extra_grammar: str = "", starts: tuple[str, ...] = START_SYMBOLS):
@@ -1160,7 +1242,7 @@ def parse_theory_text(text: str, path: str = "<theory>") -> A.Module:
 
 def parse_module_file(path: str) -> A.Module:
     """A ``.qlg`` program or a ``.tr`` theory (which may also hold program items)."""
-    source = read_source(path)
+    source = read_source(path, (".tr", ".qlg"))
     if not source.text.strip():
         raise InputError(Diagnostic("error", "the file is empty", Span.point(source, 1, 1)))
     start = "theory" if path.endswith(".tr") else "program"
