@@ -29,9 +29,12 @@ def add_arguments(parser) -> None:
 def run(args, out) -> int:
     from ..proof.checker import check_script
     from ..report.explain import Renderer, render_latex, render_markdown, render_text
-    from ..report.io import write_atomic
+    from ..report.io import check_output, write_atomic
 
-    result = check_script(args.script, settings_from(args))
+    settings = settings_from(args)
+    if args.output and not out.json_mode:
+        check_output(args.output, [args.script], "--output")
+    result = check_script(args.script, settings)
     derivations = Renderer(result, result.definitions).derivations()
     render = {"text": render_text, "md": render_markdown, "latex": render_latex}[args.format]
     text = render(derivations, result)
@@ -40,6 +43,7 @@ def run(args, out) -> int:
         out.json({"script": result.path, "status": "ok" if ok else "failed", "format": args.format, "document": text,
                   "theorems": [t.to_json() for t in result.theorems]})
     elif args.output:
+        check_output(args.output, [args.script, result.theory_path], "--output")
         write_atomic(args.output, text)
         out.print(f"wrote {args.output}")
     elif args.step and out.is_terminal and hasattr(out.stdout, "isatty"):

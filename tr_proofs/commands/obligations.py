@@ -11,6 +11,7 @@ Exit status: 0 everything proved (a dead rule is a warning, not a failure);
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 
@@ -35,7 +36,7 @@ def add_arguments(parser) -> None:
 def run(args, out) -> int:
     from ..logic.theory import load_theory
     from ..obligations.run import default_jobs, run_obligations
-    from ..report.io import write_atomic
+    from ..report.io import prepare_output_dir, write_atomic
 
     if args.bound < 1:
         raise InputError.at(None, "--bound must be at least 1")
@@ -43,10 +44,10 @@ def run(args, out) -> int:
     if jobs < 1:
         raise InputError.at(None, "--jobs must be at least 1")
     settings = settings_from(args)
+    if args.save_counterexamples:
+        prepare_output_dir(args.save_counterexamples, "--save-counterexamples")
     theory = load_theory(args.theory)
     task = task_from(args, theory)
-    if args.save_counterexamples and os.path.exists(args.save_counterexamples) and not os.path.isdir(args.save_counterexamples):
-        raise InputError.at(None, f"--save-counterexamples {args.save_counterexamples}: not a directory")
     progress = _Progress(out)
     run_ = run_obligations(theory, task, bound=args.bound, settings=settings, jobs=jobs, progress=args.progress,
                            on_result=progress.update)
@@ -88,8 +89,14 @@ def run(args, out) -> int:
     return EXIT_OK if run_.all_proved and run_.results else EXIT_FAILED
 
 
-def _file_name(ob_id: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.#-]+", "_", ob_id).replace("#", "-rule")
+def _file_name(ob_id: str, limit: int = 120) -> str:
+    """A file name for an obligation's counterexample: its id made safe, cut
+    to ``limit`` characters (far below NAME_MAX), and a hash of the whole id,
+    so that ids that read alike (``q(a, 'b c')``, ``q('a b', c)``) or share a
+    long prefix never share a file."""
+    safe = re.sub(r"[^A-Za-z0-9_.#-]+", "_", ob_id).replace("#", "-rule").strip(".")
+    digest = hashlib.sha256(ob_id.encode("utf-8")).hexdigest()[:12]
+    return f"{safe[:limit]}-{digest}"
 
 
 def format_table(run_) -> str:

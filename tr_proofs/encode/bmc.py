@@ -439,17 +439,14 @@ class IncrementalLasso:
         import os
         import re
 
-        from ..report.io import write_atomic
+        from ..report.io import create_new
 
         os.makedirs(self.settings.smt2_dir, exist_ok=True)
         stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{self.description} k={self.k}")[:80]
-        n = len([f for f in os.listdir(self.settings.smt2_dir) if f.startswith(stem)])
-        path = os.path.join(self.settings.smt2_dir, f"{stem}-{n + 1}.smt2")
         header = [f"; tr-proofs incremental lasso search, bound {self.k}: {self.description}", f"; z3 {z3.get_version_string()}",
                   "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items()),
                   f"; bound literal: |{assumptions[0]}|"]
         text = self.solver.to_smt2()
         names = " ".join(f"|{a}|" if not str(a).isidentifier() else str(a) for a in assumptions)
         text = text.replace("(check-sat)", f"(check-sat-assuming ({names}))")
-        write_atomic(path, "\n".join(header) + "\n" + text)
-        return path
+        return create_new(self.settings.smt2_dir, stem, ".smt2", "\n".join(header) + "\n" + text)

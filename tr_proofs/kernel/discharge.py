@@ -133,16 +133,13 @@ def _dump(query: Query, solver: z3.Solver, literals, settings: SolverSettings) -
     import os
     import re
 
-    from ..report.io import write_atomic
+    from ..report.io import create_new
 
     os.makedirs(settings.smt2_dir, exist_ok=True)
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", query.description)[:80] or "query"
-    n = len([f for f in os.listdir(settings.smt2_dir) if f.startswith(stem)])
-    path = os.path.join(settings.smt2_dir, f"{stem}-{n + 1}.smt2")
     lines = [f"; tr-proofs query: {query.description}", f"; z3 {z3_version()}",
              "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in literals.items())]
     text = "\n".join(lines) + "\n" + solver.to_smt2()
     if literals:
         text = text.replace("(check-sat)", "(check-sat-assuming (" + " ".join(f"|{lit}|" for lit in literals.values()) + "))")
-    write_atomic(path, text)
-    return path
+    return create_new(settings.smt2_dir, stem, ".smt2", text)

@@ -362,17 +362,25 @@ def _latex_pos_text(text: str) -> str:
     return _latex_ident(text) if text and text[0].isalpha() else text
 
 
+def _latex_name(name: str, printed: str) -> str:
+    """An atom or functor: italic when it is a plain name; a quoted atom
+    (``'50% off'``) as typewriter text, every TeX special character escaped."""
+    if name and all(c.isascii() and (c.isalnum() or c == "_") for c in name):
+        return "\\mathit{" + name.replace("_", "\\_") + "}"
+    return "\\texttt{" + _tex_escape(printed) + "}"
+
+
 def latex_term(t: A.Term) -> str:
     if isinstance(t, L.EnvRef):
         return _latex_ident(t.name) + ("'" if t.primed else "")
     if isinstance(t, A.Var):
         return t.name if len(t.name) == 1 else _latex_ident(t.name)
     if isinstance(t, A.Atom):
-        return "\\mathit{" + t.name.replace("_", "\\_") + "}"
+        return _latex_name(t.name, print_term(t))
     if isinstance(t, A.Num):
         return print_term(t)
     if isinstance(t, A.Compound):
-        return "\\mathit{" + t.functor.replace("_", "\\_") + "}(" + ", ".join(latex_term(a) for a in t.args) + ")"
+        return _latex_name(t.functor, print_term(A.Atom(t.functor))) + "(" + ", ".join(latex_term(a) for a in t.args) + ")"
     if isinstance(t, (A.BinOp, A.UnOp)):
         return _sympy_latex(t)
     return "\\texttt{" + _tex_escape(print_term(t)) + "}"

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Iterable, Optional, Sequence
 
 from ..diagnostics import Diagnostic, InputError, Source, Span
@@ -121,7 +122,7 @@ def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
     padded = Source(source.path, "\n" * (number - 1) + line)
     term = parse_source(padded, "term_top")
     # Re-home the spans on the real file so messages show the right source line.
-    term = _rehome(term, source)
+    term = _fold_rationals(_rehome(term, source))
     if not isinstance(term, A.ListTerm) or term.tail is not None:
         raise InputError.at(
             term.span or Span.point(source, number, 1),
@@ -129,6 +130,38 @@ def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
             "write one batch per line, like [see(bottle, near, centre)], or [] for none",
         )
     return term.items
+
+
+def _fold_rationals(term: A.Term) -> A.Term:
+    """A saved counterexample writes an exact rational as ``13/42`` (``-13/42``),
+    which parses as a division: read a quotient of integer literals, and a
+    negated number, as the number they denote, so that what is saved replays."""
+    import dataclasses
+
+    def number(t):
+        if isinstance(t, A.Num):
+            return t
+        if isinstance(t, A.UnOp) and t.op == "-":
+            inner = number(t.arg)
+            if inner is not None:
+                return dataclasses.replace(A.Num.of(-inner.value, inner.is_int), span=t.span)
+        if isinstance(t, A.BinOp) and t.op == "/":
+            a, b = number(t.left), number(t.right)
+            if a is not None and b is not None and a.is_int and b.is_int and b.value != 0:
+                return dataclasses.replace(A.Num.of(Fraction(a.value) / b.value, False), span=t.span)
+        return None
+
+    def walk(t):
+        n = number(t)
+        if n is not None:
+            return n
+        if isinstance(t, A.Compound):
+            return dataclasses.replace(t, args=tuple(walk(a) for a in t.args))
+        if isinstance(t, A.ListTerm):
+            return dataclasses.replace(t, items=tuple(walk(a) for a in t.items))
+        return t
+
+    return walk(term)
 
 
 def _rehome(term: A.Term, source: Source) -> A.Term:
