@@ -6,7 +6,8 @@ only dispatches, so start-up imports nothing heavy (z3 and sympy load when a
 command needs them).
 
 Exit status: 0 everything asked holds; 1 something was refuted, failed or left
-unknown (or the program failed while running); 2 bad input or usage.
+unknown (or the program failed while running); 2 bad input or usage; 130
+interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.
 """
 
 from __future__ import annotations
@@ -14,7 +15,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
+import signal
 import sys
+import threading
 from typing import Optional, Sequence
 
 from .diagnostics import Diagnostic, InputError, RuntimeEvalError, TrProofsError, UnsupportedError
@@ -29,6 +33,136 @@ COMMANDS = {
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+#: the commands that run Z3 (and so need Z3's own Ctrl-C handling replaced)
+SOLVING = {"check", "explain", "verify", "obligations"}
+
+#: how long after a signal the run may take to stop on its own before it is ended
+STOP_WITHIN = 1.5
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived: the run stops and exits 128 + the signal."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+    @property
+    def status(self) -> int:
+        return 128 + self.signum
+
+
+def _interrupt_solver() -> None:
+    z3 = sys.modules.get("z3")
+    if z3 is not None:
+        try:
+            z3.main_ctx().interrupt()
+        except Exception:  # the context may be gone at exit; nothing to interrupt then
+            pass
+
+
+def _stop_children() -> None:
+    import multiprocessing
+
+    children = multiprocessing.active_children()
+    for child in children:
+        child.terminate()
+    for child in children:
+        child.join(0.3)
+        if child.is_alive():
+            child.kill()
+
+
+class SignalGuard:
+    """SIGINT and SIGTERM during one run.  Z3 runs in C and Python runs a
+    signal handler only between bytecodes, so a watcher thread reads the
+    signal from Python's wakeup fd at once and interrupts Z3's context; the
+    handler then raises :class:`Interrupted` in the main thread, whose
+    ``finally`` blocks stop the process pool.  Z3's own SIGINT handling (which
+    cancels one query and lets the run go on) is switched off.  Should the run
+    not end within :data:`STOP_WITHIN` seconds, the watcher ends it: children
+    first, then the process, with 130 (SIGINT) or 143 (SIGTERM)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self, out: "Output", solving: bool):
+        self.out = out
+        self.solving = solving
+        self.signum: Optional[int] = None
+        self.finished = threading.Event()
+        self.active = False
+
+    def __enter__(self) -> "SignalGuard":
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        if self.solving:
+            import z3  # the command imports it anyway; its Ctrl-C handler must be off before any query
+
+            z3.set_param("ctrl_c", False)
+        self.read_fd, self.write_fd = os.pipe()
+        os.set_blocking(self.write_fd, False)
+        self.old_handlers = {s: signal.getsignal(s) for s in self.SIGNALS}
+        self.old_wakeup = signal.set_wakeup_fd(self.write_fd, warn_on_full_buffer=False)
+        for s in self.SIGNALS:
+            signal.signal(s, self._handler)
+        self.active = True
+        threading.Thread(target=self._watch, name="tr-prove-signals", daemon=True).start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.finished.set()
+        if not self.active:
+            return
+        for s, h in self.old_handlers.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        signal.set_wakeup_fd(self.old_wakeup)
+        os.close(self.write_fd)
+
+    def _handler(self, signum, frame) -> None:
+        if self.signum is None:
+            self.signum = signum
+        _interrupt_solver()
+        raise Interrupted(self.signum)
+
+    def _watch(self) -> None:
+        try:
+            while True:
+                data = os.read(self.read_fd, 64)
+                if not data:
+                    return
+                caught = [b for b in data if b in self.SIGNALS]
+                if caught and not self.finished.is_set():
+                    if self.signum is None:
+                        self.signum = caught[0]
+                    _interrupt_solver()
+                    if not self.finished.wait(STOP_WITHIN):
+                        self._end_now()
+        finally:
+            os.close(self.read_fd)
+
+    def _end_now(self) -> None:
+        _stop_children()
+        signum = self.signum or signal.SIGINT
+        _report_interrupt(self.out, signum)
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except Exception:
+            pass
+        os._exit(128 + signum)
+
+
+def _report_interrupt(out: "Output", signum: int) -> None:
+    name = signal.Signals(signum).name
+    try:
+        out.stderr.write(f"tr-prove: interrupted by {name}\n")
+        if out.json_mode:
+            out.json({"error": "interrupted", "signal": name, "diagnostics": []})
+        out.stdout.flush()
+        out.stderr.flush()
+    except (OSError, ValueError):
+        pass
 
 
 class _Parser(argparse.ArgumentParser):
@@ -109,6 +243,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if mod is None:
         sys.stderr.write(f"tr-prove: error: the {args.command} command is not available in this version\n")
         return EXIT_USAGE
+    guard = SignalGuard(out, args.command in SOLVING)
+    try:
+        with guard:
+            return _run(mod, args, out)
+    except Interrupted as exc:
+        _report_interrupt(out, exc.signum)
+        return exc.status
+    except KeyboardInterrupt:
+        _report_interrupt(out, guard.signum or signal.SIGINT)
+        return 128 + (guard.signum or signal.SIGINT)
+
+
+def _run(mod, args, out: "Output") -> int:
     try:
         return int(mod.run(args, out))
     except InputError as exc:
@@ -123,9 +270,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except TrProofsError as exc:
         _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
         return EXIT_FAILED
-    except KeyboardInterrupt:
-        sys.stderr.write("tr-prove: interrupted\n")
-        return 130
     except BrokenPipeError:
         return EXIT_FAILED
     except Exception as exc:  # a bug in tr-proofs, never a verdict

@@ -56,10 +56,12 @@ def run(args, out) -> int:
 
 
 def _walk(text: str, out) -> None:
+    """One line at a time: Enter shows the next, ``q`` or Ctrl-D (end of
+    input) the rest at once; Ctrl-C stops the walk and the run (exit 130)."""
     import sys
 
     lines = text.splitlines()
-    out.stderr.write("(Enter: next line, q: the rest at once)\n")
+    out.stderr.write("(Enter: next line, q or Ctrl-D: the rest at once, Ctrl-C: stop)\n")
     for k, line in enumerate(lines):
         out.stdout.write(line + "\n")
         out.stdout.flush()
@@ -67,7 +69,8 @@ def _walk(text: str, out) -> None:
             try:
                 answer = sys.stdin.readline()
             except KeyboardInterrupt:
-                return
-            if answer.strip().lower() == "q":
+                out.stdout.write("\n")
+                raise
+            if answer == "" or answer.strip().lower() == "q":
                 out.stdout.write("\n".join(lines[k + 1:]) + "\n")
                 return

@@ -43,6 +43,7 @@ def run(args, out) -> int:
     jobs = args.jobs if args.jobs is not None else default_jobs()
     if jobs < 1:
         raise InputError.at(None, "--jobs must be at least 1")
+    jobs = min(jobs, default_jobs())  # capped at the number of cores
     settings = settings_from(args)
     if args.save_counterexamples:
         prepare_output_dir(args.save_counterexamples, "--save-counterexamples")

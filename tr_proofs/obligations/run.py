@@ -13,10 +13,13 @@ counterexamples, which the strategies make canonical.
 from __future__ import annotations
 
 import os
+import signal
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable, Optional
+
+import z3
 
 from ..diagnostics import InternalError
 from ..kernel.discharge import SolverSettings, z3_version
@@ -114,9 +117,34 @@ def _percepts_header(ob: Obligation, outcome, theory: Theory, task: A.Term, cex)
 _WORKER: dict = {}  # per worker process: its own theory and workspace (set by the initializer)
 
 
+class _Pool(ProcessPoolExecutor):
+    """A process pool that, left by an exception (above all an interrupt:
+    SIGINT, SIGTERM), ends its workers at once instead of waiting for the
+    obligations they are discharging; none is left behind."""
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is None:
+            return super().__exit__(exc_type, exc, tb)
+        workers = list((getattr(self, "_processes", None) or {}).values())
+        self.shutdown(wait=False, cancel_futures=True)
+        for w in workers:
+            if w.is_alive():
+                w.terminate()
+        for w in workers:
+            w.join(0.5)
+            if w.is_alive():
+                w.kill()
+                w.join(0.5)
+        return False
+
+
 def _init_worker(path: str, task_text: str, bound: int, settings: SolverSettings, progress: bool) -> None:
     from .discharge import Workspace
 
+    # Ctrl-C at a terminal reaches the whole process group: the parent stops
+    # the workers (SIGTERM), so they must not die of it on their own with a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    z3.set_param("ctrl_c", False)
     theory = load_theory(path)
     task = _task(theory, task_text)
     found = survey(theory, task)
@@ -164,8 +192,8 @@ def run_obligations(theory: Theory, task: A.Term, *, bound: int = 20,
 
         ctx = multiprocessing.get_context("spawn")
         try:
-            with ProcessPoolExecutor(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=_init_worker,
-                                     initargs=(theory.path, print_term(task), bound, settings, progress)) as pool:
+            with _Pool(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=_init_worker,
+                       initargs=(theory.path, print_term(task), bound, settings, progress)) as pool:
                 futures = {pool.submit(_work, ob.id): n for n, ob in enumerate(obs)}
                 for fut in as_completed(futures):
                     if fut.cancelled():
@@ -229,4 +257,9 @@ def _inconsistency(obs: list[Obligation], results: list[Optional[Result]], ws, t
 
 
 def default_jobs() -> int:
-    return max(1, os.cpu_count() or 1)
+    """The number of cores this process may run on: the default ``--jobs``
+    and the cap on it (more workers than cores only compete for them)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
