@@ -13,6 +13,7 @@ interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.
 from __future__ import annotations
 
 import argparse
+import codecs
 import importlib
 import json
 import os
@@ -165,13 +166,88 @@ def _report_interrupt(out: "Output", signum: int) -> None:
         pass
 
 
+class UsageError(SystemExit):
+    """Bad usage of the command line (exit 2), with argparse's message."""
+
+    def __init__(self, message: str):
+        super().__init__(EXIT_USAGE)
+        self.message = message
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that exits with status 2 and a one-line message on bad usage."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.print_usage(sys.stderr)
         sys.stderr.write(f"{self.prog}: error: {message}\n")
-        raise SystemExit(EXIT_USAGE)
+        raise UsageError(f"{self.prog}: {message}")
+
+
+class OutputUnwritable(Exception):
+    """Standard output cannot be written (a full disk, a closed or broken
+    stream): the environment's fault, not a bug, and not a verdict."""
+
+
+#: ASCII for the notation's symbols, on a standard output that cannot show them
+_ASCII = {"¬": "not ", "∧": "&", "∨": "or", "⇒": "=>", "⇔": "<=>", "∀": "forall ", "∃": "exists ", "⊢": "|-",
+          "⊨": "|=", "′": "'", "≥": ">=", "≤": "=<", "≠": "\\=", "↺": "(loop)", "—": "--", "…": "...", "ε": "e",
+          "β": "b", "τ": "t", "∎": "QED", "→": "->", "×": "x"}
+
+
+def _ascii_fallback(exc: UnicodeError):
+    if not isinstance(exc, UnicodeEncodeError):
+        raise exc
+    bad = exc.object[exc.start:exc.end]
+    return "".join(_ASCII.get(c, "?") for c in bad), exc.end
+
+
+codecs.register_error("tr-prove-ascii", _ascii_fallback)
+
+
+def _can_encode(stream, text: str) -> bool:
+    encoding = getattr(stream, "encoding", None) or "utf-8"
+    try:
+        text.encode(encoding)
+        return True
+    except (UnicodeEncodeError, LookupError):
+        return False
+
+
+class _Stream:
+    """A text stream as commands use it (``write``, ``flush``, ``isatty``):
+    a character the stream's encoding lacks is written in ASCII notation,
+    and a failed write is :class:`OutputUnwritable`."""
+
+    def __init__(self, stream):
+        self.stream = stream
+        self.encoding = getattr(stream, "encoding", None) or "utf-8"
+
+    def write(self, text: str) -> int:
+        if not _can_encode(self.stream, text):
+            text = text.encode(self.encoding, errors="tr-prove-ascii").decode(self.encoding)
+        try:
+            return self.stream.write(text)
+        except BrokenPipeError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise OutputUnwritable(getattr(exc, "strerror", None) or str(exc)) from None
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise OutputUnwritable(getattr(exc, "strerror", None) or str(exc)) from None
+
+    def isatty(self) -> bool:
+        try:
+            return self.stream.isatty()
+        except (OSError, ValueError):
+            return False
+
+    def fileno(self) -> int:
+        return self.stream.fileno()
 
 
 class Output:
@@ -180,15 +256,18 @@ class Output:
 
     def __init__(self, json_mode: bool, stdout=None, stderr=None):
         self.json_mode = json_mode
-        self.stdout = stdout or sys.stdout
-        self.stderr = stderr or sys.stderr
+        self.stdout = _Stream(stdout or sys.stdout)
+        self.stderr = _Stream(stderr or sys.stderr or _Discard())
 
     def print(self, text: str = "") -> None:
         if not self.json_mode:
             self.stdout.write(text + "\n")
 
     def json(self, data) -> None:
-        self.stdout.write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+        text = json.dumps(data, indent=2, ensure_ascii=False)
+        if not _can_encode(self.stdout.stream, text):
+            text = json.dumps(data, indent=2, ensure_ascii=True)  # the same document in \\u escapes
+        self.stdout.write(text + "\n")
 
     def diagnostic(self, d: Diagnostic) -> None:
         self.stderr.write(d.render() + "\n")
@@ -196,6 +275,21 @@ class Output:
     @property
     def is_terminal(self) -> bool:
         return hasattr(self.stdout, "isatty") and self.stdout.isatty() and not self.json_mode
+
+
+class _Discard:
+    """Where diagnostics go when standard error is closed."""
+
+    encoding = "utf-8"
+
+    def write(self, text: str) -> int:
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return False
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -230,11 +324,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0].endswith(".trp") and not argv[0].startswith("-"):
         argv = ["check"] + argv
+    if sys.stdout is None:
+        # started with standard output closed (`>&-`): nowhere to put a result
+        if sys.stderr is not None:
+            sys.stderr.write("tr-prove: error: standard output is closed; there is nowhere to write the result\n")
+        return EXIT_USAGE
     parser = build_parser()
+    wants_json = "--json" in argv
     try:
         args = parser.parse_args(argv)
+    except UsageError as exc:
+        if wants_json:
+            Output(True).json({"error": "usage", "diagnostics": [{"severity": "error", "message": exc.message}]})
+        return EXIT_USAGE
     except SystemExit as exc:
-        return int(exc.code or 0)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     if not args.command:
         parser.print_help()
         return EXIT_USAGE
@@ -246,13 +350,33 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     guard = SignalGuard(out, args.command in SOLVING)
     try:
         with guard:
-            return _run(mod, args, out)
+            status = _run(mod, args, out)
+            out.stdout.flush()
+            return status
+    except OutputUnwritable as exc:
+        _quiet_stdout()
+        out.stderr.write(f"tr-prove: error: cannot write the result to standard output: {exc}\n")
+        return EXIT_USAGE
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_FAILED
     except Interrupted as exc:
         _report_interrupt(out, exc.signum)
         return exc.status
     except KeyboardInterrupt:
         _report_interrupt(out, guard.signum or signal.SIGINT)
         return 128 + (guard.signum or signal.SIGINT)
+
+
+def _quiet_stdout() -> None:
+    """After a failed write, send what is still buffered to /dev/null, so that
+    the interpreter's last flush at exit does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def _run(mod, args, out: "Output") -> int:
@@ -270,8 +394,8 @@ def _run(mod, args, out: "Output") -> int:
     except TrProofsError as exc:
         _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
         return EXIT_FAILED
-    except BrokenPipeError:
-        return EXIT_FAILED
+    except (BrokenPipeError, OutputUnwritable, Interrupted):
+        raise
     except Exception as exc:  # a bug in tr-proofs, never a verdict
         import os
         import traceback

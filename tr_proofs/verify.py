@@ -18,7 +18,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .diagnostics import InternalError
+from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder, inductive_body
 from .encode.decode import DecodedLasso, confirm, decode_lasso
 from .encode.state import TheoryEncoding
@@ -90,6 +90,20 @@ def _show(f: L.Formula) -> str:
     return print_formula(f)
 
 
+def _decode_rational(enc, search, model, k: int, notes: list[str]) -> Optional[DecodedLasso]:
+    """The lasso of ``model``, or None (with a note) when Z3 chose an
+    irrational value for it: no trace of exact rationals shows that lasso, so
+    the property is left unknown, which is not bad input."""
+    try:
+        return decode_lasso(enc, search, model)
+    except UnsupportedError as exc:
+        if exc.construct != "an irrational model value":
+            raise
+        notes.insert(0, f"Z3 found a lasso of {k} state{'s' if k > 1 else ''} only with an irrational value ({exc.detail}), "
+                        "which no counterexample of exact rationals shows" + (f"; no counterexample up to bound {k - 1}" if k > 1 else ""))
+        return None
+
+
 @dataclass
 class VerifyResult:
     status: str  # proved | refuted | unknown
@@ -159,13 +173,17 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
             # one the runtime can most often replay: look for one first
             v = search.check(extra=plain)
             if v.status == "sat":
-                decoded = decode_lasso(enc, search, v.model)
+                decoded = _decode_rational(enc, search, v.model, k, notes)
+                if decoded is None:
+                    return unknown("bounded model checking", k - 1)
                 if confirm(enc, decoded, prop).ok:
                     return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
                                         counterexample=decoded, notes=notes)
         v = search.check()
         if v.status == "sat":
-            decoded = decode_lasso(enc, search, v.model)
+            decoded = _decode_rational(enc, search, v.model, k, notes)
+            if decoded is None:
+                return unknown("bounded model checking", k - 1)
             check = confirm(enc, decoded, prop)
             if check.ok:
                 return VerifyResult("refuted", f"bounded model checking (lasso of {k} state{'s' if k > 1 else ''})", elapsed(), bound,
@@ -180,7 +198,7 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
         if v.status == "unknown":
             notes.insert(0, f"no counterexample up to bound {k - 1}; Z3 answered unknown for lassos of {k} states ({v.reason})"
                          if k > 1 else f"Z3 answered unknown for lassos of 1 state ({v.reason})")
-            return unknown("bounded model checking", bound)
+            return unknown("bounded model checking", k - 1)
         if induction:
             r = k_induction(ctx, enc, prop, k, settings)
             if isinstance(r, Theorem):

@@ -99,7 +99,9 @@ def run(args, out) -> int:
             out.print(f"  assumptions used: {', '.join(result.labels) or 'none'}")
         for note in result.notes:
             out.print(f"  note: {note}")
-        out.print(f"  time: {result.seconds:.2f} s, bound {result.bound}, z3 {result.z3_version}")
+        reached = f"bound {result.bound}" if result.status != "unknown" or result.bound == args.bound else \
+            f"searched to bound {result.bound} of {args.bound}"
+        out.print(f"  time: {result.seconds:.2f} s, {reached}, z3 {result.z3_version}")
         if cex is not None:
             out.print("")
             out.print("counterexample:")
