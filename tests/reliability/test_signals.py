@@ -171,6 +171,7 @@ def _explain_on_a_terminal(keys: bytes, signum=None):
             if ready:
                 shown += os.read(master, 4096)
         assert b"\n" in shown, "explain showed nothing"
+        time.sleep(1.0)  # it is waiting for a key by now
         if signum is not None:
             proc.send_signal(signum)
         else:

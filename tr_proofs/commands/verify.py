@@ -10,14 +10,40 @@ Exit status: 0 proved; 1 refuted or unknown; 2 bad input.
 
 from __future__ import annotations
 
+import argparse
+import math
+
 from ..diagnostics import InputError
 
 EXIT_OK, EXIT_FAILED = 0, 1
 
 
+#: the longest --timeout: Z3 takes a timeout in milliseconds as a 32-bit
+#: unsigned number, so 2^32 ms or more would wrap round to a tiny timeout
+MAX_TIMEOUT_SECONDS = (2 ** 32 - 1) // 1000
+
+
+def timeout_seconds(text: str) -> float:
+    """``--timeout SECONDS``: a finite number above 0 and at most
+    :data:`MAX_TIMEOUT_SECONDS` (about 49 days); anything else is a usage error."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds")
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: a timeout must be positive")
+    if value > MAX_TIMEOUT_SECONDS:
+        raise argparse.ArgumentTypeError(f"{text!r}: at most {MAX_TIMEOUT_SECONDS} seconds (Z3 counts milliseconds in 32 bits)")
+    if value * 1000 < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: at least 0.001 seconds (Z3 counts whole milliseconds)")
+    return value
+
+
 def add_solver_arguments(parser) -> None:
-    parser.add_argument("--timeout", type=float, default=60.0, metavar="SECONDS",
-                        help="per solver query; a query that runs out is reported unknown (default 60)")
+    parser.add_argument("--timeout", type=timeout_seconds, default=60.0, metavar="SECONDS",
+                        help=f"per solver query, at most {MAX_TIMEOUT_SECONDS}; a query that runs out is reported unknown (default 60)")
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="Z3's random seed (fixed by default, so verdicts repeat)")
     parser.add_argument("--smt2", metavar="DIR", help="write every solver query as an SMT-LIB2 file in DIR, to check it with another solver")
 

@@ -106,6 +106,9 @@ def _kw_end(source: Source, meta) -> Optional[Span]:
 
 from lark import v_args  # noqa: E402
 
+#: the most digits of a state number or offset in a proof position
+MAX_POSITION_DIGITS = 18
+
 
 @v_args(meta=True, inline=True)
 class ScriptToAst(P.ToAst):
@@ -180,14 +183,23 @@ class ScriptToAst(P.ToAst):
         return Step("auto", self._s(meta))
 
     # -- facts and positions
+    def _index(self, meta, tok) -> int:
+        """A state number or offset; past :data:`MAX_POSITION_DIGITS` digits it
+        is an error (Python would refuse the conversion anyway)."""
+        text = str(tok)
+        if len(text.lstrip("+-")) > MAX_POSITION_DIGITS:
+            raise P._Reject(self._s(meta), f"a position of {len(text)} digits: at most {MAX_POSITION_DIGITS} are read",
+                            "a proof names states by i, i + 1, e(i) and e'(i)")
+        return int(text)
+
     def p_fact(self, meta, formula, *positions):
         return FactSpec(formula, tuple(positions), self._s(meta))
 
     def pos_state(self, meta, name, offset=None):
-        return PosSpec(None, str(name), int(offset) if offset is not None else 0, self._s(meta))
+        return PosSpec(None, str(name), self._index(meta, offset) if offset is not None else 0, self._s(meta))
 
     def pos_absolute(self, meta, n):
-        return PosSpec(None, None, int(n), self._s(meta))
+        return PosSpec(None, None, self._index(meta, n), self._s(meta))
 
     def pos_env(self, meta, which, base):
         index, offset = base
@@ -202,10 +214,10 @@ class ScriptToAst(P.ToAst):
         return "post"
 
     def base_index(self, meta, name, offset=None):
-        return (str(name), int(offset) if offset is not None else 0)
+        return (str(name), self._index(meta, offset) if offset is not None else 0)
 
     def base_absolute(self, meta, n):
-        return (None, int(n))
+        return (None, self._index(meta, n))
 
     # -- justifications
     def just_by(self, meta, labels, names=()):

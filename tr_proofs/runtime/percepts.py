@@ -54,6 +54,10 @@ class PerceptTrace:
         return self.loop_start is not None
 
 
+#: the most digits of a loop marker's batch number (more is no real file)
+MAX_LOOP_DIGITS = 18
+
+
 def read_percepts(path: str, program: Optional[Program] = None) -> PerceptTrace:
     """Read a percept file; with ``program``, check every fact against its
     percept declarations."""
@@ -82,6 +86,10 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
                 if loop is not None:
                     problems.append(Diagnostic("error", "a second loop marker (a percept file has at most one)", span,
                                                f"the first is at line {loop[1].line}"))
+                elif len(match.group(1)) > MAX_LOOP_DIGITS:
+                    problems.append(Diagnostic("error", f"a loop marker of {len(match.group(1))} digits: "
+                                               f"no percept file has that many batches", span,
+                                               "write it as `% loop from batch N`, N counting batches from 1"))
                 else:
                     loop = (int(match.group(1)), span)
             elif _LOOPISH.match(stripped):

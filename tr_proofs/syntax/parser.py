@@ -92,12 +92,21 @@ _MAX_EXPONENT = 400
 _MAX_DIGITS = 1000
 
 
+def _small_int(tok, span: Optional[Span], what: str) -> int:
+    """An integer that counts something (a range bound, a rule number):
+    at most :data:`_MAX_DIGITS` digits, never Python's int-string limit error."""
+    text = str(tok)
+    if len(text.lstrip("+-")) > _MAX_DIGITS:
+        raise _Reject(span, f"{what} {text[:20]}... has {len(text)} digits: at most {_MAX_DIGITS} are read")
+    return int(text)
+
+
 def _number(tok: Token, negative: bool = False, span: Optional[Span] = None) -> A.Num:
     """A number literal, exact.  Absurd literals (``1e99999999``, thousands of
     digits) are rejected rather than computed."""
     text = str(tok)
     mantissa, _, exponent = text.lower().partition("e")
-    if len(mantissa) > _MAX_DIGITS or (exponent and abs(int(exponent)) > _MAX_EXPONENT):
+    if len(mantissa) > _MAX_DIGITS or (exponent and (len(exponent) > 12 or abs(int(exponent)) > _MAX_EXPONENT)):
         raise _Reject(span, f"the number {text[:20]}{'...' if len(text) > 20 else ''} is out of range")
     value = Fraction(text)
     if negative:
@@ -330,10 +339,12 @@ class ToAst(Transformer):
         return A.TypeDef(head[0], head[1], body, doc, span=self._s(meta))
 
     def range_body(self, meta, low, high):
-        return A.RangeType(int(low), int(high), span=self._s(meta))
+        return A.RangeType(_small_int(low, self._s(meta), "the range bound"), _small_int(high, self._s(meta), "the range bound"),
+                           span=self._s(meta))
 
     def range_body_paren(self, meta, low, high):
-        return A.RangeType(int(low), int(high), parenthesized=True, span=self._s(meta))
+        return A.RangeType(_small_int(low, self._s(meta), "the range bound"), _small_int(high, self._s(meta), "the range bound"),
+                           parenthesized=True, span=self._s(meta))
 
     def enum_alts(self, meta, *alts):
         is_open = bool(alts) and alts[-1] == "..."
@@ -622,7 +633,7 @@ class ToAst(Transformer):
         return L.Do(action, span=self._s(meta))
 
     def f_active(self, meta, call, index):
-        return L.Active(call, int(index), span=self._s(meta))
+        return L.Active(call, _small_int(index, self._s(meta), "the rule number"), span=self._s(meta))
 
     def f_compare(self, meta, left, op, right):
         return L.Compare(op, left, right, span=self._s(meta))
