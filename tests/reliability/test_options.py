@@ -54,3 +54,17 @@ def test_a_5000_digit_range_bound_and_rule_number_are_errors(capsys, tmp_path):
     assert_input_error(ran, "--ltl:1:", "digits")
     ran = in_process(capsys, "verify", BOTTLE, "--ltl", f"G(rot_spd < 1e{HUGE})")
     assert_input_error(ran, "--ltl:1:", "out of range")
+
+
+def test_the_user_guide_states_the_limits_the_code_enforces():
+    from conftest import REPO
+    from tr_proofs.commands.verify import MAX_TIMEOUT_SECONDS
+    from tr_proofs.proof.script import MAX_POSITION_DIGITS
+    from tr_proofs.runtime.percepts import MAX_LOOP_DIGITS
+    from tr_proofs.syntax.parser import MAX_SOURCE_BYTES
+
+    guide = (REPO / "docs" / "user-guide.md").read_text(encoding="utf-8")
+    assert f"at most {MAX_SOURCE_BYTES // 2 ** 20} MiB" in guide
+    assert f"to {MAX_TIMEOUT_SECONDS} (2^32" in guide
+    assert f"| {MAX_POSITION_DIGITS} digits |" in guide and MAX_LOOP_DIGITS == MAX_POSITION_DIGITS
+    assert "| 130 | interrupted by SIGINT" in guide and "| 143 | stopped by SIGTERM" in guide
