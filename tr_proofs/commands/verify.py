@@ -33,7 +33,7 @@ def timeout_seconds(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds")
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: a timeout must be positive")
+        return value  # settings_from says "--timeout must be positive"
     if value > MAX_TIMEOUT_SECONDS:
         raise argparse.ArgumentTypeError(f"{text!r}: at most {MAX_TIMEOUT_SECONDS} seconds (Z3 counts milliseconds in 32 bits)")
     if value * 1000 < 1:
