@@ -180,3 +180,12 @@ def test_latex_escapes_quoted_atoms():
             assert tex[i - 1] == "\\", (special, tex)
     assert plain.count("{") == plain.count("}")
     assert "textbackslash" in tex
+
+
+def test_a_full_device_is_written_through_and_its_failure_is_an_output_error():
+    from tr_proofs.report.io import OutputError, write_atomic
+
+    with pytest.raises(OutputError) as caught:
+        write_atomic("/dev/full", "a derivation\n")
+    assert "No space left on device" in caught.value.diagnostics[0].message
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)  # still the device

@@ -62,7 +62,15 @@ def check_output(path: str, inputs: Iterable[str] = (), option: str = "--output"
 def write_atomic(path: str, text: str) -> None:
     """Write ``text`` to ``path`` as the module docstring says: through a
     device or FIFO, into a symlink's target, in place for a hard-linked file,
-    and otherwise by a temporary file and a rename that keeps the mode."""
+    and otherwise by a temporary file and a rename that keeps the mode.  A
+    write that fails (a full disk, a read-only place) is an :class:`OutputError`."""
+    try:
+        _write(path, text)
+    except OSError as exc:
+        raise OutputError(Diagnostic("error", f"{path}: cannot write: {exc.strerror or exc}")) from None
+
+
+def _write(path: str, text: str) -> None:
     data = text.encode("utf-8")
     target = os.path.realpath(path)
     try:
@@ -139,6 +147,10 @@ def create_new(directory: str, stem: str, suffix: str, text: str) -> str:
                 stem = stem[: len(stem) // 2]
                 continue
             raise
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+        except OSError as exc:
+            os.unlink(path)
+            raise OutputError(Diagnostic("error", f"{path}: cannot write: {exc.strerror or exc}")) from None
         return path
