@@ -6,15 +6,20 @@ only dispatches, so start-up imports nothing heavy (z3 and sympy load when a
 command needs them).
 
 Exit status: 0 everything asked holds; 1 something was refuted, failed or left
-unknown (or the program failed while running); 2 bad input or usage.
+unknown (or the program failed while running); 2 bad input or usage; 130
+interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.
 """
 
 from __future__ import annotations
 
 import argparse
+import codecs
 import importlib
 import json
+import os
+import signal
 import sys
+import threading
 from typing import Optional, Sequence
 
 from .diagnostics import Diagnostic, InputError, RuntimeEvalError, TrProofsError, UnsupportedError
@@ -30,6 +35,144 @@ COMMANDS = {
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
+#: the commands that run Z3 (and so need Z3's own Ctrl-C handling replaced)
+SOLVING = {"check", "explain", "verify", "obligations"}
+
+#: how long after a signal the run may take to stop on its own before it is ended
+STOP_WITHIN = 1.5
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived: the run stops and exits 128 + the signal."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+    @property
+    def status(self) -> int:
+        return 128 + self.signum
+
+
+def _interrupt_solver() -> None:
+    z3 = sys.modules.get("z3")
+    if z3 is not None:
+        try:
+            z3.main_ctx().interrupt()
+        except Exception:  # the context may be gone at exit; nothing to interrupt then
+            pass
+
+
+def _stop_children() -> None:
+    import multiprocessing
+
+    children = multiprocessing.active_children()
+    for child in children:
+        child.terminate()
+    for child in children:
+        child.join(0.3)
+        if child.is_alive():
+            child.kill()
+
+
+class SignalGuard:
+    """SIGINT and SIGTERM during one run.  Z3 runs in C and Python runs a
+    signal handler only between bytecodes, so a watcher thread reads the
+    signal from Python's wakeup fd at once and interrupts Z3's context; the
+    handler then raises :class:`Interrupted` in the main thread, whose
+    ``finally`` blocks stop the process pool.  Z3's own SIGINT handling (which
+    cancels one query and lets the run go on) is switched off.  Should the run
+    not end within :data:`STOP_WITHIN` seconds, the watcher ends it: children
+    first, then the process, with 130 (SIGINT) or 143 (SIGTERM)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self, out: "Output", solving: bool):
+        self.out = out
+        self.solving = solving
+        self.signum: Optional[int] = None
+        self.finished = threading.Event()
+        self.active = False
+
+    def __enter__(self) -> "SignalGuard":
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        if self.solving:
+            import z3  # the command imports it anyway; its Ctrl-C handler must be off before any query
+
+            z3.set_param("ctrl_c", False)
+        self.read_fd, self.write_fd = os.pipe()
+        os.set_blocking(self.write_fd, False)
+        self.old_handlers = {s: signal.getsignal(s) for s in self.SIGNALS}
+        self.old_wakeup = signal.set_wakeup_fd(self.write_fd, warn_on_full_buffer=False)
+        for s in self.SIGNALS:
+            signal.signal(s, self._handler)
+        self.active = True
+        threading.Thread(target=self._watch, name="tr-prove-signals", daemon=True).start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.finished.set()
+        if not self.active:
+            return
+        for s, h in self.old_handlers.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        signal.set_wakeup_fd(self.old_wakeup)
+        os.close(self.write_fd)
+
+    def _handler(self, signum, frame) -> None:
+        if self.signum is None:
+            self.signum = signum
+        _interrupt_solver()
+        raise Interrupted(self.signum)
+
+    def _watch(self) -> None:
+        try:
+            while True:
+                data = os.read(self.read_fd, 64)
+                if not data:
+                    return
+                caught = [b for b in data if b in self.SIGNALS]
+                if caught and not self.finished.is_set():
+                    if self.signum is None:
+                        self.signum = caught[0]
+                    _interrupt_solver()
+                    if not self.finished.wait(STOP_WITHIN):
+                        self._end_now()
+        finally:
+            os.close(self.read_fd)
+
+    def _end_now(self) -> None:
+        _stop_children()
+        signum = self.signum or signal.SIGINT
+        _report_interrupt(self.out, signum)
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except Exception:
+            pass
+        os._exit(128 + signum)
+
+
+def _report_interrupt(out: "Output", signum: int) -> None:
+    name = signal.Signals(signum).name
+    try:
+        out.stderr.write(f"tr-prove: interrupted by {name}\n")
+        if out.json_mode:
+            out.json({"error": "interrupted", "signal": name, "diagnostics": []})
+        out.stdout.flush()
+        out.stderr.flush()
+    except (OSError, ValueError):
+        pass
+
+
+class UsageError(SystemExit):
+    """Bad usage of the command line (exit 2), with argparse's message."""
+
+    def __init__(self, message: str):
+        super().__init__(EXIT_USAGE)
+        self.message = message
+
 
 class _Parser(argparse.ArgumentParser):
     """argparse that exits with status 2 and a one-line message on bad usage."""
@@ -37,7 +180,74 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         self.print_usage(sys.stderr)
         sys.stderr.write(f"{self.prog}: error: {message}\n")
-        raise SystemExit(EXIT_USAGE)
+        raise UsageError(f"{self.prog}: {message}")
+
+
+class OutputUnwritable(Exception):
+    """Standard output cannot be written (a full disk, a closed or broken
+    stream): the environment's fault, not a bug, and not a verdict."""
+
+
+#: ASCII for the notation's symbols, on a standard output that cannot show them
+_ASCII = {"¬": "not ", "∧": "&", "∨": "or", "⇒": "=>", "⇔": "<=>", "∀": "forall ", "∃": "exists ", "⊢": "|-",
+          "⊨": "|=", "′": "'", "≥": ">=", "≤": "=<", "≠": "\\=", "↺": "(loop)", "—": "--", "…": "...", "ε": "e",
+          "β": "b", "τ": "t", "∎": "QED", "→": "->", "×": "x"}
+
+
+def _ascii_fallback(exc: UnicodeError):
+    if not isinstance(exc, UnicodeEncodeError):
+        raise exc
+    bad = exc.object[exc.start:exc.end]
+    return "".join(_ASCII.get(c, "?") for c in bad), exc.end
+
+
+codecs.register_error("tr-prove-ascii", _ascii_fallback)
+
+
+def _can_encode(stream, text: str) -> bool:
+    encoding = getattr(stream, "encoding", None) or "utf-8"
+    try:
+        text.encode(encoding)
+        return True
+    except (UnicodeEncodeError, LookupError):
+        return False
+
+
+class _Stream:
+    """A text stream as commands use it (``write``, ``flush``, ``isatty``):
+    a character the stream's encoding lacks is written in ASCII notation,
+    and a failed write is :class:`OutputUnwritable`."""
+
+    def __init__(self, stream):
+        self.stream = stream
+        self.encoding = getattr(stream, "encoding", None) or "utf-8"
+
+    def write(self, text: str) -> int:
+        if not _can_encode(self.stream, text):
+            text = text.encode(self.encoding, errors="tr-prove-ascii").decode(self.encoding)
+        try:
+            return self.stream.write(text)
+        except BrokenPipeError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise OutputUnwritable(getattr(exc, "strerror", None) or str(exc)) from None
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            raise
+        except (OSError, ValueError) as exc:
+            raise OutputUnwritable(getattr(exc, "strerror", None) or str(exc)) from None
+
+    def isatty(self) -> bool:
+        try:
+            return self.stream.isatty()
+        except (OSError, ValueError):
+            return False
+
+    def fileno(self) -> int:
+        return self.stream.fileno()
 
 
 class Output:
@@ -46,15 +256,18 @@ class Output:
 
     def __init__(self, json_mode: bool, stdout=None, stderr=None):
         self.json_mode = json_mode
-        self.stdout = stdout or sys.stdout
-        self.stderr = stderr or sys.stderr
+        self.stdout = _Stream(stdout or sys.stdout)
+        self.stderr = _Stream(stderr or sys.stderr or _Discard())
 
     def print(self, text: str = "") -> None:
         if not self.json_mode:
             self.stdout.write(text + "\n")
 
     def json(self, data) -> None:
-        self.stdout.write(json.dumps(data, indent=2, ensure_ascii=False) + "\n")
+        text = json.dumps(data, indent=2, ensure_ascii=False)
+        if not _can_encode(self.stdout.stream, text):
+            text = json.dumps(data, indent=2, ensure_ascii=True)  # the same document in \\u escapes
+        self.stdout.write(text + "\n")
 
     def diagnostic(self, d: Diagnostic) -> None:
         self.stderr.write(d.render() + "\n")
@@ -62,6 +275,21 @@ class Output:
     @property
     def is_terminal(self) -> bool:
         return hasattr(self.stdout, "isatty") and self.stdout.isatty() and not self.json_mode
+
+
+class _Discard:
+    """Where diagnostics go when standard error is closed."""
+
+    encoding = "utf-8"
+
+    def write(self, text: str) -> int:
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return False
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,11 +324,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0].endswith(".trp") and not argv[0].startswith("-"):
         argv = ["check"] + argv
+    if sys.stdout is None:
+        # started with standard output closed (`>&-`): nowhere to put a result
+        if sys.stderr is not None:
+            sys.stderr.write("tr-prove: error: standard output is closed; there is nowhere to write the result\n")
+        return EXIT_USAGE
     parser = build_parser()
+    wants_json = "--json" in argv
     try:
         args = parser.parse_args(argv)
+    except UsageError as exc:
+        if wants_json:
+            Output(True).json({"error": "usage", "diagnostics": [{"severity": "error", "message": exc.message}]})
+        return EXIT_USAGE
     except SystemExit as exc:
-        return int(exc.code or 0)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else EXIT_USAGE
     if not args.command:
         parser.print_help()
         return EXIT_USAGE
@@ -109,6 +347,39 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if mod is None:
         sys.stderr.write(f"tr-prove: error: the {args.command} command is not available in this version\n")
         return EXIT_USAGE
+    guard = SignalGuard(out, args.command in SOLVING)
+    try:
+        with guard:
+            status = _run(mod, args, out)
+            out.stdout.flush()
+            return status
+    except OutputUnwritable as exc:
+        _quiet_stdout()
+        out.stderr.write(f"tr-prove: error: cannot write the result to standard output: {exc}\n")
+        return EXIT_USAGE
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_FAILED
+    except Interrupted as exc:
+        _report_interrupt(out, exc.signum)
+        return exc.status
+    except KeyboardInterrupt:
+        _report_interrupt(out, guard.signum or signal.SIGINT)
+        return 128 + (guard.signum or signal.SIGINT)
+
+
+def _quiet_stdout() -> None:
+    """After a failed write, send what is still buffered to /dev/null, so that
+    the interpreter's last flush at exit does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _run(mod, args, out: "Output") -> int:
     try:
         return int(mod.run(args, out))
     except InputError as exc:
@@ -123,11 +394,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except TrProofsError as exc:
         _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
         return EXIT_FAILED
-    except KeyboardInterrupt:
-        sys.stderr.write("tr-prove: interrupted\n")
-        return 130
-    except BrokenPipeError:
-        return EXIT_FAILED
+    except (BrokenPipeError, OutputUnwritable, Interrupted):
+        raise
     except Exception as exc:  # a bug in tr-proofs, never a verdict
         import os
         import traceback

@@ -29,9 +29,12 @@ def add_arguments(parser) -> None:
 def run(args, out) -> int:
     from ..proof.checker import check_script
     from ..report.explain import Renderer, render_latex, render_markdown, render_text
-    from ..report.io import write_atomic
+    from ..report.io import check_output, write_atomic
 
-    result = check_script(args.script, settings_from(args))
+    settings = settings_from(args)
+    if args.output and not out.json_mode:
+        check_output(args.output, [args.script], "--output")
+    result = check_script(args.script, settings)
     derivations = Renderer(result, result.definitions).derivations()
     render = {"text": render_text, "md": render_markdown, "latex": render_latex}[args.format]
     text = render(derivations, result)
@@ -40,6 +43,7 @@ def run(args, out) -> int:
         out.json({"script": result.path, "status": "ok" if ok else "failed", "format": args.format, "document": text,
                   "theorems": [t.to_json() for t in result.theorems]})
     elif args.output:
+        check_output(args.output, [args.script, result.theory_path], "--output")
         write_atomic(args.output, text)
         out.print(f"wrote {args.output}")
     elif args.step and out.is_terminal and hasattr(out.stdout, "isatty"):
@@ -52,10 +56,12 @@ def run(args, out) -> int:
 
 
 def _walk(text: str, out) -> None:
+    """One line at a time: Enter shows the next, ``q`` or Ctrl-D (end of
+    input) the rest at once; Ctrl-C stops the walk and the run (exit 130)."""
     import sys
 
     lines = text.splitlines()
-    out.stderr.write("(Enter: next line, q: the rest at once)\n")
+    out.stderr.write("(Enter: next line, q or Ctrl-D: the rest at once, Ctrl-C: stop)\n")
     for k, line in enumerate(lines):
         out.stdout.write(line + "\n")
         out.stdout.flush()
@@ -63,7 +69,8 @@ def _walk(text: str, out) -> None:
             try:
                 answer = sys.stdin.readline()
             except KeyboardInterrupt:
-                return
-            if answer.strip().lower() == "q":
+                out.stdout.write("\n")
+                raise
+            if answer == "" or answer.strip().lower() == "q":
                 out.stdout.write("\n".join(lines[k + 1:]) + "\n")
                 return

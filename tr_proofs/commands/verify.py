@@ -17,14 +17,40 @@ unknown); 1 refuted, unknown, or proved of inconsistent assumptions; 2 bad input
 
 from __future__ import annotations
 
+import argparse
+import math
+
 from ..diagnostics import InputError
 
 EXIT_OK, EXIT_FAILED = 0, 1
 
 
+#: the longest --timeout: Z3 takes a timeout in milliseconds as a 32-bit
+#: unsigned number, so 2^32 ms or more would wrap round to a tiny timeout
+MAX_TIMEOUT_SECONDS = (2 ** 32 - 1) // 1000
+
+
+def timeout_seconds(text: str) -> float:
+    """``--timeout SECONDS``: a finite number above 0 and at most
+    :data:`MAX_TIMEOUT_SECONDS` (about 49 days); anything else is a usage error."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number of seconds")
+    if value <= 0:
+        return value  # settings_from says "--timeout must be positive"
+    if value > MAX_TIMEOUT_SECONDS:
+        raise argparse.ArgumentTypeError(f"{text!r}: at most {MAX_TIMEOUT_SECONDS} seconds (Z3 counts milliseconds in 32 bits)")
+    if value * 1000 < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: at least 0.001 seconds (Z3 counts whole milliseconds)")
+    return value
+
+
 def add_solver_arguments(parser) -> None:
-    parser.add_argument("--timeout", type=float, default=60.0, metavar="SECONDS",
-                        help="per solver query; a query that runs out is reported unknown (default 60)")
+    parser.add_argument("--timeout", type=timeout_seconds, default=60.0, metavar="SECONDS",
+                        help=f"per solver query, at most {MAX_TIMEOUT_SECONDS}; a query that runs out is reported unknown (default 60)")
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="Z3's random seed (fixed by default, so verdicts repeat)")
     parser.add_argument("--smt2", metavar="DIR", help="write every solver query as an SMT-LIB2 file in DIR, to check it with another solver")
 
@@ -45,6 +71,10 @@ def settings_from(args):
 
     if args.timeout <= 0:
         raise InputError.at(None, "--timeout must be positive")
+    if args.smt2:
+        from ..report.io import prepare_output_dir
+
+        prepare_output_dir(args.smt2, "--smt2")
     return SolverSettings(timeout=args.timeout, seed=args.seed, smt2_dir=args.smt2)
 
 
@@ -108,7 +138,9 @@ def run(args, out) -> int:
             out.print(f"  vacuous:  {inconsistency_sentence(result.vacuity)}")
         for note in result.notes:
             out.print(f"  note: {note}")
-        out.print(f"  time: {result.seconds:.2f} s, bound {result.bound}, z3 {result.z3_version}")
+        reached = f"bound {result.bound}" if result.status != "unknown" or result.bound == args.bound else \
+            f"searched to bound {result.bound} of {args.bound}"
+        out.print(f"  time: {result.seconds:.2f} s, {reached}, z3 {result.z3_version}")
         if cex is not None:
             out.print("")
             out.print("counterexample:")

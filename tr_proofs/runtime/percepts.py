@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Iterable, Optional, Sequence
 
 from ..diagnostics import Diagnostic, InputError, Source, Span
@@ -53,6 +54,10 @@ class PerceptTrace:
         return self.loop_start is not None
 
 
+#: the most digits of a loop marker's batch number (more is no real file)
+MAX_LOOP_DIGITS = 18
+
+
 def read_percepts(path: str, program: Optional[Program] = None) -> PerceptTrace:
     """Read a percept file; with ``program``, check every fact against its
     percept declarations."""
@@ -81,6 +86,10 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
                 if loop is not None:
                     problems.append(Diagnostic("error", "a second loop marker (a percept file has at most one)", span,
                                                f"the first is at line {loop[1].line}"))
+                elif len(match.group(1)) > MAX_LOOP_DIGITS:
+                    problems.append(Diagnostic("error", f"a loop marker of {len(match.group(1))} digits: "
+                                               f"no percept file has that many batches", span,
+                                               "write it as `% loop from batch N`, N counting batches from 1"))
                 else:
                     loop = (int(match.group(1)), span)
             elif _LOOPISH.match(stripped):
@@ -121,7 +130,7 @@ def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
     padded = Source(source.path, "\n" * (number - 1) + line)
     term = parse_source(padded, "term_top")
     # Re-home the spans on the real file so messages show the right source line.
-    term = _rehome(term, source)
+    term = _fold_rationals(_rehome(term, source))
     if not isinstance(term, A.ListTerm) or term.tail is not None:
         raise InputError.at(
             term.span or Span.point(source, number, 1),
@@ -129,6 +138,38 @@ def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
             "write one batch per line, like [see(bottle, near, centre)], or [] for none",
         )
     return term.items
+
+
+def _fold_rationals(term: A.Term) -> A.Term:
+    """A saved counterexample writes an exact rational as ``13/42`` (``-13/42``),
+    which parses as a division: read a quotient of integer literals, and a
+    negated number, as the number they denote, so that what is saved replays."""
+    import dataclasses
+
+    def number(t):
+        if isinstance(t, A.Num):
+            return t
+        if isinstance(t, A.UnOp) and t.op == "-":
+            inner = number(t.arg)
+            if inner is not None:
+                return dataclasses.replace(A.Num.of(-inner.value, inner.is_int), span=t.span)
+        if isinstance(t, A.BinOp) and t.op == "/":
+            a, b = number(t.left), number(t.right)
+            if a is not None and b is not None and a.is_int and b.is_int and b.value != 0:
+                return dataclasses.replace(A.Num.of(Fraction(a.value) / b.value, False), span=t.span)
+        return None
+
+    def walk(t):
+        n = number(t)
+        if n is not None:
+            return n
+        if isinstance(t, A.Compound):
+            return dataclasses.replace(t, args=tuple(walk(a) for a in t.args))
+        if isinstance(t, A.ListTerm):
+            return dataclasses.replace(t, items=tuple(walk(a) for a in t.items))
+        return t
+
+    return walk(term)
 
 
 def _rehome(term: A.Term, source: Source) -> A.Term:
