@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Iterable
 
 from tr_proofs.lang import ast as A
-from tr_proofs.runtime.solve import BUILTIN_FUNCTIONS
+from tr_proofs.runtime.solve import _ARITHMETIC, BUILTIN_FUNCTIONS
 
 REPO = Path(__file__).resolve().parents[2]
 ENCODE = REPO / "tr_proofs" / "encode"
@@ -108,6 +108,10 @@ def encoder_constructs() -> tuple[set[str], set[str]]:
                     kinds_seen.add(kind)
                     kinds_refused_only[kind] = False
         names |= {c for c in _constants(tree, skip) if c in universe}
+        if path.name == "symbolic.py" and "ctx.binop" in path.read_text():
+            # static arithmetic is the runtime's own (symbolic._by_the_runtime):
+            # every operator the runtime computes is handled on static values
+            names |= set(_ARITHMETIC) & universe
     kinds = {k for k in kinds_seen | set(kinds_refused_only) if not kinds_refused_only.get(k, False)}
     kinds = {k for k in kinds if isinstance(getattr(A, k, None), type) and k not in _ABSTRACT and k not in NOT_ENCODED}
     return kinds, names
@@ -121,6 +125,11 @@ _ABSTRACT = {name for name, cls in vars(A).items() if isinstance(cls, type) and
 #: evaluation refuses: a guard with one is "not encoded"
 NOT_ENCODED = {
     "TypeTest": "symbolic.Evaluator._solve refuses type(...) tests; rename_cond and condition_vars only walk them",
+    "OpaqueCondition": "symbolic.Evaluator._solve refuses it; program._uses only asks whether it may mention a variable",
+    "Apply": "a higher-order call: refused as a query (symbolic._query) and in actions (program); "
+             "symbolic._evaluable only tests for it so that it is never unified as data",
+    "SetTerm": "refused in actions (program) and never a pattern (symbolic._evaluable): sets are not encoded",
+    "Comprehension": "refused in actions (program) and never a pattern (symbolic._evaluable): set comprehensions are not encoded",
 }
 
 #: kinds the encoder handles that no loadable generated theory can have, and why

@@ -131,13 +131,15 @@ SYMBOLIC_VALUES = ("0", "1", "2", "1/3", "0.5", "1.0", "6/2", "10000000000000000
 NUMERIC_CMPS = ("=:=", "=\\=", "<", ">", "=<", ">=", "=", "\\=")
 # and on static values (a procedure's parameter): every operator, exactly
 STATIC_EXPRS = SYMBOLIC_EXPRS + ("{v} // 2", "{v} mod 2", "{v} rem 2", BIG + " rem ({v} + 1)", "-" + BIG + " // ({v} + 2)",
-                                 "{v} ** 2", "2 ** ({v} + 64)", "({v} + 1) ** -1", "{v} mod -2", "6 // {v}")
+                                 "{v} ** 2", "2 ** ({v} + 64)", "({v} + 1) ** -1", "{v} mod -2", "6 // {v}",
+                                 "{v} << 3", "(" + BIG + " >> ({v} + 1))", "({v} /\\ 6)", "({v} \\/ 5)", "{v} << -1")
 IDENTITY = ("==", "\\==", "=@")
 STATIC_CMPS = NUMERIC_CMPS + ("==", "\\==", "=@", "@<", "@>", "@=<", "@>=")
 
 
 _OPERANDS = {"+": ("100000000000000000", "1"), "-": ("1", BIG), "*": (BIG, "2"), "/": ("3", "0.5"), "//": ("2", "-2", "0"),
-             "mod": ("2", "-2"), "rem": ("2", "-2", "0"), "**": ("2", "-1", "64")}
+             "mod": ("2", "-2"), "rem": ("2", "-2", "0"), "**": ("2", "-1", "64"),
+             "<<": ("3", "-1"), ">>": ("1", "70"), "/\\": ("6", "-1"), "\\/": ("5", "0")}
 _FUNCTIONS = ("", "", "abs", "floor", "ceiling", "round")
 
 
@@ -150,7 +152,7 @@ def _numeric_literal(draw, v: str, static: bool) -> str:
         template = draw(st.sampled_from(STATIC_EXPRS if static else SYMBOLIC_EXPRS))
         expr = template.format(v=v)
     else:
-        op = draw(st.sampled_from(["+", "-", "*", "/"] + (["//", "mod", "rem", "**"] if static else [])))
+        op = draw(st.sampled_from(["+", "-", "*", "/"] + (["//", "mod", "rem", "**", "<<", ">>", "/\\", "\\/"] if static else [])))
         k = draw(st.sampled_from(_OPERANDS[op]))
         fn = draw(st.sampled_from(_FUNCTIONS))
         inner = f"{v} {op} {k}" if draw(st.booleans()) or op == "**" else f"{k} {op} {v}"

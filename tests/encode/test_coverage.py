@@ -37,5 +37,5 @@ def test_the_measure_sees_the_encoders_dispatch():
     assert {"Query", "Comparison", "Negation", "ForallCond", "Once", "BinOp", "FunRule"} <= kinds
     assert {"+", "rem", "**", "abs", "=:=", "in"} <= names
     assert "NOf" not in kinds and "OpaqueCondition" not in kinds and "TypeTest" not in kinds
-    assert "inter" not in names and ">>" not in names
+    assert "inter" not in names and "union" not in names
     assert set(NOT_ENCODED) & kinds == set() and set(NOT_DRAWN) <= kinds
