@@ -178,13 +178,14 @@ def test_a_script_proving_the_guards_formula_does_not_make_it_complete(tmp_path,
     (tmp_path / "proofs").mkdir()
     write(tmp_path / "proofs", "guards.trp", 'theory "../partial.tr"\n\n'
           "theorem guards: G(do t() => bel (see(X) & val(X) > 0) or bel (true))\nproof\n  auto\nqed\n")
-    assert main(["check", str(tmp_path / "proofs" / "guards.trp")]) == 0
-    capsys.readouterr()
+    # the user's own bel of a guard that may stop is not encoded (it has no
+    # truth value where the runtime stops), so the script proves nothing
+    assert main(["check", str(tmp_path / "proofs" / "guards.trp")]) == 1
+    assert "may stop with a run-time error" in capsys.readouterr().err
     assert main(["obligations", str(tmp_path / "partial.tr"), "--proofs", str(tmp_path / "proofs"), "--json"]) == 1
     data = json.loads(capsys.readouterr().out)
     (c,) = [o for o in data["obligations"] if o["kind"] == "completeness"]
     assert c["status"] == "refuted" and c["proof_script"] is None
-    assert any("proves the guards formula" in n for n in c["notes"])
 
 
 def test_the_corpus_wall_follower_is_not_encoded_since_scan_returns_the_first_reading(tmp_path, corpus_dir):

@@ -552,7 +552,19 @@ class TheoryEncoding:
         if isinstance(f, L.Compare):
             return self._compare(f, lambda ref: (st.post if (ref.primed or post_env) else st.env)[ref.name], env)
         if isinstance(f, L.Bel):
-            return self.evaluator.holds(f.query, st.percepts, env)
+            if f.guard:
+                return self.evaluator.holds(f.query, st.percepts, env)
+            # the runtime would stop where the query raises, which no truth
+            # value of the formula means (the reference semantics raises too)
+            with self.evaluator.recording_raises() as recorded:
+                holds = self.evaluator.holds(f.query, st.percepts, env)
+            stops = [r for r in recorded if _may_hold(r.constraint)]
+            if stops:
+                raise UnsupportedError(f"a bel query that may stop with a run-time error ({stops[0].what})",
+                                       f.span or stops[0].span,
+                                       "the runtime stops there; write the query so that it cannot "
+                                       "(bind the variable first, or rule the error out in the query)")
+            return holds
         if isinstance(f, L.Do):
             return self._do(f.action, st, env)
         if isinstance(f, L.Active):
@@ -1096,3 +1108,14 @@ def _conjuncts(f: L.Formula) -> list[L.Formula]:
 
 def _mentions(t: A.Term, names) -> bool:
     return any(v in names for v in A.term_vars(t))
+
+
+def _may_hold(c: z3.BoolRef) -> bool:
+    """Whether a raise site's path condition may hold: false only when Z3
+    shows it cannot (``X > 0`` before ``1 / X``); unknown counts as may."""
+    if z3.is_false(c):
+        return False
+    s = z3.Solver()
+    s.set("timeout", 2000)
+    s.add(c)
+    return s.check() != z3.unsat

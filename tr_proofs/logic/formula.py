@@ -71,7 +71,13 @@ class Compare(Formula):
 
 @dataclass(frozen=True)
 class Bel(Formula):
+    """``bel Q``: Q has a solution in β.  ``guard``: Q is a rule's guard in a
+    generated obligation (completeness), where a run-time error in Q reads as
+    no solution because the obligation also needs ``G ¬raises(C)``; in any
+    formula a user writes, a Q that may stop with an error is not encoded."""
+
     query: Condition
+    guard: bool = False
 
 
 @dataclass(frozen=True)

@@ -85,7 +85,7 @@ def survey(theory: Theory, task: A.Term) -> ProgramSurvey:
 
 def guard_formula(inst, rule: A.TelRule) -> L.Formula:
     """The existential closure of the guard of ``rule`` instantiated for ``inst``."""
-    return L.Bel(substitute_condition(rule.guard, inst.params()))
+    return L.Bel(substitute_condition(rule.guard, inst.params()), guard=True)
 
 
 def obligations(theory: Theory, task: A.Term, *, progress: bool = False, found: Optional[ProgramSurvey] = None) -> list[Obligation]:
