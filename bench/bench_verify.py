@@ -35,6 +35,7 @@ from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.kernel.discharge import SolverSettings, discharge
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
+from tr_proofs.search.lasso import IncrementalLasso
 from tr_proofs.syntax.parser import parse_formula
 from tr_proofs.verify import verify_property
 
@@ -50,7 +51,7 @@ def load():
 
 def incremental(theory, prop, bounds, settings):
     enc = TheoryEncoding(theory, formulas=[prop])
-    search = TraceEncoder(enc).incremental(prop, settings)
+    search = IncrementalLasso(TraceEncoder(enc), prop, settings)
     rows, total, verdicts = [], 0.0, set()
     for k in range(1, max(bounds) + 1):
         search.extend()

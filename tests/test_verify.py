@@ -10,12 +10,13 @@ import z3
 
 from catalogue import CASES, assert_expected, assert_refuted_with, assert_unknown, case, load_case, verify_case
 from tr_proofs.encode.bmc import TraceEncoder
-from tr_proofs.encode.decode import confirm, decode_lasso
 from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.kernel.discharge import SolverSettings, discharge
 from tr_proofs.logic.semantics import TraceSemantics
 from tr_proofs.report.trace import replay
 from tr_proofs.lang.printer import print_term
+from tr_proofs.search.decode import confirm, decode_lasso
+from tr_proofs.search.lasso import incremental
 
 
 @pytest.mark.parametrize("c", CASES, ids=str)
@@ -61,7 +62,7 @@ def test_the_incremental_search_agrees_with_one_shot_queries(c):
     theory, prop = load_case(c)
     enc = TheoryEncoding(theory, formulas=[prop])
     te = TraceEncoder(enc)
-    search = te.incremental(prop)
+    search = incremental(te, prop)
     for k in range(1, 5):
         search.extend()
         v = search.check()
@@ -75,7 +76,7 @@ def test_the_incremental_search_agrees_with_one_shot_queries(c):
 
 def test_an_unsat_bound_names_the_conflicting_assumptions():
     theory, prop = load_case(case("contradiction"))
-    search = TraceEncoder(TheoryEncoding(theory, formulas=[prop])).incremental(None)
+    search = incremental(TraceEncoder(TheoryEncoding(theory, formulas=[prop])), None)
     search.extend()
     v = search.check(minimise=True)
     assert v.status == "unsat"
@@ -116,7 +117,7 @@ def test_a_proof_on_a_bounded_encoding_names_the_bound():
 
 def test_the_encoding_grows_linearly_in_the_bound():
     theory, prop = load_case(case("rule-4 regression is not refuted"))
-    search = TraceEncoder(TheoryEncoding(theory, formulas=[prop])).incremental(prop)
+    search = incremental(TraceEncoder(TheoryEncoding(theory, formulas=[prop])), prop)
     sizes = {}
     for k in range(1, 31):
         search.extend()

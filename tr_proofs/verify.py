@@ -2,7 +2,7 @@
 
 :func:`verify_property` searches for a lasso counterexample with bounded model
 checking, k = 1, 2, … up to the bound, in one incremental solver
-(:class:`~tr_proofs.encode.bmc.IncrementalLasso`: no bound's answer proves
+(:class:`~tr_proofs.search.lasso.IncrementalLasso`: no bound's answer proves
 anything, so it need not go through the kernel), and, for ``G P`` with P a
 state or window formula, tries state validity and k-induction at each k
 through the kernel.  A counterexample is reported only after the reference
@@ -19,16 +19,18 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from .diagnostics import InternalError, UnsupportedError
-from .encode.bmc import TraceEncoder, inductive_body
-from .encode.decode import DecodedLasso, confirm, decode_lasso
+from .encode.bmc import TraceEncoder
 from .encode.state import TheoryEncoding
 from .kernel.discharge import SolverSettings, z3_version
 from .kernel.rules import k_induction, state_validity
 from .kernel.theorem import Context, Theorem
 from .lang import ast as A
 from .logic import formula as L
+from .logic.shapes import inductive_body
 from .logic.theory import Theory
 from .obligations.discharge import Outcome, theory_vacuity
+from .search.decode import DecodedLasso, confirm, decode_lasso
+from .search.lasso import incremental
 
 ENCODING_VERSION = "tr-proofs-encoding-1"
 
@@ -186,7 +188,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
         notes.extend(tried)
     induction = body is not None
     induction_note = ""
-    search = te.incremental(prop, settings, description="lasso violating the property")
+    search = incremental(te, prop, settings, description="lasso violating the property")
     for k in range(1, bound + 1):
         search.extend()
         plain = enc.plain(k)

@@ -25,7 +25,7 @@ from typing import Iterator, Optional
 import z3
 
 from tr_proofs.diagnostics import RuntimeEvalError, UnsupportedError
-from tr_proofs.encode.decode import pin_trace
+from tr_proofs.search.decode import pin_trace
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic import formula as L

@@ -41,7 +41,6 @@ from finite_theories import KNOWN_BUGS, OPEN_VALUE, properties, theory_specs
 from lasso_oracle import StateSpace, compare_one_step
 from tr_proofs.diagnostics import UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
-from tr_proofs.encode.decode import confirm, decode_lasso, pin_trace
 from tr_proofs.encode.program import value_key
 from tr_proofs.encode.state import INIT, TheoryEncoding
 from tr_proofs.kernel.discharge import discharge
@@ -50,6 +49,8 @@ from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
 from tr_proofs.logic.theory import ACTION, FRAME, theory_from_modules
+from tr_proofs.search.decode import confirm, decode_lasso, pin_trace
+from tr_proofs.search.lasso import incremental
 from tr_proofs.syntax.parser import parse_formula, parse_theory_text
 from tr_proofs.verify import verify_property
 
@@ -174,7 +175,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
 
     # the incremental search, pinned to the same lasso: each assumption alone
     # (with the Action formula), then all of them and the negated property
-    free = te.incremental(None)
+    free = incremental(te, None)
     for _ in range(k):
         free.extend()
     extra = tuple(pin_trace(enc, trace)) + tuple(held_pins(enc, sem, k)) + (free.loop_choice(loop),)
@@ -182,7 +183,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
         want = "sat" if label not in violated else "unsat"
         assert free.check(extra=extra, labels=(ACTION, label)).status == want, f"incremental: {label} should give {want}"
     assert free.check(extra=extra).status == ("sat" if not violated else "unsat")
-    search = te.incremental(prop)
+    search = incremental(te, prop)
     for _ in range(k):
         search.extend()
     v = search.check(extra=tuple(pin_trace(enc, trace)) + tuple(held_pins(enc, sem, k)) + (search.loop_choice(loop),))
@@ -203,7 +204,7 @@ def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
         return
     space = space_for(theory, spec.text, text)
     te = TraceEncoder(enc)
-    search = te.incremental(prop)
+    search = incremental(te, prop)
     feasible = [k for k in range(1, MAX_K + 1) if space.count_lassos(k) <= LIMIT]
     for k in range(1, MAX_K + 1):
         search.extend()
@@ -271,8 +272,8 @@ def test_every_small_lasso_pinned_gets_the_reference_verdict_for_each_assumption
     states = list(space.states())
     enc = TheoryEncoding(theory, formulas=[prop])
     te = TraceEncoder(enc)
-    free = te.incremental(None)
-    search = te.incremental(prop)
+    free = incremental(te, None)
+    search = incremental(te, prop)
     labels = [a.tag for a in theory.assumptions] + [FRAME]
     checked = 0
     for k in range(1, 4):

@@ -21,7 +21,7 @@ import z3
 
 from tr_proofs.cli import main
 from tr_proofs.encode.bmc import TraceEncoder
-from tr_proofs.encode.decode import pin_trace
+from tr_proofs.search.decode import pin_trace
 from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.lang import ast as A
 from tr_proofs.logic.resolve import resolve_property

@@ -24,12 +24,13 @@ from hypothesis import strategies as st
 from conftest import PROOFS, THEORIES
 from tr_proofs.diagnostics import InputError, UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
-from tr_proofs.encode.decode import confirm, decode_lasso
 from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.logic import formula as L
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.proof.checker import check_script
+from tr_proofs.search.decode import confirm, decode_lasso
+from tr_proofs.search.lasso import incremental
 from tr_proofs.syntax.parser import parse_formula
 
 THEORY = (THEORIES / "bottle_robot.tr").read_text(encoding="utf-8")
@@ -103,7 +104,7 @@ def refuting_lasso(theory, statement):
     """A lasso of at most BOUND states, confirmed by the reference semantics,
     on which ``statement`` fails; None when bounded model checking finds none."""
     enc = TheoryEncoding(theory, formulas=[statement])
-    search = TraceEncoder(enc).incremental(statement)
+    search = incremental(TraceEncoder(enc), statement)
     for _ in range(BOUND):
         search.extend()
         v = search.check()

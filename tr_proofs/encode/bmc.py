@@ -18,22 +18,26 @@ into :class:`~tr_proofs.kernel.discharge.Query` objects:
   state or window formula.  The step starts from an arbitrary window, so it
   uses only what holds in every window: the per-state constraints, the frame
   and the window system assumptions (never an F, U or W assumption).
+
+Trusted: the kernel's theorems rest on these constraints meaning exactly what
+the reference semantics means.  The incremental search over them, which proves
+nothing, is :mod:`tr_proofs.search.lasso`.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import z3
 
-from ..diagnostics import InternalError, SoundnessError, UnsupportedError
+from ..diagnostics import InternalError, UnsupportedError
 from ..logic import formula as L
+from ..logic.shapes import is_window, window_assumption
 from ..logic.theory import ACTION, FRAME, Assumption
-from ..kernel.discharge import Query, SolverSettings
-from .ltl import LassoUnrolling, LoopStructure, encode_lasso, encode_prefix, term_count
-from .state import INIT, LoopTarget, TheoryEncoding, is_window, window_assumption
+from ..kernel.discharge import Query
+from .ltl import LoopStructure, encode_lasso, encode_prefix
+from .state import INIT, TheoryEncoding
 from .symbolic import ZVal, conj, disj
 
 
@@ -202,12 +206,6 @@ class TraceEncoder:
             leaf = lambda g, p: enc.env_formula(g, p, env)  # noqa: E731
         return make(f, leaf)
 
-    def incremental(self, prop: Optional[L.Formula], settings: SolverSettings = SolverSettings(),
-                    description: str = "lasso") -> "IncrementalLasso":
-        """Bounded model checking with one solver for k = 1, 2, … (see
-        :class:`IncrementalLasso`)."""
-        return IncrementalLasso(self, prop, settings, description)
-
     # ---------------------------------------------------------- induction
     def base_query(self, body: L.Formula, k: int) -> Query:
         """No trace prefix of the first k positions violates P (P a state or
@@ -286,214 +284,3 @@ class TraceEncoder:
 
 def _has_rigid(f: L.Formula) -> bool:
     return any(isinstance(g, (L.Forall, L.Exists)) and L.is_temporal(g.body) for g in L.subformulas(f))
-
-
-def inductive_body(prop: L.Formula) -> Optional[L.Formula]:
-    """P when the property is G P with P a state or window formula (k-induction
-    applies), else None."""
-    if isinstance(prop, L.Always) and (not L.is_temporal(prop.arg) or is_window(prop.arg)):
-        return prop.arg
-    return None
-
-
-# ---------------------------------------------------------------------------
-# Incremental bounded model checking
-
-
-@dataclass
-class BoundVerdict:
-    """What one bound of an :class:`IncrementalLasso` found.  Not a proof of
-    anything: unsat only says that no lasso of exactly ``k`` states violates
-    the property (and ``labels``, the unsat core, which assumptions rule them
-    out); sat comes with a model to decode and confirm; unknown (a timeout,
-    Z3 giving up) says why in ``reason``."""
-
-    status: str  # "sat" | "unsat" | "unknown"
-    k: int
-    seconds: float
-    labels: tuple[str, ...] = ()
-    model: Optional[z3.ModelRef] = None
-    reason: str = ""
-    smt2_path: Optional[str] = None
-
-
-class IncrementalLasso:
-    """Lassos of k = 1, 2, … states in one solver, each state's constraints
-    asserted once (the protocol of :class:`~tr_proofs.encode.ltl.LassoUnrolling`).
-
-        search = TraceEncoder(enc).incremental(prop, settings)
-        for k in 1, 2, …:
-            search.extend()          # state k−1: its constraints, its positions
-            v = search.check()       # bound k: sat (a model), unsat, unknown
-
-    Asserted once, when state i is added: its typing, the Action formula, the
-    sensor and action assertions and the frame at i, ``init`` at 0, and the
-    window system assumptions from i−1 to i.  Under the bound literal act_k
-    only: the window system assumptions from state k−1 back to the loop
-    target (read in the :class:`~tr_proofs.encode.state.LoopTarget` view, one
-    constraint per assumption and bound) and the LTL layer's closing
-    constraints.  The LTL system assumptions and the physics assumptions are
-    formulas of the unrolling over the state and the environment sequences,
-    the negated property one over the states.
-
-    Every assumption is tracked by a literal per label, exactly as in
-    :func:`~tr_proofs.kernel.discharge.discharge` (``Implies(label, c)``), and
-    every check assumes act_k and all the label literals: an unsat answer
-    comes with the labels of its core (act_k, the bound, is not a label).
-    The model of a sat answer decodes with
-    :func:`~tr_proofs.encode.decode.decode_lasso` (this object stands for the
-    query: ``k``, ``loop``, ``rigid``, ``weakened``).
-    """
-
-    def __init__(self, te: TraceEncoder, prop: Optional[L.Formula], settings: SolverSettings, description: str = "lasso"):
-        self.te = te
-        self.enc = te.enc
-        self.prop = prop
-        self.settings = settings
-        self.description = description
-        self.solver = z3.Solver()
-        self.solver.set("timeout", max(1, int(settings.timeout * 1000)))
-        self.solver.set("random_seed", settings.seed)
-        self.unrolling = LassoUnrolling(self.solver, name="lasso")
-        self.states = self.unrolling.sequence("state")
-        self.env = self.unrolling.sequence("env", positions_per_step=2)
-        self.loop = self.states  # loop_start(model) gives the state the last one goes back to
-        self.target = LoopTarget(self.enc)
-        self.rigid = RigidValues()
-        self.weakened: list[str] = []
-        self.literals: dict[str, z3.BoolRef] = {}
-        self.k = 0
-        self._formulas_added = False
-        self._closed: set[int] = set()
-
-    # ------------------------------------------------------------ pieces
-    def _track(self, label: str, c: z3.BoolRef) -> None:
-        if z3.is_true(c):
-            return
-        lit = self.literals.get(label)
-        if lit is None:
-            lit = self.literals[label] = z3.Bool(f"label {label}")
-        self.solver.add(z3.Implies(lit, c))
-
-    def _add_state(self, i: int) -> None:
-        st = self.enc.state(i)
-        for c in st.typing:
-            self.solver.add(c)
-        for c in st.action_constraints:
-            self._track(ACTION, c)
-        for a in self.te.per_state:
-            self._track(a.tag, self.enc.assertion_constraint(a, i))
-        for a, vars_, body in self.te.state_windows:
-            self._track(a.tag, self.enc.window(vars_, body, i, i, {}))
-        self._track(FRAME, self.enc.frame_constraint(i))
-        if i == 0:
-            for f in self.enc.theory.init:
-                self._track(INIT, self.enc.state_formula(f, 0, {}))
-            self._track(ACTION, self.enc.history_start())
-        else:
-            self._track(ACTION, self.enc.history(i - 1, i))
-            for a, vars_, body in self.te.windows:
-                self._track(a.tag, self.enc.window(vars_, body, i - 1, i, {}))
-
-    def _add_formulas(self) -> None:
-        te = self.te
-
-        def on(seq):
-            def make(g: L.Formula, leaf: Callable) -> z3.BoolRef:
-                return seq.formula(g, leaf, name=f"{seq.name}.ltl{self.enc.fresh('')}").holds
-            return make
-
-        for a in te.ltl_system:
-            self._track(a.tag, te.positive(a.formula, {}, "states", on(self.states), None, a.tag))
-        for a in te.physics:
-            self._track(a.tag, te.positive(a.formula, {}, "env", on(self.env), None, a.tag))
-        if self.prop is not None:
-            self.solver.add(te.positive(L.Not(self.prop), {}, "states", on(self.states), self.rigid, "the property"))
-
-    # -------------------------------------------------------------- bounds
-    def extend(self) -> int:
-        """Add the next state; returns the new bound k."""
-        i = self.unrolling.add_step()
-        self._add_state(i)
-        self.target.extend(self.enc.state(i), self.unrolling.selectors[i])
-        self.k = i + 1
-        if not self._formulas_added:
-            self._formulas_added = True
-            self._add_formulas()
-        return self.k
-
-    def activate(self) -> z3.BoolRef:
-        """The literal of the current bound, with its guarded constraints."""
-        if self.k == 0:
-            raise InternalError("check() before the first extend()")
-        act = self.unrolling.activate()
-        if self.k not in self._closed:
-            self._closed.add(self.k)
-            last = self.enc.state(self.k - 1)
-            for a, vars_, body in self.te.windows:
-                self._track(a.tag, z3.Implies(act, self.enc.window_on(vars_, body, last, self.target.view, {})))
-        return act
-
-    def check(self, *, minimise: bool = False, extra: tuple[z3.BoolRef, ...] = (),
-              labels: Optional[tuple[str, ...]] = None) -> BoundVerdict:
-        """Lassos of exactly k states (the current bound) that satisfy every
-        assumption and violate the property.  ``extra``: further assumptions
-        for this check only (e.g. :func:`~tr_proofs.encode.decode.pin_trace`
-        and a loop choice); ``labels``: assume only these labels (default:
-        all of them)."""
-        start = time.perf_counter()
-        act = self.activate()
-        chosen = [lit for label, lit in self.literals.items() if labels is None or label in labels]
-        assumptions = [act] + chosen + list(extra)
-        path = self._dump(assumptions)
-        result = self.solver.check(*assumptions)
-        seconds = time.perf_counter() - start
-        if result == z3.sat:
-            return BoundVerdict("sat", self.k, seconds, model=self.solver.model(), smt2_path=path)
-        if result == z3.unknown:
-            return BoundVerdict("unknown", self.k, seconds, reason=self.solver.reason_unknown() or "unknown", smt2_path=path)
-        if result != z3.unsat:
-            raise SoundnessError(f"Z3 answered {result!r}")
-        by_name = {str(lit): label for label, lit in self.literals.items()}
-        core = [by_name[str(c)] for c in self.solver.unsat_core() if str(c) in by_name]
-        if minimise:
-            core = self._minimise(act, core, extra)
-        labels = tuple(label for label in self.literals if label in core)
-        return BoundVerdict("unsat", self.k, time.perf_counter() - start, labels=labels, smt2_path=path)
-
-    def _minimise(self, act: z3.BoolRef, core: list[str], extra=()) -> list[str]:
-        kept = list(core)
-        for label in list(core):
-            trial = [act] + [self.literals[x] for x in kept if x != label] + list(extra)
-            if self.solver.check(*trial) == z3.unsat:
-                kept = [x for x in kept if x != label]
-        return kept
-
-    def loop_choice(self, j: int) -> z3.BoolRef:
-        """The assumption that state k−1 loops back to state j (for ``extra``)."""
-        if not 0 <= j < self.k:
-            raise InternalError(f"loop target {j} outside 0..{self.k - 1}")
-        return z3.And(*[lam if n == j else z3.Not(lam) for n, lam in enumerate(self.unrolling.selectors)])
-
-    def size(self) -> tuple[int, int]:
-        """(assertions, distinct Z3 terms) in the solver so far."""
-        exprs = list(self.solver.assertions())
-        return len(exprs), term_count(exprs)
-
-    def _dump(self, assumptions: list[z3.BoolRef]) -> Optional[str]:
-        if not self.settings.smt2_dir:
-            return None
-        import os
-        import re
-
-        from ..report.io import create_new
-
-        os.makedirs(self.settings.smt2_dir, exist_ok=True)
-        stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{self.description} k={self.k}")[:80]
-        header = [f"; tr-proofs incremental lasso search, bound {self.k}: {self.description}", f"; z3 {z3.get_version_string()}",
-                  "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items()),
-                  f"; bound literal: |{assumptions[0]}|"]
-        text = self.solver.to_smt2()
-        names = " ".join(f"|{a}|" if not str(a).isidentifier() else str(a) for a in assumptions)
-        text = text.replace("(check-sat)", f"(check-sat-assuming ({names}))")
-        return create_new(self.settings.smt2_dir, stem, ".smt2", "\n".join(header) + "\n" + text)

@@ -72,32 +72,6 @@ class SymState:
     typing: list[z3.BoolRef] = field(default_factory=list)
 
 
-def strip_foralls(f: L.Formula) -> tuple[tuple[L.QVar, ...], L.Formula]:
-    vs: list[L.QVar] = []
-    while isinstance(f, L.Forall):
-        vs.extend(f.vars)
-        f = f.body
-    return tuple(vs), f
-
-
-def is_window(f: L.Formula) -> bool:
-    """A formula whose only temporal operators are X directly on state formulas."""
-    if isinstance(f, L.Next):
-        return not L.is_temporal(f.arg)
-    if isinstance(f, (L.Always, L.Eventually, L.Until, L.Unless)):
-        return False
-    return all(is_window(c) for c in L.children(f))
-
-
-def window_assumption(f: L.Formula) -> Optional[tuple[tuple[L.QVar, ...], L.Formula]]:
-    """``∀x̄. G φ`` with φ a window formula: (x̄, φ); otherwise None.  These are the
-    G/X-only system assumptions that the k-induction step may use."""
-    vs, body = strip_foralls(f)
-    if isinstance(body, L.Always) and is_window(body.arg):
-        return vs, body.arg
-    return None
-
-
 class TheoryEncoding:
     def __init__(self, theory: Theory, task: Optional[A.Term] = None, *, formulas: Iterable[L.Formula] = (),
                  slots: int = 2, extra_open: int = 2):

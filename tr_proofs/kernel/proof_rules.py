@@ -40,6 +40,7 @@ import z3
 
 from ..diagnostics import SoundnessError
 from ..logic import formula as L
+from ..logic.shapes import is_window, negate, window_assumption
 from .discharge import Query, SolverSettings, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
 from .theorem import _KERNEL, Check, Context, Theorem
@@ -174,11 +175,6 @@ def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Th
     _premise(case, inner, "F elimination")
     _need(case.sequent.goal == target.goal, "F elimination: the case does not prove the goal")
     return _theorem(ev.context, target, "F elimination", (ev, case))
-
-
-def negate(f: L.Formula) -> L.Formula:
-    """¬f, with a double negation removed (¬¬Q is Q)."""
-    return f.arg if isinstance(f, L.Not) else L.Not(f)
 
 
 def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no: Theorem, prop: L.Formula, pos: Pos) -> Theorem:
@@ -365,7 +361,6 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
         for a in theory.assumptions:
             if a.tag in labels and a.kind in ("sensor", "action"):
                 q.add(a.tag, encoding.assertion_constraint(a, s))
-    from ..encode.state import window_assumption
 
     for a in theory.assumptions:
         if a.tag in labels and a.kind == "system":
@@ -409,8 +404,6 @@ def _local_formula(f: L.Formula, pos: Pos) -> bool:
         return True
     if pos.seq == STATE and isinstance(f, L.Next) and not L.is_temporal(f.arg):
         return True
-    from ..encode.state import is_window
-
     return pos.seq == STATE and is_window(f)
 
 

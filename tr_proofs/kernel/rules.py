@@ -40,6 +40,7 @@ import z3
 
 from ..diagnostics import SoundnessError
 from ..logic import formula as L
+from ..logic.shapes import inductive_body, negate
 from .discharge import Query, SolverSettings, Verdict, discharge
 from .theorem import _KERNEL, Check, Context, Theorem
 
@@ -78,7 +79,7 @@ def _restricted(encoding) -> Optional[str]:
 def k_induction(context: Context, encoding, prop: L.Formula, k: int,
                 settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P by k-induction (k ≥ 1), or a Failure."""
-    from ..encode.bmc import TraceEncoder, inductive_body
+    from ..encode.bmc import TraceEncoder
 
     if k < 1:
         raise SoundnessError(f"k-induction needs k ≥ 1, not {k}")
@@ -235,8 +236,6 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    from .proof_rules import negate
-
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
     return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
                    checks=tuple(checks))
@@ -317,8 +316,6 @@ def eventually_from_progress(progress: Theorem) -> Theorem:
 
     At state 0 either R holds, and then F ¬R, or ¬R holds already.  With
     R = ¬active(T, 1) this proves a goal obligation F active(T, 1)."""
-    from .proof_rules import negate
-
     if not isinstance(progress, Theorem) or not progress.closed or progress.exists:
         raise SoundnessError("the premise is not a closed theorem about every trace")
     f = progress.formula

@@ -382,7 +382,7 @@ def _goal(ob: Obligation, ws: Workspace) -> Outcome:
 def _vacuity(ws: Workspace) -> Outcome:
     """A consistent lasso (the witness), or a prefix that no trace has."""
     from ..encode.bmc import TraceEncoder
-    from ..encode.decode import decode_lasso
+    from ..search.decode import decode_lasso
 
     enc = ws.encoding()
     te = TraceEncoder(enc)
@@ -459,7 +459,7 @@ def canonical_lasso(ws: Workspace, prop: L.Formula, k: int, *, budget: float = 5
     """The canonical lasso of k states that violates ``prop``, if there is one,
     it can be had cheaply and the reference semantics confirms it; else None."""
     from ..encode.bmc import TraceEncoder
-    from ..encode.decode import confirm, decode_lasso
+    from ..search.decode import confirm, decode_lasso
 
     enc = ws.encoding()
     lq = TraceEncoder(enc).lasso_query(prop, k, description=f"the canonical lasso of {k} states")

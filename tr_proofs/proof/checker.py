@@ -45,6 +45,7 @@ from ..kernel.theorem import Context, Theorem
 from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
 from ..logic import formula as L
+from ..logic.shapes import inductive_body, window_assumption
 from ..logic.theory import ACTION, FRAME, Theory, load_theory
 from ..obligations.discharge import Outcome, theory_vacuity
 from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
@@ -724,8 +725,6 @@ class Checker:
         return self._structural(target, just.names, record)
 
     def _temporal_assumption(self, label: str) -> bool:
-        from ..encode.state import window_assumption
-
         a = self.theory.assumption(label)
         if a is None:
             return False
@@ -794,7 +793,7 @@ class Checker:
                                                              if hyps else "the assumptions cited contradict each other"))
 
     def _countermodel(self, model, n: int) -> str:
-        from ..encode.decode import decode_states
+        from ..search.decode import decode_states
 
         try:
             states, firings = decode_states(self.encoding(), model, n)
@@ -897,8 +896,6 @@ class Checker:
                     record.labels_used = list(th.labels)
                     return th
                 tried.append(f"progress through {a.tag}: {th.reason}")
-        from ..encode.bmc import inductive_body
-
         if inductive_body(f) is not None:
             for k in range(1, 6):
                 th = R.k_induction(self.context, enc, f, k, self.settings)

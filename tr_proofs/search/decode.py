@@ -25,9 +25,9 @@ from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
-from .program import value_key
-from .state import TheoryEncoding
-from .symbolic import ZVal
+from ..encode.program import value_key
+from ..encode.state import TheoryEncoding
+from ..encode.symbolic import ZVal
 
 
 @dataclass
@@ -217,7 +217,7 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
 def _same_actions(enc: TheoryEncoding, items, actions) -> Optional[z3.BoolRef]:
     """A constraint that the outcome's items are exactly the runtime's actions
     (None when they cannot be: another functor or number of items)."""
-    from .program import SymbolicItem
+    from ..encode.program import SymbolicItem
 
     if len(items) != len(actions):
         return None
