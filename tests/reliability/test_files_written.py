@@ -58,7 +58,7 @@ def test_explain_writes_through_a_fifo_and_into_a_symlinks_target(proof_copy):
 
 
 def test_replacing_keeps_symlinks_hard_links_and_modes(tmp_path):
-    from tr_proofs.report.io import write_atomic
+    from tr_proofs.files import write_atomic
 
     real = tmp_path / "real.txt"
     real.write_text("old\n")
@@ -76,7 +76,7 @@ def test_replacing_keeps_symlinks_hard_links_and_modes(tmp_path):
 
 
 def test_a_new_output_respects_the_umask(tmp_path):
-    from tr_proofs.report.io import write_atomic
+    from tr_proofs.files import write_atomic
 
     old = os.umask(0o022)
     try:
@@ -123,7 +123,7 @@ def test_counterexample_file_names_are_unique_and_bounded():
 
 
 def _make_files(directory: str, n: int) -> None:
-    from tr_proofs.report.io import create_new
+    from tr_proofs.files import create_new
 
     for _ in range(n):
         create_new(directory, "lasso_k_1", ".smt2", "(check-sat)\n")
@@ -183,7 +183,7 @@ def test_latex_escapes_quoted_atoms():
 
 
 def test_a_full_device_is_written_through_and_its_failure_is_an_output_error():
-    from tr_proofs.report.io import OutputError, write_atomic
+    from tr_proofs.files import OutputError, write_atomic
 
     with pytest.raises(OutputError) as caught:
         write_atomic("/dev/full", "a derivation\n")

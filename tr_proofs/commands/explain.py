@@ -29,7 +29,7 @@ def add_arguments(parser) -> None:
 def run(args, out) -> int:
     from ..proof.checker import check_script
     from ..report.explain import Renderer, render_latex, render_markdown, render_text
-    from ..report.io import check_output, write_atomic
+    from ..files import check_output, write_atomic
 
     settings = settings_from(args)
     if args.output and not out.json_mode:

@@ -36,7 +36,7 @@ def add_arguments(parser) -> None:
 def run(args, out) -> int:
     from ..logic.theory import load_theory
     from ..obligations.run import default_jobs, run_obligations
-    from ..report.io import prepare_output_dir, write_atomic
+    from ..files import prepare_output_dir, write_atomic
 
     if args.bound < 1:
         raise InputError.at(None, "--bound must be at least 1")

@@ -72,7 +72,7 @@ def settings_from(args):
     if args.timeout <= 0:
         raise InputError.at(None, "--timeout must be positive")
     if args.smt2:
-        from ..report.io import prepare_output_dir
+        from ..files import prepare_output_dir
 
         prepare_output_dir(args.smt2, "--smt2")
     return SolverSettings(timeout=args.timeout, seed=args.seed, smt2_dir=args.smt2)

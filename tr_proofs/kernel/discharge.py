@@ -133,7 +133,7 @@ def _dump(query: Query, solver: z3.Solver, literals, settings: SolverSettings) -
     import os
     import re
 
-    from ..report.io import create_new
+    from ..files import create_new
 
     os.makedirs(settings.smt2_dir, exist_ok=True)
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", query.description)[:80] or "query"

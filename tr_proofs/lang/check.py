@@ -30,7 +30,7 @@ from typing import Iterable, Optional
 from ..diagnostics import DiagnosticSink, Span
 from . import ast as A
 from . import builtins as B
-from .model import Program, ProcedureInfo
+from .model import Program, ProcedureInfo, constructor_arg_type, robotic_action_signatures
 from .modes import (
     ModeAnalysis,
     UngroundedActionVariable,
@@ -39,7 +39,9 @@ from .modes import (
     param_mode,
     procedure_parameters,
     relation_callee,
+    var_occurrences,
 )
+from .printer import print_term, print_type, print_type_body
 
 __all__ = [
     "check_program",
@@ -134,27 +136,6 @@ def check_ground_call(program: Program, term: A.Term, sink: DiagnosticSink, what
                 sink.error(arg.span or term.span, f"argument {i} of {name}: {problem}")
 
 
-#: An older TeleoR convention declares the primitive actions as the
-#: constructors of a type: ``def robotic_action ::= turn_at_centre(turn_dir) | ...``.
-ROBOTIC_ACTION_TYPE = "robotic_action"
-
-
-def robotic_action_signatures(program: Program) -> dict[str, A.Signature]:
-    """Primitive actions declared the older way, as the constructors of the type
-    ``robotic_action`` (durative, like ``tel_action``), by name."""
-    td = program.types.get(ROBOTIC_ACTION_TYPE)
-    out: dict[str, A.Signature] = {}
-    if td is None or not isinstance(td.body, A.EnumType):
-        return out
-    for v in td.body.values:
-        if isinstance(v, A.Compound):
-            params = tuple(A.Param(constructor_arg_type(a), span=a.span) for a in v.args)
-            out[v.functor] = A.Signature(v.functor, params, span=v.span)
-        elif isinstance(v, A.Atom):
-            out[v.name] = A.Signature(v.name, (), span=v.span)
-    return out
-
-
 def primitive_action_signature(program: Program, name: str) -> Optional[A.Signature]:
     """The declaration of primitive action ``name`` (``durative``, ``discrete``,
     ``tel_action`` or a ``robotic_action`` constructor), or None."""
@@ -208,28 +189,6 @@ def _strip(t: Optional[A.TypeExpr]) -> Optional[A.TypeExpr]:
     return t
 
 
-def constructor_arg_type(t: A.Term) -> A.TypeExpr:
-    """The argument type of an enumeration constructor, which the parser keeps
-    as a term (``list(block)``, ``'?'(int)``), as a type expression."""
-    if isinstance(t, A.Atom):
-        return A.TypeName(t.name, span=t.span)
-    if isinstance(t, A.Var):
-        return A.TypeVar(t.name, span=t.span)
-    if isinstance(t, A.TupleTerm):
-        return A.TupleType(tuple(constructor_arg_type(a) for a in t.items), span=t.span)
-    if isinstance(t, A.Compound):
-        if t.functor in ("!", "?", "??") and len(t.args) == 1:
-            return A.ModedType(t.functor, constructor_arg_type(t.args[0]), span=t.span)
-        if t.functor == "->" and len(t.args) == 2:
-            inner = constructor_arg_type(t.args[0])
-            args = inner.args if isinstance(inner, A.CodeType) else ()
-            return A.CodeType("fun", args, constructor_arg_type(t.args[1]), span=t.span)
-        if t.functor in ("rel", "act", "dyn", "tel", "fun"):
-            return A.CodeType(t.functor, tuple(constructor_arg_type(a) for a in t.args), span=t.span)
-        return A.TypeName(t.functor, tuple(constructor_arg_type(a) for a in t.args), span=t.span)
-    return A.TypeName("term", span=t.span)
-
-
 # A value class: what kinds of values a type admits, for telling apart types
 # that can share no value.  None means "anything".  Tokens: "num", "atom",
 # "string", "list", "set", "tuple", ("atom", name), ("string", text),
@@ -257,8 +216,6 @@ class Types:
         return body
 
     def enum_text(self, name: str, body: A.EnumType) -> str:
-        from .printer import print_type_body
-
         return print_type_body(body)[4:]
 
     # -- value classes
@@ -1298,8 +1255,6 @@ def _names(term: A.Term) -> set[str]:
 
 
 def _var_nodes(term: A.Term) -> list[A.Var]:
-    from .modes import var_occurrences
-
     return [v for v in var_occurrences(term) if not v.anonymous]
 
 
@@ -1323,14 +1278,10 @@ def _an(word: str) -> str:
 
 
 def _show(t: A.Term) -> str:
-    from .printer import print_term
-
     return print_term(t)
 
 
 def _show_type(t: Optional[A.TypeExpr]) -> str:
-    from .printer import print_type
-
     return print_type(t) if t is not None else "?"
 
 

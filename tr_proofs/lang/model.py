@@ -198,8 +198,6 @@ def build_program(modules: Iterable[A.Module], sink: DiagnosticSink) -> Program:
                     pinfo.definition = item
     # TeleoR's older way of declaring primitive actions: the constructors of
     # `def robotic_action ::= ...` (navigateTasks.qlg); they are actions too
-    from .check import robotic_action_signatures
-
     for name, sig in robotic_action_signatures(prog).items():
         if name not in prog.actions and prog.kind_of(name) is None:
             prog.actions[name] = ActionInfo(sig, "tel_action")
@@ -245,3 +243,46 @@ _DECLARED = (
     ("function", A.FUNCTION_KINDS, lambda p: p.functions, FunctionInfo),
     ("act", ("act",), lambda p: p.acts, ActInfo),
 )
+
+
+#: An older TeleoR convention declares the primitive actions as the
+#: constructors of a type: ``def robotic_action ::= turn_at_centre(turn_dir) | ...``.
+ROBOTIC_ACTION_TYPE = "robotic_action"
+
+
+def robotic_action_signatures(program: Program) -> dict[str, A.Signature]:
+    """Primitive actions declared the older way, as the constructors of the type
+    ``robotic_action`` (durative, like ``tel_action``), by name."""
+    td = program.types.get(ROBOTIC_ACTION_TYPE)
+    out: dict[str, A.Signature] = {}
+    if td is None or not isinstance(td.body, A.EnumType):
+        return out
+    for v in td.body.values:
+        if isinstance(v, A.Compound):
+            params = tuple(A.Param(constructor_arg_type(a), span=a.span) for a in v.args)
+            out[v.functor] = A.Signature(v.functor, params, span=v.span)
+        elif isinstance(v, A.Atom):
+            out[v.name] = A.Signature(v.name, (), span=v.span)
+    return out
+
+
+def constructor_arg_type(t: A.Term) -> A.TypeExpr:
+    """The argument type of an enumeration constructor, which the parser keeps
+    as a term (``list(block)``, ``'?'(int)``), as a type expression."""
+    if isinstance(t, A.Atom):
+        return A.TypeName(t.name, span=t.span)
+    if isinstance(t, A.Var):
+        return A.TypeVar(t.name, span=t.span)
+    if isinstance(t, A.TupleTerm):
+        return A.TupleType(tuple(constructor_arg_type(a) for a in t.items), span=t.span)
+    if isinstance(t, A.Compound):
+        if t.functor in ("!", "?", "??") and len(t.args) == 1:
+            return A.ModedType(t.functor, constructor_arg_type(t.args[0]), span=t.span)
+        if t.functor == "->" and len(t.args) == 2:
+            inner = constructor_arg_type(t.args[0])
+            args = inner.args if isinstance(inner, A.CodeType) else ()
+            return A.CodeType("fun", args, constructor_arg_type(t.args[1]), span=t.span)
+        if t.functor in ("rel", "act", "dyn", "tel", "fun"):
+            return A.CodeType(t.functor, tuple(constructor_arg_type(a) for a in t.args), span=t.span)
+        return A.TypeName(t.functor, tuple(constructor_arg_type(a) for a in t.args), span=t.span)
+    return A.TypeName("term", span=t.span)

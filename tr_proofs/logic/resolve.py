@@ -23,12 +23,27 @@ The same checks serve properties (``tr-prove verify --ltl``) through
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 from typing import Iterator, Optional
 
 from ..diagnostics import DiagnosticSink, InputError, Span
 from ..lang import ast as A
 from . import formula as L
+
+@dataclass(frozen=True)
+class Assumption:
+    """One ``assume (label) kind: formula`` after resolution."""
+
+    label: str
+    kind: str  # sensor | action | physics | system
+    formula: L.Formula
+    span: Optional[Span] = field(default=None, compare=False)
+
+    @property
+    def tag(self) -> str:
+        return f"({self.label})"
+
+
 
 NUM = A.TypeName("num")
 INT = A.TypeName("int")
@@ -37,8 +52,6 @@ RESERVED_VARIABLE_NAMES = ("G", "F", "X", "U", "W")
 
 
 def resolve_theory(theory, sink: DiagnosticSink) -> None:
-    from .theory import Assumption
-
     for name, var in theory.env.items():
         _check_env_type(theory, var, sink)
         if theory.program.kind_of(name) is not None:
@@ -83,8 +96,6 @@ def _check_actuated(theory, sink: DiagnosticSink) -> None:
                 if isinstance(item, A.Actuated):
                     for name in item.names:
                         if name not in theory.env:
-                            from .theory import word_span
-
                             sink.error(word_span(item.span, name), f"actuated names {name}, which is not a declared environment variable",
                                        f"the environment variables are {', '.join(theory.env)}" if theory.env else "declare it with env NAME : TYPE")
         return
@@ -650,3 +661,32 @@ def _compatible(a: A.TypeExpr, b: A.TypeExpr) -> bool:
     if a in (NUM, INT) and b in (NUM, INT):
         return True
     return a == b
+
+
+def word_span(span: Optional[Span], word: str) -> Optional[Span]:
+    """The span of the first occurrence of ``word`` inside ``span`` (for items
+    whose parts keep no span of their own, such as labels and actuated names);
+    ``span`` itself when it is not found."""
+    if span is None:
+        return None
+    lines = span.source.text.splitlines()
+    for number in range(span.line, min(span.end_line, len(lines)) + 1):
+        text = lines[number - 1]
+        start = span.column - 1 if number == span.line else 0
+        end = span.end_column - 1 if number == span.end_line else len(text)
+        at = _find_word(text, word, start, end)
+        if at >= 0:
+            return Span(span.source, number, at + 1, number, at + 1 + len(word))
+    return span
+
+
+def _find_word(text: str, word: str, start: int, end: int) -> int:
+    at = text.find(word, start, end)
+    while at >= 0:
+        before = text[at - 1] if at > 0 else " "
+        after = text[at + len(word)] if at + len(word) < len(text) else " "
+        if not (word[0].isalnum() and (before.isalnum() or before == "_")) and \
+                not (word[-1].isalnum() and (after.isalnum() or after in "_'")):
+            return at
+        at = text.find(word, at + 1, end)
+    return -1

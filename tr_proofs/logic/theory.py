@@ -18,23 +18,11 @@ from typing import Optional
 
 from ..diagnostics import Diagnostic, DiagnosticSink, InputError, Span
 from ..lang import ast as A
+from ..lang.check import check_program
 from ..lang.model import Program, build_program
 from ..syntax.parser import parse_module_file
 from . import formula as L
-
-
-@dataclass(frozen=True)
-class Assumption:
-    """One ``assume (label) kind: formula`` after resolution."""
-
-    label: str
-    kind: str  # sensor | action | physics | system
-    formula: L.Formula
-    span: Optional[Span] = field(default=None, compare=False)
-
-    @property
-    def tag(self) -> str:
-        return f"({self.label})"
+from .resolve import Assumption, resolve_theory, word_span  # noqa: F401 - Assumption and word_span are used through this module
 
 
 FRAME = "(frame)"
@@ -125,9 +113,6 @@ def theory_from_modules(path: str, modules: list[A.Module], *, check: bool = Tru
     theory = Theory(path, modules, program)
     _collect_theory_items(theory, modules, sink)
     if check:
-        from ..lang.check import check_program
-        from .resolve import resolve_theory
-
         check_program(program, sink)
         resolve_theory(theory, sink)
     if not collect:
@@ -206,32 +191,3 @@ def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: Diagnos
                 if tasks_here and item is tasks_here[0]:
                     theory.task, theory.task_span = item.call, item.span
     theory.actuated = tuple(actuated)
-
-
-def word_span(span: Optional[Span], word: str) -> Optional[Span]:
-    """The span of the first occurrence of ``word`` inside ``span`` (for items
-    whose parts keep no span of their own, such as labels and actuated names);
-    ``span`` itself when it is not found."""
-    if span is None:
-        return None
-    lines = span.source.text.splitlines()
-    for number in range(span.line, min(span.end_line, len(lines)) + 1):
-        text = lines[number - 1]
-        start = span.column - 1 if number == span.line else 0
-        end = span.end_column - 1 if number == span.end_line else len(text)
-        at = _find_word(text, word, start, end)
-        if at >= 0:
-            return Span(span.source, number, at + 1, number, at + 1 + len(word))
-    return span
-
-
-def _find_word(text: str, word: str, start: int, end: int) -> int:
-    at = text.find(word, start, end)
-    while at >= 0:
-        before = text[at - 1] if at > 0 else " "
-        after = text[at + len(word)] if at + len(word) < len(text) else " "
-        if not (word[0].isalnum() and (before.isalnum() or before == "_")) and \
-                not (word[-1].isalnum() and (after.isalnum() or after in "_'")):
-            return at
-        at = text.find(word, at + 1, end)
-    return -1

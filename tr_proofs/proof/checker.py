@@ -46,7 +46,7 @@ from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
 from ..logic import formula as L
 from ..logic.shapes import inductive_body, window_assumption
-from ..logic.theory import ACTION, FRAME, Theory, load_theory
+from ..logic.theory import ACTION, FRAME, Theory, load_theory, word_span
 from ..obligations.discharge import Outcome, theory_vacuity
 from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
 
@@ -271,8 +271,6 @@ class Checker:
         definition named like an environment variable, definitions that refer
         to each other in a cycle (reported once, at the first of them) or to
         one further down."""
-        from ..logic.theory import word_span
-
         errors: list[Diagnostic] = []
         theorems: dict[str, TheoremSpec] = {}
         defined: dict[str, Definition] = {}

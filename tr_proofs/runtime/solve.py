@@ -47,8 +47,9 @@ import math
 from fractions import Fraction
 from typing import Callable, Iterator, Optional
 
-from ..diagnostics import RuntimeEvalError, UnsupportedError
+from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from ..lang.model import FunctionInfo, Program, RelationInfo
 from ..lang.printer import print_term
 from .store import BeliefStore
@@ -850,11 +851,8 @@ BUILTIN_FUNCTIONS: dict[tuple[str, int], Callable[[_Context, tuple, A.Compound],
     ("round", 1): _unary_number(lambda x: num(Fraction(_round_half_away(x.value)), True)),
 }
 
-UNSUPPORTED_FUNCTIONS = {
-    name: "its value is not an exact rational"
-    for name in ("sqrt", "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "pi", "e")
-}
-UNSUPPORTED_FUNCTIONS.update({name: "a random value would make runs unrepeatable" for name in ("random_int", "random_num", "random")})
+if set(BUILTIN_FUNCTIONS) != COMPUTED_FUNCTIONS:
+    raise InternalError("the runtime's arithmetic functions are not lang.arithmetic.COMPUTED_FUNCTIONS")
 
 
 # ----------------------------------------------------------- built-in relations

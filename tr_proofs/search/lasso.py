@@ -222,7 +222,7 @@ class IncrementalLasso:
         import os
         import re
 
-        from ..report.io import create_new
+        from ..files import create_new
 
         os.makedirs(self.settings.smt2_dir, exist_ok=True)
         stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{self.description} k={self.k}")[:80]

@@ -19,6 +19,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
+from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from ..logic import formula as L
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
@@ -942,9 +943,7 @@ def _unexpected_token(error: UnexpectedToken, source: Source, start: str, parser
             and previous.end_pos == tok.start_pos):
         # formula position (U and W could follow): a call is not a formula
         name = str(previous)
-        from ..runtime.solve import BUILTIN_FUNCTIONS, UNSUPPORTED_FUNCTIONS
-
-        if name in UNSUPPORTED_FUNCTIONS or any(n == name for n, _ in BUILTIN_FUNCTIONS):
+        if name in UNSUPPORTED_FUNCTIONS or any(n == name for n, _ in COMPUTED_FUNCTIONS):
             hint = (f"formula terms have arithmetic (+ - * /) but no function calls; "
                     f"compare inside a belief instead, e.g. bel (see(D) & {name}(D) < 1)")
         else:

@@ -23,7 +23,7 @@ import stat
 import tempfile
 from typing import Iterable
 
-from ..diagnostics import Diagnostic, InputError
+from .diagnostics import Diagnostic, InputError
 
 
 class OutputError(InputError):
