@@ -140,7 +140,7 @@ def test_the_regression_formula_is_not_refuted_at_bound_20():
 
 def test_an_eventually_by_the_papers_argument(tmp_path):
     """F B: physics progress for R = ¬B, then kernel rule eventually."""
-    from obligations.catalogue import ALL_PROVED, write
+    from catalogue import ALL_PROVED, write
     from tr_proofs.logic.resolve import resolve_property
     from tr_proofs.logic.theory import load_theory
     from tr_proofs.syntax.parser import parse_formula

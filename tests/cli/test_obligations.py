@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from obligations.catalogue import (ALL_PROVED, FAR, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
+from catalogue import (ALL_PROVED, FAR, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
                                    PAPER_RULE4_LABELS, PAPER_VERDICTS, TASK, paper_text, with_assumptions,
                                    without_assumption, write)
 from tr_proofs.cli import main

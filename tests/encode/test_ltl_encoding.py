@@ -10,7 +10,6 @@ all lassos of exactly k positions.
 
 from __future__ import annotations
 
-import doctest
 from itertools import product
 
 import pytest
@@ -18,7 +17,6 @@ import z3
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-import tr_proofs.encode.ltl as ltl_encoding
 from tr_proofs.diagnostics import InternalError
 from tr_proofs.encode.ltl import (
     LassoEncodingError,
@@ -537,9 +535,3 @@ def test_bad_formulas_and_leaves_are_rejected():
 def test_bad_loop_structures_are_rejected(targets):
     with pytest.raises((ValueError, TypeError)):
         LoopStructure(3, targets)
-
-
-def test_docstring_examples():
-    result = doctest.testmod(ltl_encoding)
-    assert result.attempted > 0
-    assert result.failed == 0

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from obligations.catalogue import write
+from catalogue import write
 from tr_proofs.encode.state import TheoryEncoding, uniqueness_assumption
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.obligations import discharge as D

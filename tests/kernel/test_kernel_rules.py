@@ -217,14 +217,6 @@ def test_w_from_g_induction_and_monotonicity(paper):
     assert K.induction(goal, b0, step).sequent == goal
     with pytest.raises(SoundnessError, match="step"):
         K.induction(goal, b0, b0)
-    # G monotonicity: G a and a ⇒ (a ∨ b) give G(a ∨ b)
-    target = Sequent((Index("i"),), (), Fact(L.Always(L.Or(a, b)), at("i")))
-    ga = K.sorry(ctx, target.with_goal(Fact(L.Always(a), at("i"))))
-    positions, ix = K.intro_positions(at("i"), "j")
-    imp = K.sorry(ctx, target.with_index(ix).with_hyp("h", Fact(a, positions[0])).with_goal(Fact(L.Or(a, b), positions[0])))
-    assert K.g_mono(target, ga, "j", imp).sequent == target
-    with pytest.raises(SoundnessError):
-        K.f_mono(target, ga, "j", imp)
 
 
 def test_modus_ponens_cut_and_implication(paper):

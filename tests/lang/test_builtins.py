@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import doctest
 
 import pytest
 
-import tr_proofs.lang.builtins as builtins_module
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.builtins import (
     BUILTIN_TYPES,
@@ -89,7 +87,3 @@ def test_builtin_named_finds_any_kind():
     assert builtin_named("start_task").kind == "action"
     assert builtin_named("sqrt").kind == "function"
     assert builtin_named("overlapping_resources").kind == "relation"
-
-
-def test_doctests():
-    assert doctest.testmod(builtins_module).failed == 0

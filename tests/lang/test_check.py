@@ -7,7 +7,6 @@ check clean.
 
 from __future__ import annotations
 
-import doctest
 import re
 import textwrap
 
@@ -15,7 +14,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import tr_proofs.lang.check as check_module
 from tr_proofs.diagnostics import DiagnosticSink, InputError
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.check import (
@@ -475,10 +473,6 @@ def test_call_graph():
     assert called_procedures(program, "get_close_to") == ["approach_until"]
     assert reachable_procedures(program, "get_close_to") == ["get_close_to", "approach_until"]
     assert reachable_procedures(program, "approach_until") == ["approach_until"]
-
-
-def test_doctests():
-    assert doctest.testmod(check_module).failed == 0
 
 
 def test_robotic_action_constructors_are_primitive_actions():

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import doctest
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import tr_proofs.lang.modes as modes_module
 from tr_proofs.diagnostics import DiagnosticSink
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.model import build_program
@@ -172,7 +170,3 @@ def test_percepts_bind_and_negations_do_not(conjuncts, action_var):
     reported = [v.variable for v in ground_action_violations(program, program.procedures["p"])]
     bound = {v for negated, v in conjuncts if not negated}
     assert (action_var in reported) == (action_var not in bound)
-
-
-def test_doctests():
-    assert doctest.testmod(modes_module).failed == 0

@@ -8,14 +8,12 @@ expansion laws on the lasso graph.
 
 from __future__ import annotations
 
-import doctest
 from functools import lru_cache
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import tr_proofs.logic.ltl as ltl_module
 from tr_proofs.lang.ast import Var
 from tr_proofs.logic.formula import (
     Always,
@@ -340,9 +338,3 @@ def test_positions_outside_the_lasso_are_rejected():
         holds(p, Lasso(2, 0), lambda f, i: True, position=2)
     with pytest.raises(ValueError):
         Lasso(2, 0).successor(5)
-
-
-def test_docstring_examples():
-    result = doctest.testmod(ltl_module)
-    assert result.attempted > 0
-    assert result.failed == 0

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from obligations.catalogue import (ALL_PROVED, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
+from catalogue import (ALL_PROVED, INCONSISTENT_LABELS, INCONSISTENT_LINES, NEAR, NO_DEFAULT, PAPER,
                                    PAPER_RULE4_LABELS, PAPER_VERDICTS, TASK, THREE_NUM_FACTS, TWO_STATE_CONFLICT,
                                    paper_text, unknown_rule4_text, with_assumptions, without_assumption, write)
 from tr_proofs.diagnostics import SoundnessError

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from obligations.catalogue import FAR, NEAR, PAPER, PAPER_VERDICTS, TASK
+from catalogue import FAR, NEAR, PAPER, PAPER_VERDICTS, TASK
 from tr_proofs.lang.printer import print_formula
 from tr_proofs.logic import formula as L
 from tr_proofs.logic.theory import load_theory

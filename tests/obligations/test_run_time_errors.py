@@ -11,7 +11,7 @@ import json
 import pytest
 import z3
 
-from obligations.catalogue import write
+from catalogue import write
 from tr_proofs.cli import main
 from tr_proofs.diagnostics import RuntimeEvalError, SoundnessError
 from tr_proofs.encode.state import TheoryEncoding

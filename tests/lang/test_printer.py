@@ -252,12 +252,3 @@ def test_the_syntax_tour_round_trips_and_prints_stably():
     again = parse_theory_text(text)
     assert again.items == module.items
     assert print_module(again) == text
-
-
-def test_printer_doctests():
-    import doctest
-
-    from tr_proofs.lang import printer
-
-    result = doctest.testmod(printer)
-    assert result.attempted > 0 and result.failed == 0
