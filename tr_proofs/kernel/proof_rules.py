@@ -23,9 +23,6 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
     Γ ⊢ false@p   ⟹   Γ ⊢ f                                      ex falso
     Γ ⊢ GA@p   ⟹   Γ ⊢ (A W B)@p                                 W from G
     Γ ⊢ φ@p    Γ ⊢ G(φ ⇒ Xφ)@p   ⟹   Γ ⊢ Gφ@p                    induction
-    Γ ⊢ Gφ@p ; j fresh; Γ, j ≥ p, φ@j ⊢ ψ@j  ⟹  Γ ⊢ Gψ@p         G monotonicity
-    Γ ⊢ Fφ@p ; j fresh; Γ, j ≥ p, φ@j ⊢ ψ@j  ⟹  Γ ⊢ Fψ@p         F monotonicity
-    Γ ⊢ (A U B)@p ; A@j ⊢ A′@j ; B@j ⊢ B′@j  ⟹  Γ ⊢ (A′ U B′)@p  U monotonicity (W likewise)
     Γ ⊢ h    Γ, h ⊢ f   ⟹   Γ ⊢ f                                cut
     ⊢ φ (a system or physics assumption, at state 0 or ε_0)      assumption
     T, C ⊢ Gφ (closed)   ⟹   Γ ⊢ Gφ@p                            suffix
@@ -220,49 +217,6 @@ def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
     _need(base.sequent.goal == Fact(phi, goal.pos), "induction: the base is not φ at the goal's position")
     _need(step.sequent.goal == Fact(L.Always(L.Implies(phi, L.Next(phi))), goal.pos), "induction: the step is not G(φ ⇒ X φ)")
     return _theorem(base.context, target, "induction", (base, step))
-
-
-def _mono(target: Sequent, th: Theorem, j: str, step: Theorem, op) -> Theorem:
-    _premise(th, target, "monotonicity")
-    f = th.sequent.goal
-    _need(isinstance(f.formula, op) and isinstance(target.goal.formula, op), "monotonicity: operators differ")
-    _need(f.pos == target.goal.pos, "monotonicity: positions differ")
-    _fresh(target, j)
-    positions, ix = intro_positions(f.pos, j)
-    _need(len(positions) == 1, "monotonicity over the environment sequence: use G introduction")
-    inner = target.with_index(ix)
-    hyps = step.sequent.hyps
-    _need(len(hyps) >= 1, "monotonicity: the step has no hypothesis")
-    name, h = hyps[-1]
-    _need(h == Fact(f.formula.arg, positions[0]), "monotonicity: the step does not assume φ@j")
-    _premise(step, inner.with_hyp(name, h), "monotonicity")
-    _need(step.sequent.goal == Fact(target.goal.formula.arg, positions[0]), "monotonicity: the step does not prove ψ@j")
-    return _theorem(th.context, target, f"{'G' if op is L.Always else 'F'} monotonicity", (th, step))
-
-
-def g_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
-    return _mono(target, th, j, step, L.Always)
-
-
-def f_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
-    return _mono(target, th, j, step, L.Eventually)
-
-
-def uw_mono(target: Sequent, th: Theorem, j: str, left: Theorem, right: Theorem) -> Theorem:
-    """U and W are monotone in both arguments."""
-    _premise(th, target, "monotonicity")
-    f, goal = th.sequent.goal, target.goal
-    _need(type(f.formula) is type(goal.formula) and isinstance(goal.formula, (L.Until, L.Unless)), "monotonicity: not U or W")
-    _need(f.pos == goal.pos, "monotonicity: positions differ")
-    _fresh(target, j)
-    positions, ix = intro_positions(f.pos, j)
-    _need(len(positions) == 1, "monotonicity over the environment sequence is not supported")
-    for step, a, b in ((left, f.formula.left, goal.formula.left), (right, f.formula.right, goal.formula.right)):
-        name, h = step.sequent.hyps[-1]
-        _need(h == Fact(a, positions[0]), "monotonicity: a step does not assume the premise's argument")
-        _premise(step, target.with_index(ix).with_hyp(name, h), "monotonicity")
-        _need(step.sequent.goal == Fact(b, positions[0]), "monotonicity: a step does not prove the goal's argument")
-    return _theorem(th.context, target, f"{type(goal.formula).__name__} monotonicity", (th, left, right))
 
 
 # ------------------------------------------------------------- the theory

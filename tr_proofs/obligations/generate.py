@@ -26,7 +26,10 @@ from typing import Optional
 from ..diagnostics import UnsupportedError
 from ..lang import ast as A
 from ..lang.ast import substitute_condition
-from ..encode.program import value_key
+from ..encode.percepts import PerceptTable
+from ..encode.program import instantiate_call, reachable_instances, value_key
+from ..encode.sorts import Sorts
+from ..encode.symbolic import Evaluator
 from ..logic import formula as L
 from ..logic.theory import Theory
 
@@ -60,11 +63,6 @@ class ProgramSurvey:
 
 
 def survey(theory: Theory, task: A.Term) -> ProgramSurvey:
-    from ..encode.percepts import PerceptTable
-    from ..encode.program import reachable_instances
-    from ..encode.sorts import Sorts
-    from ..encode.symbolic import Evaluator
-
     out = ProgramSurvey()
     sorts = Sorts(theory.program, sources=[a.formula for a in theory.assumptions] + list(theory.init) + [task])
     try:
@@ -74,8 +72,6 @@ def survey(theory: Theory, task: A.Term) -> ProgramSurvey:
         table = None
     evaluator = Evaluator(theory.program, sorts)
     if table is None:
-        from ..encode.program import instantiate_call
-
         root = instantiate_call(theory.program, task)
         out.instances = [root]
         return out

@@ -15,7 +15,7 @@ from typing import Optional
 
 from ..kernel.sequent import ENV, Fact, OrFact, Pos
 from ..lang import ast as A
-from ..lang.printer import print_formula, print_term
+from ..lang.printer import print_condition, print_formula, print_term
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME
 
@@ -425,8 +425,6 @@ def latex_formula(f: L.Formula, prec: int = 0) -> str:
     if isinstance(f, L.Compare):
         return wrap(f"{latex_term(f.left)} {_CMP[f.op]} {latex_term(f.right)}", 9)
     if isinstance(f, L.Bel):
-        from ..lang.printer import print_condition
-
         q = f.query
         if isinstance(q, A.Query):
             return "\\mathbf{bel}\\ " + latex_term(q.term)

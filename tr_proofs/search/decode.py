@@ -25,7 +25,7 @@ from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
-from ..encode.program import value_key
+from ..encode.program import SymbolicItem, value_key
 from ..encode.state import TheoryEncoding
 from ..encode.symbolic import ZVal
 
@@ -163,8 +163,6 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
     A percept with a num or int argument is pinned through its fact slots; a
     store with more such facts than slots cannot be represented and raises
     :class:`~tr_proofs.diagnostics.UnsupportedError`."""
-    from ..diagnostics import UnsupportedError
-
     sem = TraceSemantics(enc.theory, enc.task, trace)
     out: list[z3.BoolRef] = []
     for i, ts in enumerate(trace.states):
@@ -217,8 +215,6 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
 def _same_actions(enc: TheoryEncoding, items, actions) -> Optional[z3.BoolRef]:
     """A constraint that the outcome's items are exactly the runtime's actions
     (None when they cannot be: another functor or number of items)."""
-    from ..encode.program import SymbolicItem
-
     if len(items) != len(actions):
         return None
     parts = []
