@@ -54,7 +54,7 @@ class CallInstance:
 
 
 @dataclass
-class Outcome:
+class RuleOutcome:
     """One possible action of a rule: its items after the guard's bindings."""
 
     items: tuple[A.Term | "SymbolicItem", ...]
@@ -242,7 +242,7 @@ def action_vars(rule: A.TelRule) -> frozenset[str]:
     return frozenset(names)
 
 
-def rule_outcomes(program: Program, rule: A.TelRule, bindings: dict, span, evaluator: Optional[Evaluator] = None) -> list[Outcome]:
+def rule_outcomes(program: Program, rule: A.TelRule, bindings: dict, span, evaluator: Optional[Evaluator] = None) -> list[RuleOutcome]:
     """The possible actions of ``rule`` under guard solution ``bindings``: its
     action, or for a timed sequence ``[a:7, b:2]`` each of its actions, since a
     trace has no clock to say which is the current one.  ``evaluator``
@@ -254,23 +254,23 @@ def rule_outcomes(program: Program, rule: A.TelRule, bindings: dict, span, evalu
     return [rule_outcome(program, rule, bindings, span, evaluator)]
 
 
-def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span, evaluator: Optional[Evaluator] = None) -> Outcome:
+def rule_outcome(program: Program, rule: A.TelRule, bindings: dict, span, evaluator: Optional[Evaluator] = None) -> RuleOutcome:
     """The action of ``rule`` under guard solution ``bindings``."""
     action = rule.action
     if rule.pp_only or action is None:
-        return Outcome(())
+        return RuleOutcome(())
     if action.timed is not None:
         raise InternalError("a timed sequence has several outcomes: use rule_outcomes")
     items = []
     for item in action.items:
         items.append(_substitute(item, bindings, rule, program, evaluator))
     if len(items) == 1 and isinstance(items[0], A.Compound | A.Atom) and A.call_key(items[0])[0] in program.procedures:
-        return Outcome(tuple(items), None, True)
+        return RuleOutcome(tuple(items), None, True)
     for it in items:
         name = it.functor if isinstance(it, SymbolicItem) else A.call_key(it)[0]
         if name in program.procedures:
             raise UnsupportedError("a procedure call in a tuple with other actions", rule.span)
-    return Outcome(tuple(items))
+    return RuleOutcome(tuple(items))
 
 
 def _substitute(term: A.Term, bindings: dict, rule: A.TelRule, program: Program, evaluator: Optional[Evaluator]):
@@ -316,7 +316,7 @@ def _function_value(call: A.Compound, rule: A.TelRule, evaluator: Optional[Evalu
     raise UnsupportedError(f"{print_term(call)} in an action, whose value depends on the belief store", where)
 
 
-def outcome_key(o: Outcome):
+def outcome_key(o: RuleOutcome):
     parts = []
     for it in o.items:
         if isinstance(it, SymbolicItem):
@@ -332,7 +332,7 @@ class RuleSchema:
     instance: CallInstance
     index: int  # 1-based
     rule: A.TelRule
-    outcomes: list[Outcome] = field(default_factory=list)
+    outcomes: list[RuleOutcome] = field(default_factory=list)
     keep: frozenset[str] = frozenset()
 
 

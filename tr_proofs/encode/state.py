@@ -27,7 +27,7 @@ from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
-from .program import (MAX_INSTANCES, CallInstance, Outcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
+from .program import (MAX_INSTANCES, CallInstance, RuleOutcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
                       held_solutions, outcome_key, reachable_instances, rule_outcomes, same_instance, value_key)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
@@ -49,7 +49,7 @@ class Template:
 class RuleChoice:
     """One possible outcome of rule j of C in one state."""
 
-    outcome: Outcome
+    outcome: RuleOutcome
     cond: z3.BoolRef  # the guard has a solution giving this outcome
     sel: Optional[z3.BoolRef]  # chosen (None when the rule has one outcome)
     solutions: list = field(default_factory=list)  # the guard solutions (Sol) giving it

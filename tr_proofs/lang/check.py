@@ -65,7 +65,7 @@ LOADING_DIRECTIVES = ("consult", "pconsult", "ensure_loaded", "load")
 def check_program(program: Program, sink: DiagnosticSink) -> None:
     """Reference, arity, type and mode checks of a whole program; errors and
     warnings go to ``sink``."""
-    Checker(program, sink).run()
+    TypeChecker(program, sink).run()
 
 
 def external_sources(program: Program) -> list[str]:
@@ -488,7 +488,7 @@ class _Scope:
         self.vars.update(saved)
 
 
-class Checker:
+class TypeChecker:
     """One pass over a program's items; each kind of node has its method."""
 
     def __init__(self, program: Program, sink: DiagnosticSink):

@@ -16,7 +16,7 @@ The Z3 encoding takes this runtime as its reference semantics.
 from .control import ControlAction, control_actions
 from .evaluate import Evaluation, Firing, check_task, evaluate_call
 from .percepts import PerceptTrace, format_percepts, parse_percepts, read_percepts, write_percepts
-from .simulate import SimulationError, Step, iter_simulate, simulate
+from .simulate import SimulationError, SimulationStep, iter_simulate, simulate
 from .solve import Solver
 from .store import BeliefStore
 
@@ -34,7 +34,7 @@ __all__ = [
     "parse_percepts",
     "format_percepts",
     "write_percepts",
-    "Step",
+    "SimulationStep",
     "SimulationError",
     "simulate",
     "iter_simulate",

@@ -32,7 +32,7 @@ from .store import BeliefStore
 
 
 @dataclass(frozen=True)
-class Step:
+class SimulationStep:
     """One step of a run: the batch (1-based ``index``), the belief store it
     gave (with its ``do`` facts), the evaluation and the control actions."""
 
@@ -90,7 +90,7 @@ class SimulationError(RuntimeEvalError):
     """The program failed at a step (no fireable rule, a non-ground action,
     ...): the message says which step; ``steps`` are those completed before."""
 
-    def __init__(self, step: int, cause: RuntimeEvalError, steps: Sequence[Step]):
+    def __init__(self, step: int, cause: RuntimeEvalError, steps: Sequence[SimulationStep]):
         super().__init__(f"step {step}: {cause}", cause.span, cause.detail)
         self.step = step
         self.cause = cause
@@ -116,7 +116,7 @@ def iter_simulate(
     *,
     solver: Optional[Solver] = None,
     allow_incomplete: bool = False,
-) -> Iterator[Step]:
+) -> Iterator[SimulationStep]:
     """The steps of the run, one per batch, as they are computed.  ``task``
     None takes the theory's task.  A program failure at a step raises
     :class:`SimulationError` (with ``allow_incomplete``, a call with no
@@ -130,7 +130,7 @@ def iter_simulate(
     task = check_task(program, task, solver)
     previous: Optional[Evaluation] = None
     previous_actions: tuple[A.Term, ...] = ()
-    done: list[Step] = []
+    done: list[SimulationStep] = []
     for index, batch in enumerate(batches, start=1):
         store = BeliefStore(program, batch)
         try:
@@ -138,7 +138,7 @@ def iter_simulate(
         except RuntimeEvalError as exc:
             raise SimulationError(index, exc, done) from None
         control = tuple(control_actions(previous_actions, evaluation.actions, program))
-        step = Step(index, store.percepts, evaluation, control, store.with_do(evaluation.do_facts))
+        step = SimulationStep(index, store.percepts, evaluation, control, store.with_do(evaluation.do_facts))
         done.append(step)
         yield step
         previous = evaluation
@@ -152,8 +152,8 @@ def simulate(
     *,
     solver: Optional[Solver] = None,
     allow_incomplete: bool = False,
-) -> list[Step]:
-    """``simulate(theory_or_program, task, batches) -> list[Step]``; see
+) -> list[SimulationStep]:
+    """``simulate(theory_or_program, task, batches) -> list[SimulationStep]``; see
     :func:`iter_simulate`."""
     return list(iter_simulate(theory_or_program, task, batches, solver=solver, allow_incomplete=allow_incomplete))
 
