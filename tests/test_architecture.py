@@ -90,6 +90,22 @@ PENDING_KERNEL_IMPORTS: dict[tuple[str, str], str] = {
     ("tr_proofs.kernel.discharge", "tr_proofs.files"): "SMT-LIB dumps; the solver module of branch h-g writes them",
 }
 
+#: Function-level imports of a module the importer also imports at top level
+#: (they hide nothing and save nothing), not removed yet: (importer, imported).
+#: They are in files other work of issue 10 and 17 is changing.
+PENDING_REPEATED_LAZY_IMPORTS: dict[tuple[str, str], str] = {
+    ("tr_proofs.kernel.rules", "tr_proofs.diagnostics"): "kernel (branch h-g)",
+    ("tr_proofs.kernel.theorem", "tr_proofs.lang.printer"): "kernel (branch h-g)",
+    ("tr_proofs.verify", "tr_proofs.kernel.rules"): "verify (branch h-g)",
+    ("tr_proofs.proof.checker", "tr_proofs.kernel.sequent"): "the proof checker (branch h-g)",
+    ("tr_proofs.obligations.discharge", "tr_proofs.diagnostics"): "obligations (branch h-g)",
+    ("tr_proofs.encode.state", "tr_proofs.encode.percepts"): "encode (issue 17)",
+    ("tr_proofs.encode.state", "tr_proofs.lang.printer"): "encode (issue 17)",
+    ("tr_proofs.encode.percepts", "tr_proofs.lang.printer"): "encode (issue 17)",
+    ("tr_proofs.logic.formula", "tr_proofs.lang.ast"): "logic (issue 17)",
+    ("tr_proofs.logic.semantics", "tr_proofs.runtime.terms"): "logic (issue 17)",
+}
+
 SOLVER_MODULE = "tr_proofs.solver"
 #: Until the solver module exists (branch h-g, 4a4ad36), the modules that
 #: create a Z3 solver themselves.  Once tr_proofs/solver.py exists, only it may.
@@ -203,6 +219,18 @@ def kernel_imports_outside(graph, allowed: frozenset[str]) -> dict[tuple[str, st
     return out
 
 
+def repeated_lazy_imports(graph) -> dict[tuple[str, str], int]:
+    """(importer, imported) -> line, for a function-level import of a module
+    that the importer imports at top level too."""
+    out = {}
+    for m, imps in graph.items():
+        top = {t for t, lazy, _ in imps if not lazy}
+        for t, lazy, line in imps:
+            if lazy and t in top:
+                out.setdefault((m, t), line)
+    return out
+
+
 def _calls(tree: ast.AST):
     for node in ast.walk(tree):
         if isinstance(node, ast.Call):
@@ -269,6 +297,10 @@ def test_the_kernel_imports_only_its_allow_list():
     _must_match(kernel_imports_outside(GRAPH, KERNEL_MAY_IMPORT), PENDING_KERNEL_IMPORTS, "a kernel import outside the allow-list")
 
 
+def test_no_function_level_import_repeats_a_top_level_one():
+    _must_match(repeated_lazy_imports(GRAPH), PENDING_REPEATED_LAZY_IMPORTS, "a lazy import that repeats a top-level one")
+
+
 def test_theorems_are_constructed_only_in_the_kernel():
     _must_match(theorem_constructions(TREES), {}, "a Theorem constructed outside the kernel")
 
@@ -314,10 +346,11 @@ def _tree(tmp_path: Path, modules: dict[str, str]) -> Path:
 def test_a_lazy_import_that_closes_a_cycle_is_found(tmp_path):
     root = _tree(tmp_path, {
         "lang.model": "from . import check\n",
-        "lang.check": "def f():\n    from .model import g\n",
+        "lang.check": "from . import model\n\ndef f():\n    from .model import g\n",
     })
     _, graph, _ = import_graph(root)
     assert module_cycles(graph) == [frozenset({"tr_proofs.lang.model", "tr_proofs.lang.check"})]
+    assert set(repeated_lazy_imports(graph)) == {("tr_proofs.lang.check", "tr_proofs.lang.model")}
 
 
 def test_a_cycle_between_packages_is_found(tmp_path):

@@ -13,7 +13,7 @@ simulator does not support.
 
 from __future__ import annotations
 
-from ..diagnostics import InputError, UnsupportedError
+from ..diagnostics import Diagnostic, InputError, UnsupportedError
 from ..lang.printer import print_term
 
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -83,8 +83,6 @@ def run(args, out) -> int:
 def _report_failure(out, failure) -> None:
     """The error at FILE:LINE:COL with its source line, then the details (the
     belief store, the calling chain) indented below it."""
-    from ..diagnostics import Diagnostic
-
     out.diagnostic(Diagnostic("error", str(failure), failure.span))
     for line in (failure.detail or "").splitlines():
         out.stderr.write("    " + line + "\n")

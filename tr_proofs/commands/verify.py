@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..diagnostics import InputError
+from ..diagnostics import DiagnosticSink, InputError
 
 EXIT_OK, EXIT_FAILED = 0, 1
 
@@ -79,7 +79,6 @@ def settings_from(args):
 
 
 def task_from(args, theory):
-    from ..diagnostics import DiagnosticSink
     from ..lang.check import check_ground_call
     from ..syntax.parser import parse_term
 
