@@ -128,6 +128,11 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
         return
     space = space_for(theory, spec.text, text)
     every = list(space.states())
+    if not every:
+        # the runtime stops on every belief store of this theory (e.g. a guard
+        # `not p(W)` with W unbound): there is no lasso to pin
+        event("no state the runtime can evaluate")
+        reject()
     consistent = space.consistent_states()
     k = data.draw(st.integers(1, MAX_K), label="k")
     pools = [every] + ([consistent] if consistent else [])
