@@ -27,7 +27,7 @@ from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import Assumption, Theory
 from .percepts import PerceptTable, StatePercepts
-from .program import (MAX_INSTANCES, CallInstance, Outcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
+from .program import (MAX_INSTANCES, CallInstance, RuleOutcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
                       held_solutions, outcome_key, reachable_instances, rule_outcomes, same_instance, value_key)
 from .sorts import Sorts, num_val
 from .symbolic import FALSE, TRUE, Evaluator, SVal, ZVal, conj, disj, neg, terms_equal
@@ -49,7 +49,7 @@ class Template:
 class RuleChoice:
     """One possible outcome of rule j of C in one state."""
 
-    outcome: Outcome
+    outcome: RuleOutcome
     cond: z3.BoolRef  # the guard has a solution giving this outcome
     sel: Optional[z3.BoolRef]  # chosen (None when the rule has one outcome)
     solutions: list = field(default_factory=list)  # the guard solutions (Sol) giving it
@@ -70,32 +70,6 @@ class SymState:
     held: dict[tuple[str, int], z3.BoolRef] = field(default_factory=dict)  # rules kept active (commit_while ...)
     raises: dict[str, z3.BoolRef] = field(default_factory=dict)  # C's evaluation may stop with an error
     typing: list[z3.BoolRef] = field(default_factory=list)
-
-
-def strip_foralls(f: L.Formula) -> tuple[tuple[L.QVar, ...], L.Formula]:
-    vs: list[L.QVar] = []
-    while isinstance(f, L.Forall):
-        vs.extend(f.vars)
-        f = f.body
-    return tuple(vs), f
-
-
-def is_window(f: L.Formula) -> bool:
-    """A formula whose only temporal operators are X directly on state formulas."""
-    if isinstance(f, L.Next):
-        return not L.is_temporal(f.arg)
-    if isinstance(f, (L.Always, L.Eventually, L.Until, L.Unless)):
-        return False
-    return all(is_window(c) for c in L.children(f))
-
-
-def window_assumption(f: L.Formula) -> Optional[tuple[tuple[L.QVar, ...], L.Formula]]:
-    """``∀x̄. G φ`` with φ a window formula: (x̄, φ); otherwise None.  These are the
-    G/X-only system assumptions that the k-induction step may use."""
-    vs, body = strip_foralls(f)
-    if isinstance(body, L.Always) and is_window(body.arg):
-        return vs, body.arg
-    return None
 
 
 class TheoryEncoding:

@@ -23,9 +23,6 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
     Γ ⊢ false@p   ⟹   Γ ⊢ f                                      ex falso
     Γ ⊢ GA@p   ⟹   Γ ⊢ (A W B)@p                                 W from G
     Γ ⊢ φ@p    Γ ⊢ G(φ ⇒ Xφ)@p   ⟹   Γ ⊢ Gφ@p                    induction
-    Γ ⊢ Gφ@p ; j fresh; Γ, j ≥ p, φ@j ⊢ ψ@j  ⟹  Γ ⊢ Gψ@p         G monotonicity
-    Γ ⊢ Fφ@p ; j fresh; Γ, j ≥ p, φ@j ⊢ ψ@j  ⟹  Γ ⊢ Fψ@p         F monotonicity
-    Γ ⊢ (A U B)@p ; A@j ⊢ A′@j ; B@j ⊢ B′@j  ⟹  Γ ⊢ (A′ U B′)@p  U monotonicity (W likewise)
     Γ ⊢ h    Γ, h ⊢ f   ⟹   Γ ⊢ f                                cut
     ⊢ φ (a system or physics assumption, at state 0 or ε_0)      assumption
     T, C ⊢ Gφ (closed)   ⟹   Γ ⊢ Gφ@p                            suffix
@@ -40,6 +37,7 @@ import z3
 
 from ..diagnostics import SoundnessError
 from ..logic import formula as L
+from ..logic.shapes import is_window, negate, window_assumption
 from .discharge import Query, SolverSettings, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
 from .theorem import _KERNEL, Check, Context, Theorem
@@ -176,11 +174,6 @@ def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Th
     return _theorem(ev.context, target, "F elimination", (ev, case))
 
 
-def negate(f: L.Formula) -> L.Formula:
-    """¬f, with a double negation removed (¬¬Q is Q)."""
-    return f.arg if isinstance(f, L.Not) else L.Not(f)
-
-
 def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no: Theorem, prop: L.Formula, pos: Pos) -> Theorem:
     """From Γ, F P@p ⊢ f and Γ, G¬P@p ⊢ f conclude Γ ⊢ f (¬¬Q read as Q)."""
     a = target.with_hyp(p_name, Fact(L.Eventually(prop), pos))
@@ -224,49 +217,6 @@ def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
     _need(base.sequent.goal == Fact(phi, goal.pos), "induction: the base is not φ at the goal's position")
     _need(step.sequent.goal == Fact(L.Always(L.Implies(phi, L.Next(phi))), goal.pos), "induction: the step is not G(φ ⇒ X φ)")
     return _theorem(base.context, target, "induction", (base, step))
-
-
-def _mono(target: Sequent, th: Theorem, j: str, step: Theorem, op) -> Theorem:
-    _premise(th, target, "monotonicity")
-    f = th.sequent.goal
-    _need(isinstance(f.formula, op) and isinstance(target.goal.formula, op), "monotonicity: operators differ")
-    _need(f.pos == target.goal.pos, "monotonicity: positions differ")
-    _fresh(target, j)
-    positions, ix = intro_positions(f.pos, j)
-    _need(len(positions) == 1, "monotonicity over the environment sequence: use G introduction")
-    inner = target.with_index(ix)
-    hyps = step.sequent.hyps
-    _need(len(hyps) >= 1, "monotonicity: the step has no hypothesis")
-    name, h = hyps[-1]
-    _need(h == Fact(f.formula.arg, positions[0]), "monotonicity: the step does not assume φ@j")
-    _premise(step, inner.with_hyp(name, h), "monotonicity")
-    _need(step.sequent.goal == Fact(target.goal.formula.arg, positions[0]), "monotonicity: the step does not prove ψ@j")
-    return _theorem(th.context, target, f"{'G' if op is L.Always else 'F'} monotonicity", (th, step))
-
-
-def g_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
-    return _mono(target, th, j, step, L.Always)
-
-
-def f_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
-    return _mono(target, th, j, step, L.Eventually)
-
-
-def uw_mono(target: Sequent, th: Theorem, j: str, left: Theorem, right: Theorem) -> Theorem:
-    """U and W are monotone in both arguments."""
-    _premise(th, target, "monotonicity")
-    f, goal = th.sequent.goal, target.goal
-    _need(type(f.formula) is type(goal.formula) and isinstance(goal.formula, (L.Until, L.Unless)), "monotonicity: not U or W")
-    _need(f.pos == goal.pos, "monotonicity: positions differ")
-    _fresh(target, j)
-    positions, ix = intro_positions(f.pos, j)
-    _need(len(positions) == 1, "monotonicity over the environment sequence is not supported")
-    for step, a, b in ((left, f.formula.left, goal.formula.left), (right, f.formula.right, goal.formula.right)):
-        name, h = step.sequent.hyps[-1]
-        _need(h == Fact(a, positions[0]), "monotonicity: a step does not assume the premise's argument")
-        _premise(step, target.with_index(ix).with_hyp(name, h), "monotonicity")
-        _need(step.sequent.goal == Fact(b, positions[0]), "monotonicity: a step does not prove the goal's argument")
-    return _theorem(th.context, target, f"{type(goal.formula).__name__} monotonicity", (th, left, right))
 
 
 # ------------------------------------------------------------- the theory
@@ -365,7 +315,6 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
         for a in theory.assumptions:
             if a.tag in labels and a.kind in ("sensor", "action"):
                 q.add(a.tag, encoding.assertion_constraint(a, s))
-    from ..encode.state import window_assumption
 
     for a in theory.assumptions:
         if a.tag in labels and a.kind == "system":
@@ -409,8 +358,6 @@ def _local_formula(f: L.Formula, pos: Pos) -> bool:
         return True
     if pos.seq == STATE and isinstance(f, L.Next) and not L.is_temporal(f.arg):
         return True
-    from ..encode.state import is_window
-
     return pos.seq == STATE and is_window(f)
 
 
