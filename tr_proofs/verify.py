@@ -21,19 +21,16 @@ from typing import Optional
 from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder, inductive_body
 from .encode.decode import DecodedLasso, confirm, decode_lasso
-from .encode.state import TheoryEncoding
 from .kernel.discharge import SolverSettings, z3_version
 from .kernel.rules import k_induction, state_validity
-from .kernel.theorem import Context, Theorem
+from .kernel.theorem import Theorem
+from .kernel.theory import KernelTheory
 from .lang import ast as A
 from .logic import formula as L
 from .logic.theory import Theory
 from .obligations.discharge import Outcome, theory_vacuity
 
-ENCODING_VERSION = "tr-proofs-encoding-1"
-
-
-def progress_theorem(ctx: Context, enc: TheoryEncoding, prop: L.Formula, settings: SolverSettings):
+def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings):
     """A kernel theorem of exactly ``prop`` by the paper's argument and how it
     was had, or None, with what was tried.  For R a state formula, kernel rule *physics progress*
     through a physics assumption G((A W B) ⇒ F B) or G(A ⇒ F B) gives
@@ -43,7 +40,7 @@ def progress_theorem(ctx: Context, enc: TheoryEncoding, prop: L.Formula, setting
     from .kernel.proof_rules import negate
     from .kernel.rules import eventually_from_progress, physics_progress, progress_shape, weaken_antecedent
 
-    shaped = [a for a in enc.theory.of_kind("physics") if progress_shape(a.formula) is not None]
+    shaped = [a for a in kt.theory.of_kind("physics") if progress_shape(a.formula) is not None]
     if isinstance(prop, L.Eventually) and not L.is_temporal(prop.arg):
         antecedent, target = None, prop.arg
     elif (isinstance(prop, L.Always) and isinstance(prop.arg, L.Implies) and isinstance(prop.arg.right, L.Eventually)
@@ -58,14 +55,14 @@ def progress_theorem(ctx: Context, enc: TheoryEncoding, prop: L.Formula, setting
         if r is None:
             continue
         for a in shaped:
-            thm = physics_progress(ctx, enc, a.label, r, settings=settings)
+            thm = physics_progress(kt, a.label, r, settings=settings)
             if not isinstance(thm, Theorem):
                 tried.append(f"physics progress through {a.tag} for {_show(r)}: {thm.reason}")
                 continue
             if antecedent is None:
                 thm = eventually_from_progress(thm)
             elif r != antecedent:
-                weaker = weaken_antecedent(ctx, enc, thm, antecedent, settings)
+                weaker = weaken_antecedent(kt, thm, antecedent, settings)
                 if not isinstance(weaker, Theorem):
                     tried.append(f"physics progress through {a.tag}, then a stronger antecedent: {weaker.reason}")
                     continue
@@ -125,7 +122,7 @@ class VerifyResult:
 
 
 def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
-                    settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None,
+                    settings: SolverSettings = SolverSettings(), kernel: Optional[KernelTheory] = None,
                     progress: bool = True, vacuity: bool = True) -> VerifyResult:
     """Prove, refute or leave unknown the LTL property ``prop`` (resolved) of
     ``theory`` running ``task``: lassos of k = 1 … ``bound`` states in one
@@ -141,19 +138,19 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     refuted, the assumptions admit no trace and ``vacuous`` is true."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
-    enc = encoding or TheoryEncoding(theory, task, formulas=[prop])
-    result = _verify(theory, prop, enc, bound, settings, progress)
+    kt = kernel or KernelTheory.load(theory, task, formulas=[prop])
+    result = _verify(theory, prop, kt, bound, settings, progress)
     if vacuity and result.status != "refuted":
         start = time.perf_counter()
-        result.vacuity = theory_vacuity(theory, enc.task, bound=bound, settings=settings, encoding=enc)
+        result.vacuity = theory_vacuity(theory, kt.task, bound=bound, settings=settings, kernel=kt)
         result.seconds += time.perf_counter() - start
     return result
 
 
-def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, settings: SolverSettings,
+def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, settings: SolverSettings,
             progress: bool) -> VerifyResult:
     start = time.perf_counter()
-    ctx = Context.of(theory, enc.task, ENCODING_VERSION)
+    enc = kt.encoding()
     te = TraceEncoder(enc)
     body = inductive_body(prop)
     # raises(C) is encoded as "may raise" (the solution order is left open)
@@ -168,7 +165,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
         return VerifyResult("unknown", method, elapsed(), reached, notes=notes)
 
     if body is not None and not L.is_temporal(body):
-        r = state_validity(ctx, enc, body, settings)
+        r = state_validity(kt, body, settings)
         if isinstance(r, Theorem):
             return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
         if r.verdict is None:
@@ -180,7 +177,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
         if not r.countermodel:
             notes.append(r.reason)
     if progress:
-        thm, method, tried = progress_theorem(ctx, enc, prop, settings)
+        thm, method, tried = progress_theorem(kt, prop, settings)
         if thm is not None:
             return VerifyResult("proved", method, elapsed(), bound, thm.labels, theorem=thm)
         notes.extend(tried)
@@ -222,7 +219,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
                          if k > 1 else f"Z3 answered unknown for lassos of 1 state ({v.reason})")
             return unknown("bounded model checking", k - 1)
         if induction:
-            r = k_induction(ctx, enc, prop, k, settings)
+            r = k_induction(kt, prop, k, settings)
             if isinstance(r, Theorem):
                 return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
             if r.verdict is None:

@@ -10,17 +10,16 @@ import pytest
 import z3
 
 from tr_proofs.diagnostics import SoundnessError
-from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.kernel import proof_rules as K
 from tr_proofs.kernel import rules as R
 from tr_proofs.kernel.discharge import Query, SolverSettings, discharge
 from tr_proofs.kernel.sequent import ENV, STATE, Fact, Index, OrFact, Pos, Sequent, geq
-from tr_proofs.kernel.theorem import Context, Theorem
+from tr_proofs.kernel.theorem import Theorem
+from tr_proofs.kernel.theory import KernelTheory
 from tr_proofs.logic import formula as L
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.syntax.parser import parse_formula
-from tr_proofs.verify import ENCODING_VERSION
 
 from conftest import THEORIES
 
@@ -28,9 +27,8 @@ from conftest import THEORIES
 @pytest.fixture(scope="module")
 def paper():
     theory = load_theory(str(THEORIES / "bottle_robot.tr"))
-    enc = TheoryEncoding(theory)
-    ctx = Context.of(theory, theory.task, ENCODING_VERSION)
-    return theory, enc, ctx
+    ctx = KernelTheory.load(theory)
+    return theory, ctx.encoding(), ctx
 
 
 def f(theory, text):
@@ -63,7 +61,7 @@ def test_theorems_are_immutable(paper):
 
 def test_premises_about_different_theories_do_not_mix(paper):
     theory, enc, ctx = paper
-    other = Context("other.tr", "0" * 16, ctx.task)
+    other = KernelTheory.load(theory)  # loaded apart: another kernel theory
     a, b = L.Prop("p"), L.Prop("q")
     seq = Sequent((), (), Fact(b, at(None)))
     imp = K.sorry(ctx, seq.with_goal(Fact(L.Implies(a, b), at(None))))
@@ -73,7 +71,7 @@ def test_premises_about_different_theories_do_not_mix(paper):
     # a rule with one premise concludes about the premise's theory, never another
     g = K.sorry(other, Sequent.closed(L.Always(L.BoolConst(True))))
     th = K.g_elim(Sequent((Index("i"),), (), Fact(L.BoolConst(True), at("i"))), g)
-    assert th.context == other and th.admitted  # and it rests on a sorry, and says so
+    assert th.origin is other and th.admitted  # and it rests on a sorry, and says so
 
 
 # ------------------------------------------------------------------ ordering
@@ -97,9 +95,9 @@ def test_a_local_step_proves_with_the_cited_labels_only(paper):
     turning = Fact(f(theory, "active(get_close_to(bottle), 4)"), at("i"))
     acting = Fact(f(theory, "do turn(right, 0.5) & not (exists S. do move(S))"), at("i"))
     seq = Sequent((Index("i"),), (("turning", turning),), acting)
-    th, details = K.local(ctx, seq, enc, ["(Action)"])
+    th, details = K.local(ctx, seq, ["(Action)"])
     assert th is not None and th.labels == ("(Action)",) and details["hyps_used"] == ["turning"]
-    th, details = K.local(ctx, seq, enc, ["(1)"])  # without the Action formula it does not follow
+    th, details = K.local(ctx, seq, ["(1)"])  # without the Action formula it does not follow
     assert th is None and details["verdict"].status == "sat"
 
 
@@ -107,26 +105,26 @@ def test_a_local_step_refuses_a_label_the_theory_lacks(paper):
     theory, enc, ctx = paper
     seq = Sequent((Index("i"),), (), Fact(L.BoolConst(True), at("i")))
     with pytest.raises(SoundnessError, match="no assumption"):
-        K.local(ctx, seq, enc, ["(9)"])
+        K.local(ctx, seq, ["(9)"])
 
 
 def test_a_local_step_refuses_a_temporal_goal_and_a_physics_label(paper):
     theory, enc, ctx = paper
     seq = Sequent((Index("i"),), (), Fact(f(theory, "F bot_in_front"), env("i")))
     with pytest.raises(SoundnessError):
-        K.local(ctx, seq, enc, ["(5)"])
+        K.local(ctx, seq, ["(5)"])
     seq = Sequent((Index("i"),), (), Fact(f(theory, "bot_in_front"), env("i")))
     with pytest.raises(SoundnessError, match="physics"):
-        K.local(ctx, seq, enc, ["(4)"])
+        K.local(ctx, seq, ["(4)"])
 
 
 def test_a_local_window_step_uses_the_system_assumption(paper):
     theory, enc, ctx = paper
     spin = f(theory, "rot_spd = 0.5 & fwd_spd = 0")
     seq = Sequent((Index("j"),), (("before", Fact(spin, env("j", post=True))),), Fact(spin, env("j", 1)))
-    th, details = K.local(ctx, seq, enc, ["(7)"])
+    th, details = K.local(ctx, seq, ["(7)"])
     assert th is not None and th.labels == ("(7)",)
-    th, _ = K.local(ctx, seq, enc, ["(frame)"])  # the frame does not carry actuated variables
+    th, _ = K.local(ctx, seq, ["(frame)"])  # the frame does not carry actuated variables
     assert th is None
 
 
@@ -250,14 +248,14 @@ def test_assumptions_are_stated_at_the_start_of_their_sequence(paper):
     theory, enc, ctx = paper
     four = theory.assumption("4")
     good = Sequent((), (), Fact(four.formula, env(None)))
-    th = K.assumption(ctx, good, theory, "(4)")
+    th = K.assumption(ctx, good, "(4)")
     assert th.labels == ("(4)",)
     with pytest.raises(SoundnessError):
-        K.assumption(ctx, Sequent((), (), Fact(four.formula, at(None))), theory, "(4)")
+        K.assumption(ctx, Sequent((), (), Fact(four.formula, at(None))), "(4)")
     with pytest.raises(SoundnessError, match="used in local steps"):
-        K.assumption(ctx, good, theory, "(5)")
+        K.assumption(ctx, good, "(5)")
     with pytest.raises(SoundnessError, match="no assumption"):
-        K.assumption(ctx, good, theory, "(9)")
+        K.assumption(ctx, good, "(9)")
 
 
 def test_environment_facts_may_not_mention_beliefs(paper):
@@ -272,34 +270,34 @@ def test_environment_facts_may_not_mention_beliefs(paper):
 def test_k_induction_and_state_validity(paper):
     theory, enc, ctx = paper
     prop = f(theory, "G(bel see(bottle, close, centre) => not (exists S. do move(S)))")
-    th = R.state_validity(ctx, enc, prop.arg)
+    th = R.state_validity(ctx, prop.arg)
     assert isinstance(th, Theorem) and th.formula == prop and th.closed
-    th = R.k_induction(ctx, enc, prop, 1)
+    th = R.k_induction(ctx, prop, 1)
     assert isinstance(th, Theorem)
     with pytest.raises(SoundnessError):
-        R.k_induction(ctx, enc, prop, 0)
+        R.k_induction(ctx, prop, 0)
     with pytest.raises(SoundnessError):
-        R.k_induction(ctx, enc, f(theory, "F bot_in_front"), 1)
-    refuted = R.state_validity(ctx, enc, f(theory, "not (exists S. do move(S))"))
+        R.k_induction(ctx, f(theory, "F bot_in_front"), 1)
+    refuted = R.state_validity(ctx, f(theory, "not (exists S. do move(S))"))
     assert isinstance(refuted, R.Failure) and refuted.countermodel
 
 
 def test_physics_progress_proves_the_papers_regression(paper):
     theory, enc, ctx = paper
     active = f(theory, "active(get_close_to(bottle), 4)")
-    th = R.physics_progress(ctx, enc, "4", active)
+    th = R.physics_progress(ctx, "4", active)
     assert isinstance(th, Theorem)
     assert {"(1)", "(2)", "(4)", "(5)", "(7)"} <= set(th.labels)
     with pytest.raises(SoundnessError):
-        R.physics_progress(ctx, enc, "5", active)
-    rule2 = R.physics_progress(ctx, enc, "4", f(theory, "active(get_close_to(bottle), 2)"))
+        R.physics_progress(ctx, "5", active)
+    rule2 = R.physics_progress(ctx, "4", f(theory, "active(get_close_to(bottle), 2)"))
     assert isinstance(rule2, R.Failure)
 
 
 def test_a_dead_rule_regresses_vacuously_only_from_g_not_active(paper):
     theory, enc, ctx = paper
     active = f(theory, "active(approach_until(close, bottle, 3.0, 1.0), 1)")
-    dead = R.state_validity(ctx, enc, L.Not(active))
+    dead = R.state_validity(ctx, L.Not(active))
     assert isinstance(dead, Theorem)
     th = R.dead_rule_regression(dead, active)
     assert th.formula == L.Always(L.Implies(active, L.Eventually(L.Not(active))))
@@ -317,13 +315,13 @@ def test_a_witness_that_is_not_a_consistent_trace_is_refused(paper):
     # bot_in_front but nothing seen: (5) fails
     state = TraceState({"rot_spd": num(0), "fwd_spd": num(0), "bot_in_front": A.Atom("true")}, (),
                        {"rot_spd": num(0.5), "fwd_spd": num(0), "bot_in_front": A.Atom("true")})
-    out = R.witness(ctx, enc, LassoTrace((state,), 0), None, "a trace")
+    out = R.witness(ctx, LassoTrace((state,), 0), None, "a trace")
     assert isinstance(out, R.Failure) and "(5)" in out.reason
     # a bottle close in front, seen: rule 1 fires, nothing moves, and (7) holds round the loop
     seen = (A.Compound("see", (A.Atom("bottle"), A.Atom("close"), A.Atom("centre"))),)
     ok = TraceState({"rot_spd": num(0), "fwd_spd": num(0), "bot_in_front": A.Atom("true")}, seen,
                     {"rot_spd": num(0), "fwd_spd": num(0), "bot_in_front": A.Atom("true")})
-    th = R.witness(ctx, enc, LassoTrace((ok,), 0), None, "a trace")
+    th = R.witness(ctx, LassoTrace((ok,), 0), None, "a trace")
     assert isinstance(th, Theorem) and th.exists
     # a witness never supports a claim about every trace
     with pytest.raises(SoundnessError):
@@ -372,24 +370,24 @@ def test_discharge_writes_smtlib2(tmp_path):
 def test_eventually_from_progress(paper):
     theory, enc, ctx = paper
     active = f(theory, "active(get_close_to(bottle), 4)")
-    progress = R.physics_progress(ctx, enc, "4", active)
+    progress = R.physics_progress(ctx, "4", active)
     th = R.eventually_from_progress(progress)
     assert th.formula == L.Eventually(L.Not(active)) and th.closed
     with pytest.raises(SoundnessError):
-        R.eventually_from_progress(R.state_validity(ctx, enc, L.Not(f(theory, "active(approach_until(close, bottle, 3.0, 1.0), 1)"))))
+        R.eventually_from_progress(R.state_validity(ctx, L.Not(f(theory, "active(approach_until(close, bottle, 3.0, 1.0), 1)"))))
 
 
 def test_a_stronger_antecedent_by_state_validity(paper):
     theory, enc, ctx = paper
     active4 = f(theory, "active(get_close_to(bottle), 4)")
     up = f(theory, "active(get_close_to(bottle), 1) | active(get_close_to(bottle), 2) | active(get_close_to(bottle), 3) | not do get_close_to(bottle)")
-    progress = R.physics_progress(ctx, enc, "4", L.Not(up))
+    progress = R.physics_progress(ctx, "4", L.Not(up))
     assert isinstance(progress, Theorem) and progress.formula == L.Always(L.Implies(L.Not(up), L.Eventually(up)))
-    th = R.weaken_antecedent(ctx, enc, progress, active4)
+    th = R.weaken_antecedent(ctx, progress, active4)
     assert isinstance(th, Theorem) and th.formula == L.Always(L.Implies(active4, L.Eventually(up)))
     assert "(Action)" in th.labels
     # an antecedent that is not stronger is refused by Z3, not accepted
-    weaker = R.weaken_antecedent(ctx, enc, progress, f(theory, "bot_in_front"))
+    weaker = R.weaken_antecedent(ctx, progress, f(theory, "bot_in_front"))
     assert isinstance(weaker, R.Failure) and weaker.countermodel
     with pytest.raises(SoundnessError):
-        R.weaken_antecedent(ctx, enc, progress, f(theory, "F bot_in_front"))
+        R.weaken_antecedent(ctx, progress, f(theory, "F bot_in_front"))

@@ -99,6 +99,10 @@ def window_assumption(f: L.Formula) -> Optional[tuple[tuple[L.QVar, ...], L.Form
 
 
 class TheoryEncoding:
+    # the version of what the encoding means: a kernel context (and so a cached
+    # verdict) of another version is another context
+    VERSION = "tr-proofs-encoding-1"
+
     def __init__(self, theory: Theory, task: Optional[A.Term] = None, *, formulas: Iterable[L.Formula] = (),
                  slots: int = 2, extra_open: int = 2):
         formulas = list(formulas)

@@ -42,7 +42,8 @@ from ..diagnostics import SoundnessError
 from ..logic import formula as L
 from .discharge import Query, SolverSettings, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
-from .theorem import _KERNEL, Check, Context, Theorem
+from .theorem import _KERNEL, Check, Theorem
+from .theory import KernelTheory, kernel_theory
 
 
 def _need(cond: bool, message: str) -> None:
@@ -50,11 +51,12 @@ def _need(cond: bool, message: str) -> None:
         raise SoundnessError(message)
 
 
-def _theorem(ctx: Context, seq: Sequent, rule: str, premises=(), labels=(), checks=(), note: str = "", admitted=False) -> Theorem:
+def _theorem(kt: KernelTheory, seq: Sequent, rule: str, premises=(), labels=(), checks=(), note: str = "", admitted=False) -> Theorem:
+    kernel_theory(kt)
     check_fact(seq.goal)
     for _, h in seq.hyps:
         check_fact(h)
-    return Theorem(_KERNEL, ctx, rule=rule, sequent=seq, premises=tuple(premises), labels=tuple(labels),
+    return Theorem(_KERNEL, kt, rule=rule, sequent=seq, premises=tuple(premises), labels=tuple(labels),
                    checks=tuple(checks), note=note, admitted=admitted)
 
 
@@ -71,11 +73,11 @@ def _fresh(target: Sequent, j: str) -> None:
 # -------------------------------------------------------------- structural
 
 
-def hypothesis(ctx: Context, target: Sequent, name: str) -> Theorem:
+def hypothesis(kt: KernelTheory, target: Sequent, name: str) -> Theorem:
     fact = target.hyp(name)
     _need(fact is not None, f"no hypothesis {name}")
     _need(fact == target.goal, f"hypothesis {name} is not the goal")
-    return _theorem(ctx, target, "hypothesis")
+    return _theorem(kt, target, "hypothesis")
 
 
 def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
@@ -87,7 +89,7 @@ def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
     rest = Sequent(seq.indices, tuple((n, f) for n, f in seq.hyps if n != name), seq.goal)
     _premise(lemma, rest, "cut")
     _need(not lemma.exists and not body.exists, "cut: witnesses cannot be cut")
-    return _theorem(body.context, rest, "cut", (lemma, body))
+    return _theorem(body.origin, rest, "cut", (lemma, body))
 
 
 def imp_intro(body: Theorem, name: str) -> Theorem:
@@ -96,7 +98,7 @@ def imp_intro(body: Theorem, name: str) -> Theorem:
     _need(isinstance(hyp, Fact), f"⇒ introduction: no hypothesis {name}")
     _need(hyp.pos == seq.goal.pos, "⇒ introduction: the hypothesis and the goal are at different positions")
     rest = Sequent(seq.indices, tuple((n, f) for n, f in seq.hyps if n != name), Fact(L.Implies(hyp.formula, seq.goal.formula), seq.goal.pos))
-    return _theorem(body.context, rest, "⇒ introduction", (body,))
+    return _theorem(body.origin, rest, "⇒ introduction", (body,))
 
 
 def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
@@ -107,7 +109,7 @@ def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
     _need(f.pos == arg.sequent.goal.pos == target.goal.pos, "modus ponens: positions differ")
     _need(f.formula.left == arg.sequent.goal.formula, "modus ponens: the second premise is not the antecedent")
     _need(f.formula.right == target.goal.formula, "modus ponens: the consequent is not the goal")
-    return _theorem(imp.context, target, "modus ponens", (imp, arg))
+    return _theorem(imp.origin, target, "modus ponens", (imp, arg))
 
 
 # ----------------------------------------------------------------- G and F
@@ -119,7 +121,7 @@ def g_elim(target: Sequent, g: Theorem) -> Theorem:
     _need(isinstance(f.formula, L.Always), "G elimination: the premise is not G φ")
     _need(f.formula.arg == target.goal.formula, "G elimination: the conclusion is not φ")
     _need(geq(target, target.goal.pos, f.pos), f"G elimination: {target.goal.pos} is not known to be at or after {f.pos}")
-    return _theorem(g.context, target, "G elimination", (g,))
+    return _theorem(g.origin, target, "G elimination", (g,))
 
 
 def intro_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
@@ -143,7 +145,7 @@ def g_intro(target: Sequent, j: str, premises: list[Theorem]) -> Theorem:
     for th, pos in zip(premises, positions):
         _premise(th, inner, "G introduction")
         _need(th.sequent.goal == Fact(goal.formula.arg, pos), f"G introduction: a premise does not prove φ at {pos}")
-    return _theorem(premises[0].context, target, "G introduction", premises)
+    return _theorem(premises[0].origin, target, "G introduction", premises)
 
 
 def f_intro(target: Sequent, th: Theorem) -> Theorem:
@@ -153,7 +155,7 @@ def f_intro(target: Sequent, th: Theorem) -> Theorem:
     f = th.sequent.goal
     _need(f.formula == goal.formula.arg, "F introduction: the premise is not φ")
     _need(geq(th.sequent, f.pos, goal.pos) or geq(target, f.pos, goal.pos), f"F introduction: {f.pos} is not known to be at or after {goal.pos}")
-    return _theorem(th.context, target, "F introduction", (th,))
+    return _theorem(th.origin, target, "F introduction", (th,))
 
 
 def f_elim_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
@@ -173,7 +175,7 @@ def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Th
     inner = target.with_index(ix).with_hyp(name, hit)
     _premise(case, inner, "F elimination")
     _need(case.sequent.goal == target.goal, "F elimination: the case does not prove the goal")
-    return _theorem(ev.context, target, "F elimination", (ev, case))
+    return _theorem(ev.origin, target, "F elimination", (ev, case))
 
 
 def negate(f: L.Formula) -> L.Formula:
@@ -188,7 +190,7 @@ def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no
     _premise(yes, a, "excluded middle")
     _premise(no, b, "excluded middle")
     _need(yes.sequent.goal == target.goal and no.sequent.goal == target.goal, "excluded middle: a case does not prove the goal")
-    return _theorem(yes.context, target, "excluded middle (F P or G ¬P)", (yes, no))
+    return _theorem(yes.origin, target, "excluded middle (F P or G ¬P)", (yes, no))
 
 
 def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
@@ -198,13 +200,13 @@ def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
     _need(isinstance(f.formula, L.Eventually), "contradiction: the first premise is not F P")
     _need(isinstance(g.formula, L.Always) and g.formula.arg == negate(f.formula.arg), "contradiction: the second premise is not G ¬P")
     _need(geq(target, f.pos, g.pos), f"contradiction: {f.pos} is not known to be at or after {g.pos}")
-    return _theorem(ev.context, target, "contradiction (F P and G ¬P)", (ev, never))
+    return _theorem(ev.origin, target, "contradiction (F P and G ¬P)", (ev, never))
 
 
 def ex_falso(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "ex falso")
     _need(th.sequent.goal.formula == L.BoolConst(False), "ex falso: the premise is not false")
-    return _theorem(th.context, target, "ex falso", (th,))
+    return _theorem(th.origin, target, "ex falso", (th,))
 
 
 def w_from_g(target: Sequent, th: Theorem) -> Theorem:
@@ -212,7 +214,7 @@ def w_from_g(target: Sequent, th: Theorem) -> Theorem:
     goal, f = target.goal, th.sequent.goal
     _need(isinstance(goal.formula, L.Unless), "W from G: the goal is not A W B")
     _need(f.formula == L.Always(goal.formula.left) and f.pos == goal.pos, "W from G: the premise is not G A at the same position")
-    return _theorem(th.context, target, "W from G", (th,))
+    return _theorem(th.origin, target, "W from G", (th,))
 
 
 def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
@@ -223,7 +225,7 @@ def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
     _premise(step, target, "induction")
     _need(base.sequent.goal == Fact(phi, goal.pos), "induction: the base is not φ at the goal's position")
     _need(step.sequent.goal == Fact(L.Always(L.Implies(phi, L.Next(phi))), goal.pos), "induction: the step is not G(φ ⇒ X φ)")
-    return _theorem(base.context, target, "induction", (base, step))
+    return _theorem(base.origin, target, "induction", (base, step))
 
 
 def _mono(target: Sequent, th: Theorem, j: str, step: Theorem, op) -> Theorem:
@@ -241,7 +243,7 @@ def _mono(target: Sequent, th: Theorem, j: str, step: Theorem, op) -> Theorem:
     _need(h == Fact(f.formula.arg, positions[0]), "monotonicity: the step does not assume φ@j")
     _premise(step, inner.with_hyp(name, h), "monotonicity")
     _need(step.sequent.goal == Fact(target.goal.formula.arg, positions[0]), "monotonicity: the step does not prove ψ@j")
-    return _theorem(th.context, target, f"{'G' if op is L.Always else 'F'} monotonicity", (th, step))
+    return _theorem(th.origin, target, f"{'G' if op is L.Always else 'F'} monotonicity", (th, step))
 
 
 def g_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
@@ -266,20 +268,20 @@ def uw_mono(target: Sequent, th: Theorem, j: str, left: Theorem, right: Theorem)
         _need(h == Fact(a, positions[0]), "monotonicity: a step does not assume the premise's argument")
         _premise(step, target.with_index(ix).with_hyp(name, h), "monotonicity")
         _need(step.sequent.goal == Fact(b, positions[0]), "monotonicity: a step does not prove the goal's argument")
-    return _theorem(th.context, target, f"{type(goal.formula).__name__} monotonicity", (th, left, right))
+    return _theorem(th.origin, target, f"{type(goal.formula).__name__} monotonicity", (th, left, right))
 
 
 # ------------------------------------------------------------- the theory
 
 
-def assumption(ctx: Context, target: Sequent, theory, label: str) -> Theorem:
+def assumption(kt: KernelTheory, target: Sequent, label: str) -> Theorem:
     """A system assumption holds at state 0, a physics assumption at ε_0."""
-    a = theory.assumption(label)
+    a = kernel_theory(kt).theory.assumption(label)
     _need(a is not None, f"the theory has no assumption {label}")
     _need(a.kind in ("system", "physics"), f"{a.tag} is a {a.kind} assumption: it is used in local steps")
     pos = Pos.zero(STATE if a.kind == "system" else ENV)
     _need(target.goal == Fact(a.formula, pos), f"{a.tag} states {a.formula}, not the goal")
-    return _theorem(ctx, target, f"assumption {a.tag}", labels=(a.tag,))
+    return _theorem(kt, target, f"assumption {a.tag}", labels=(a.tag,))
 
 
 def suffix(target: Sequent, closed: Theorem) -> Theorem:
@@ -291,24 +293,24 @@ def suffix(target: Sequent, closed: Theorem) -> Theorem:
     if goal.pos != Pos.zero():
         _need(isinstance(f.formula, L.Always), "suffix: only G φ holds at every later state")
     _need(f.formula == goal.formula, "suffix: the theorem is not the goal")
-    return _theorem(closed.context, target, "suffix of a closed theorem", (closed,))
+    return _theorem(closed.origin, target, "suffix of a closed theorem", (closed,))
 
 
 def at_span(th: Theorem, span) -> Theorem:
     """The same theorem, recorded at the script span of the step that made it."""
     _need(isinstance(th, Theorem), "not a theorem")
-    return Theorem(_KERNEL, th.context, rule=th.rule, sequent=th.sequent, premises=th.premises, labels=th.labels,
+    return Theorem(_KERNEL, th.origin, rule=th.rule, sequent=th.sequent, premises=th.premises, labels=th.labels,
                    checks=th.checks, span=span, exists=th.exists, admitted=th.admitted, note=th.note)
 
 
-def sorry(ctx: Context, target: Sequent) -> Theorem:
-    return _theorem(ctx, target, "sorry", admitted=True)
+def sorry(kt: KernelTheory, target: Sequent) -> Theorem:
+    return _theorem(kt, target, "sorry", admitted=True)
 
 
 # ------------------------------------------------------------- local steps
 
 
-def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, settings: SolverSettings = SolverSettings(),
+def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: SolverSettings = SolverSettings(),
           hyp_names: Optional[list[str]] = None) -> tuple[Optional[Theorem], dict]:
     """Γ ⊢ φ@p by Z3 over one or two consecutive symbolic states.
 
@@ -321,7 +323,8 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
     labels and hypotheses Z3 needed, and a verdict for error reports."""
     from ..logic.theory import ACTION, FRAME
 
-    theory = encoding.theory
+    encoding = kernel_theory(kt).encoding()
+    theory = kt.theory
     goal = target.goal
     for lab in labels:
         _need(lab in (ACTION, FRAME) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
@@ -400,7 +403,7 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
         details["context_unsat"] = list(c.labels_used)
     # the assumptions that make the fact slots exact are used too
     details["labels_used"] = list(dict.fromkeys(details["labels_used"] + list(encoding.bound_labels)))
-    th = _theorem(ctx, target, "local (Z3)", labels=tuple(details["labels_used"]), checks=(Check(q.description, v.labels_used, v.seconds),))
+    th = _theorem(kt, target, "local (Z3)", labels=tuple(details["labels_used"]), checks=(Check(q.description, v.labels_used, v.seconds),))
     return th, details
 
 

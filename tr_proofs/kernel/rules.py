@@ -41,7 +41,8 @@ import z3
 from ..diagnostics import SoundnessError
 from ..logic import formula as L
 from .discharge import Query, SolverSettings, Verdict, discharge
-from .theorem import _KERNEL, Check, Context, Theorem
+from .theorem import _KERNEL, Check, Theorem
+from .theory import KernelTheory, kernel_theory
 
 
 @dataclass
@@ -75,10 +76,12 @@ def _restricted(encoding) -> Optional[str]:
     return None
 
 
-def k_induction(context: Context, encoding, prop: L.Formula, k: int,
+def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
                 settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P by k-induction (k ≥ 1), or a Failure."""
     from ..encode.bmc import TraceEncoder, inductive_body
+
+    encoding = kernel_theory(kt).encoding()
 
     if k < 1:
         raise SoundnessError(f"k-induction needs k ≥ 1, not {k}")
@@ -101,10 +104,10 @@ def k_induction(context: Context, encoding, prop: L.Formula, k: int,
     if bounded:
         return Failure(bounded, None, checks)
     labels = _with_bounds(encoding, base.labels_used + step.labels_used)
-    return Theorem(_KERNEL, context, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
+    return Theorem(_KERNEL, kt, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
 
 
-def inconsistent_prefix(context: Context, encoding, k: int,
+def inconsistent_prefix(kt: KernelTheory, k: int,
                         settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G false: the assumptions admit no trace, because no prefix of k
     states satisfies what each of them requires of a prefix::
@@ -120,6 +123,7 @@ def inconsistent_prefix(context: Context, encoding, k: int,
     holds of every consistent trace."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
     if k < 1:
         raise SoundnessError(f"a prefix needs at least one state, not {k}")
     q, _left_out = TraceEncoder(encoding).prefix_query(k)
@@ -130,15 +134,16 @@ def inconsistent_prefix(context: Context, encoding, k: int,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
+    return Theorem(_KERNEL, kt, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
                    labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
 
 
-def state_validity(context: Context, encoding, body: L.Formula,
+def state_validity(kt: KernelTheory, body: L.Formula,
                    settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P for a state formula P that holds in every consistent state."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
     if L.is_temporal(body):
         raise SoundnessError("state validity applies to a temporal-free formula")
     te = TraceEncoder(encoding)
@@ -152,7 +157,7 @@ def state_validity(context: Context, encoding, body: L.Formula,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
+    return Theorem(_KERNEL, kt, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
                    checks=tuple(checks))
 
 
@@ -166,7 +171,7 @@ def _word(v: Verdict) -> str:
 
 # --------------------------------------------------------------- progress
 
-def physics_progress(context: Context, encoding, physics_label: str, active: L.Formula, *,
+def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
                      settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """Regression through a physics assumption (the paper's Section 4.3 argument).
 
@@ -188,7 +193,8 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     """
     from ..encode.bmc import TraceEncoder
 
-    a = encoding.theory.assumption(physics_label)
+    encoding = kernel_theory(kt).encoding()
+    a = kt.theory.assumption(physics_label)
     if a is None or a.kind != "physics":
         raise SoundnessError(f"{physics_label} is not a physics assumption of the theory")
     shape = progress_shape(a.formula)
@@ -238,7 +244,7 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     from .proof_rules import negate
 
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
-    return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
+    return Theorem(_KERNEL, kt, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
                    checks=tuple(checks))
 
 
@@ -269,12 +275,12 @@ def dead_rule_regression(dead: Theorem, active: L.Formula) -> Theorem:
     if not dead.closed or dead.formula != L.Always(L.Not(active)) or dead.exists:
         raise SoundnessError("the premise must be G ¬R for the same R")
     statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
-    return Theorem(_KERNEL, dead.context, statement, rule="vacuous (the rule is never active)", premises=(dead,))
+    return Theorem(_KERNEL, dead.origin, statement, rule="vacuous (the rule is never active)", premises=(dead,))
 
 
 # ---------------------------------------------------------------- witness
 
-def witness(context: Context, encoding, trace, claim: Optional[L.Formula], description: str) -> Theorem | Failure:
+def witness(kt: KernelTheory, trace, claim: Optional[L.Formula], description: str) -> Theorem | Failure:
     """An existential claim by an explicit lasso::
 
           τ is a consistent lasso of T, C      τ ⊨ φ     (reference semantics)
@@ -288,7 +294,8 @@ def witness(context: Context, encoding, trace, claim: Optional[L.Formula], descr
 
     from ..diagnostics import RuntimeEvalError, UnsupportedError
 
-    sem = TraceSemantics(encoding.theory, encoding.task, trace)
+    kernel_theory(kt)
+    sem = TraceSemantics(kt.theory, kt.task, trace)
     try:
         problems = [str(v) for v in sem.violations()]
         holds = claim is None or sem.holds(claim)
@@ -299,7 +306,7 @@ def witness(context: Context, encoding, trace, claim: Optional[L.Formula], descr
     if not holds:
         return Failure("the witness does not satisfy the claim")
     statement = claim if claim is not None else L.BoolConst(True)
-    return Theorem(_KERNEL, context, statement, rule="witness", exists=True, note=description)
+    return Theorem(_KERNEL, kt, statement, rule="witness", exists=True, note=description)
 
 
 def _show(f: L.Formula) -> str:
@@ -327,10 +334,10 @@ def eventually_from_progress(progress: Theorem) -> Theorem:
     r, target = f.arg.left, f.arg.right.arg
     if target not in (L.Not(r), negate(r)):
         raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
-    return Theorem(_KERNEL, progress.context, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
+    return Theorem(_KERNEL, progress.origin, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
 
 
-def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formula,
+def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
                       settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """A stronger antecedent, by state validity::
 
@@ -342,8 +349,11 @@ def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formu
     P′ = active(C, j) this turns physics progress into progress(C, j)."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
     if not isinstance(th, Theorem) or not th.closed or th.exists:
         raise SoundnessError("the premise is not a closed theorem about every trace")
+    if th.origin is not kt:
+        raise SoundnessError("the premise is about another theory or task (another KernelTheory)")
     f = th.formula
     if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies)):
         raise SoundnessError("the premise is not G(P ⇒ φ)")
@@ -360,5 +370,5 @@ def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formu
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
+    return Theorem(_KERNEL, kt, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
                    premises=(th,), labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))

@@ -14,41 +14,15 @@ a token that the kernel's rules hold, and checks raise (never ``assert``).
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from typing import Optional
 
 from ..diagnostics import SoundnessError, Span
-from ..lang import ast as A
-from ..lang.printer import print_term
 from ..logic import formula as L
 from .sequent import Sequent
+from .theory import Context, KernelTheory  # noqa: F401 (Context: what a theorem is about)
 
 _KERNEL = object()  # held by the kernel's rules only
-
-
-@dataclass(frozen=True)
-class Context:
-    """What a theorem is about: a theory (by fingerprint), a task, and the
-    encoding version (so that a cached verdict of an older encoding is never
-    reused)."""
-
-    theory_path: str
-    fingerprint: str
-    task: str
-
-    @staticmethod
-    def of(theory, task: A.Term, encoding_version: str) -> "Context":
-        h = hashlib.sha256()
-        for module in theory.modules:
-            src = module.span.source.text if module.span is not None else ""
-            h.update(module.path.encode())
-            h.update(b"\0")
-            h.update(src.encode())
-            h.update(b"\0")
-        h.update(print_term(task).encode())
-        h.update(encoding_version.encode())
-        return Context(theory.path, h.hexdigest()[:16], print_term(task))
 
 
 @dataclass(frozen=True)
@@ -61,15 +35,17 @@ class Check:
 
 
 class Theorem:
-    __slots__ = ("context", "sequent", "rule", "premises", "labels", "checks", "span", "exists", "admitted", "note")
+    __slots__ = ("origin", "sequent", "rule", "premises", "labels", "checks", "span", "exists", "admitted", "note")
 
-    def __init__(self, token, context: Context, formula: Optional[L.Formula] = None, *, rule: str,
+    def __init__(self, token, origin: KernelTheory, formula: Optional[L.Formula] = None, *, rule: str,
                  sequent: Optional[Sequent] = None,
                  premises: tuple["Theorem", ...] = (), labels: tuple[str, ...] = (),
                  checks: tuple[Check, ...] = (), span: Optional[Span] = None,
                  exists: bool = False, admitted: bool = False, note: str = ""):
         if token is not _KERNEL:
             raise SoundnessError("theorems are created by the kernel's rules only")
+        if not isinstance(origin, KernelTheory):
+            raise SoundnessError(f"a theorem is about a KernelTheory, not {type(origin).__name__}")
         if (formula is None) == (sequent is None):
             raise SoundnessError("a theorem states either a closed formula or a sequent")
         if sequent is None:
@@ -77,11 +53,11 @@ class Theorem:
         for p in premises:
             if not isinstance(p, Theorem):
                 raise SoundnessError(f"premise {p!r} is not a theorem")
-            if p.context != context:
-                raise SoundnessError("a premise is about another theory or task")
+            if p.origin is not origin:
+                raise SoundnessError("a premise is about another theory or task (another KernelTheory)")
             if p.exists and not exists:
                 raise SoundnessError("a claim about every trace cannot rest on a witness for one trace")
-        self.context = context
+        self.origin = origin
         self.sequent = sequent
         self.rule = rule
         self.premises = premises
@@ -96,6 +72,11 @@ class Theorem:
         if hasattr(self, "note") and name in Theorem.__slots__:
             raise SoundnessError("theorems are immutable")
         object.__setattr__(self, name, value)
+
+    @property
+    def context(self) -> Context:
+        """The theory, task and encoding version the theorem is about."""
+        return self.origin.context
 
     @property
     def formula(self) -> L.Formula:

@@ -56,7 +56,8 @@ from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..kernel.discharge import Query, SolverSettings, discharge
 from ..kernel.rules import (dead_rule_regression, eventually_from_progress, inconsistent_prefix, weaken_antecedent, physics_progress,
                              progress_shape, witness)
-from ..kernel.theorem import Context, Theorem
+from ..kernel.theorem import Theorem
+from ..kernel.theory import KernelTheory
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
@@ -87,33 +88,23 @@ class Workspace:
     the constructs the survey found that cannot be encoded."""
 
     def __init__(self, theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
-                 problems: tuple[str, ...] = (), encoding=None):
-        from ..verify import ENCODING_VERSION
-
+                 problems: tuple[str, ...] = (), kernel: Optional[KernelTheory] = None):
         self.theory = theory
         self.task = task
         self.bound = bound
         self.settings = settings
         self.problems = tuple(problems)
-        self.context = Context.of(theory, task, ENCODING_VERSION)
-        self._encoding = encoding
-        self._problem: Optional[UnsupportedError] = None
-        self._built = encoding is not None
+        # the kernel builds the encoding (once, or the construct that keeps it from being built)
+        self.kernel = kernel if kernel is not None else KernelTheory.load(theory, task)
         self._numbers: Optional[list[Fraction]] = None
+
+    @property
+    def context(self):
+        return self.kernel.context
 
     def encoding(self):
         """The theory encoding; raises the UnsupportedError that prevents it."""
-        from ..encode.state import TheoryEncoding
-
-        if not self._built:
-            self._built = True
-            try:
-                self._encoding = TheoryEncoding(self.theory, self.task)
-            except UnsupportedError as exc:
-                self._problem = exc
-        if self._problem is not None:
-            raise self._problem
-        return self._encoding
+        return self.kernel.encoding()
 
     def numbers(self) -> list[Fraction]:
         """The numbers written in the theory, smallest magnitude first: the
@@ -191,12 +182,18 @@ def _ground_action(ob: Obligation, ws: Workspace) -> Outcome:
     return Outcome("proved", "mode check (the guarantee of ground actions)")
 
 
+def _encoded(ws: Workspace) -> KernelTheory:
+    """The workspace's kernel theory, its encoding built (or its problem raised)."""
+    ws.encoding()
+    return ws.kernel
+
+
 def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
     from ..verify import verify_property
 
     # the strategies below try the paper's argument themselves, in their order
     return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
-                           settings=ws.settings, encoding=ws.encoding(), progress=False, vacuity=False)
+                           settings=ws.settings, kernel=_encoded(ws), progress=False, vacuity=False)
 
 
 def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = None) -> Outcome:
@@ -287,7 +284,7 @@ def _live_rule(ob: Obligation, ws: Workspace) -> Outcome:
     never = L.Always(L.Not(active))
     r = _verify(never, ws)
     if r.status == "refuted":
-        thm = witness(ws.context, ws.encoding(), r.counterexample.trace, ob.formula,
+        thm = witness(_encoded(ws), r.counterexample.trace, ob.formula,
                       f"rule {ob.rule} of {ob.call} is active on this trace")
         if isinstance(thm, Theorem):
             return Outcome("proved", f"witness ({r.method})", theorem=thm)
@@ -332,10 +329,10 @@ def _physics_progress(ws: Workspace, r_formula: L.Formula, tried: list[str]):
     """G(R ⇒ F ¬R) through the first physics assumption of a progress shape
     that gives it (kernel rule physics progress), or None; what failed is
     added to ``tried``.  Also returns the assumptions of that shape."""
-    enc = ws.encoding()
+    ws.encoding()  # the construct that keeps it from being encoded, if any
     shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
     for a in shaped:
-        r = physics_progress(ws.context, enc, a.label, r_formula, settings=ws.settings)
+        r = physics_progress(ws.kernel, a.label, r_formula, settings=ws.settings)
         if isinstance(r, Theorem):
             return r, shaped
         tried.append(f"physics progress through {a.tag}: {r.reason}")
@@ -354,7 +351,7 @@ def _progress(ob: Obligation, ws: Workspace) -> Outcome:
     active = ob.formula.arg.left
     progress, _ = _physics_progress(ws, L.Not(up), tried)
     if progress is not None:
-        thm = weaken_antecedent(ws.context, ws.encoding(), progress, active, ws.settings)
+        thm = weaken_antecedent(_encoded(ws), progress, active, ws.settings)
         if isinstance(thm, Theorem):
             return Outcome("proved", f"{progress.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
         tried.append(f"a stronger antecedent: {thm.reason}")
@@ -392,7 +389,7 @@ def _vacuity(ws: Workspace) -> Outcome:
         v = discharge(lq.query, ws.settings)
         if v.status == "sat":
             decoded = decode_lasso(enc, lq, v.model)
-            thm = witness(ws.context, enc, decoded.trace, None, "a consistent infinite trace")
+            thm = witness(ws.kernel, decoded.trace, None, "a consistent infinite trace")
             if isinstance(thm, Theorem):
                 return Outcome("proved", f"witness (a consistent lasso of {_states(k)})", theorem=thm)
             return Outcome("unknown", "witness", notes=[thm.reason])
@@ -401,7 +398,7 @@ def _vacuity(ws: Workspace) -> Outcome:
         # no lasso of k states: is a prefix of k states already impossible,
         # under what every assumption (physics and LTL system ones included)
         # requires of a prefix?  That is the kernel theorem G false.
-        r = inconsistent_prefix(ws.context, enc, k, ws.settings)
+        r = inconsistent_prefix(ws.kernel, k, ws.settings)
         if isinstance(r, Theorem):
             labels = r.labels
             states = _states(k)
@@ -421,12 +418,12 @@ def _vacuity(ws: Workspace) -> Outcome:
 
 
 def theory_vacuity(theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
-                   encoding=None) -> Outcome:
+                   kernel: Optional[KernelTheory] = None) -> Outcome:
     """The vacuity obligation of ``theory`` running ``task``, as ``obligations``
     discharges it: proved (a consistent lasso), refuted (inconsistent
     assumptions: the conflicting labels in ``labels``; every theorem of the
     theory is then vacuous) or unknown.  ``verify`` and ``check`` report it."""
-    ws = Workspace(theory, task, bound=bound, settings=settings, encoding=encoding)
+    ws = Workspace(theory, task, bound=bound, settings=settings, kernel=kernel)
     try:
         return _vacuity(ws)
     except UnsupportedError as exc:

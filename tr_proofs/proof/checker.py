@@ -41,7 +41,8 @@ from ..diagnostics import Diagnostic, InputError, SoundnessError, Span, Unsuppor
 from ..kernel import proof_rules as K
 from ..kernel.discharge import SolverSettings, z3_version
 from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent
-from ..kernel.theorem import Context, Theorem
+from ..kernel.theorem import Theorem
+from ..kernel.theory import KernelTheory
 from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
 from ..logic import formula as L
@@ -179,13 +180,12 @@ class CaseGroup:
 
 class Checker:
     def __init__(self, script: ProofScript, theory: Theory, task: A.Term, settings: SolverSettings):
-        from ..verify import ENCODING_VERSION
-
         self.script = script
         self.theory = theory
         self.task = task
         self.settings = settings
-        self.context = Context.of(theory, task, ENCODING_VERSION)
+        self.kernel = KernelTheory.load(theory, task)
+        self.context = self.kernel.context
         self.definitions: dict[str, L.Formula] = {}
         self.raw_definitions: dict[str, L.Formula] = {}
         self.proved: dict[str, Theorem] = {}
@@ -226,11 +226,14 @@ class Checker:
         ``bel`` queries are surveyed (DESIGN: the encoding is built from what
         is encoded, or it means something else)."""
         if self._encoding is None:
-            from ..encode.state import TheoryEncoding
-
             self._encoded.update(dict.fromkeys(self._all_formulas()))
-            self._encoding = TheoryEncoding(self.theory, self.task, formulas=list(self._encoded))
+            self._encoding = self.kernel.encode(list(self._encoded)).encoding()
         return self._encoding
+
+    def encoded(self) -> KernelTheory:
+        """The kernel theory, encoding every formula of the script read so far."""
+        self.encoding()
+        return self.kernel
 
     def _all_formulas(self) -> list[L.Formula]:
         """Every formula of the script, each with the definitions above it (as
@@ -409,7 +412,7 @@ class Checker:
                 line, col = (spec.span.line, spec.span.column) if spec.span else (rec.line, 1)
                 rec.steps.append(StepRecord(line, col, "theorem", "failed", 0, message=problem))
                 rec.status = "failed"
-                self.proved[spec.name] = K.sorry(self.context, Sequent.closed(statement))
+                self.proved[spec.name] = K.sorry(self.kernel, Sequent.closed(statement))
                 return rec
             rec.theorem = th
             rec.status = "sorry" if th.admitted else "proved"
@@ -417,7 +420,7 @@ class Checker:
         else:
             rec.status = "failed"
             # later theorems may still use it; they rest on an admitted step then
-            self.proved[spec.name] = K.sorry(self.context, Sequent.closed(statement))
+            self.proved[spec.name] = K.sorry(self.kernel, Sequent.closed(statement))
         return rec
 
     def _states_the_statement(self, th: Theorem, statement: L.Formula) -> Optional[str]:
@@ -425,7 +428,7 @@ class Checker:
         this theory and task, for every trace, and of exactly the statement
         (syntactically, spans aside; an equivalent formula is not enough).
         Otherwise why not."""
-        if th.context != self.context:
+        if th.origin is not self.kernel:
             return "the kernel's theorem is about another theory or task"
         if th.exists:
             return "the kernel's theorem is about one trace (a witness), not every trace"
@@ -481,7 +484,7 @@ class Checker:
         head = goals[0] if goals else None
         if step.kind == "have" and isinstance(head, Open) and isinstance(record.fact, Fact) \
                 and head.seq.hyp(step.name) is None:
-            lemma = K.sorry(self.context, head.seq.with_goal(record.fact))
+            lemma = K.sorry(self.kernel, head.seq.with_goal(record.fact))
             name = step.name
             goals[0] = Open(head.seq.with_hyp(name, record.fact), lambda th: head.done(K.cut(lemma, th, name)))
             return
@@ -495,9 +498,9 @@ class Checker:
         g = goals.pop(0)
         if isinstance(g, CaseSlot):
             g.group.names[g.which] = g.group.names[g.which] or f"case{g.which + 1}"
-            g.group.closed(g.which, K.sorry(self.context, g.seq.with_hyp(g.group.names[g.which], g.group.hyp(g.which))))
+            g.group.closed(g.which, K.sorry(self.kernel, g.seq.with_hyp(g.group.names[g.which], g.group.hyp(g.which))))
             return
-        g.done(K.sorry(self.context, g.seq))
+        g.done(K.sorry(self.kernel, g.seq))
 
     def _fail_record(self, step: Step, message: str) -> None:
         self.records.append(StepRecord(step.span.line if step.span else 0, step.span.column if step.span else 1, step.kind, "failed",
@@ -632,7 +635,7 @@ class Checker:
             raise StepFailure(f"from {source} the hit is {self.show_fact(expected_fact)}, not {self.show_fact(given)}")
         if head.seq.hyp(name) is not None:
             raise StepFailure(f"the name {name} is already in use")
-        ev = K.hypothesis(self.context, head.seq.with_goal(src), source)
+        ev = K.hypothesis(self.kernel, head.seq.with_goal(src), source)
         child = head.seq.with_index(ix).with_hyp(name, expected_fact)
         goals[0] = Open(child, lambda th: head.done(K.f_elim(head.seq, ev, j, name, th)))
         record.fact, record.fact_text, record.rule = expected_fact, f"{j} ≥ {ix.bound}: " + self.show_fact(expected_fact), "F elimination"
@@ -670,7 +673,7 @@ class Checker:
         record.rule = "sorry"
         record.fact_text = self.show_fact(head.seq.goal)
         goals.pop(0)
-        head.done(K.sorry(self.context, head.seq))
+        head.done(K.sorry(self.kernel, head.seq))
 
     def _step_auto(self, step, goals, head: Open, record) -> None:
         record.fact_text = self.show_fact(head.seq.goal)
@@ -684,7 +687,7 @@ class Checker:
         if h is not None:
             if isinstance(h, OrFact):
                 raise StepFailure(f"{name} is an alternative; use it in a local step")
-            return K.hypothesis(self.context, seq.with_goal(h), name)
+            return K.hypothesis(self.kernel, seq.with_goal(h), name)
         if name in self.proved:
             return self.proved[name]
         raise StepFailure(f"no fact or theorem named {name} here")
@@ -711,7 +714,7 @@ class Checker:
             for name, h in target.hyps:
                 if h == target.goal:
                     record.rule, record.hyps_used = "hypothesis", [name]
-                    return K.hypothesis(self.context, target, name)
+                    return K.hypothesis(self.kernel, target, name)
             raise StepFailure("this needs a justification: `by (labels)`, `from facts`, `by auto` or a proof block")
         if just.kind == "auto":
             return self.auto(target, record)
@@ -745,7 +748,7 @@ class Checker:
         base = Pos.zero(STATE if a.kind == "system" else ENV)
         if goal.pos.seq != base.seq:
             raise StepFailure(f"{a.tag} is about the {'state' if base.seq == STATE else 'environment'} sequence; the goal is at {goal.pos}")
-        th_a = K.assumption(self.context, target.with_goal(Fact(f, base)), self.theory, label)
+        th_a = K.assumption(self.kernel, target.with_goal(Fact(f, base)), label)
         th_imp = K.g_elim(target.with_goal(Fact(f.arg, goal.pos)), th_a)
         if len(just.names) != 1:
             raise StepFailure(f"name the fact that gives {a.tag}'s antecedent {self.show_formula(f.arg.left)} at {goal.pos}: `by {a.tag} from NAME`")
@@ -762,7 +765,7 @@ class Checker:
         if missing:
             have = ", ".join(self.theory.labels() + [ACTION, FRAME])
             raise StepFailure(f"the theory has no assumption {', '.join(missing)} (it has {have})")
-        th, details = K.local(self.context, target, self.encoding(), list(just.labels), settings=self.settings,
+        th, details = K.local(self.encoded(), target, list(just.labels), settings=self.settings,
                               hyp_names=list(just.names) if just.names else None)
         record.rule = "local (Z3)"
         record.labels_used = details["labels_used"]
@@ -854,7 +857,7 @@ class Checker:
         # a hypothesis or a theorem with a smaller context: restate it here
         for name, h in target.hyps:
             if h == target.goal:
-                return K.hypothesis(self.context, target, name)
+                return K.hypothesis(self.kernel, target, name)
         return K.suffix(target, th)
 
     def auto(self, target: Sequent, record) -> Theorem:
@@ -869,7 +872,7 @@ class Checker:
         # a local goal: Z3 with every assumption, reporting what it used
         labels = self.theory.labels() + [ACTION, FRAME]
         labels = [lab for lab in labels if not self._temporal_assumption(lab)]
-        th, details = K.local(self.context, target, self.encoding(), labels, settings=self.settings)
+        th, details = K.local(self.encoded(), target, labels, settings=self.settings)
         record.labels_used, record.hyps_used = details["labels_used"], details["hyps_used"]
         self._warn_context(record, details)
         if th is None:
@@ -883,7 +886,7 @@ class Checker:
         from ..kernel import rules as R
 
         goal = target.goal
-        enc = self.encoding()
+        kt = self.encoded()
         f = goal.formula
         tried = []
         if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
@@ -891,7 +894,7 @@ class Checker:
             for a in self.theory.of_kind("physics"):
                 if R.progress_shape(a.formula) is None:
                     continue
-                th = R.physics_progress(self.context, enc, a.label, f.arg.left, settings=self.settings)
+                th = R.physics_progress(kt, a.label, f.arg.left, settings=self.settings)
                 if isinstance(th, Theorem):
                     record.rule = f"auto: {th.rule}"
                     record.labels_used = list(th.labels)
@@ -901,7 +904,7 @@ class Checker:
 
         if inductive_body(f) is not None:
             for k in range(1, 6):
-                th = R.k_induction(self.context, enc, f, k, self.settings)
+                th = R.k_induction(kt, f, k, self.settings)
                 if isinstance(th, Theorem):
                     record.rule = f"auto: {th.rule}"
                     record.labels_used = list(th.labels)

@@ -20,13 +20,12 @@ from ..logic.theory import Theory
 def proved_statements(theory: Theory, task: A.Term, directory: str, settings) -> tuple[list[tuple[object, str, object]], list[str]]:
     """(formula, script path, theorem) for every theorem proved about this
     theory and task in ``directory``, and notes on the scripts skipped."""
-    from ..kernel.theorem import Context
-    from ..verify import ENCODING_VERSION
+    from ..kernel.theory import KernelTheory
     from .checker import check_script
 
     if not os.path.isdir(directory):
         raise InputError.at(None, f"--proofs {directory}: not a directory")
-    want = Context.of(theory, task, ENCODING_VERSION)
+    want = KernelTheory.load(theory, task).context
     found: list[tuple[object, str, object]] = []
     notes: list[str] = []
     for name in sorted(os.listdir(directory)):
