@@ -21,7 +21,7 @@ from typing import Optional
 from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder, inductive_body
 from .encode.decode import DecodedLasso, confirm, decode_lasso
-from .kernel.discharge import SolverSettings, z3_version
+from .solver import SolverSettings, z3_version
 from .kernel.rules import k_induction, state_validity
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory

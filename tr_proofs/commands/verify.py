@@ -67,7 +67,7 @@ def add_arguments(parser) -> None:
 
 
 def settings_from(args):
-    from ..kernel.discharge import SolverSettings
+    from ..solver import SolverSettings
 
     if args.timeout <= 0:
         raise InputError.at(None, "--timeout must be positive")

@@ -1,7 +1,7 @@
 """Trace queries: bounded lassos and k-induction windows.
 
 :class:`TraceEncoder` turns a :class:`~tr_proofs.encode.state.TheoryEncoding`
-into :class:`~tr_proofs.kernel.discharge.Query` objects:
+into :class:`~tr_proofs.solver.Query` objects:
 
 * :meth:`lasso_query` — k states and a loop back (selectors l_0..l_{k−1}) that
   satisfy every assumption and violate the property: a real infinite
@@ -28,10 +28,10 @@ from typing import Callable, Optional
 
 import z3
 
-from ..diagnostics import InternalError, SoundnessError, UnsupportedError
+from ..diagnostics import InternalError, UnsupportedError
 from ..logic import formula as L
 from ..logic.theory import ACTION, FRAME, Assumption
-from ..kernel.discharge import Query, SolverSettings
+from ..solver import Query, SolverSettings, Tracked, z3_version
 from .ltl import LassoUnrolling, LoopStructure, encode_lasso, encode_prefix, term_count
 from .state import INIT, LoopTarget, TheoryEncoding, is_window, window_assumption
 from .symbolic import ZVal, conj, disj
@@ -337,7 +337,8 @@ class IncrementalLasso:
     the negated property one over the states.
 
     Every assumption is tracked by a literal per label, exactly as in
-    :func:`~tr_proofs.kernel.discharge.discharge` (``Implies(label, c)``), and
+    :func:`~tr_proofs.kernel.discharge.discharge` (``Implies(label, c)``, by
+    :class:`~tr_proofs.solver.Tracked`), and
     every check assumes act_k and all the label literals: an unsat answer
     comes with the labels of its core (act_k, the bound, is not a label).
     The model of a sat answer decodes with
@@ -351,9 +352,8 @@ class IncrementalLasso:
         self.prop = prop
         self.settings = settings
         self.description = description
-        self.solver = z3.Solver()
-        self.solver.set("timeout", max(1, int(settings.timeout * 1000)))
-        self.solver.set("random_seed", settings.seed)
+        self.tracked = Tracked(settings)
+        self.solver = self.tracked.solver
         self.unrolling = LassoUnrolling(self.solver, name="lasso")
         self.states = self.unrolling.sequence("state")
         self.env = self.unrolling.sequence("env", positions_per_step=2)
@@ -361,19 +361,14 @@ class IncrementalLasso:
         self.target = LoopTarget(self.enc)
         self.rigid = RigidValues()
         self.weakened: list[str] = []
-        self.literals: dict[str, z3.BoolRef] = {}
+        self.literals = self.tracked.literals
         self.k = 0
         self._formulas_added = False
         self._closed: set[int] = set()
 
     # ------------------------------------------------------------ pieces
     def _track(self, label: str, c: z3.BoolRef) -> None:
-        if z3.is_true(c):
-            return
-        lit = self.literals.get(label)
-        if lit is None:
-            lit = self.literals[label] = z3.Bool(f"label {label}")
-        self.solver.add(z3.Implies(lit, c))
+        self.tracked.track(label, c)
 
     def _add_state(self, i: int) -> None:
         st = self.enc.state(i)
@@ -446,28 +441,16 @@ class IncrementalLasso:
         chosen = [lit for label, lit in self.literals.items() if labels is None or label in labels]
         assumptions = [act] + chosen + list(extra)
         path = self._dump(assumptions)
-        result = self.solver.check(*assumptions)
-        seconds = time.perf_counter() - start
-        if result == z3.sat:
-            return BoundVerdict("sat", self.k, seconds, model=self.solver.model(), smt2_path=path)
-        if result == z3.unknown:
-            return BoundVerdict("unknown", self.k, seconds, reason=self.solver.reason_unknown() or "unknown", smt2_path=path)
-        if result != z3.unsat:
-            raise SoundnessError(f"Z3 answered {result!r}")
-        by_name = {str(lit): label for label, lit in self.literals.items()}
-        core = [by_name[str(c)] for c in self.solver.unsat_core() if str(c) in by_name]
+        v = self.tracked.check(assumptions, start, path)
+        if v.status == "sat":
+            return BoundVerdict("sat", self.k, v.seconds, model=v.model, smt2_path=path)
+        if v.status == "unknown":
+            return BoundVerdict("unknown", self.k, v.seconds, reason=v.reason, smt2_path=path)
+        core = list(self.tracked.z3_core)
         if minimise:
-            core = self._minimise(act, core, extra)
+            core = self.tracked.minimise(core, fixed=[act], after=extra)
         labels = tuple(label for label in self.literals if label in core)
         return BoundVerdict("unsat", self.k, time.perf_counter() - start, labels=labels, smt2_path=path)
-
-    def _minimise(self, act: z3.BoolRef, core: list[str], extra=()) -> list[str]:
-        kept = list(core)
-        for label in list(core):
-            trial = [act] + [self.literals[x] for x in kept if x != label] + list(extra)
-            if self.solver.check(*trial) == z3.unsat:
-                kept = [x for x in kept if x != label]
-        return kept
 
     def loop_choice(self, j: int) -> z3.BoolRef:
         """The assumption that state k−1 loops back to state j (for ``extra``)."""
@@ -481,19 +464,6 @@ class IncrementalLasso:
         return len(exprs), term_count(exprs)
 
     def _dump(self, assumptions: list[z3.BoolRef]) -> Optional[str]:
-        if not self.settings.smt2_dir:
-            return None
-        import os
-        import re
-
-        from ..report.io import create_new
-
-        os.makedirs(self.settings.smt2_dir, exist_ok=True)
-        stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{self.description} k={self.k}")[:80]
-        header = [f"; tr-proofs incremental lasso search, bound {self.k}: {self.description}", f"; z3 {z3.get_version_string()}",
-                  "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items()),
-                  f"; bound literal: |{assumptions[0]}|"]
-        text = self.solver.to_smt2()
-        names = " ".join(f"|{a}|" if not str(a).isidentifier() else str(a) for a in assumptions)
-        text = text.replace("(check-sat)", f"(check-sat-assuming ({names}))")
-        return create_new(self.settings.smt2_dir, stem, ".smt2", "\n".join(header) + "\n" + text)
+        header = [f"; tr-proofs incremental lasso search, bound {self.k}: {self.description}", f"; z3 {z3_version()}",
+                  self.tracked.label_header(), f"; bound literal: |{assumptions[0]}|"]
+        return self.tracked.dump(f"{self.description} k={self.k}", header, assumptions)

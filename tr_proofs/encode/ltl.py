@@ -507,11 +507,12 @@ def encode_holds(formula: Formula, k: int, loop: LoopStructure, leaf: LeafEncodi
     >>> p = Prop("p")
     >>> ps = [z3.Bool(f"p@{i}") for i in range(3)]
     >>> loop = LoopStructure.selectors(3)
-    >>> s = z3.Solver()
+    >>> from tr_proofs.solver import new_solver
+    >>> s = new_solver()
     >>> s.add(encode_holds(And(Always(Eventually(p)), Eventually(Always(Not(p)))), 3, loop, lambda a, i: ps[i]))
     >>> s.check()
     unsat
-    >>> s = z3.Solver()
+    >>> s = new_solver()
     >>> s.add(encode_holds(And(Eventually(p), Always(Eventually(Not(p)))), 3, loop, lambda a, i: ps[i]))
     >>> s.check()
     sat
@@ -565,15 +566,16 @@ def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding,
 
     >>> from tr_proofs.logic.formula import Prop
     >>> p = Prop("p")
-    >>> s = z3.Solver()
+    >>> from tr_proofs.solver import new_solver
+    >>> s = new_solver()
     >>> s.add(encode_prefix(Always(Implies(BoolConst(True), Eventually(BoolConst(False)))), 1, lambda a, i: z3.Bool(f"p@{i}")))
     >>> s.check()
     unsat
-    >>> s = z3.Solver()
+    >>> s = new_solver()
     >>> s.add(encode_prefix(Always(p), 2, lambda a, i: z3.Bool(f"p@{i}")), z3.Not(z3.Bool("p@1")))
     >>> s.check()
     unsat
-    >>> s = z3.Solver()
+    >>> s = new_solver()
     >>> s.add(encode_prefix(Eventually(p), 2, lambda a, i: z3.Bool(f"p@{i}")), z3.Not(z3.Bool("p@0")), z3.Not(z3.Bool("p@1")))
     >>> s.check()
     sat

@@ -47,6 +47,7 @@ import z3
 from ..diagnostics import RuntimeEvalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program
+from ..solver import new_solver
 from .sorts import Sorts, num_val
 
 
@@ -408,8 +409,7 @@ class Evaluator:
             return False
         for i in range(len(sols)):
             for j in range(i + 1, len(sols)):
-                s = z3.Solver()
-                s.set("timeout", 5000)
+                s = new_solver(timeout=5.0)
                 s.add(sols[i].constraint, sols[j].constraint)
                 if s.check() != z3.unsat:
                     return False

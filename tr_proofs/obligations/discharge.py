@@ -53,7 +53,7 @@ from typing import Optional
 import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
-from ..kernel.discharge import Query, SolverSettings, discharge
+from ..solver import Query, SolverSettings, decide, new_solver
 from ..kernel.rules import (dead_rule_regression, eventually_from_progress, inconsistent_prefix, weaken_antecedent, physics_progress,
                              progress_shape, witness)
 from ..kernel.theorem import Theorem
@@ -386,7 +386,7 @@ def _vacuity(ws: Workspace) -> Outcome:
     notes: list[str] = []
     for k in range(1, ws.bound + 1):
         lq = te.lasso_query(None, k, description=f"a consistent lasso of {k} states")
-        v = discharge(lq.query, ws.settings)
+        v = decide(lq.query, ws.settings)  # a search: a lasso found is re-checked as a witness
         if v.status == "sat":
             decoded = decode_lasso(enc, lq, v.model)
             thm = witness(ws.kernel, decoded.trace, None, "a consistent infinite trace")
@@ -503,9 +503,7 @@ class _ModelSearch:
     solver: each preference is kept if the query stays satisfiable with it."""
 
     def __init__(self, query: Query, settings: SolverSettings, budget: float):
-        self.solver = z3.Solver()
-        self.solver.set("timeout", max(1, int(min(settings.timeout, 2.0) * 1000)))
-        self.solver.set("random_seed", settings.seed)
+        self.solver = new_solver(settings, timeout=min(settings.timeout, 2.0))
         for c in query.background:
             self.solver.add(c)
         for c in query.goal:

@@ -22,7 +22,7 @@ from typing import Callable, Optional
 import z3
 
 from ..diagnostics import InternalError
-from ..kernel.discharge import SolverSettings, z3_version
+from ..solver import SolverSettings, z3_version
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic.theory import Theory, load_theory

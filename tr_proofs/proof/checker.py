@@ -39,7 +39,7 @@ from typing import Callable, Optional, Union
 
 from ..diagnostics import Diagnostic, InputError, SoundnessError, Span, UnsupportedError
 from ..kernel import proof_rules as K
-from ..kernel.discharge import SolverSettings, z3_version
+from ..solver import SolverSettings, z3_version
 from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent
 from ..kernel.theorem import Theorem
 from ..kernel.theory import KernelTheory

@@ -1,0 +1,187 @@
+"""Z3, once: queries, settings, verdicts, label tracking, minimised cores and
+SMT-LIB dumps, for the kernel and for the untrusted search alike.
+
+Every Z3 solver of the package is made by :func:`new_solver` (the timeout and
+the random seed of :class:`SolverSettings`, so that verdicts repeat).  A
+:class:`Tracked` solver tracks labelled constraints with one assumption
+literal per label (``Implies(label, c)``): one check answers a query and gives
+the labels of its unsat core, which :meth:`Tracked.minimise` shrinks by
+deletion.  :func:`decide` runs a whole :class:`Query`; the kernel's
+:func:`~tr_proofs.kernel.discharge.discharge` is the one call of it whose unsat
+answer proves anything.
+
+    unsat    a :class:`Verdict` with status "unsat" and the labels of a
+             (minimised) unsat core, in the query's order;
+    sat      status "sat" and the model;
+    unknown  status "unknown" with Z3's reason (timeout, incomplete
+             quantifier reasoning, ...): never a pass.
+
+This module is a leaf: it imports Z3, the diagnostics and the exclusive file
+creation of :mod:`tr_proofs.report.io`, nothing that encodes or searches, so
+that the kernel and the search both depend on it and not on each other.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import time
+from dataclasses import dataclass, field
+from typing import Iterable, Optional, Sequence
+
+import z3
+
+from .diagnostics import SoundnessError
+from .report.io import create_new
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Per-query timeout (seconds) and random seed; fixed by default so that
+    verdicts repeat.  ``smt2_dir``: write each query as SMT-LIB2 there."""
+
+    timeout: float = 60.0
+    seed: int = 0
+    smt2_dir: Optional[str] = None
+    minimise: bool = True
+
+
+@dataclass
+class Query:
+    description: str
+    labelled: list[tuple[str, z3.BoolRef]] = field(default_factory=list)
+    background: list[z3.BoolRef] = field(default_factory=list)
+    goal: list[z3.BoolRef] = field(default_factory=list)
+
+    def add(self, label: str, constraint: z3.BoolRef) -> None:
+        if z3.is_true(constraint):
+            return
+        self.labelled.append((label, constraint))
+
+    def labels(self) -> list[str]:
+        out: list[str] = []
+        for label, _ in self.labelled:
+            if label not in out:
+                out.append(label)
+        return out
+
+
+@dataclass
+class Verdict:
+    status: str  # "unsat" | "sat" | "unknown"
+    seconds: float
+    labels_used: tuple[str, ...] = ()
+    model: Optional[z3.ModelRef] = None
+    reason: str = ""
+    smt2_path: Optional[str] = None
+
+    @property
+    def unsat(self) -> bool:
+        return self.status == "unsat"
+
+
+def z3_version() -> str:
+    return z3.get_version_string()
+
+
+def new_solver(settings: Optional[SolverSettings] = None, *, timeout: Optional[float] = None) -> z3.Solver:
+    """A Z3 solver with the settings' timeout (or ``timeout`` seconds) and seed."""
+    s = z3.Solver()
+    seconds = timeout if timeout is not None else (settings.timeout if settings is not None else None)
+    if seconds is not None:
+        s.set("timeout", max(1, int(seconds * 1000)))
+    if settings is not None:
+        s.set("random_seed", settings.seed)
+    return s
+
+
+class Tracked:
+    """A solver whose labelled constraints are tracked by a literal per label."""
+
+    def __init__(self, settings: SolverSettings, *, timeout: Optional[float] = None):
+        self.settings = settings
+        self.solver = new_solver(settings, timeout=timeout)
+        self.literals: dict[str, z3.BoolRef] = {}
+        self.z3_core: list[str] = []  # the labels of the last unsat core, in the order Z3 gave them
+
+    def add(self, c: z3.BoolRef) -> None:
+        self.solver.add(c)
+
+    def track(self, label: str, c: z3.BoolRef, *, drop_true: bool = True) -> None:
+        """Assert ``c`` under the literal of ``label`` (a true ``c`` is dropped
+        unless ``drop_true`` is False)."""
+        if drop_true and z3.is_true(c):
+            return
+        lit = self.literals.get(label)
+        if lit is None:
+            lit = self.literals[label] = z3.Bool(f"label {label}")
+        self.solver.add(z3.Implies(lit, c))
+
+    def check(self, assumptions: Sequence[z3.BoolRef], start: float, smt2_path: Optional[str] = None) -> Verdict:
+        """Check under ``assumptions``; an unsat verdict carries the labels of
+        the core in the order the labels were first tracked (not minimised)."""
+        result = self.solver.check(*assumptions)
+        if result == z3.sat:
+            return Verdict("sat", time.perf_counter() - start, model=self.solver.model(), smt2_path=smt2_path)
+        if result == z3.unknown:
+            return Verdict("unknown", time.perf_counter() - start, reason=self.solver.reason_unknown() or "unknown",
+                           smt2_path=smt2_path)
+        if result != z3.unsat:
+            raise SoundnessError(f"Z3 answered {result!r}")
+        by_name = {str(lit): label for label, lit in self.literals.items()}
+        self.z3_core = [by_name[str(c)] for c in self.solver.unsat_core() if str(c) in by_name]
+        in_core = set(self.z3_core)
+        # in the order of the labels, so that a minimised core does not depend
+        # on the order Z3 happens to report it in
+        core = tuple(label for label in self.literals if label in in_core)
+        return Verdict("unsat", time.perf_counter() - start, labels_used=core, smt2_path=smt2_path)
+
+    def minimise(self, core: Iterable[str], fixed: Sequence[z3.BoolRef] = (), after: Sequence[z3.BoolRef] = ()) -> list[str]:
+        """Drop each label of ``core`` in turn, keeping it only if the check
+        (under ``fixed``, the kept labels and ``after``) is no longer unsat."""
+        kept = list(core)
+        for label in list(kept):
+            trial = list(fixed) + [self.literals[x] for x in kept if x != label] + list(after)
+            if self.solver.check(*trial) == z3.unsat:
+                kept = [x for x in kept if x != label]
+        return kept
+
+    def dump(self, stem: str, header: list[str], assumptions: Sequence[z3.BoolRef]) -> Optional[str]:
+        """Write the solver's assertions and its check as SMT-LIB2 to a new
+        file of ``settings.smt2_dir`` (created exclusively), or None."""
+        if not self.settings.smt2_dir:
+            return None
+        os.makedirs(self.settings.smt2_dir, exist_ok=True)
+        stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem)[:80] or "query"
+        text = self.solver.to_smt2()
+        if assumptions:
+            names = " ".join(f"|{a}|" if not str(a).isidentifier() else str(a) for a in assumptions)
+            text = text.replace("(check-sat)", f"(check-sat-assuming ({names}))")
+        return create_new(self.settings.smt2_dir, stem, ".smt2", "\n".join(header) + "\n" + text)
+
+    def label_header(self) -> str:
+        return "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items())
+
+
+def decide(query: Query, settings: SolverSettings = SolverSettings()) -> Verdict:
+    """Decide ``background ∧ labelled ∧ goal``: unsat, with the labels of a
+    (minimised) core in the query's order; sat, with a model; or unknown."""
+    start = time.perf_counter()
+    tracked = Tracked(settings)
+    for c in query.background:
+        tracked.add(c)
+    for c in query.goal:
+        tracked.add(c)
+    for label, c in query.labelled:
+        tracked.track(label, c, drop_true=False)
+    literals = list(tracked.literals.values())
+    path = tracked.dump(query.description, [f"; tr-proofs query: {query.description}", f"; z3 {z3_version()}",
+                                            tracked.label_header()], literals)
+    v = tracked.check(literals, start, path)
+    if not v.unsat:
+        return v
+    core = list(v.labels_used)
+    if settings.minimise and len(core) > 1:
+        core = tracked.minimise(core)
+    ordered = tuple(label for label in query.labels() if label in core)
+    return Verdict("unsat", time.perf_counter() - start, labels_used=ordered, smt2_path=path)
