@@ -29,64 +29,7 @@ from .lang import ast as A
 from .logic import formula as L
 from .logic.theory import Theory
 from .obligations.discharge import Outcome, theory_vacuity
-
-def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings):
-    """A kernel theorem of exactly ``prop`` by the paper's argument and how it
-    was had, or None, with what was tried.  For R a state formula, kernel rule *physics progress*
-    through a physics assumption G((A W B) ⇒ F B) or G(A ⇒ F B) gives
-    G(R ⇒ F ¬R); that is ``prop`` itself, or gives ``G(A ⇒ F B)`` with
-    R = ¬B when A implies ¬B in every state (kernel rule *stronger
-    antecedent*), or ``F B`` (kernel rule *eventually*)."""
-    from .kernel.proof_rules import negate
-    from .kernel.rules import eventually_from_progress, physics_progress, progress_shape, weaken_antecedent
-
-    shaped = [a for a in kt.theory.of_kind("physics") if progress_shape(a.formula) is not None]
-    if isinstance(prop, L.Eventually) and not L.is_temporal(prop.arg):
-        antecedent, target = None, prop.arg
-    elif (isinstance(prop, L.Always) and isinstance(prop.arg, L.Implies) and isinstance(prop.arg.right, L.Eventually)
-          and not L.is_temporal(prop.arg.left) and not L.is_temporal(prop.arg.right.arg)):
-        antecedent, target = prop.arg.left, prop.arg.right.arg
-    else:
-        return None, "", []
-    if not shaped:
-        return None, "", ["physics progress: no physics assumption of the form G((A W B) => F B) or G(A => F B)"]
-    tried = []
-    for r in dict.fromkeys([antecedent, negate(target)]):
-        if r is None:
-            continue
-        for a in shaped:
-            thm = physics_progress(kt, a.label, r, settings=settings)
-            if not isinstance(thm, Theorem):
-                tried.append(f"physics progress through {a.tag} for {_show(r)}: {thm.reason}")
-                continue
-            if antecedent is None:
-                thm = eventually_from_progress(thm)
-            elif r != antecedent:
-                weaker = weaken_antecedent(kt, thm, antecedent, settings)
-                if not isinstance(weaker, Theorem):
-                    tried.append(f"physics progress through {a.tag}, then a stronger antecedent: {weaker.reason}")
-                    continue
-                thm = weaker
-            if thm.formula == prop:
-                steps = [t.rule for t in _chain(thm)]
-                return thm, ", then ".join(steps), tried
-            tried.append(f"physics progress through {a.tag} proves {_show(thm.formula)}, not the property")
-    return None, "", tried
-
-
-def _chain(thm: Theorem) -> list[Theorem]:
-    """The theorem and its first premises, first premise first."""
-    out = [thm]
-    while out[0].premises:
-        out.insert(0, out[0].premises[0])
-    return out
-
-
-def _show(f: L.Formula) -> str:
-    from .lang.printer import print_formula
-
-    return print_formula(f)
-
+from .strategies import progress_theorem
 
 def _decode_rational(enc, search, model, k: int, notes: list[str]) -> Optional[DecodedLasso]:
     """The lasso of ``model``, or None (with a note) when Z3 chose an

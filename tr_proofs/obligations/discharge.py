@@ -54,8 +54,8 @@ import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..solver import Query, SolverSettings, decide, new_solver
-from ..kernel.rules import (dead_rule_regression, eventually_from_progress, inconsistent_prefix, weaken_antecedent, physics_progress,
-                             progress_shape, witness)
+from ..strategies import PROGRESS_SHAPES, physics_goal, physics_progress_obligation, physics_regression
+from ..kernel.rules import dead_rule_regression, inconsistent_prefix, witness
 from ..kernel.theorem import Theorem
 from ..kernel.theory import KernelTheory
 from ..lang import ast as A
@@ -65,7 +65,6 @@ from ..logic.theory import Theory
 from ..runtime.terms import same_value
 from .generate import Obligation
 
-PROGRESS_SHAPES = "G((A W B) => F B) or G(A => F B)"
 
 
 @dataclass
@@ -311,7 +310,7 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     else:
         tried.append("not shown to be dead: " + ("; ".join(dead.notes) or dead.method))
     # 2. the paper's argument through a physics assumption
-    thm, shaped = _physics_progress(ws, active, tried)
+    thm, shaped = physics_regression(_encoded(ws), active, ws.settings, tried)
     if thm is not None:
         return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm)
     # 3. a counterexample
@@ -325,22 +324,6 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     return Outcome("unknown", "vacuity, physics progress, bounded model checking", notes=[summary] + tried)
 
 
-def _physics_progress(ws: Workspace, r_formula: L.Formula, tried: list[str]):
-    """G(R ⇒ F ¬R) through the first physics assumption of a progress shape
-    that gives it (kernel rule physics progress), or None; what failed is
-    added to ``tried``.  Also returns the assumptions of that shape."""
-    ws.encoding()  # the construct that keeps it from being encoded, if any
-    shaped = [a for a in ws.theory.of_kind("physics") if progress_shape(a.formula) is not None]
-    for a in shaped:
-        r = physics_progress(ws.kernel, a.label, r_formula, settings=ws.settings)
-        if isinstance(r, Theorem):
-            return r, shaped
-        tried.append(f"physics progress through {a.tag}: {r.reason}")
-    if not shaped:
-        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
-    return None, shaped
-
-
 def _progress(ob: Obligation, ws: Workspace) -> Outcome:
     """progress(C, j) = G(active(C,j) ⇒ F up_j): the paper's argument with
     R = ¬up_j gives G(¬up_j ⇒ F up_j) (physics progress), and active(C, j)
@@ -349,12 +332,9 @@ def _progress(ob: Obligation, ws: Workspace) -> Outcome:
     tried: list[str] = []
     up = ob.formula.arg.right.arg
     active = ob.formula.arg.left
-    progress, _ = _physics_progress(ws, L.Not(up), tried)
-    if progress is not None:
-        thm = weaken_antecedent(_encoded(ws), progress, active, ws.settings)
-        if isinstance(thm, Theorem):
-            return Outcome("proved", f"{progress.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
-        tried.append(f"a stronger antecedent: {thm.reason}")
+    thm, method = physics_progress_obligation(_encoded(ws), active, up, ws.settings, tried)
+    if thm is not None:
+        return Outcome("proved", method, labels=thm.labels, theorem=thm)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)
@@ -366,10 +346,9 @@ def _goal(ob: Obligation, ws: Workspace) -> Outcome:
     (kernel rule physics progress gives G(R ⇒ F ¬R), kernel rule eventually
     gives F ¬R from it), else bounded model checking for a counterexample."""
     tried: list[str] = []
-    progress, _ = _physics_progress(ws, L.Not(L.Active(ob.call_term, 1)), tried)
-    if progress is not None:
-        thm = eventually_from_progress(progress)
-        return Outcome("proved", f"{progress.rule}, then {thm.rule}", labels=thm.labels, theorem=thm)
+    thm, method = physics_goal(_encoded(ws), L.Active(ob.call_term, 1), ws.settings, tried)
+    if thm is not None:
+        return Outcome("proved", method, labels=thm.labels, theorem=thm)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)

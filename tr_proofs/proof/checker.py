@@ -883,33 +883,13 @@ class Checker:
     def _auto_closed(self, target: Sequent, record) -> Theorem:
         """The automatic strategies on a closed goal; the theorem they give may
         state an equivalent formula (``F ¬¬P`` as ``F P``): the caller checks."""
-        from ..kernel import rules as R
+        from ..strategies import auto_closed
 
-        goal = target.goal
-        kt = self.encoded()
-        f = goal.formula
-        tried = []
-        if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
-                and f.arg.right.arg == L.Not(f.arg.left) and not L.is_temporal(f.arg.left):
-            for a in self.theory.of_kind("physics"):
-                if R.progress_shape(a.formula) is None:
-                    continue
-                th = R.physics_progress(kt, a.label, f.arg.left, settings=self.settings)
-                if isinstance(th, Theorem):
-                    record.rule = f"auto: {th.rule}"
-                    record.labels_used = list(th.labels)
-                    return th
-                tried.append(f"progress through {a.tag}: {th.reason}")
-        from ..encode.bmc import inductive_body
-
-        if inductive_body(f) is not None:
-            for k in range(1, 6):
-                th = R.k_induction(kt, f, k, self.settings)
-                if isinstance(th, Theorem):
-                    record.rule = f"auto: {th.rule}"
-                    record.labels_used = list(th.labels)
-                    return th
-            tried.append("k-induction up to k = 5")
+        th, tried = auto_closed(self.encoded(), target.goal.formula, self.settings)
+        if th is not None:
+            record.rule = f"auto: {th.rule}"
+            record.labels_used = list(th.labels)
+            return th
         raise StepFailure("auto found no proof (" + ("; ".join(tried) or "no strategy applies to this formula") + ")")
 
 

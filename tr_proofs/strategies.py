@@ -1,0 +1,166 @@
+"""The automatic proof strategies: which kernel rules to try, in which order.
+
+Nothing here is trusted: a strategy proposes, the kernel's rules decide, and
+a strategy's answer is a kernel :class:`~tr_proofs.kernel.theorem.Theorem` or
+None with what was tried.  ``verify`` (:func:`progress_theorem`), the
+obligations (:func:`physics_regression`, :func:`physics_progress_obligation`,
+:func:`physics_goal`) and the proof checker's ``auto`` (:func:`auto_closed`)
+all call these, each with its own wording of what failed.
+
+The paper's argument (Section 4.3) through a physics assumption of the shape
+``G((A W B) => F B)`` or ``G(A => F B)`` gives, for a state formula R, kernel
+rule *physics progress* ``G(R => F ¬R)``; kernel rule *stronger antecedent*
+turns it into ``G(R′ => F ¬R)`` for an R′ that implies R in every state, and
+kernel rule *eventually* into ``F ¬R``.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator, Optional
+
+from .kernel.proof_rules import negate
+from .kernel.rules import (Failure, eventually_from_progress, k_induction, physics_progress, progress_shape,
+                           weaken_antecedent)
+from .kernel.theorem import Theorem
+from .kernel.theory import KernelTheory
+from .logic import formula as L
+from .solver import SolverSettings
+
+PROGRESS_SHAPES = "G((A W B) => F B) or G(A => F B)"
+
+
+def progress_assumptions(theory) -> list:
+    """The physics assumptions of the theory of a progress shape, in order."""
+    return [a for a in theory.of_kind("physics") if progress_shape(a.formula) is not None]
+
+
+def physics_attempts(kt: KernelTheory, r: L.Formula, settings: SolverSettings) -> Iterator[tuple[object, Theorem | Failure]]:
+    """Kernel rule physics progress for G(R ⇒ F ¬R) through each physics
+    assumption of a progress shape, in order: (assumption, theorem or failure)."""
+    for a in progress_assumptions(kt.theory):
+        yield a, physics_progress(kt, a.label, r, settings=settings)
+
+
+# ----------------------------------------------------------------- verify
+
+
+def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings):
+    """A kernel theorem of exactly ``prop`` by the paper's argument and how it
+    was had, or None, with what was tried.  For R a state formula, kernel rule *physics progress*
+    through a physics assumption G((A W B) ⇒ F B) or G(A ⇒ F B) gives
+    G(R ⇒ F ¬R); that is ``prop`` itself, or gives ``G(A ⇒ F B)`` with
+    R = ¬B when A implies ¬B in every state (kernel rule *stronger
+    antecedent*), or ``F B`` (kernel rule *eventually*)."""
+    if isinstance(prop, L.Eventually) and not L.is_temporal(prop.arg):
+        antecedent, target = None, prop.arg
+    elif (isinstance(prop, L.Always) and isinstance(prop.arg, L.Implies) and isinstance(prop.arg.right, L.Eventually)
+          and not L.is_temporal(prop.arg.left) and not L.is_temporal(prop.arg.right.arg)):
+        antecedent, target = prop.arg.left, prop.arg.right.arg
+    else:
+        return None, "", []
+    if not progress_assumptions(kt.theory):
+        return None, "", ["physics progress: no physics assumption of the form G((A W B) => F B) or G(A => F B)"]
+    tried = []
+    for r in dict.fromkeys([antecedent, negate(target)]):
+        if r is None:
+            continue
+        for a, thm in physics_attempts(kt, r, settings):
+            if not isinstance(thm, Theorem):
+                tried.append(f"physics progress through {a.tag} for {_show(r)}: {thm.reason}")
+                continue
+            if antecedent is None:
+                thm = eventually_from_progress(thm)
+            elif r != antecedent:
+                weaker = weaken_antecedent(kt, thm, antecedent, settings)
+                if not isinstance(weaker, Theorem):
+                    tried.append(f"physics progress through {a.tag}, then a stronger antecedent: {weaker.reason}")
+                    continue
+                thm = weaker
+            if thm.formula == prop:
+                steps = [t.rule for t in _chain(thm)]
+                return thm, ", then ".join(steps), tried
+            tried.append(f"physics progress through {a.tag} proves {_show(thm.formula)}, not the property")
+    return None, "", tried
+
+
+def _chain(thm: Theorem) -> list[Theorem]:
+    """The theorem and its first premises, first premise first."""
+    out = [thm]
+    while out[0].premises:
+        out.insert(0, out[0].premises[0])
+    return out
+
+
+# ------------------------------------------------------------ obligations
+
+
+def physics_regression(kt: KernelTheory, r: L.Formula, settings: SolverSettings, tried: list[str]):
+    """G(R ⇒ F ¬R) through the first physics assumption of a progress shape
+    that gives it (kernel rule physics progress), or None; what failed is
+    added to ``tried``.  Also returns the assumptions of that shape."""
+    shaped = progress_assumptions(kt.theory)
+    for a, thm in physics_attempts(kt, r, settings):
+        if isinstance(thm, Theorem):
+            return thm, shaped
+        tried.append(f"physics progress through {a.tag}: {thm.reason}")
+    if not shaped:
+        tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
+    return None, shaped
+
+
+def physics_progress_obligation(kt: KernelTheory, active: L.Formula, up: L.Formula, settings: SolverSettings,
+                                tried: list[str]) -> tuple[Optional[Theorem], str]:
+    """progress(C, j) = G(active(C,j) ⇒ F up_j): physics progress with
+    R = ¬up_j, then a stronger antecedent active(C, j); the theorem and how
+    it was had, or None."""
+    progress, _ = physics_regression(kt, L.Not(up), settings, tried)
+    if progress is None:
+        return None, ""
+    thm = weaken_antecedent(kt, progress, active, settings)
+    if isinstance(thm, Theorem):
+        return thm, f"{progress.rule}, then {thm.rule}"
+    tried.append(f"a stronger antecedent: {thm.reason}")
+    return None, ""
+
+
+def physics_goal(kt: KernelTheory, first_rule: L.Formula, settings: SolverSettings,
+                 tried: list[str]) -> tuple[Optional[Theorem], str]:
+    """goal(T) = F active(T, 1): physics progress with R = ¬active(T, 1),
+    then kernel rule eventually; the theorem and how it was had, or None."""
+    progress, _ = physics_regression(kt, L.Not(first_rule), settings, tried)
+    if progress is None:
+        return None, ""
+    thm = eventually_from_progress(progress)
+    return thm, f"{progress.rule}, then {thm.rule}"
+
+
+# ------------------------------------------------------------------ auto
+
+
+def auto_closed(kt: KernelTheory, f: L.Formula, settings: SolverSettings, *, max_k: int = 5) -> tuple[Optional[Theorem], list[str]]:
+    """The checker's ``auto`` on a closed goal: physics progress for
+    G(R ⇒ F ¬R), then k-induction for k = 1 … ``max_k``; the theorem (which
+    may state an equivalent formula: the caller checks) or None, and what
+    was tried."""
+    from .encode.bmc import inductive_body
+
+    tried = []
+    if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
+            and f.arg.right.arg == L.Not(f.arg.left) and not L.is_temporal(f.arg.left):
+        for a, th in physics_attempts(kt, f.arg.left, settings):
+            if isinstance(th, Theorem):
+                return th, tried
+            tried.append(f"progress through {a.tag}: {th.reason}")
+    if inductive_body(f) is not None:
+        for k in range(1, max_k + 1):
+            th = k_induction(kt, f, k, settings)
+            if isinstance(th, Theorem):
+                return th, tried
+        tried.append(f"k-induction up to k = {max_k}")
+    return None, tried
+
+
+def _show(f: L.Formula) -> str:
+    from .lang.printer import print_formula
+
+    return print_formula(f)
