@@ -139,7 +139,23 @@ class InternalError(TrProofsError):
 
 
 class SoundnessError(InternalError):
-    """A kernel check failed: a rule was misapplied or a result did not re-check."""
+    """A broken invariant of the kernel (a bug, never a verdict): a theorem
+    forged or changed, a premise from another kernel theory, a result that
+    did not re-check.  A misapplied rule is a :class:`RuleError`."""
+
+
+class RuleError(TrProofsError):
+    """A kernel rule applied where it does not apply (a premise of the wrong
+    shape, a goal it does not give, an assumption the theory lacks): what a
+    proof step can get wrong.  ``rule`` names the rule; the message says why."""
+
+    def __init__(self, rule: str | None, message: str):
+        self.rule = rule
+        self.message = message
+        super().__init__(message)
+
+    def __reduce__(self):
+        return (type(self), (self.rule, self.message), self.__dict__)
 
 
 class RuntimeEvalError(TrProofsError):

@@ -1,7 +1,9 @@
 """The kernel's rules: each proves what it should and refuses a misuse.
 
 Theorems come only from the kernel; a rule applied to the wrong premises
-raises SoundnessError (never an assert, so this holds under python -O too).
+raises RuleError, naming the rule, and a forged or changed theorem, or premises
+of two kernel theories, SoundnessError (never an assert, so this holds under
+python -O too).
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import pytest
 import z3
 
-from tr_proofs.diagnostics import SoundnessError
+from tr_proofs.diagnostics import RuleError, SoundnessError
 from tr_proofs.kernel import proof_rules as K
 from tr_proofs.kernel import rules as R
 from tr_proofs.kernel.discharge import Query, SolverSettings, discharge
@@ -95,26 +97,26 @@ def test_a_local_step_proves_with_the_cited_labels_only(paper):
     turning = Fact(f(theory, "active(get_close_to(bottle), 4)"), at("i"))
     acting = Fact(f(theory, "do turn(right, 0.5) & not (exists S. do move(S))"), at("i"))
     seq = Sequent((Index("i"),), (("turning", turning),), acting)
-    th, details = K.local(ctx, seq, ["(Action)"])
-    assert th is not None and th.labels == ("(Action)",) and details["hyps_used"] == ["turning"]
-    th, details = K.local(ctx, seq, ["(1)"])  # without the Action formula it does not follow
-    assert th is None and details["verdict"].status == "sat"
+    step = K.local(ctx, seq, ["(Action)"])
+    assert step.theorem is not None and step.theorem.labels == ("(Action)",) and step.hyps_used == ["turning"]
+    step = K.local(ctx, seq, ["(1)"])  # without the Action formula it does not follow
+    assert step.theorem is None and step.verdict.status == "sat"
 
 
 def test_a_local_step_refuses_a_label_the_theory_lacks(paper):
     theory, enc, ctx = paper
     seq = Sequent((Index("i"),), (), Fact(L.BoolConst(True), at("i")))
-    with pytest.raises(SoundnessError, match="no assumption"):
+    with pytest.raises(RuleError, match="no assumption"):
         K.local(ctx, seq, ["(9)"])
 
 
 def test_a_local_step_refuses_a_temporal_goal_and_a_physics_label(paper):
     theory, enc, ctx = paper
     seq = Sequent((Index("i"),), (), Fact(f(theory, "F bot_in_front"), env("i")))
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.local(ctx, seq, ["(5)"])
     seq = Sequent((Index("i"),), (), Fact(f(theory, "bot_in_front"), env("i")))
-    with pytest.raises(SoundnessError, match="physics"):
+    with pytest.raises(RuleError, match="physics"):
         K.local(ctx, seq, ["(4)"])
 
 
@@ -122,9 +124,9 @@ def test_a_local_window_step_uses_the_system_assumption(paper):
     theory, enc, ctx = paper
     spin = f(theory, "rot_spd = 0.5 & fwd_spd = 0")
     seq = Sequent((Index("j"),), (("before", Fact(spin, env("j", post=True))),), Fact(spin, env("j", 1)))
-    th, details = K.local(ctx, seq, ["(7)"])
+    th = K.local(ctx, seq, ["(7)"]).theorem
     assert th is not None and th.labels == ("(7)",)
-    th, _ = K.local(ctx, seq, ["(frame)"])  # the frame does not carry actuated variables
+    th = K.local(ctx, seq, ["(frame)"]).theorem  # the frame does not carry actuated variables
     assert th is None
 
 
@@ -139,7 +141,7 @@ def test_g_elimination_needs_a_later_position(paper):
     hyp = K.hypothesis(ctx, seq.with_goal(g), "g")
     assert K.g_elim(seq, hyp).sequent.goal == Fact(phi, env("j", post=True))
     earlier = Sequent(seq.indices, seq.hyps, Fact(phi, env(None)))
-    with pytest.raises(SoundnessError, match="not known to be at or after"):
+    with pytest.raises(RuleError, match="not known to be at or after"):
         K.g_elim(earlier, hyp)
 
 
@@ -153,12 +155,12 @@ def test_g_introduction_needs_a_fresh_index_and_every_position(paper):
     premises = [K.sorry(ctx, inner.with_goal(Fact(phi, p))) for p in positions]
     th = K.g_intro(target, "j", premises)
     assert th.sequent.goal == target.goal
-    with pytest.raises(SoundnessError, match="premises"):
+    with pytest.raises(RuleError, match="premises"):
         K.g_intro(target, "j", premises[:1])
-    with pytest.raises(SoundnessError, match="not fresh"):
+    with pytest.raises(RuleError, match="not fresh"):
         K.g_intro(target, "i", premises)
     wrong = [K.sorry(ctx, inner.with_goal(Fact(phi, env("j")))), premises[1]]
-    with pytest.raises(SoundnessError, match="does not prove"):
+    with pytest.raises(RuleError, match="does not prove"):
         K.g_intro(target, "j", wrong)
 
 
@@ -169,7 +171,7 @@ def test_f_introduction_and_elimination(paper):
     hit = K.sorry(ctx, seq.with_goal(Fact(p, env("j", post=True))))
     assert K.f_intro(seq, hit).sequent.goal == seq.goal
     before = Sequent(seq.indices, (), Fact(L.Eventually(p), env("j", 1)))
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.f_intro(before, hit)
     # elimination: the hit is at e(k) or e'(k) for a fresh k ≥ i
     outer = Sequent((Index("i"),), (), Fact(L.BoolConst(True), at("i")))
@@ -179,7 +181,7 @@ def test_f_introduction_and_elimination(paper):
     case = K.sorry(ctx, outer.with_index(ix).with_hyp("h", alt))
     assert K.f_elim(outer, ev, "k", "h", case).sequent == outer
     bad = K.sorry(ctx, outer.with_index(ix).with_hyp("h", Fact(p, env("k"))))
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.f_elim(outer, ev, "k", "h", bad)
 
 
@@ -190,14 +192,14 @@ def test_excluded_middle_and_contradiction(paper):
     yes = K.sorry(ctx, target.with_hyp("a", Fact(L.Eventually(p), env("i"))))
     no = K.sorry(ctx, target.with_hyp("b", Fact(L.Always(L.Not(p)), env("i"))))
     assert K.excluded_middle(target, "a", yes, "b", no, p, env("i")).sequent == target
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.excluded_middle(target, "a", yes, "b", yes, p, env("i"))
     ev = K.sorry(ctx, target.with_goal(Fact(L.Eventually(p), env("i", post=True))))
     never = K.sorry(ctx, target.with_goal(Fact(L.Always(L.Not(p)), env("i"))))
     assert K.contradiction(target, ev, never).sequent == target
-    with pytest.raises(SoundnessError, match="at or after"):
+    with pytest.raises(RuleError, match="at or after"):
         K.contradiction(target, K.sorry(ctx, target.with_goal(Fact(L.Eventually(p), env(None)))), never)
-    with pytest.raises(SoundnessError, match="G ¬P"):
+    with pytest.raises(RuleError, match="G ¬P"):
         K.contradiction(target, ev, K.sorry(ctx, target.with_goal(Fact(L.Always(p), env("i")))))
 
 
@@ -207,13 +209,13 @@ def test_w_from_g_induction_and_monotonicity(paper):
     base = Sequent((Index("i"),), (), Fact(L.Unless(a, b), env("i")))
     g = K.sorry(ctx, base.with_goal(Fact(L.Always(a), env("i"))))
     assert K.w_from_g(base, g).sequent.goal == base.goal
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.w_from_g(base, K.sorry(ctx, base.with_goal(Fact(L.Always(b), env("i")))))
     goal = Sequent((Index("i"),), (), Fact(L.Always(a), at("i")))
     b0 = K.sorry(ctx, goal.with_goal(Fact(a, at("i"))))
     step = K.sorry(ctx, goal.with_goal(Fact(L.Always(L.Implies(a, L.Next(a))), at("i"))))
     assert K.induction(goal, b0, step).sequent == goal
-    with pytest.raises(SoundnessError, match="step"):
+    with pytest.raises(RuleError, match="step"):
         K.induction(goal, b0, b0)
     # G monotonicity: G a and a ⇒ (a ∨ b) give G(a ∨ b)
     target = Sequent((Index("i"),), (), Fact(L.Always(L.Or(a, b)), at("i")))
@@ -221,7 +223,7 @@ def test_w_from_g_induction_and_monotonicity(paper):
     positions, ix = K.intro_positions(at("i"), "j")
     imp = K.sorry(ctx, target.with_index(ix).with_hyp("h", Fact(a, positions[0])).with_goal(Fact(L.Or(a, b), positions[0])))
     assert K.g_mono(target, ga, "j", imp).sequent == target
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.f_mono(target, ga, "j", imp)
 
 
@@ -232,15 +234,15 @@ def test_modus_ponens_cut_and_implication(paper):
     imp = K.sorry(ctx, seq.with_goal(Fact(L.Implies(a, b), at("i"))))
     arg = K.sorry(ctx, seq.with_goal(Fact(a, at("i"))))
     assert K.modus_ponens(seq, imp, arg).sequent == seq
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.modus_ponens(seq, arg, imp)
     body = K.sorry(ctx, seq.with_hyp("h", Fact(a, at("i"))))
     assert K.cut(arg, body, "h").sequent == seq
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.cut(imp, body, "h")
     intro = K.imp_intro(body, "h")
     assert intro.sequent.goal == Fact(L.Implies(a, b), at("i"))
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.imp_intro(body, "nothing")
 
 
@@ -250,17 +252,17 @@ def test_assumptions_are_stated_at_the_start_of_their_sequence(paper):
     good = Sequent((), (), Fact(four.formula, env(None)))
     th = K.assumption(ctx, good, "(4)")
     assert th.labels == ("(4)",)
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.assumption(ctx, Sequent((), (), Fact(four.formula, at(None))), "(4)")
-    with pytest.raises(SoundnessError, match="used in local steps"):
+    with pytest.raises(RuleError, match="used in local steps"):
         K.assumption(ctx, good, "(5)")
-    with pytest.raises(SoundnessError, match="no assumption"):
+    with pytest.raises(RuleError, match="no assumption"):
         K.assumption(ctx, good, "(9)")
 
 
 def test_environment_facts_may_not_mention_beliefs(paper):
     theory, enc, ctx = paper
-    with pytest.raises(SoundnessError, match="environment"):
+    with pytest.raises(RuleError, match="environment"):
         K.sorry(ctx, Sequent((), (), Fact(f(theory, "exists D, R. bel see(bottle, D, R)"), env(None))))
 
 
@@ -274,9 +276,9 @@ def test_k_induction_and_state_validity(paper):
     assert isinstance(th, Theorem) and th.formula == prop and th.closed
     th = R.k_induction(ctx, prop, 1)
     assert isinstance(th, Theorem)
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         R.k_induction(ctx, prop, 0)
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         R.k_induction(ctx, f(theory, "F bot_in_front"), 1)
     refuted = R.state_validity(ctx, f(theory, "not (exists S. do move(S))"))
     assert isinstance(refuted, R.Failure) and refuted.countermodel
@@ -288,7 +290,7 @@ def test_physics_progress_proves_the_papers_regression(paper):
     th = R.physics_progress(ctx, "4", active)
     assert isinstance(th, Theorem)
     assert {"(1)", "(2)", "(4)", "(5)", "(7)"} <= set(th.labels)
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         R.physics_progress(ctx, "5", active)
     rule2 = R.physics_progress(ctx, "4", f(theory, "active(get_close_to(bottle), 2)"))
     assert isinstance(rule2, R.Failure)
@@ -302,7 +304,7 @@ def test_a_dead_rule_regresses_vacuously_only_from_g_not_active(paper):
     th = R.dead_rule_regression(dead, active)
     assert th.formula == L.Always(L.Implies(active, L.Eventually(L.Not(active))))
     other = f(theory, "active(get_close_to(bottle), 2)")
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         R.dead_rule_regression(dead, other)
 
 
@@ -324,7 +326,7 @@ def test_a_witness_that_is_not_a_consistent_trace_is_refused(paper):
     th = R.witness(ctx, LassoTrace((ok,), 0), None, "a trace")
     assert isinstance(th, Theorem) and th.exists
     # a witness never supports a claim about every trace
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         K.suffix(Sequent.closed(L.BoolConst(True)), th)
 
 
@@ -373,7 +375,7 @@ def test_eventually_from_progress(paper):
     progress = R.physics_progress(ctx, "4", active)
     th = R.eventually_from_progress(progress)
     assert th.formula == L.Eventually(L.Not(active)) and th.closed
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         R.eventually_from_progress(R.state_validity(ctx, L.Not(f(theory, "active(approach_until(close, bottle, 3.0, 1.0), 1)"))))
 
 
@@ -389,5 +391,32 @@ def test_a_stronger_antecedent_by_state_validity(paper):
     # an antecedent that is not stronger is refused by Z3, not accepted
     weaker = R.weaken_antecedent(ctx, progress, f(theory, "bot_in_front"))
     assert isinstance(weaker, R.Failure) and weaker.countermodel
-    with pytest.raises(SoundnessError):
+    with pytest.raises(RuleError):
         R.weaken_antecedent(ctx, progress, f(theory, "F bot_in_front"))
+
+
+# ------------------------------------------------------- one failure convention
+
+
+def test_a_misapplied_rule_is_a_rule_error_that_names_the_rule(paper):
+    theory, enc, ctx = paper
+    g = K.sorry(ctx, Sequent((), (), Fact(L.Eventually(L.Prop("p")), at(None))))
+    with pytest.raises(RuleError) as exc:
+        K.g_elim(Sequent((), (), Fact(L.Prop("p"), at(None))), g)
+    assert exc.value.rule == "G elimination" and str(exc.value) == "G elimination: the premise is not G φ"
+    with pytest.raises(RuleError) as exc:
+        R.physics_progress(ctx, "5", f(theory, "active(get_close_to(bottle), 4)"))
+    assert exc.value.rule == "physics progress" and "not a physics assumption" in str(exc.value)
+    # a step the user got wrong is not a broken invariant of the kernel
+    assert not issubclass(RuleError, SoundnessError) and not issubclass(SoundnessError, RuleError)
+
+
+def test_a_local_step_names_its_hypotheses_apart_from_its_labels(paper):
+    theory, enc, ctx = paper
+    never = Fact(f(theory, "bot_in_front"), env("i"))
+    seq = Sequent((Index("i"),), (("front", never), ("back", Fact(f(theory, "not bot_in_front"), env("i")))),
+                  Fact(L.BoolConst(False), env("i")))
+    step = K.local(ctx, seq, ["(5)"])
+    assert step.theorem is not None and step.hyps_used == ["front", "back"] and step.labels_used == []
+    labels, hyps = step.conflict  # the context alone is unsatisfiable: it proves anything
+    assert labels == [] and hyps == ["front", "back"]

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import pytest
 
-from tr_proofs.diagnostics import SoundnessError
+from tr_proofs.diagnostics import RuleError, SoundnessError
 from tr_proofs.kernel import proof_rules as K
 from tr_proofs.kernel import rules as R
 from tr_proofs.kernel.sequent import Fact, Pos, Sequent
@@ -49,7 +49,7 @@ def test_the_copy_has_the_theorem_and_the_paper_theory_does_not(paper_and_copy):
     th = K.assumption(bad, Sequent.closed(claim), "(bad)")
     assert isinstance(th, Theorem) and th.formula == claim and th.context == bad.context
     assert not isinstance(R.state_validity(paper, claim.arg), Theorem)
-    with pytest.raises(SoundnessError, match="no assumption"):
+    with pytest.raises(RuleError, match="no assumption"):
         K.assumption(paper, Sequent.closed(always_in_front(paper)), "(bad)")
     assert verify_property(paper.theory, always_in_front(paper), bound=3).status == "refuted"
 

@@ -2,7 +2,7 @@
 
 Each rule takes theorems (and, where needed, the target context), checks that
 it applies, and returns a new :class:`~tr_proofs.kernel.theorem.Theorem`; a
-misuse raises :class:`~tr_proofs.diagnostics.SoundnessError`.  Premises may
+misuse raises :class:`~tr_proofs.diagnostics.RuleError`, naming the rule.  Premises may
 have a smaller context than the conclusion (weakening is built in: every rule
 checks ``premise context ⊆ conclusion context``).  Positions p, q are of one
 sequence (states, or the environment sequence ε_0 ε′_0 ε_1 …); q ≥ p is
@@ -34,13 +34,15 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass, field
 from typing import Optional
 
 import z3
 
-from ..diagnostics import SoundnessError
+from ..diagnostics import RuleError
 from ..logic import formula as L
-from .discharge import Query, SolverSettings, discharge
+from .discharge import Query, SolverSettings, Verdict, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
 from .theorem import _KERNEL, Check, Theorem
 from .theory import KernelTheory, kernel_theory
@@ -48,7 +50,22 @@ from .theory import KernelTheory, kernel_theory
 
 def _need(cond: bool, message: str) -> None:
     if not cond:
-        raise SoundnessError(message)
+        raise RuleError(None, message)  # the rule's name is filled in by @_rule
+
+
+def _rule(name: str):
+    """Name the rule of a function for the RuleErrors raised in it."""
+    def wrap(f):
+        @functools.wraps(f)
+        def run(*args, **kwargs):
+            try:
+                return f(*args, **kwargs)
+            except RuleError as exc:
+                if exc.rule is None:
+                    exc.rule = name
+                raise
+        return run
+    return wrap
 
 
 def _theorem(kt: KernelTheory, seq: Sequent, rule: str, premises=(), labels=(), checks=(), note: str = "", admitted=False) -> Theorem:
@@ -73,6 +90,7 @@ def _fresh(target: Sequent, j: str) -> None:
 # -------------------------------------------------------------- structural
 
 
+@_rule("hypothesis")
 def hypothesis(kt: KernelTheory, target: Sequent, name: str) -> Theorem:
     fact = target.hyp(name)
     _need(fact is not None, f"no hypothesis {name}")
@@ -80,6 +98,7 @@ def hypothesis(kt: KernelTheory, target: Sequent, name: str) -> Theorem:
     return _theorem(kt, target, "hypothesis")
 
 
+@_rule("cut")
 def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
     """From Γ ⊢ h and Γ, h ⊢ f conclude Γ ⊢ f."""
     seq = body.sequent
@@ -92,6 +111,7 @@ def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
     return _theorem(body.origin, rest, "cut", (lemma, body))
 
 
+@_rule("⇒ introduction")
 def imp_intro(body: Theorem, name: str) -> Theorem:
     seq = body.sequent
     hyp = seq.hyp(name)
@@ -101,6 +121,7 @@ def imp_intro(body: Theorem, name: str) -> Theorem:
     return _theorem(body.origin, rest, "⇒ introduction", (body,))
 
 
+@_rule("modus ponens")
 def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
     _premise(imp, target, "modus ponens")
     _premise(arg, target, "modus ponens")
@@ -115,6 +136,7 @@ def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
 # ----------------------------------------------------------------- G and F
 
 
+@_rule("G elimination")
 def g_elim(target: Sequent, g: Theorem) -> Theorem:
     _premise(g, target, "G elimination")
     f = g.sequent.goal
@@ -134,6 +156,7 @@ def intro_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
     return [Pos(ENV, j, 0, 1), Pos(ENV, j, 1, 0)], Index(j, bound)
 
 
+@_rule("G introduction")
 def g_intro(target: Sequent, j: str, premises: list[Theorem]) -> Theorem:
     """Γ ⊢ G φ @ p from φ at every position from p, j fresh."""
     goal = target.goal
@@ -148,6 +171,7 @@ def g_intro(target: Sequent, j: str, premises: list[Theorem]) -> Theorem:
     return _theorem(premises[0].origin, target, "G introduction", premises)
 
 
+@_rule("F introduction")
 def f_intro(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "F introduction")
     goal = target.goal
@@ -163,6 +187,7 @@ def f_elim_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
     return intro_positions(p, j)
 
 
+@_rule("F elimination")
 def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Theorem:
     """From Γ ⊢ F P @ p and Γ, j ≥ p, P@j ⊢ f conclude Γ ⊢ f (j fresh)."""
     _premise(ev, target, "F elimination")
@@ -183,6 +208,7 @@ def negate(f: L.Formula) -> L.Formula:
     return f.arg if isinstance(f, L.Not) else L.Not(f)
 
 
+@_rule("excluded middle")
 def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no: Theorem, prop: L.Formula, pos: Pos) -> Theorem:
     """From Γ, F P@p ⊢ f and Γ, G¬P@p ⊢ f conclude Γ ⊢ f (¬¬Q read as Q)."""
     a = target.with_hyp(p_name, Fact(L.Eventually(prop), pos))
@@ -193,6 +219,7 @@ def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no
     return _theorem(yes.origin, target, "excluded middle (F P or G ¬P)", (yes, no))
 
 
+@_rule("contradiction")
 def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
     _premise(ev, target, "contradiction")
     _premise(never, target, "contradiction")
@@ -203,12 +230,14 @@ def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
     return _theorem(ev.origin, target, "contradiction (F P and G ¬P)", (ev, never))
 
 
+@_rule("ex falso")
 def ex_falso(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "ex falso")
     _need(th.sequent.goal.formula == L.BoolConst(False), "ex falso: the premise is not false")
     return _theorem(th.origin, target, "ex falso", (th,))
 
 
+@_rule("W from G")
 def w_from_g(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "W from G")
     goal, f = target.goal, th.sequent.goal
@@ -217,6 +246,7 @@ def w_from_g(target: Sequent, th: Theorem) -> Theorem:
     return _theorem(th.origin, target, "W from G", (th,))
 
 
+@_rule("induction")
 def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
     goal = target.goal
     _need(isinstance(goal.formula, L.Always), "induction: the goal is not G φ")
@@ -246,14 +276,17 @@ def _mono(target: Sequent, th: Theorem, j: str, step: Theorem, op) -> Theorem:
     return _theorem(th.origin, target, f"{'G' if op is L.Always else 'F'} monotonicity", (th, step))
 
 
+@_rule("G monotonicity")
 def g_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
     return _mono(target, th, j, step, L.Always)
 
 
+@_rule("F monotonicity")
 def f_mono(target: Sequent, th: Theorem, j: str, step: Theorem) -> Theorem:
     return _mono(target, th, j, step, L.Eventually)
 
 
+@_rule("U/W monotonicity")
 def uw_mono(target: Sequent, th: Theorem, j: str, left: Theorem, right: Theorem) -> Theorem:
     """U and W are monotone in both arguments."""
     _premise(th, target, "monotonicity")
@@ -274,6 +307,7 @@ def uw_mono(target: Sequent, th: Theorem, j: str, left: Theorem, right: Theorem)
 # ------------------------------------------------------------- the theory
 
 
+@_rule("assumption")
 def assumption(kt: KernelTheory, target: Sequent, label: str) -> Theorem:
     """A system assumption holds at state 0, a physics assumption at ε_0."""
     a = kernel_theory(kt).theory.assumption(label)
@@ -284,6 +318,7 @@ def assumption(kt: KernelTheory, target: Sequent, label: str) -> Theorem:
     return _theorem(kt, target, f"assumption {a.tag}", labels=(a.tag,))
 
 
+@_rule("suffix")
 def suffix(target: Sequent, closed: Theorem) -> Theorem:
     """A closed theorem G φ holds from every state on."""
     _need(closed.closed and not closed.exists, "suffix: the premise is not a closed theorem")
@@ -296,6 +331,7 @@ def suffix(target: Sequent, closed: Theorem) -> Theorem:
     return _theorem(closed.origin, target, "suffix of a closed theorem", (closed,))
 
 
+@_rule("at span")
 def at_span(th: Theorem, span) -> Theorem:
     """The same theorem, recorded at the script span of the step that made it."""
     _need(isinstance(th, Theorem), "not a theorem")
@@ -303,6 +339,7 @@ def at_span(th: Theorem, span) -> Theorem:
                    checks=th.checks, span=span, exists=th.exists, admitted=th.admitted, note=th.note)
 
 
+@_rule("sorry")
 def sorry(kt: KernelTheory, target: Sequent) -> Theorem:
     return _theorem(kt, target, "sorry", admitted=True)
 
@@ -310,8 +347,35 @@ def sorry(kt: KernelTheory, target: Sequent) -> Theorem:
 # ------------------------------------------------------------- local steps
 
 
+@_rule("local (Z3)")
+@dataclass
+class LocalStep:
+    """What a local step found: the theorem (None when Z3 did not answer
+    unsat, or answered it only on a bounded encoding), Z3's verdict, the
+    assumption labels and the hypotheses (by name) the proof used, the number
+    of symbolic states, the encoding's bounds when they kept it from being a
+    theorem, and, when the step's context is unsatisfiable without its goal
+    (so that it proves anything), the labels and hypotheses of that conflict."""
+
+    theorem: Optional[Theorem]
+    verdict: Verdict
+    labels_used: list[str]
+    hyps_used: list[str]
+    states: int
+    bounded: list[str] = field(default_factory=list)
+    conflict: Optional[tuple[list[str], list[str]]] = None  # (labels, hypotheses)
+
+
+_HYP = "hyp:"  # the tracking label of a hypothesis in a local step's query (kernel-internal)
+
+
+def _split(labels) -> tuple[list[str], list[str]]:
+    """Assumption labels and hypothesis names of a core of a local query."""
+    return [x for x in labels if not x.startswith(_HYP)], [x[len(_HYP):] for x in labels if x.startswith(_HYP)]
+
+
 def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: SolverSettings = SolverSettings(),
-          hyp_names: Optional[list[str]] = None) -> tuple[Optional[Theorem], dict]:
+          hyp_names: Optional[list[str]] = None) -> LocalStep:
     """Γ ⊢ φ@p by Z3 over one or two consecutive symbolic states.
 
     The goal and the hypotheses it may use are temporal-free (or X applied to
@@ -319,8 +383,8 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     b+1 at most.  The query asserts, for those states, only the constraints of
     the cited ``labels`` ((Action), (frame), sensor and action assertions;
     window system assumptions between b and b+1) and the hypotheses, each
-    tracked; unsat proves the goal.  Returns (theorem or None, details): the
-    labels and hypotheses Z3 needed, and a verdict for error reports."""
+    tracked; unsat proves the goal.  Returns a :class:`LocalStep`: the
+    theorem or None, the labels and hypotheses Z3 needed, and its verdict."""
     from ..logic.theory import ACTION, FRAME
 
     encoding = kernel_theory(kt).encoding()
@@ -338,7 +402,7 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
         if all(f.pos.index == index and _local_formula(f.formula, f.pos) for f in facts):
             usable.append((name, h))
         elif hyp_names is not None:
-            raise SoundnessError(f"hypothesis {name} cannot be used in a local step at {goal.pos}")
+            raise RuleError("local (Z3)", f"hypothesis {name} cannot be used in a local step at {goal.pos}")
     offsets = [_span(goal)] + [_span(f) for _, h in usable for f in (h.facts if isinstance(h, OrFact) else (h,))]
     lo = min(a for a, _ in offsets)
     hi = max(b for _, b in offsets)
@@ -383,28 +447,25 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     for lab in labels:
         a = theory.assumption(lab)
         if a is not None and a.kind == "physics":
-            raise SoundnessError(f"{a.tag} is a physics assumption: instantiate it with `by {a.tag} from ...`")
+            raise RuleError("local (Z3)", f"{a.tag} is a physics assumption: instantiate it with `by {a.tag} from ...`")
     for name, h in usable:
-        q.add(f"hyp:{name}", _encode_fact(encoding, h, lo))
+        q.add(_HYP + name, _encode_fact(encoding, h, lo))
     q.goal.append(z3.Not(_encode_fact(encoding, goal, lo)))
     v = discharge(q, settings)
-    details = {"verdict": v, "labels_used": [x for x in v.labels_used if not x.startswith("hyp:")],
-               "hyps_used": [x[4:] for x in v.labels_used if x.startswith("hyp:")], "states": len(states)}
+    used, hyps = _split(v.labels_used)
     if not v.unsat:
-        return None, details
+        return LocalStep(None, v, used, hyps, len(states))
     bounded = encoding.restrictions
     if bounded:
-        details["bounded"] = bounded
-        return None, details
+        return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded))
     # a context that is unsatisfiable without the goal proves anything: say so
     alone = Query(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
     c = discharge(alone, settings)
-    if c.unsat:
-        details["context_unsat"] = list(c.labels_used)
+    conflict = _split(c.labels_used) if c.unsat else None
     # the assumptions that make the fact slots exact are used too
-    details["labels_used"] = list(dict.fromkeys(details["labels_used"] + list(encoding.bound_labels)))
-    th = _theorem(kt, target, "local (Z3)", labels=tuple(details["labels_used"]), checks=(Check(q.description, v.labels_used, v.seconds),))
-    return th, details
+    used = list(dict.fromkeys(used + list(encoding.bound_labels)))
+    th = _theorem(kt, target, "local (Z3)", labels=tuple(used), checks=(Check(q.description, v.labels_used, v.seconds),))
+    return LocalStep(th, v, used, hyps, len(states), conflict=conflict)
 
 
 def _local_formula(f: L.Formula, pos: Pos) -> bool:

@@ -38,7 +38,7 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import SoundnessError
+from ..diagnostics import RuleError, SoundnessError
 from ..logic import formula as L
 from .discharge import Query, SolverSettings, Verdict, discharge
 from .theorem import _KERNEL, Check, Theorem
@@ -84,10 +84,10 @@ def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
     encoding = kernel_theory(kt).encoding()
 
     if k < 1:
-        raise SoundnessError(f"k-induction needs k ≥ 1, not {k}")
+        raise RuleError("k-induction", f"k-induction needs k ≥ 1, not {k}")
     body = inductive_body(prop)
     if body is None:
-        raise SoundnessError("k-induction applies to G P with P a state or window formula")
+        raise RuleError("k-induction", "k-induction applies to G P with P a state or window formula")
     te = TraceEncoder(encoding)
     checks: list[Check] = []
     base_q = te.base_query(body, k)
@@ -125,7 +125,7 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
 
     encoding = kernel_theory(kt).encoding()
     if k < 1:
-        raise SoundnessError(f"a prefix needs at least one state, not {k}")
+        raise RuleError("inconsistent prefix", f"a prefix needs at least one state, not {k}")
     q, _left_out = TraceEncoder(encoding).prefix_query(k)
     v = discharge(q, settings)
     checks = [_check(q, v)]
@@ -145,7 +145,7 @@ def state_validity(kt: KernelTheory, body: L.Formula,
 
     encoding = kernel_theory(kt).encoding()
     if L.is_temporal(body):
-        raise SoundnessError("state validity applies to a temporal-free formula")
+        raise RuleError("state validity", "state validity applies to a temporal-free formula")
     te = TraceEncoder(encoding)
     q = Query("state validity")
     te.add_state(q, 0)
@@ -196,13 +196,13 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     encoding = kernel_theory(kt).encoding()
     a = kt.theory.assumption(physics_label)
     if a is None or a.kind != "physics":
-        raise SoundnessError(f"{physics_label} is not a physics assumption of the theory")
+        raise RuleError("physics progress", f"{physics_label} is not a physics assumption of the theory")
     shape = progress_shape(a.formula)
     if shape is None:
-        raise SoundnessError(f"{physics_label} is not of the form G((A W B) => F B) or G(A => F B)")
+        raise RuleError("physics progress", f"{physics_label} is not of the form G((A W B) => F B) or G(A => F B)")
     cond, goal, weak_until = shape
     if L.is_temporal(active):
-        raise SoundnessError("physics progress needs a state formula R")
+        raise RuleError("physics progress", "physics progress needs a state formula R")
     te = TraceEncoder(encoding)
     checks: list[Check] = []
     labels: list[str] = [a.tag]
@@ -271,9 +271,9 @@ def dead_rule_regression(dead: Theorem, active: L.Formula) -> Theorem:
           T, C ⊢ G(R ⇒ F ¬R)
     """
     if not isinstance(dead, Theorem):
-        raise SoundnessError("the premise is not a theorem")
+        raise RuleError("vacuous", "the premise is not a theorem")
     if not dead.closed or dead.formula != L.Always(L.Not(active)) or dead.exists:
-        raise SoundnessError("the premise must be G ¬R for the same R")
+        raise RuleError("vacuous", "the premise must be G ¬R for the same R")
     statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
     return Theorem(_KERNEL, dead.origin, statement, rule="vacuous (the rule is never active)", premises=(dead,))
 
@@ -327,13 +327,13 @@ def eventually_from_progress(progress: Theorem) -> Theorem:
     from .proof_rules import negate
 
     if not isinstance(progress, Theorem) or not progress.closed or progress.exists:
-        raise SoundnessError("the premise is not a closed theorem about every trace")
+        raise RuleError("eventually", "the premise is not a closed theorem about every trace")
     f = progress.formula
     if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually)):
-        raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
+        raise RuleError("eventually", "the premise is not G(R ⇒ F ¬R)")
     r, target = f.arg.left, f.arg.right.arg
     if target not in (L.Not(r), negate(r)):
-        raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
+        raise RuleError("eventually", "the premise is not G(R ⇒ F ¬R)")
     return Theorem(_KERNEL, progress.origin, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
 
 
@@ -351,14 +351,14 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
 
     encoding = kernel_theory(kt).encoding()
     if not isinstance(th, Theorem) or not th.closed or th.exists:
-        raise SoundnessError("the premise is not a closed theorem about every trace")
+        raise RuleError("stronger antecedent", "the premise is not a closed theorem about every trace")
     if th.origin is not kt:
         raise SoundnessError("the premise is about another theory or task (another KernelTheory)")
     f = th.formula
     if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies)):
-        raise SoundnessError("the premise is not G(P ⇒ φ)")
+        raise RuleError("stronger antecedent", "the premise is not G(P ⇒ φ)")
     if L.is_temporal(stronger) or L.is_temporal(f.arg.left):
-        raise SoundnessError("the antecedents must be state formulas")
+        raise RuleError("stronger antecedent", "the antecedents must be state formulas")
     te = TraceEncoder(encoding)
     q = Query("the stronger antecedent implies the weaker")
     te.add_state(q, 0)

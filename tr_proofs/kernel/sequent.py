@@ -26,7 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
-from ..diagnostics import SoundnessError
+from ..diagnostics import RuleError, SoundnessError
 from ..logic import formula as L
 
 STATE, ENV = "state", "env"
@@ -158,7 +158,7 @@ class Sequent:
 
     def with_index(self, ix: Index) -> "Sequent":
         if ix.name in self.index_names():
-            raise SoundnessError(f"index {ix.name} is already in use")
+            raise RuleError("fresh index", f"index {ix.name} is already in use")
         return Sequent(self.indices + (ix,), self.hyps, self.goal)
 
     def with_hyp(self, name: str, fact: AnyFact) -> "Sequent":
@@ -237,20 +237,20 @@ def check_fact(fact: AnyFact) -> None:
     """A fact at an environment position may mention only the environment."""
     if isinstance(fact, OrFact):
         if not fact.facts:
-            raise SoundnessError("an empty alternative")
+            raise RuleError("well-formed fact", "an empty alternative")
         for f in fact.facts:
             check_fact(f)
         return
     if fact.pos.seq == ENV:
         for g in L.subformulas(fact.formula):
             if isinstance(g, (L.Bel, L.Do, L.Active)):
-                raise SoundnessError(f"{fact}: an environment position holds an environment formula only")
+                raise RuleError("well-formed fact", f"{fact}: an environment position holds an environment formula only")
             if isinstance(g, L.Prop) and g.primed:
-                raise SoundnessError(f"{fact}: no primes at an environment position")
+                raise RuleError("well-formed fact", f"{fact}: no primes at an environment position")
             if isinstance(g, L.Compare):
                 for t in (g.left, g.right):
                     if _primed(t):
-                        raise SoundnessError(f"{fact}: no primes at an environment position")
+                        raise RuleError("well-formed fact", f"{fact}: no primes at an environment position")
 
 
 def _primed(t) -> bool:

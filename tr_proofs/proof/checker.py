@@ -37,7 +37,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Union
 
-from ..diagnostics import Diagnostic, InputError, SoundnessError, Span, UnsupportedError
+from ..diagnostics import Diagnostic, InputError, RuleError, Span, UnsupportedError
 from ..kernel import proof_rules as K
 from ..solver import SolverSettings, z3_version
 from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent
@@ -352,7 +352,7 @@ class Checker:
                 from ..kernel.sequent import check_fact
 
                 check_fact(f)
-            except SoundnessError as exc:
+            except RuleError as exc:
                 raise StepFailure(str(exc)) from None
         return facts[0] if len(facts) == 1 else OrFact(facts)
 
@@ -452,12 +452,12 @@ class Checker:
             self.records.append(record)
             try:
                 self.apply(step, goals, record)
-            except (StepFailure, SoundnessError, UnsupportedError, InputError) as exc:
+            except (StepFailure, RuleError, UnsupportedError, InputError) as exc:
                 record.status = "failed"
                 if isinstance(exc, StepFailure):
                     record.message = exc.message
                     record.counterexample = exc.counterexample
-                elif isinstance(exc, SoundnessError):
+                elif isinstance(exc, RuleError):
                     record.message = f"the kernel refuses this step: {exc}"
                 elif isinstance(exc, UnsupportedError):
                     record.message = exc.message
@@ -765,32 +765,30 @@ class Checker:
         if missing:
             have = ", ".join(self.theory.labels() + [ACTION, FRAME])
             raise StepFailure(f"the theory has no assumption {', '.join(missing)} (it has {have})")
-        th, details = K.local(self.encoded(), target, list(just.labels), settings=self.settings,
-                              hyp_names=list(just.names) if just.names else None)
+        step = K.local(self.encoded(), target, list(just.labels), settings=self.settings,
+                       hyp_names=list(just.names) if just.names else None)
         record.rule = "local (Z3)"
-        record.labels_used = details["labels_used"]
-        record.hyps_used = details["hyps_used"]
-        self._warn_context(record, details)
-        if th is None:
-            v = details["verdict"]
-            if details.get("bounded"):
-                raise StepFailure("the encoding is bounded: " + "; ".join(details["bounded"]))
+        record.labels_used = step.labels_used
+        record.hyps_used = step.hyps_used
+        self._warn_context(record, step)
+        if step.theorem is None:
+            v = step.verdict
+            if step.bounded:
+                raise StepFailure("the encoding is bounded: " + "; ".join(step.bounded))
             if v.status == "sat":
                 raise StepFailure(f"{self.show_fact(target.goal)} does not follow from " + (", ".join(just.labels) or "nothing")
-                                  + " and the hypotheses", self._countermodel(v.model, details["states"]))
+                                  + " and the hypotheses", self._countermodel(v.model, step.states))
             raise StepFailure(f"Z3 could not decide this step ({v.status}: {v.reason})")
-        return th
+        return step.theorem
 
     @staticmethod
-    def _warn_context(record, details) -> None:
+    def _warn_context(record, step) -> None:
         """A local step whose context is unsatisfiable without its goal proves
         anything: a case that cannot happen, or assumptions that contradict
         each other (DESIGN.md: a warning, not a failure)."""
-        core = details.get("context_unsat")
-        if core is None:
+        if step.conflict is None:
             return
-        hyps = [x[4:] for x in core if x.startswith("hyp:")]
-        labels = [x for x in core if not x.startswith("hyp:")]
+        labels, hyps = step.conflict
         parts = ([", ".join(labels)] if labels else []) + ([f"hypothesis {', '.join(hyps)}"] if hyps else [])
         record.warning = ("the step's context alone is unsatisfiable (" + (" and ".join(parts) or "the state constraints")
                           + "), so it proves anything: " + ("a case that cannot happen, or assumptions that contradict each other"
@@ -846,14 +844,14 @@ class Checker:
                 th = make()
                 record.rule = rule
                 return th
-            except SoundnessError as exc:
+            except RuleError as exc:
                 errors.append(f"{rule}: {exc}")
         shown = ", ".join(f"{n}: {self.show_fact(f)}" for n, f in zip(names, facts))
         raise StepFailure(f"{self.show_fact(goal)} does not follow structurally from {shown}" + (" (" + "; ".join(errors) + ")" if errors else ""))
 
     def _weaken(self, target: Sequent, th: Theorem) -> Theorem:
         if th.sequent.goal != target.goal:
-            raise SoundnessError("not the same fact")
+            raise RuleError("the fact itself", "not the same fact")
         # a hypothesis or a theorem with a smaller context: restate it here
         for name, h in target.hyps:
             if h == target.goal:
@@ -872,13 +870,13 @@ class Checker:
         # a local goal: Z3 with every assumption, reporting what it used
         labels = self.theory.labels() + [ACTION, FRAME]
         labels = [lab for lab in labels if not self._temporal_assumption(lab)]
-        th, details = K.local(self.encoded(), target, labels, settings=self.settings)
-        record.labels_used, record.hyps_used = details["labels_used"], details["hyps_used"]
-        self._warn_context(record, details)
-        if th is None:
-            raise StepFailure("auto: Z3 with every assumption does not prove this" + (f" ({details['verdict'].status})" if details["verdict"].status != "sat" else ""))
+        step = K.local(self.encoded(), target, labels, settings=self.settings)
+        record.labels_used, record.hyps_used = step.labels_used, step.hyps_used
+        self._warn_context(record, step)
+        if step.theorem is None:
+            raise StepFailure("auto: Z3 with every assumption does not prove this" + (f" ({step.verdict.status})" if step.verdict.status != "sat" else ""))
         record.rule = "auto: local (Z3)"
-        return th
+        return step.theorem
 
     def _auto_closed(self, target: Sequent, record) -> Theorem:
         """The automatic strategies on a closed goal; the theorem they give may
