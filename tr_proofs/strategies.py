@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from typing import Iterator, Optional
 
-from .kernel.proof_rules import negate
+from .logic.shapes import inductive_body, negate
 from .kernel.rules import (Failure, eventually_from_progress, k_induction, physics_progress, progress_shape,
                            weaken_antecedent)
 from .kernel.theorem import Theorem
@@ -142,8 +142,6 @@ def auto_closed(kt: KernelTheory, f: L.Formula, settings: SolverSettings, *, max
     G(R ⇒ F ¬R), then k-induction for k = 1 … ``max_k``; the theorem (which
     may state an equivalent formula: the caller checks) or None, and what
     was tried."""
-    from .encode.bmc import inductive_body
-
     tried = []
     if isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually) \
             and f.arg.right.arg == L.Not(f.arg.left) and not L.is_temporal(f.arg.left):

@@ -42,6 +42,7 @@ import z3
 
 from ..diagnostics import RuleError
 from ..logic import formula as L
+from ..logic.shapes import is_window, negate, window_assumption
 from .discharge import Query, SolverSettings, Verdict, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
 from .theorem import _KERNEL, Check, Theorem
@@ -201,11 +202,6 @@ def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Th
     _premise(case, inner, "F elimination")
     _need(case.sequent.goal == target.goal, "F elimination: the case does not prove the goal")
     return _theorem(ev.origin, target, "F elimination", (ev, case))
-
-
-def negate(f: L.Formula) -> L.Formula:
-    """¬f, with a double negation removed (¬¬Q is Q)."""
-    return f.arg if isinstance(f, L.Not) else L.Not(f)
 
 
 @_rule("excluded middle")
@@ -432,7 +428,6 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
         for a in theory.assumptions:
             if a.tag in labels and a.kind in ("sensor", "action"):
                 q.add(a.tag, encoding.assertion_constraint(a, s))
-    from ..encode.state import window_assumption
 
     for a in theory.assumptions:
         if a.tag in labels and a.kind == "system":
@@ -473,8 +468,6 @@ def _local_formula(f: L.Formula, pos: Pos) -> bool:
         return True
     if pos.seq == STATE and isinstance(f, L.Next) and not L.is_temporal(f.arg):
         return True
-    from ..encode.state import is_window
-
     return pos.seq == STATE and is_window(f)
 
 

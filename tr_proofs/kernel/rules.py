@@ -40,6 +40,7 @@ import z3
 
 from ..diagnostics import RuleError, SoundnessError
 from ..logic import formula as L
+from ..logic.shapes import inductive_body, negate
 from .discharge import Query, SolverSettings, Verdict, discharge
 from .theorem import _KERNEL, Check, Theorem
 from .theory import KernelTheory, kernel_theory
@@ -79,7 +80,7 @@ def _restricted(encoding) -> Optional[str]:
 def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
                 settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P by k-induction (k ≥ 1), or a Failure."""
-    from ..encode.bmc import TraceEncoder, inductive_body
+    from ..encode.bmc import TraceEncoder
 
     encoding = kernel_theory(kt).encoding()
 
@@ -241,8 +242,6 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    from .proof_rules import negate
-
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
     return Theorem(_KERNEL, kt, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
                    checks=tuple(checks))
@@ -324,8 +323,6 @@ def eventually_from_progress(progress: Theorem) -> Theorem:
 
     At state 0 either R holds, and then F ¬R, or ¬R holds already.  With
     R = ¬active(T, 1) this proves a goal obligation F active(T, 1)."""
-    from .proof_rules import negate
-
     if not isinstance(progress, Theorem) or not progress.closed or progress.exists:
         raise RuleError("eventually", "the premise is not a closed theorem about every trace")
     f = progress.formula

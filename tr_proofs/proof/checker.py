@@ -46,6 +46,7 @@ from ..kernel.theory import KernelTheory
 from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
 from ..logic import formula as L
+from ..logic.shapes import window_assumption
 from ..logic.theory import ACTION, FRAME, Theory, load_theory
 from ..obligations.discharge import Outcome, theory_vacuity
 from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
@@ -727,8 +728,6 @@ class Checker:
         return self._structural(target, just.names, record)
 
     def _temporal_assumption(self, label: str) -> bool:
-        from ..encode.state import window_assumption
-
         a = self.theory.assumption(label)
         if a is None:
             return False
@@ -795,7 +794,7 @@ class Checker:
                                                              if hyps else "the assumptions cited contradict each other"))
 
     def _countermodel(self, model, n: int) -> str:
-        from ..encode.decode import decode_states
+        from ..search.decode import decode_states
 
         try:
             states, firings = decode_states(self.encoding(), model, n)
