@@ -17,7 +17,7 @@ answer proves anything.
              quantifier reasoning, ...): never a pass.
 
 This module is a leaf: it imports Z3, the diagnostics and the exclusive file
-creation of :mod:`tr_proofs.report.io`, nothing that encodes or searches, so
+creation of :mod:`tr_proofs.files`, nothing that encodes or searches, so
 that the kernel and the search both depend on it and not on each other.
 """
 
@@ -32,7 +32,7 @@ from typing import Iterable, Optional, Sequence
 import z3
 
 from .diagnostics import SoundnessError
-from .report.io import create_new
+from .files import create_new
 
 
 @dataclass(frozen=True)

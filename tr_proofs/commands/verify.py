@@ -20,7 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..diagnostics import InputError
+from ..diagnostics import DiagnosticSink, InputError
 
 EXIT_OK, EXIT_FAILED = 0, 1
 
@@ -72,14 +72,13 @@ def settings_from(args):
     if args.timeout <= 0:
         raise InputError.at(None, "--timeout must be positive")
     if args.smt2:
-        from ..report.io import prepare_output_dir
+        from ..files import prepare_output_dir
 
         prepare_output_dir(args.smt2, "--smt2")
     return SolverSettings(timeout=args.timeout, seed=args.seed, smt2_dir=args.smt2)
 
 
 def task_from(args, theory):
-    from ..diagnostics import DiagnosticSink
     from ..lang.check import check_ground_call
     from ..syntax.parser import parse_term
 
