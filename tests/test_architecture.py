@@ -70,8 +70,6 @@ PENDING_PACKAGE_CYCLES: dict[frozenset[str], str] = {
         "syntax.parser builds logic.formula nodes, which lang.printer prints, while logic.theory, "
         "lang.builtins and runtime.percepts parse text: the formula AST belongs beside the program "
         "AST, below the parser, and the built-in declarations above it",
-    frozenset({"encode", "kernel"}):
-        "encode.bmc takes its Query from kernel.discharge (the solver module of branch h-g)",
     frozenset({"obligations", "verify"}):
         "verify takes theory_vacuity from obligations.discharge, which calls verify_property "
         "(the strategies module of branch h-g)",
@@ -82,12 +80,10 @@ PENDING_LAYER_VIOLATIONS: dict[tuple[str, str], str] = {
     ("tr_proofs.syntax.parser", "tr_proofs.logic.formula"): "the formula AST lives in logic/, above the parser",
     ("tr_proofs.lang.printer", "tr_proofs.logic.formula"): "the formula AST lives in logic/, above the printer",
     ("tr_proofs.lang.builtins", "tr_proofs.syntax.parser"): "the built-ins are declared in QuLog text, parsed",
-    ("tr_proofs.encode.bmc", "tr_proofs.kernel.discharge"): "Query; the solver module of branch h-g",
 }
 
 #: Direct kernel imports outside KERNEL_MAY_IMPORT, not removed yet.
 PENDING_KERNEL_IMPORTS: dict[tuple[str, str], str] = {
-    ("tr_proofs.kernel.discharge", "tr_proofs.files"): "SMT-LIB dumps; the solver module of branch h-g writes them",
 }
 
 #: Function-level imports of a module the importer also imports at top level
@@ -95,8 +91,6 @@ PENDING_KERNEL_IMPORTS: dict[tuple[str, str], str] = {
 #: They are in files other work of issue 10 and 17 is changing.
 PENDING_REPEATED_LAZY_IMPORTS: dict[tuple[str, str], str] = {
     ("tr_proofs.kernel.rules", "tr_proofs.diagnostics"): "kernel (branch h-g)",
-    ("tr_proofs.kernel.theorem", "tr_proofs.lang.printer"): "kernel (branch h-g)",
-    ("tr_proofs.verify", "tr_proofs.kernel.rules"): "verify (branch h-g)",
     ("tr_proofs.proof.checker", "tr_proofs.kernel.sequent"): "the proof checker (branch h-g)",
     ("tr_proofs.obligations.discharge", "tr_proofs.diagnostics"): "obligations (branch h-g)",
     ("tr_proofs.encode.state", "tr_proofs.encode.percepts"): "encode (issue 17)",

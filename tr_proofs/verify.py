@@ -20,10 +20,10 @@ from typing import Optional
 
 from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder
-from .encode.state import TheoryEncoding
-from .kernel.discharge import SolverSettings, z3_version
+from .solver import SolverSettings, z3_version
 from .kernel.rules import k_induction, state_validity
-from .kernel.theorem import Context, Theorem
+from .kernel.theorem import Theorem
+from .kernel.theory import KernelTheory
 from .lang import ast as A
 from .logic import formula as L
 from .logic.shapes import inductive_body
@@ -31,67 +31,7 @@ from .logic.theory import Theory
 from .obligations.discharge import Outcome, theory_vacuity
 from .search.decode import DecodedLasso, confirm, decode_lasso
 from .search.lasso import incremental
-
-ENCODING_VERSION = "tr-proofs-encoding-1"
-
-
-def progress_theorem(ctx: Context, enc: TheoryEncoding, prop: L.Formula, settings: SolverSettings):
-    """A kernel theorem of exactly ``prop`` by the paper's argument and how it
-    was had, or None, with what was tried.  For R a state formula, kernel rule *physics progress*
-    through a physics assumption G((A W B) ⇒ F B) or G(A ⇒ F B) gives
-    G(R ⇒ F ¬R); that is ``prop`` itself, or gives ``G(A ⇒ F B)`` with
-    R = ¬B when A implies ¬B in every state (kernel rule *stronger
-    antecedent*), or ``F B`` (kernel rule *eventually*)."""
-    from .kernel.proof_rules import negate
-    from .kernel.rules import eventually_from_progress, physics_progress, progress_shape, weaken_antecedent
-
-    shaped = [a for a in enc.theory.of_kind("physics") if progress_shape(a.formula) is not None]
-    if isinstance(prop, L.Eventually) and not L.is_temporal(prop.arg):
-        antecedent, target = None, prop.arg
-    elif (isinstance(prop, L.Always) and isinstance(prop.arg, L.Implies) and isinstance(prop.arg.right, L.Eventually)
-          and not L.is_temporal(prop.arg.left) and not L.is_temporal(prop.arg.right.arg)):
-        antecedent, target = prop.arg.left, prop.arg.right.arg
-    else:
-        return None, "", []
-    if not shaped:
-        return None, "", ["physics progress: no physics assumption of the form G((A W B) => F B) or G(A => F B)"]
-    tried = []
-    for r in dict.fromkeys([antecedent, negate(target)]):
-        if r is None:
-            continue
-        for a in shaped:
-            thm = physics_progress(ctx, enc, a.label, r, settings=settings)
-            if not isinstance(thm, Theorem):
-                tried.append(f"physics progress through {a.tag} for {_show(r)}: {thm.reason}")
-                continue
-            if antecedent is None:
-                thm = eventually_from_progress(thm)
-            elif r != antecedent:
-                weaker = weaken_antecedent(ctx, enc, thm, antecedent, settings)
-                if not isinstance(weaker, Theorem):
-                    tried.append(f"physics progress through {a.tag}, then a stronger antecedent: {weaker.reason}")
-                    continue
-                thm = weaker
-            if thm.formula == prop:
-                steps = [t.rule for t in _chain(thm)]
-                return thm, ", then ".join(steps), tried
-            tried.append(f"physics progress through {a.tag} proves {_show(thm.formula)}, not the property")
-    return None, "", tried
-
-
-def _chain(thm: Theorem) -> list[Theorem]:
-    """The theorem and its first premises, first premise first."""
-    out = [thm]
-    while out[0].premises:
-        out.insert(0, out[0].premises[0])
-    return out
-
-
-def _show(f: L.Formula) -> str:
-    from .lang.printer import print_formula
-
-    return print_formula(f)
-
+from .strategies import progress_theorem
 
 def _decode_rational(enc, search, model, k: int, notes: list[str]) -> Optional[DecodedLasso]:
     """The lasso of ``model``, or None (with a note) when Z3 chose an
@@ -127,7 +67,7 @@ class VerifyResult:
 
 
 def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
-                    settings: SolverSettings = SolverSettings(), encoding: Optional[TheoryEncoding] = None,
+                    settings: SolverSettings = SolverSettings(), kernel: Optional[KernelTheory] = None,
                     progress: bool = True, vacuity: bool = True) -> VerifyResult:
     """Prove, refute or leave unknown the LTL property ``prop`` (resolved) of
     ``theory`` running ``task``: lassos of k = 1 … ``bound`` states in one
@@ -143,19 +83,19 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     refuted, the assumptions admit no trace and ``vacuous`` is true."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
-    enc = encoding or TheoryEncoding(theory, task, formulas=[prop])
-    result = _verify(theory, prop, enc, bound, settings, progress)
+    kt = kernel or KernelTheory.load(theory, task, formulas=[prop])
+    result = _verify(theory, prop, kt, bound, settings, progress)
     if vacuity and result.status != "refuted":
         start = time.perf_counter()
-        result.vacuity = theory_vacuity(theory, enc.task, bound=bound, settings=settings, encoding=enc)
+        result.vacuity = theory_vacuity(theory, kt.task, bound=bound, settings=settings, kernel=kt)
         result.seconds += time.perf_counter() - start
     return result
 
 
-def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, settings: SolverSettings,
+def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, settings: SolverSettings,
             progress: bool) -> VerifyResult:
     start = time.perf_counter()
-    ctx = Context.of(theory, enc.task, ENCODING_VERSION)
+    enc = kt.encoding()
     te = TraceEncoder(enc)
     body = inductive_body(prop)
     # raises(C) is encoded as "may raise" (the solution order is left open)
@@ -170,7 +110,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
         return VerifyResult("unknown", method, elapsed(), reached, notes=notes)
 
     if body is not None and not L.is_temporal(body):
-        r = state_validity(ctx, enc, body, settings)
+        r = state_validity(kt, body, settings)
         if isinstance(r, Theorem):
             return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
         if r.verdict is None:
@@ -182,7 +122,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
         if not r.countermodel:
             notes.append(r.reason)
     if progress:
-        thm, method, tried = progress_theorem(ctx, enc, prop, settings)
+        thm, method, tried = progress_theorem(kt, prop, settings)
         if thm is not None:
             return VerifyResult("proved", method, elapsed(), bound, thm.labels, theorem=thm)
         notes.extend(tried)
@@ -224,7 +164,7 @@ def _verify(theory: Theory, prop: L.Formula, enc: TheoryEncoding, bound: int, se
                          if k > 1 else f"Z3 answered unknown for lassos of 1 state ({v.reason})")
             return unknown("bounded model checking", k - 1)
         if induction:
-            r = k_induction(ctx, enc, prop, k, settings)
+            r = k_induction(kt, prop, k, settings)
             if isinstance(r, Theorem):
                 return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
             if r.verdict is None:

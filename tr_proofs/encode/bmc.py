@@ -1,7 +1,7 @@
 """Trace queries: bounded lassos and k-induction windows.
 
 :class:`TraceEncoder` turns a :class:`~tr_proofs.encode.state.TheoryEncoding`
-into :class:`~tr_proofs.kernel.discharge.Query` objects:
+into :class:`~tr_proofs.solver.Query` objects:
 
 * :meth:`lasso_query` — k states and a loop back (selectors l_0..l_{k−1}) that
   satisfy every assumption and violate the property: a real infinite
@@ -35,7 +35,7 @@ from ..diagnostics import InternalError, UnsupportedError
 from ..logic import formula as L
 from ..logic.shapes import is_window, window_assumption
 from ..logic.theory import ACTION, FRAME, Assumption
-from ..kernel.discharge import Query
+from ..solver import Query
 from .ltl import LoopStructure, encode_lasso, encode_prefix
 from .state import INIT, TheoryEncoding
 from .symbolic import ZVal, conj, disj

@@ -2,7 +2,7 @@
 
 Each rule takes theorems (and, where needed, the target context), checks that
 it applies, and returns a new :class:`~tr_proofs.kernel.theorem.Theorem`; a
-misuse raises :class:`~tr_proofs.diagnostics.SoundnessError`.  Premises may
+misuse raises :class:`~tr_proofs.diagnostics.RuleError`, naming the rule.  Premises may
 have a smaller context than the conclusion (weakening is built in: every rule
 checks ``premise context ⊆ conclusion context``).  Positions p, q are of one
 sequence (states, or the environment sequence ε_0 ε′_0 ε_1 …); q ≥ p is
@@ -31,28 +31,47 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass, field
 from typing import Optional
 
 import z3
 
-from ..diagnostics import SoundnessError
+from ..diagnostics import RuleError
 from ..logic import formula as L
 from ..logic.shapes import is_window, negate, window_assumption
-from .discharge import Query, SolverSettings, discharge
+from .discharge import Query, SolverSettings, Verdict, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
-from .theorem import _KERNEL, Check, Context, Theorem
+from .theorem import _KERNEL, Check, Theorem
+from .theory import KernelTheory, kernel_theory
 
 
 def _need(cond: bool, message: str) -> None:
     if not cond:
-        raise SoundnessError(message)
+        raise RuleError(None, message)  # the rule's name is filled in by @_rule
 
 
-def _theorem(ctx: Context, seq: Sequent, rule: str, premises=(), labels=(), checks=(), note: str = "", admitted=False) -> Theorem:
+def _rule(name: str):
+    """Name the rule of a function for the RuleErrors raised in it."""
+    def wrap(f):
+        @functools.wraps(f)
+        def run(*args, **kwargs):
+            try:
+                return f(*args, **kwargs)
+            except RuleError as exc:
+                if exc.rule is None:
+                    exc.rule = name
+                raise
+        return run
+    return wrap
+
+
+def _theorem(kt: KernelTheory, seq: Sequent, rule: str, premises=(), labels=(), checks=(), note: str = "", admitted=False) -> Theorem:
+    kernel_theory(kt)
     check_fact(seq.goal)
     for _, h in seq.hyps:
         check_fact(h)
-    return Theorem(_KERNEL, ctx, rule=rule, sequent=seq, premises=tuple(premises), labels=tuple(labels),
+    return Theorem(_KERNEL, kt, rule=rule, sequent=seq, premises=tuple(premises), labels=tuple(labels),
                    checks=tuple(checks), note=note, admitted=admitted)
 
 
@@ -69,13 +88,15 @@ def _fresh(target: Sequent, j: str) -> None:
 # -------------------------------------------------------------- structural
 
 
-def hypothesis(ctx: Context, target: Sequent, name: str) -> Theorem:
+@_rule("hypothesis")
+def hypothesis(kt: KernelTheory, target: Sequent, name: str) -> Theorem:
     fact = target.hyp(name)
     _need(fact is not None, f"no hypothesis {name}")
     _need(fact == target.goal, f"hypothesis {name} is not the goal")
-    return _theorem(ctx, target, "hypothesis")
+    return _theorem(kt, target, "hypothesis")
 
 
+@_rule("cut")
 def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
     """From Γ ⊢ h and Γ, h ⊢ f conclude Γ ⊢ f."""
     seq = body.sequent
@@ -85,18 +106,20 @@ def cut(lemma: Theorem, body: Theorem, name: str) -> Theorem:
     rest = Sequent(seq.indices, tuple((n, f) for n, f in seq.hyps if n != name), seq.goal)
     _premise(lemma, rest, "cut")
     _need(not lemma.exists and not body.exists, "cut: witnesses cannot be cut")
-    return _theorem(body.context, rest, "cut", (lemma, body))
+    return _theorem(body.origin, rest, "cut", (lemma, body))
 
 
+@_rule("⇒ introduction")
 def imp_intro(body: Theorem, name: str) -> Theorem:
     seq = body.sequent
     hyp = seq.hyp(name)
     _need(isinstance(hyp, Fact), f"⇒ introduction: no hypothesis {name}")
     _need(hyp.pos == seq.goal.pos, "⇒ introduction: the hypothesis and the goal are at different positions")
     rest = Sequent(seq.indices, tuple((n, f) for n, f in seq.hyps if n != name), Fact(L.Implies(hyp.formula, seq.goal.formula), seq.goal.pos))
-    return _theorem(body.context, rest, "⇒ introduction", (body,))
+    return _theorem(body.origin, rest, "⇒ introduction", (body,))
 
 
+@_rule("modus ponens")
 def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
     _premise(imp, target, "modus ponens")
     _premise(arg, target, "modus ponens")
@@ -105,19 +128,20 @@ def modus_ponens(target: Sequent, imp: Theorem, arg: Theorem) -> Theorem:
     _need(f.pos == arg.sequent.goal.pos == target.goal.pos, "modus ponens: positions differ")
     _need(f.formula.left == arg.sequent.goal.formula, "modus ponens: the second premise is not the antecedent")
     _need(f.formula.right == target.goal.formula, "modus ponens: the consequent is not the goal")
-    return _theorem(imp.context, target, "modus ponens", (imp, arg))
+    return _theorem(imp.origin, target, "modus ponens", (imp, arg))
 
 
 # ----------------------------------------------------------------- G and F
 
 
+@_rule("G elimination")
 def g_elim(target: Sequent, g: Theorem) -> Theorem:
     _premise(g, target, "G elimination")
     f = g.sequent.goal
     _need(isinstance(f.formula, L.Always), "G elimination: the premise is not G φ")
     _need(f.formula.arg == target.goal.formula, "G elimination: the conclusion is not φ")
     _need(geq(target, target.goal.pos, f.pos), f"G elimination: {target.goal.pos} is not known to be at or after {f.pos}")
-    return _theorem(g.context, target, "G elimination", (g,))
+    return _theorem(g.origin, target, "G elimination", (g,))
 
 
 def intro_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
@@ -130,6 +154,7 @@ def intro_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
     return [Pos(ENV, j, 0, 1), Pos(ENV, j, 1, 0)], Index(j, bound)
 
 
+@_rule("G introduction")
 def g_intro(target: Sequent, j: str, premises: list[Theorem]) -> Theorem:
     """Γ ⊢ G φ @ p from φ at every position from p, j fresh."""
     goal = target.goal
@@ -141,9 +166,10 @@ def g_intro(target: Sequent, j: str, premises: list[Theorem]) -> Theorem:
     for th, pos in zip(premises, positions):
         _premise(th, inner, "G introduction")
         _need(th.sequent.goal == Fact(goal.formula.arg, pos), f"G introduction: a premise does not prove φ at {pos}")
-    return _theorem(premises[0].context, target, "G introduction", premises)
+    return _theorem(premises[0].origin, target, "G introduction", premises)
 
 
+@_rule("F introduction")
 def f_intro(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "F introduction")
     goal = target.goal
@@ -151,7 +177,7 @@ def f_intro(target: Sequent, th: Theorem) -> Theorem:
     f = th.sequent.goal
     _need(f.formula == goal.formula.arg, "F introduction: the premise is not φ")
     _need(geq(th.sequent, f.pos, goal.pos) or geq(target, f.pos, goal.pos), f"F introduction: {f.pos} is not known to be at or after {goal.pos}")
-    return _theorem(th.context, target, "F introduction", (th,))
+    return _theorem(th.origin, target, "F introduction", (th,))
 
 
 def f_elim_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
@@ -159,6 +185,7 @@ def f_elim_positions(p: Pos, j: str) -> tuple[list[Pos], Index]:
     return intro_positions(p, j)
 
 
+@_rule("F elimination")
 def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Theorem:
     """From Γ ⊢ F P @ p and Γ, j ≥ p, P@j ⊢ f conclude Γ ⊢ f (j fresh)."""
     _premise(ev, target, "F elimination")
@@ -171,9 +198,10 @@ def f_elim(target: Sequent, ev: Theorem, j: str, name: str, case: Theorem) -> Th
     inner = target.with_index(ix).with_hyp(name, hit)
     _premise(case, inner, "F elimination")
     _need(case.sequent.goal == target.goal, "F elimination: the case does not prove the goal")
-    return _theorem(ev.context, target, "F elimination", (ev, case))
+    return _theorem(ev.origin, target, "F elimination", (ev, case))
 
 
+@_rule("excluded middle")
 def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no: Theorem, prop: L.Formula, pos: Pos) -> Theorem:
     """From Γ, F P@p ⊢ f and Γ, G¬P@p ⊢ f conclude Γ ⊢ f (¬¬Q read as Q)."""
     a = target.with_hyp(p_name, Fact(L.Eventually(prop), pos))
@@ -181,9 +209,10 @@ def excluded_middle(target: Sequent, p_name: str, yes: Theorem, no_name: str, no
     _premise(yes, a, "excluded middle")
     _premise(no, b, "excluded middle")
     _need(yes.sequent.goal == target.goal and no.sequent.goal == target.goal, "excluded middle: a case does not prove the goal")
-    return _theorem(yes.context, target, "excluded middle (F P or G ¬P)", (yes, no))
+    return _theorem(yes.origin, target, "excluded middle (F P or G ¬P)", (yes, no))
 
 
+@_rule("contradiction")
 def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
     _premise(ev, target, "contradiction")
     _premise(never, target, "contradiction")
@@ -191,23 +220,26 @@ def contradiction(target: Sequent, ev: Theorem, never: Theorem) -> Theorem:
     _need(isinstance(f.formula, L.Eventually), "contradiction: the first premise is not F P")
     _need(isinstance(g.formula, L.Always) and g.formula.arg == negate(f.formula.arg), "contradiction: the second premise is not G ¬P")
     _need(geq(target, f.pos, g.pos), f"contradiction: {f.pos} is not known to be at or after {g.pos}")
-    return _theorem(ev.context, target, "contradiction (F P and G ¬P)", (ev, never))
+    return _theorem(ev.origin, target, "contradiction (F P and G ¬P)", (ev, never))
 
 
+@_rule("ex falso")
 def ex_falso(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "ex falso")
     _need(th.sequent.goal.formula == L.BoolConst(False), "ex falso: the premise is not false")
-    return _theorem(th.context, target, "ex falso", (th,))
+    return _theorem(th.origin, target, "ex falso", (th,))
 
 
+@_rule("W from G")
 def w_from_g(target: Sequent, th: Theorem) -> Theorem:
     _premise(th, target, "W from G")
     goal, f = target.goal, th.sequent.goal
     _need(isinstance(goal.formula, L.Unless), "W from G: the goal is not A W B")
     _need(f.formula == L.Always(goal.formula.left) and f.pos == goal.pos, "W from G: the premise is not G A at the same position")
-    return _theorem(th.context, target, "W from G", (th,))
+    return _theorem(th.origin, target, "W from G", (th,))
 
 
+@_rule("induction")
 def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
     goal = target.goal
     _need(isinstance(goal.formula, L.Always), "induction: the goal is not G φ")
@@ -216,22 +248,24 @@ def induction(target: Sequent, base: Theorem, step: Theorem) -> Theorem:
     _premise(step, target, "induction")
     _need(base.sequent.goal == Fact(phi, goal.pos), "induction: the base is not φ at the goal's position")
     _need(step.sequent.goal == Fact(L.Always(L.Implies(phi, L.Next(phi))), goal.pos), "induction: the step is not G(φ ⇒ X φ)")
-    return _theorem(base.context, target, "induction", (base, step))
+    return _theorem(base.origin, target, "induction", (base, step))
 
 
 # ------------------------------------------------------------- the theory
 
 
-def assumption(ctx: Context, target: Sequent, theory, label: str) -> Theorem:
+@_rule("assumption")
+def assumption(kt: KernelTheory, target: Sequent, label: str) -> Theorem:
     """A system assumption holds at state 0, a physics assumption at ε_0."""
-    a = theory.assumption(label)
+    a = kernel_theory(kt).theory.assumption(label)
     _need(a is not None, f"the theory has no assumption {label}")
     _need(a.kind in ("system", "physics"), f"{a.tag} is a {a.kind} assumption: it is used in local steps")
     pos = Pos.zero(STATE if a.kind == "system" else ENV)
     _need(target.goal == Fact(a.formula, pos), f"{a.tag} states {a.formula}, not the goal")
-    return _theorem(ctx, target, f"assumption {a.tag}", labels=(a.tag,))
+    return _theorem(kt, target, f"assumption {a.tag}", labels=(a.tag,))
 
 
+@_rule("suffix")
 def suffix(target: Sequent, closed: Theorem) -> Theorem:
     """A closed theorem G φ holds from every state on."""
     _need(closed.closed and not closed.exists, "suffix: the premise is not a closed theorem")
@@ -241,25 +275,54 @@ def suffix(target: Sequent, closed: Theorem) -> Theorem:
     if goal.pos != Pos.zero():
         _need(isinstance(f.formula, L.Always), "suffix: only G φ holds at every later state")
     _need(f.formula == goal.formula, "suffix: the theorem is not the goal")
-    return _theorem(closed.context, target, "suffix of a closed theorem", (closed,))
+    return _theorem(closed.origin, target, "suffix of a closed theorem", (closed,))
 
 
+@_rule("at span")
 def at_span(th: Theorem, span) -> Theorem:
     """The same theorem, recorded at the script span of the step that made it."""
     _need(isinstance(th, Theorem), "not a theorem")
-    return Theorem(_KERNEL, th.context, rule=th.rule, sequent=th.sequent, premises=th.premises, labels=th.labels,
+    return Theorem(_KERNEL, th.origin, rule=th.rule, sequent=th.sequent, premises=th.premises, labels=th.labels,
                    checks=th.checks, span=span, exists=th.exists, admitted=th.admitted, note=th.note)
 
 
-def sorry(ctx: Context, target: Sequent) -> Theorem:
-    return _theorem(ctx, target, "sorry", admitted=True)
+@_rule("sorry")
+def sorry(kt: KernelTheory, target: Sequent) -> Theorem:
+    return _theorem(kt, target, "sorry", admitted=True)
 
 
 # ------------------------------------------------------------- local steps
 
 
-def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, settings: SolverSettings = SolverSettings(),
-          hyp_names: Optional[list[str]] = None) -> tuple[Optional[Theorem], dict]:
+@_rule("local (Z3)")
+@dataclass
+class LocalStep:
+    """What a local step found: the theorem (None when Z3 did not answer
+    unsat, or answered it only on a bounded encoding), Z3's verdict, the
+    assumption labels and the hypotheses (by name) the proof used, the number
+    of symbolic states, the encoding's bounds when they kept it from being a
+    theorem, and, when the step's context is unsatisfiable without its goal
+    (so that it proves anything), the labels and hypotheses of that conflict."""
+
+    theorem: Optional[Theorem]
+    verdict: Verdict
+    labels_used: list[str]
+    hyps_used: list[str]
+    states: int
+    bounded: list[str] = field(default_factory=list)
+    conflict: Optional[tuple[list[str], list[str]]] = None  # (labels, hypotheses)
+
+
+_HYP = "hyp:"  # the tracking label of a hypothesis in a local step's query (kernel-internal)
+
+
+def _split(labels) -> tuple[list[str], list[str]]:
+    """Assumption labels and hypothesis names of a core of a local query."""
+    return [x for x in labels if not x.startswith(_HYP)], [x[len(_HYP):] for x in labels if x.startswith(_HYP)]
+
+
+def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: SolverSettings = SolverSettings(),
+          hyp_names: Optional[list[str]] = None) -> LocalStep:
     """Γ ⊢ φ@p by Z3 over one or two consecutive symbolic states.
 
     The goal and the hypotheses it may use are temporal-free (or X applied to
@@ -267,11 +330,12 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
     b+1 at most.  The query asserts, for those states, only the constraints of
     the cited ``labels`` ((Action), (frame), sensor and action assertions;
     window system assumptions between b and b+1) and the hypotheses, each
-    tracked; unsat proves the goal.  Returns (theorem or None, details): the
-    labels and hypotheses Z3 needed, and a verdict for error reports."""
+    tracked; unsat proves the goal.  Returns a :class:`LocalStep`: the
+    theorem or None, the labels and hypotheses Z3 needed, and its verdict."""
     from ..logic.theory import ACTION, FRAME
 
-    theory = encoding.theory
+    encoding = kernel_theory(kt).encoding()
+    theory = kt.theory
     goal = target.goal
     for lab in labels:
         _need(lab in (ACTION, FRAME) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
@@ -285,7 +349,7 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
         if all(f.pos.index == index and _local_formula(f.formula, f.pos) for f in facts):
             usable.append((name, h))
         elif hyp_names is not None:
-            raise SoundnessError(f"hypothesis {name} cannot be used in a local step at {goal.pos}")
+            raise RuleError("local (Z3)", f"hypothesis {name} cannot be used in a local step at {goal.pos}")
     offsets = [_span(goal)] + [_span(f) for _, h in usable for f in (h.facts if isinstance(h, OrFact) else (h,))]
     lo = min(a for a, _ in offsets)
     hi = max(b for _, b in offsets)
@@ -329,28 +393,25 @@ def local(ctx: Context, target: Sequent, encoding, labels: list[str], *, setting
     for lab in labels:
         a = theory.assumption(lab)
         if a is not None and a.kind == "physics":
-            raise SoundnessError(f"{a.tag} is a physics assumption: instantiate it with `by {a.tag} from ...`")
+            raise RuleError("local (Z3)", f"{a.tag} is a physics assumption: instantiate it with `by {a.tag} from ...`")
     for name, h in usable:
-        q.add(f"hyp:{name}", _encode_fact(encoding, h, lo))
+        q.add(_HYP + name, _encode_fact(encoding, h, lo))
     q.goal.append(z3.Not(_encode_fact(encoding, goal, lo)))
     v = discharge(q, settings)
-    details = {"verdict": v, "labels_used": [x for x in v.labels_used if not x.startswith("hyp:")],
-               "hyps_used": [x[4:] for x in v.labels_used if x.startswith("hyp:")], "states": len(states)}
+    used, hyps = _split(v.labels_used)
     if not v.unsat:
-        return None, details
+        return LocalStep(None, v, used, hyps, len(states))
     bounded = encoding.restrictions
     if bounded:
-        details["bounded"] = bounded
-        return None, details
+        return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded))
     # a context that is unsatisfiable without the goal proves anything: say so
     alone = Query(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
     c = discharge(alone, settings)
-    if c.unsat:
-        details["context_unsat"] = list(c.labels_used)
+    conflict = _split(c.labels_used) if c.unsat else None
     # the assumptions that make the fact slots exact are used too
-    details["labels_used"] = list(dict.fromkeys(details["labels_used"] + list(encoding.bound_labels)))
-    th = _theorem(ctx, target, "local (Z3)", labels=tuple(details["labels_used"]), checks=(Check(q.description, v.labels_used, v.seconds),))
-    return th, details
+    used = list(dict.fromkeys(used + list(encoding.bound_labels)))
+    th = _theorem(kt, target, "local (Z3)", labels=tuple(used), checks=(Check(q.description, v.labels_used, v.seconds),))
+    return LocalStep(th, v, used, hyps, len(states), conflict=conflict)
 
 
 def _local_formula(f: L.Formula, pos: Pos) -> bool:

@@ -38,11 +38,12 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import SoundnessError
+from ..diagnostics import RuleError, SoundnessError
 from ..logic import formula as L
 from ..logic.shapes import inductive_body, negate
 from .discharge import Query, SolverSettings, Verdict, discharge
-from .theorem import _KERNEL, Check, Context, Theorem
+from .theorem import _KERNEL, Check, Theorem
+from .theory import KernelTheory, kernel_theory
 
 
 @dataclass
@@ -76,16 +77,18 @@ def _restricted(encoding) -> Optional[str]:
     return None
 
 
-def k_induction(context: Context, encoding, prop: L.Formula, k: int,
+def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
                 settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P by k-induction (k ≥ 1), or a Failure."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
+
     if k < 1:
-        raise SoundnessError(f"k-induction needs k ≥ 1, not {k}")
+        raise RuleError("k-induction", f"k-induction needs k ≥ 1, not {k}")
     body = inductive_body(prop)
     if body is None:
-        raise SoundnessError("k-induction applies to G P with P a state or window formula")
+        raise RuleError("k-induction", "k-induction applies to G P with P a state or window formula")
     te = TraceEncoder(encoding)
     checks: list[Check] = []
     base_q = te.base_query(body, k)
@@ -102,10 +105,10 @@ def k_induction(context: Context, encoding, prop: L.Formula, k: int,
     if bounded:
         return Failure(bounded, None, checks)
     labels = _with_bounds(encoding, base.labels_used + step.labels_used)
-    return Theorem(_KERNEL, context, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
+    return Theorem(_KERNEL, kt, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
 
 
-def inconsistent_prefix(context: Context, encoding, k: int,
+def inconsistent_prefix(kt: KernelTheory, k: int,
                         settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G false: the assumptions admit no trace, because no prefix of k
     states satisfies what each of them requires of a prefix::
@@ -121,8 +124,9 @@ def inconsistent_prefix(context: Context, encoding, k: int,
     holds of every consistent trace."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
     if k < 1:
-        raise SoundnessError(f"a prefix needs at least one state, not {k}")
+        raise RuleError("inconsistent prefix", f"a prefix needs at least one state, not {k}")
     q, _left_out = TraceEncoder(encoding).prefix_query(k)
     v = discharge(q, settings)
     checks = [_check(q, v)]
@@ -131,17 +135,18 @@ def inconsistent_prefix(context: Context, encoding, k: int,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
+    return Theorem(_KERNEL, kt, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
                    labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
 
 
-def state_validity(context: Context, encoding, body: L.Formula,
+def state_validity(kt: KernelTheory, body: L.Formula,
                    settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P for a state formula P that holds in every consistent state."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
     if L.is_temporal(body):
-        raise SoundnessError("state validity applies to a temporal-free formula")
+        raise RuleError("state validity", "state validity applies to a temporal-free formula")
     te = TraceEncoder(encoding)
     q = Query("state validity")
     te.add_state(q, 0)
@@ -153,7 +158,7 @@ def state_validity(context: Context, encoding, body: L.Formula,
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
+    return Theorem(_KERNEL, kt, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
                    checks=tuple(checks))
 
 
@@ -167,7 +172,7 @@ def _word(v: Verdict) -> str:
 
 # --------------------------------------------------------------- progress
 
-def physics_progress(context: Context, encoding, physics_label: str, active: L.Formula, *,
+def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
                      settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """Regression through a physics assumption (the paper's Section 4.3 argument).
 
@@ -189,15 +194,16 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     """
     from ..encode.bmc import TraceEncoder
 
-    a = encoding.theory.assumption(physics_label)
+    encoding = kernel_theory(kt).encoding()
+    a = kt.theory.assumption(physics_label)
     if a is None or a.kind != "physics":
-        raise SoundnessError(f"{physics_label} is not a physics assumption of the theory")
+        raise RuleError("physics progress", f"{physics_label} is not a physics assumption of the theory")
     shape = progress_shape(a.formula)
     if shape is None:
-        raise SoundnessError(f"{physics_label} is not of the form G((A W B) => F B) or G(A => F B)")
+        raise RuleError("physics progress", f"{physics_label} is not of the form G((A W B) => F B) or G(A => F B)")
     cond, goal, weak_until = shape
     if L.is_temporal(active):
-        raise SoundnessError("physics progress needs a state formula R")
+        raise RuleError("physics progress", "physics progress needs a state formula R")
     te = TraceEncoder(encoding)
     checks: list[Check] = []
     labels: list[str] = [a.tag]
@@ -237,7 +243,7 @@ def physics_progress(context: Context, encoding, physics_label: str, active: L.F
     if bounded:
         return Failure(bounded, None, checks)
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
-    return Theorem(_KERNEL, context, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
+    return Theorem(_KERNEL, kt, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
                    checks=tuple(checks))
 
 
@@ -264,16 +270,16 @@ def dead_rule_regression(dead: Theorem, active: L.Formula) -> Theorem:
           T, C ⊢ G(R ⇒ F ¬R)
     """
     if not isinstance(dead, Theorem):
-        raise SoundnessError("the premise is not a theorem")
+        raise RuleError("vacuous", "the premise is not a theorem")
     if not dead.closed or dead.formula != L.Always(L.Not(active)) or dead.exists:
-        raise SoundnessError("the premise must be G ¬R for the same R")
+        raise RuleError("vacuous", "the premise must be G ¬R for the same R")
     statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
-    return Theorem(_KERNEL, dead.context, statement, rule="vacuous (the rule is never active)", premises=(dead,))
+    return Theorem(_KERNEL, dead.origin, statement, rule="vacuous (the rule is never active)", premises=(dead,))
 
 
 # ---------------------------------------------------------------- witness
 
-def witness(context: Context, encoding, trace, claim: Optional[L.Formula], description: str) -> Theorem | Failure:
+def witness(kt: KernelTheory, trace, claim: Optional[L.Formula], description: str) -> Theorem | Failure:
     """An existential claim by an explicit lasso::
 
           τ is a consistent lasso of T, C      τ ⊨ φ     (reference semantics)
@@ -287,7 +293,8 @@ def witness(context: Context, encoding, trace, claim: Optional[L.Formula], descr
 
     from ..diagnostics import RuntimeEvalError, UnsupportedError
 
-    sem = TraceSemantics(encoding.theory, encoding.task, trace)
+    kernel_theory(kt)
+    sem = TraceSemantics(kt.theory, kt.task, trace)
     try:
         problems = [str(v) for v in sem.violations()]
         holds = claim is None or sem.holds(claim)
@@ -298,7 +305,7 @@ def witness(context: Context, encoding, trace, claim: Optional[L.Formula], descr
     if not holds:
         return Failure("the witness does not satisfy the claim")
     statement = claim if claim is not None else L.BoolConst(True)
-    return Theorem(_KERNEL, context, statement, rule="witness", exists=True, note=description)
+    return Theorem(_KERNEL, kt, statement, rule="witness", exists=True, note=description)
 
 
 def _show(f: L.Formula) -> str:
@@ -317,17 +324,17 @@ def eventually_from_progress(progress: Theorem) -> Theorem:
     At state 0 either R holds, and then F ¬R, or ¬R holds already.  With
     R = ¬active(T, 1) this proves a goal obligation F active(T, 1)."""
     if not isinstance(progress, Theorem) or not progress.closed or progress.exists:
-        raise SoundnessError("the premise is not a closed theorem about every trace")
+        raise RuleError("eventually", "the premise is not a closed theorem about every trace")
     f = progress.formula
     if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies) and isinstance(f.arg.right, L.Eventually)):
-        raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
+        raise RuleError("eventually", "the premise is not G(R ⇒ F ¬R)")
     r, target = f.arg.left, f.arg.right.arg
     if target not in (L.Not(r), negate(r)):
-        raise SoundnessError("the premise is not G(R ⇒ F ¬R)")
-    return Theorem(_KERNEL, progress.context, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
+        raise RuleError("eventually", "the premise is not G(R ⇒ F ¬R)")
+    return Theorem(_KERNEL, progress.origin, L.Eventually(negate(r)), rule="eventually (from progress)", premises=(progress,))
 
 
-def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formula,
+def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
                       settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """A stronger antecedent, by state validity::
 
@@ -339,13 +346,16 @@ def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formu
     P′ = active(C, j) this turns physics progress into progress(C, j)."""
     from ..encode.bmc import TraceEncoder
 
+    encoding = kernel_theory(kt).encoding()
     if not isinstance(th, Theorem) or not th.closed or th.exists:
-        raise SoundnessError("the premise is not a closed theorem about every trace")
+        raise RuleError("stronger antecedent", "the premise is not a closed theorem about every trace")
+    if th.origin is not kt:
+        raise SoundnessError("the premise is about another theory or task (another KernelTheory)")
     f = th.formula
     if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies)):
-        raise SoundnessError("the premise is not G(P ⇒ φ)")
+        raise RuleError("stronger antecedent", "the premise is not G(P ⇒ φ)")
     if L.is_temporal(stronger) or L.is_temporal(f.arg.left):
-        raise SoundnessError("the antecedents must be state formulas")
+        raise RuleError("stronger antecedent", "the antecedents must be state formulas")
     te = TraceEncoder(encoding)
     q = Query("the stronger antecedent implies the weaker")
     te.add_state(q, 0)
@@ -357,5 +367,5 @@ def weaken_antecedent(context: Context, encoding, th: Theorem, stronger: L.Formu
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks)
-    return Theorem(_KERNEL, context, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
+    return Theorem(_KERNEL, kt, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
                    premises=(th,), labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
