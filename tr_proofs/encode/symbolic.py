@@ -721,8 +721,6 @@ class Evaluator:
     def _apply_op(self, t: A.BinOp, lv, rv) -> Optional[SVal]:
         op, span = t.op, t.span
         if not isinstance(lv, ZVal) and not isinstance(rv, ZVal):
-            if op == "<<" and isinstance(rv, A.Num) and rv.value > 1_000_000:
-                raise UnsupportedError("a left shift this large", span, "the runtime would run out of memory")
             # both known: the runtime's own operator, its errors included
             return self._by_the_runtime(lambda ctx: ctx.binop(A.BinOp(op, lv, rv, span=span)), (lv, rv), t)
         if op in ("/", "//", "mod", "rem") and isinstance(rv, A.Num) and rv.value == 0:

@@ -779,6 +779,12 @@ def _power(x: A.Num, y: A.Num, where) -> A.Num:
     return num(x.value**n, x.is_int and y.is_int and n >= 0)
 
 
+# a left shift past this many bits would allocate gigabytes (1 << 10**10); the
+# run stops there with an error, and the encoder, which computes static
+# arithmetic with these functions, says the same
+MAX_SHIFT = 1_000_000
+
+
 def _shift_op(left: bool):
     def apply(x: A.Num, y: A.Num, where) -> A.Num:
         _need_int(x, where)
@@ -786,6 +792,9 @@ def _shift_op(left: bool):
         if y.value < 0:
             raise RuntimeEvalError(f"{node_text(where)}{_where(where)}: a negative shift", where.span)
         a, c = int(x.value), int(y.value)
+        if left and c > MAX_SHIFT:
+            raise RuntimeEvalError(f"{node_text(where)}{_where(where)}: a left shift by {c} bits is too large "
+                                   f"(at most {MAX_SHIFT:,})", where.span)
         return num(Fraction(a << c if left else a >> c), True)
 
     return apply

@@ -1,0 +1,69 @@
+"""Issue 17, resource blow-ups: work that grew exponentially, with the product
+of the values of quantified variables, quadratically with a guard's length, or
+without bound with a number, an enumeration or a run.
+
+The reproducers count work (terms built, combinations tried) or compare the
+time for n and 4n with a generous ratio, never a wall-clock threshold alone;
+the few that run in a child process limit its memory, so a regression fails
+the test instead of exhausting the machine."""
+
+from __future__ import annotations
+
+import json
+import resource
+
+from reliability.support import assert_input_error, in_process, tr_prove
+
+
+def write(tmp_path, name: str, text: str):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _limit_memory():
+    # a regression must fail here, not take the machine's memory
+    resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
+
+
+# ------------------------------------------------------------- shifts
+
+SHIFT = """def lvl ::= 0 .. 2
+percept level(lvl)
+durative go(num), stop()
+tel t()
+t() {
+  level(L) & L > 1 & 1 << SHIFT > 1 ~> go(1)
+  true ~> stop()
+}
+task t()
+"""
+
+
+def test_a_left_shift_by_ten_billion_bits_stops_the_run_at_its_place(tmp_path):
+    from tr_proofs.runtime.solve import MAX_SHIFT
+
+    theory = write(tmp_path, "shift.tr", SHIFT.replace("SHIFT", str(10**10)))
+    run = write(tmp_path, "run.percepts", "[level(2)]\n")
+    ran = tr_prove("simulate", theory, "--percepts", run, timeout=120, preexec_fn=_limit_memory)
+    assert ran.code == 1, ran
+    assert "shift.tr:6:22: error:" in ran.err and f"at most {MAX_SHIFT:,}" in ran.err, ran.err
+    assert "internal error" not in ran.text and "MemoryError" not in ran.text
+
+
+def test_the_encoder_and_the_runtime_stop_at_the_same_shift(tmp_path, capsys):
+    from tr_proofs.runtime.solve import MAX_SHIFT
+
+    run = write(tmp_path, "run.percepts", "[level(2)]\n")
+    for shift, stops in ((MAX_SHIFT, False), (MAX_SHIFT + 1, True)):
+        theory = write(tmp_path, f"shift{shift}.tr", SHIFT.replace("SHIFT", str(shift)))
+        simulated = in_process(capsys, "simulate", theory, "--percepts", run)
+        assert simulated.code == (1 if stops else 0), simulated
+        # the completeness obligation is refuted exactly where the runtime stops
+        ran = in_process(capsys, "obligations", theory, "--json")
+        (c,) = [o for o in json.loads(ran.out)["obligations"] if o["kind"] == "completeness"]
+        if stops:
+            assert c["status"] == "refuted", c
+            assert "too large" in c["counterexample"]["stops"]["error"]
+        else:
+            assert c["status"] == "proved", c
