@@ -67,3 +67,33 @@ def test_the_encoder_and_the_runtime_stop_at_the_same_shift(tmp_path, capsys):
             assert "too large" in c["counterexample"]["stops"]["error"]
         else:
             assert c["status"] == "proved", c
+
+
+# ------------------------------------------------------- long guards
+
+
+def _long_guard_theory(tmp_path, n: int):
+    from tr_proofs.logic.theory import load_theory
+
+    guard = " & ".join(["level(L)"] + [f"L > -{k}" for k in range(n)])
+    text = SHIFT.replace("L > 1 & 1 << SHIFT > 1", guard.removeprefix("level(L) & "))
+    return load_theory(str(write(tmp_path, f"guard{n}.tr", text)))
+
+
+def test_a_guard_of_n_conjuncts_is_encoded_with_work_linear_in_n(tmp_path, monkeypatch):
+    # 4000 conjuncts took 95 s: each conjunct gathered the variables of every
+    # later one again.  Count that work: the variables of each conjunct are
+    # read a bounded number of times, not once per earlier conjunct.
+    from tr_proofs.encode import symbolic
+    from tr_proofs.encode.state import TheoryEncoding
+
+    reads = []
+    real = symbolic.condition_vars
+    monkeypatch.setattr(symbolic, "condition_vars", lambda c: reads.append(c) or real(c))
+    counts = {}
+    for n in (100, 400):
+        theory = _long_guard_theory(tmp_path, n)
+        reads.clear()
+        TheoryEncoding(theory)
+        counts[n] = len(reads)
+    assert counts[400] < 8 * counts[100], counts

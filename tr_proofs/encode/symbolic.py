@@ -239,14 +239,19 @@ class Evaluator:
 
     def _conj(self, items, ps, b, keep, depth) -> list[Sol]:
         sols = [Sol(TRUE, b)]
+        # the variables used after each conjunct, by one pass from the end (a
+        # set rebuilt from every later conjunct made a long guard quadratic); a
+        # conjunct that adds no variable shares its successor's set
+        afters = [frozenset(keep)] * len(items)
+        for i in range(len(items) - 1, 0, -1):
+            new = set(condition_vars(items[i])) - afters[i]
+            afters[i - 1] = afters[i] | new if new else afters[i]
         for i, item in enumerate(items):
-            later = set(keep)
-            for other in items[i + 1 :]:
-                later |= set(condition_vars(other))
+            later = afters[i]
             out: list[Sol] = []
             for s in sols:
                 mark = self._mark()
-                for t in self._solve(item, ps, dict(s.bindings), frozenset(later), depth):
+                for t in self._solve(item, ps, dict(s.bindings), later, depth):
                     c = conj(s.constraint, t.constraint)
                     if not z3.is_false(c):
                         out.append(Sol(c, t.bindings, s.support + t.support))
