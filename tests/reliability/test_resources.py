@@ -97,3 +97,31 @@ def test_a_guard_of_n_conjuncts_is_encoded_with_work_linear_in_n(tmp_path, monke
         TheoryEncoding(theory)
         counts[n] = len(reads)
     assert counts[400] < 8 * counts[100], counts
+
+
+# ------------------------------------------- leftovers: the bound reached
+
+FACTOR = """\
+percept seen(), done()
+durative go()
+tel t()
+t() {
+  done() ~> ()
+  seen() ~> go()
+  true ~> ()
+}
+env a : int, b : int
+assume (1) sensor: not (a > 1 & b > 1 & a * b = 999999999989 * 1000000000039) |- not bel seen()
+task t()
+"""
+
+
+def test_a_regression_left_unknown_by_a_timeout_reports_the_bound_reached(capsys, tmp_path):
+    # rule 2 is active only where Z3 must factor the product: it runs out at
+    # lassos of 1 state, so no bound was searched through, let alone bound 3
+    theory = write(tmp_path, "factor.tr", FACTOR)
+    ran = in_process(capsys, "obligations", theory, "--timeout", "0.5", "--bound", "3", "--json")
+    (reg,) = [o for o in json.loads(ran.out)["obligations"] if o["kind"] == "regression" and o["rule"] == 2]
+    assert reg["status"] == "unknown", reg
+    assert not any("up to bound 3" in n for n in reg["notes"]), reg["notes"]
+    assert reg["notes"][0].startswith("no counterexample found and no proof"), reg["notes"]

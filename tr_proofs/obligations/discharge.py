@@ -322,7 +322,9 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     if r.status != "unknown":
         return _from_verify(ob, ws, r)
     tried.append("bounded model checking: " + "; ".join(r.notes))
-    summary = (f"no counterexample up to bound {ws.bound} and no proof: "
+    # the bound the search went through (a timeout stops it early), as verify reports it
+    searched = f"no counterexample up to bound {r.bound}" if r.bound else "no counterexample found"
+    summary = (f"{searched} and no proof: "
                + ("physics progress failed through " + ", ".join(a.tag for a in shaped) if shaped
                   else f"no physics assumption of the form {PROGRESS_SHAPES}"))
     return Outcome("unknown", "vacuity, physics progress, bounded model checking", notes=[summary] + tried)
