@@ -12,7 +12,9 @@ from __future__ import annotations
 import json
 import resource
 
-from reliability.support import assert_input_error, in_process, tr_prove
+import pytest
+
+from reliability.support import BOTTLE, assert_input_error, in_process, tr_prove
 
 
 def write(tmp_path, name: str, text: str):
@@ -125,3 +127,25 @@ def test_a_regression_left_unknown_by_a_timeout_reports_the_bound_reached(capsys
     assert reg["status"] == "unknown", reg
     assert not any("up to bound 3" in n for n in reg["notes"]), reg["notes"]
     assert reg["notes"][0].startswith("no counterexample found and no proof"), reg["notes"]
+
+
+# --------------------------------------- leftovers: percept file names
+
+@pytest.mark.parametrize("name", ["run", "run.tr", "run.qlg", "run.trp", "run.txt", ".percepts", "a b é.percepts",
+                                  "run.percepts.bak"])
+def test_a_percept_file_of_any_name_is_read_the_same(capsys, tmp_path, name):
+    # read_source checks suffixes only for source files; a percept file is
+    # named as the user likes, and its name never changes what is read
+    plain = write(tmp_path, "plain.percepts", "[see(bottle, close, centre)]\n[]\n")
+    other = write(tmp_path, name, plain.read_text(encoding="utf-8"))
+    first = in_process(capsys, "simulate", BOTTLE, "--percepts", plain, "--json")
+    second = in_process(capsys, "simulate", BOTTLE, "--percepts", other, "--json")
+    assert first.code == second.code == 0, second
+    a, b = json.loads(first.out), json.loads(second.out)
+    assert a.pop("percepts_file") != b.pop("percepts_file")
+    assert a == b
+
+
+def test_a_percept_file_given_as_the_theory_is_refused_by_its_name(capsys, tmp_path):
+    run = write(tmp_path, "run.percepts", "[]\n")
+    assert_input_error(in_process(capsys, "lint", run), "run.percepts", "not a source file name")
