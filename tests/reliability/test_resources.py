@@ -149,3 +149,39 @@ def test_a_percept_file_of_any_name_is_read_the_same(capsys, tmp_path, name):
 def test_a_percept_file_given_as_the_theory_is_refused_by_its_name(capsys, tmp_path):
     run = write(tmp_path, "run.percepts", "[]\n")
     assert_input_error(in_process(capsys, "lint", run), "run.percepts", "not a source file name")
+
+
+# ------------------------------- quantified assumptions on a counterexample
+
+FOUR = """
+assume (8) system:  forall A, B, C, D. G(rot_spd = A & fwd_spd = B & rot_spd' = C & fwd_spd' = D
+                                         => X(rot_spd = C & fwd_spd = D))
+"""
+
+
+def _confirmations(capsys, monkeypatch, tmp_path, unused: int) -> int:
+    """The state formulas the reference semantics evaluates to confirm a
+    counterexample of the bottle theory with assumption (8), of four
+    quantified variables, and ``unused`` environment variables nothing uses."""
+    from tr_proofs.logic.semantics import TraceSemantics
+
+    text = BOTTLE.read_text(encoding="utf-8") + FOUR
+    text += "env " + ", ".join(f"unused{k} : num" for k in range(unused)) + "\n"
+    theory = write(tmp_path, f"unused{unused}.tr", text)
+    calls = []
+    real = TraceSemantics.state_holds
+    monkeypatch.setattr(TraceSemantics, "state_holds", lambda self, *a, **k: calls.append(1) or real(self, *a, **k))
+    ran = in_process(capsys, "verify", theory, "--ltl", "G(fwd_spd = 0)", "--bound", "3", "--no-physics")
+    assert ran.code == 1 and "refuted" in ran.out, ran
+    return len(calls)
+
+
+def test_confirming_a_counterexample_does_not_enumerate_unused_or_indistinguishable_values(capsys, monkeypatch, tmp_path):
+    # the candidates of A..D were every number of the trace (the unused
+    # variables' values too), and assumption (8) was evaluated on each of
+    # their combinations: 200 unused variables took 47 s, five quantified
+    # variables more than a minute
+    few = _confirmations(capsys, monkeypatch, tmp_path, 5)
+    many = _confirmations(capsys, monkeypatch, tmp_path, 20)
+    assert many < 2 * few, (few, many)
+    assert few < 20_000, few

@@ -29,6 +29,8 @@ is refused here rather than approximated).
 
 from __future__ import annotations
 
+import bisect
+import itertools
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Iterable, Optional
@@ -275,12 +277,82 @@ class TraceSemantics:
 
     # ----------------------------------------------------------- helpers
     def _quantified(self, f, env: dict, body_fn) -> bool:
+        """∀/∃ over the candidates of each variable, one of each class of
+        candidates the body cannot tell apart (:meth:`_representatives`): the
+        same truth value as the whole product, without enumerating it."""
         want_all = isinstance(f, L.Forall)
-        envs = [dict(env)]
-        for v in f.vars:
-            envs = [dict(e, **{v.name: val}) for e in envs for val in self._candidates(v, f)]
-        results = (body_fn(f.body, e) for e in envs)
+        ranges = [(v.name, self._representatives(v.name, self._candidates(v, f), f.body)) for v in f.vars]
+
+        def envs():
+            for values in itertools.product(*(cands for _, cands in ranges)):
+                e = dict(env)
+                for (name, _), val in zip(ranges, values):
+                    e[name] = val
+                yield e
+
+        results = (body_fn(f.body, e) for e in envs())
         return all(results) if want_all else any(results)
+
+    def _representatives(self, name: str, cands: list[A.Term], body: L.Formula) -> list[A.Term]:
+        """The first candidate of each class that ``body`` cannot distinguish.
+
+        A variable the body does not mention needs one value (a product over
+        unused variables is the same answer many times).  A number variable
+        that the body only compares, as a whole side, with environment
+        variables, numbers and constants, gives the same truth to any two
+        values in the same place among the numbers it is compared with (equal
+        to the same one, or strictly between the same two): the numbers are
+        the constants and every value those environment variables take on
+        the trace.  Anything else (a ``bel``, ``do``, ``active`` or ``raises``
+        mentioning it, a comparison with another variable, a quantifier
+        binding the same name) keeps every candidate."""
+        if not cands or name not in L.variable_names(body):
+            return cands[:1]
+        if not all(isinstance(c, A.Num) for c in cands):
+            return cands
+        points = self._compared_numbers(name, body)
+        if points is None:
+            return cands
+        ordered = sorted(points)
+        seen: set = set()
+        out: list[A.Term] = []
+        for c in cands:
+            k = bisect.bisect_left(ordered, c.value)
+            key = (k, k < len(ordered) and ordered[k] == c.value)
+            if key not in seen:
+                seen.add(key)
+                out.append(c)
+        return out
+
+    def _compared_numbers(self, name: str, body: L.Formula) -> Optional[set[Fraction]]:
+        """The numbers ``body`` compares the variable ``name`` with, when that is
+        all it does with it; None otherwise."""
+        points: set[Fraction] = set()
+        refs: set[str] = set()
+        for g in L.subformulas(body):
+            if isinstance(g, L.Compare):
+                for side, other in ((g.left, g.right), (g.right, g.left)):
+                    if isinstance(side, A.Var) and side.name == name:
+                        if isinstance(other, L.EnvRef):
+                            refs.add(other.name)
+                        elif isinstance(other, A.Num):
+                            points.add(other.value)
+                        elif not isinstance(other, (A.Atom, A.Str)) and other != side:
+                            return None
+                    elif name in L.variable_names(side):
+                        return None
+            elif isinstance(g, (L.Forall, L.Exists)):
+                if any(q.name == name for q in g.vars):
+                    return None
+            elif not L.children(g) and not isinstance(g, (L.Prop, L.BoolConst)) and name in L.variable_names(g):
+                return None
+        for st in self.trace.states:
+            for table in (st.env, st.post):
+                for ref in refs:
+                    val = table.get(ref)
+                    if isinstance(val, A.Num):
+                        points.add(val.value)
+        return points
 
     def _candidates(self, v: L.QVar, f: L.Formula) -> list[A.Term]:
         t = v.type
