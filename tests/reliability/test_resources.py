@@ -185,3 +185,38 @@ def test_confirming_a_counterexample_does_not_enumerate_unused_or_indistinguisha
     many = _confirmations(capsys, monkeypatch, tmp_path, 20)
     assert many < 2 * few, (few, many)
     assert few < 20_000, few
+
+
+# ----------------------------------------------- chains of definitions
+
+
+def _doubling_chain(tmp_path, links: int):
+    from tr_proofs.logic.formula import MAX_EXPANDED_SUBFORMULAS
+
+    lines = [f'theory "{BOTTLE}"', "define d0 = rot_spd = 0"]
+    lines += [f"define d{k} = d{k - 1} & d{k - 1}" for k in range(1, links)]
+    lines += [f"theorem t: G(d{links - 1} => rot_spd = 0)", "proof", "  sorry", "qed"]
+    # d_k has 2^(k+1) - 1 subformulas expanded: the first past the limit
+    first = next(k for k in range(links) if 2 ** (k + 1) - 1 > MAX_EXPANDED_SUBFORMULAS)
+    return write(tmp_path, "chain.trp", "\n".join(lines) + "\n"), first + 2  # its line
+
+
+def test_a_chain_of_doubling_definitions_is_refused_where_it_passes_the_limit(tmp_path):
+    # define d2 = d1 & d1 ... doubled at each link: 40 links never finished
+    script, line = _doubling_chain(tmp_path, 40)
+    for command in ("check", "explain"):
+        ran = tr_prove(command, script, timeout=120, preexec_fn=_limit_memory)
+        assert_input_error(ran, f"chain.trp:{line}:", "subformulas, more than")
+        assert ran.err.count("subformulas, more than") == 1, ran.err
+
+
+def test_the_size_of_an_expansion_is_counted_without_expanding_it():
+    from tr_proofs.logic.formula import expanded_size
+    from tr_proofs.syntax.parser import parse_formula
+
+    defs = {"d0": parse_formula("rot_spd = 0"), "e0": parse_formula("fwd_spd = 0")}
+    for k in range(1, 2000):
+        defs[f"d{k}"] = parse_formula(f"d{k - 1} & d{k - 1}")
+        defs[f"e{k}"] = parse_formula(f"e{k - 1} | d{k - 1}")
+    assert expanded_size(parse_formula("G d1999"), defs) == 1 + 2 ** 2000 - 1
+    assert expanded_size(parse_formula("e2"), defs) == 1 + 3 + 3  # e2 = e1 | d1, each of three

@@ -381,6 +381,60 @@ def expand_definitions(f: Formula, definitions: dict[str, Formula], *, bound: fr
     return replace(f, **changes) if changes else f
 
 
+# a formula whose definitions expand to more subformulas than this is refused:
+# a chain ``define d2 = d1 & d1`` doubles with each link, and the expansion is
+# a tree (it is resolved, encoded and printed node by node)
+MAX_EXPANDED_SUBFORMULAS = 10_000
+
+
+def expanded_size(f: Formula, definitions: dict[str, Formula], sizes: Optional[dict[str, int]] = None) -> int:
+    """The number of subformulas of ``f`` once every definition is expanded,
+    computed without expanding: each definition's size once, from the sizes of
+    the definitions it uses (linear in the definitions' own sizes).  A
+    definition on a cycle counts as one (expanding it reports the cycle).
+    ``sizes``: the definitions' sizes known already, kept and extended (the
+    same ``definitions`` each time).
+
+    >>> from ..syntax.parser import parse_formula
+    >>> defs = {"d0": parse_formula("x > 0")}
+    >>> for k in range(1, 40):
+    ...     defs[f"d{k}"] = parse_formula(f"d{k - 1} & d{k - 1}")
+    >>> expanded_size(parse_formula("not d39"), defs) == 1 + (2 ** 40 - 1)
+    True
+    """
+    sizes = {} if sizes is None else sizes
+
+    def own(g: Formula) -> int:
+        total, stack = 0, [g]
+        while stack:
+            h = stack.pop()
+            if isinstance(h, Prop) and not h.primed and h.name in definitions:
+                total += sizes.get(h.name, 1)
+            else:
+                total += 1
+                stack.extend(children(h))
+        return total
+
+    # the definitions f reaches, each after those it uses (an iterative post-order)
+    order: list[str] = []
+    seen: set[str] = set()
+    stack = [(name, False) for name in reversed(definitions_used(f, definitions))]
+    while stack:
+        name, after = stack.pop()
+        if after:
+            order.append(name)
+            continue
+        if name in seen or name in sizes:
+            continue
+        seen.add(name)
+        stack.append((name, True))
+        stack.extend((m, False) for m in reversed(definitions_used(definitions[name], definitions))
+                     if m not in seen and m not in sizes)
+    for name in order:
+        sizes[name] = own(definitions[name])
+    return own(f)
+
+
 def definitions_used(f: Formula, names) -> list[str]:
     """The names among ``names`` that ``f`` uses as formulas (bare names), in order."""
     out: list[str] = []

@@ -215,6 +215,8 @@ class Checker:
 
     @staticmethod
     def _expand(f: L.Formula, definitions: dict[str, L.Formula]) -> L.Formula:
+        if L.expanded_size(f, definitions) > L.MAX_EXPANDED_SUBFORMULAS:
+            raise InputError(Checker._too_large(f, definitions, f.span))
         try:
             return L.expand_definitions(f, definitions)
         except L.DefinitionCycle as exc:
@@ -269,7 +271,8 @@ class Checker:
         input, exit 2): a theorem name or a definition given twice, a
         definition named like an environment variable, definitions that refer
         to each other in a cycle (reported once, at the first of them) or to
-        one further down."""
+        one further down, a formula that its definitions expand past
+        ``L.MAX_EXPANDED_SUBFORMULAS`` (once, at the first)."""
         from ..logic.theory import word_span
 
         errors: list[Diagnostic] = []
@@ -280,8 +283,19 @@ class Checker:
             if isinstance(item, Definition) and item.name not in all_defs:
                 all_defs[item.name] = item
         in_cycle: set[str] = set()
+        above: dict[str, L.Formula] = {}  # the definitions above, checked
+        sizes: dict[str, int] = {}
+        too_large = False  # reported once, at the first formula past the limit
+
+        def check_size(f: L.Formula, span) -> None:
+            nonlocal too_large
+            if not too_large and L.expanded_size(f, above, sizes) > L.MAX_EXPANDED_SUBFORMULAS:
+                too_large = True
+                errors.append(self._too_large(f, above, span))
+
         for item in self.script.items:
             if isinstance(item, TheoremSpec):
+                check_size(item.statement, item.statement.span or item.span)
                 first = theorems.get(item.name)
                 if first is not None:
                     errors.append(Diagnostic("error", f"a theorem named {item.name} is already stated at line {first.span.line if first.span else '?'}",
@@ -314,7 +328,17 @@ class Checker:
                 errors.append(Diagnostic("error", f"{item.name} uses {used}, which is defined further down (line {later.span.line if later.span else '?'})",
                                          word_span(item.span, item.name), "a definition may use only the definitions above it"))
                 break
+            else:
+                check_size(item.formula, item.formula.span or item.span)
+                above[item.name] = item.formula
         return errors
+
+    @staticmethod
+    def _too_large(f: L.Formula, definitions: dict[str, L.Formula], span) -> Diagnostic:
+        size = L.expanded_size(f, definitions)
+        return Diagnostic("error", f"with its definitions expanded this formula has {size:,} subformulas, "
+                          f"more than {L.MAX_EXPANDED_SUBFORMULAS:,}", span,
+                          "a definition used twice in another is copied twice: a chain of them doubles at each link")
 
     @staticmethod
     def _cycle_through(start: str, first: str, definitions: dict[str, Definition]) -> Optional[tuple[str, ...]]:
