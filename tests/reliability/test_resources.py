@@ -220,3 +220,13 @@ def test_the_size_of_an_expansion_is_counted_without_expanding_it():
         defs[f"e{k}"] = parse_formula(f"e{k - 1} | d{k - 1}")
     assert expanded_size(parse_formula("G d1999"), defs) == 1 + 2 ** 2000 - 1
     assert expanded_size(parse_formula("e2"), defs) == 1 + 3 + 3  # e2 = e1 | d1, each of three
+
+
+def test_the_user_guide_states_the_resource_limits():
+    from conftest import REPO
+    from tr_proofs.logic.formula import MAX_EXPANDED_SUBFORMULAS
+    from tr_proofs.runtime.solve import MAX_SHIFT
+
+    guide = (REPO / "docs" / "user-guide.md").read_text(encoding="utf-8")
+    assert f"N at most {MAX_SHIFT:,} bits" in guide
+    assert f"| {MAX_EXPANDED_SUBFORMULAS:,} subformulas" in guide
