@@ -224,9 +224,46 @@ def test_the_size_of_an_expansion_is_counted_without_expanding_it():
 
 def test_the_user_guide_states_the_resource_limits():
     from conftest import REPO
+    from tr_proofs.encode.percepts import MAX_PERCEPT_INSTANCES
     from tr_proofs.logic.formula import MAX_EXPANDED_SUBFORMULAS
     from tr_proofs.runtime.solve import MAX_SHIFT
 
     guide = (REPO / "docs" / "user-guide.md").read_text(encoding="utf-8")
     assert f"N at most {MAX_SHIFT:,} bits" in guide
     assert f"| {MAX_EXPANDED_SUBFORMULAS:,} subformulas" in guide
+    assert f"| {MAX_PERCEPT_INSTANCES:,} instances" in guide
+
+
+# ------------------------------------------------- large enumerations
+
+ENUM = """def big ::= VALUES
+percept p(big)
+durative go(big), stop()
+tel t()
+t() {
+  p(X) ~> go(X)
+  true ~> stop()
+}
+task t()
+"""
+
+
+def test_a_percept_over_a_huge_enumeration_is_refused_before_it_is_encoded(capsys, tmp_path):
+    # one Boolean per percept instance and state: 100,000 values took more than
+    # 2 GB; past the stated limit the encoder refuses, at the percept
+    from tr_proofs.encode.percepts import MAX_PERCEPT_INSTANCES
+
+    values = " | ".join(f"v{k}" for k in range(MAX_PERCEPT_INSTANCES + 1))
+    theory = write(tmp_path, "big.tr", ENUM.replace("VALUES", values))
+    ran = in_process(capsys, "verify", theory, "--ltl", "G true", "--bound", "1")
+    assert_input_error(ran, "big.tr:2:9:", f"p/1 with {MAX_PERCEPT_INSTANCES + 1:,} instances")
+    # lint and simulate do not encode: they accept it
+    assert in_process(capsys, "lint", theory).code == 0
+
+
+def test_a_percept_whose_instances_multiply_past_the_limit_is_refused(capsys, tmp_path):
+    values = " | ".join(f"v{k}" for k in range(101))
+    theory = write(tmp_path, "pair.tr", ENUM.replace("VALUES", values).replace("percept p(big)", "percept p(big, big)")
+                   .replace("p(X) ~>", "p(X, _) ~>"))
+    ran = in_process(capsys, "verify", theory, "--ltl", "G true", "--bound", "1")
+    assert_input_error(ran, "pair.tr:2:9:", "p/2 with 10,201 instances")

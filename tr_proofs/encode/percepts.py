@@ -16,6 +16,7 @@ uses slots is bounded and its proofs are reported unknown with the bound named.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Optional
 
@@ -27,6 +28,10 @@ from ..lang.model import Program
 from ..lang.printer import print_term
 from .sorts import Sorts
 from .symbolic import FALSE, TRUE, PerceptSource, SVal, ZVal, conj, terms_equal
+
+# the most instances (facts of one symbolic state) a percept with finite
+# argument types may have
+MAX_PERCEPT_INSTANCES = 10_000
 
 
 @dataclass
@@ -86,6 +91,14 @@ class PerceptTable:
                             self.approximations.append(note)
                     else:
                         domains.append(info.values[: info.named])
+                count = math.prod(len(d) for d in domains)
+                if count > MAX_PERCEPT_INSTANCES:
+                    # one Boolean per instance and state: past this the encoding
+                    # takes gigabytes (a 100,000-value enumeration did)
+                    info = self.program.percepts.get(layout.name)
+                    raise UnsupportedError(f"the percept {layout.name}/{len(layout.types)} with {count:,} instances "
+                                           f"(more than {MAX_PERCEPT_INSTANCES:,})", info.sig.span if info else None,
+                                           "each instance is a fact of every symbolic state")
                 layout.instances = tuple(itertools.product(*domains))
             else:
                 note = f"percept {layout.name}/{len(layout.types)} has a num or int argument and is represented with {layout.slots} fact slots per state"
