@@ -269,6 +269,13 @@ class Output:
             text = json.dumps(data, indent=2, ensure_ascii=True)  # the same document in \\u escapes
         self.stdout.write(text + "\n")
 
+    def write_json_text(self, text: str) -> None:
+        """A piece of a JSON document written as it is made (``simulate --json``);
+        on a stream that cannot encode it, with ``\\u`` escapes, as :meth:`json`."""
+        if not _can_encode(self.stdout.stream, text):
+            text = "".join(c if ord(c) < 128 else json.dumps(c)[1:-1] for c in text)
+        self.stdout.write(text)
+
     def diagnostic(self, d: Diagnostic) -> None:
         self.stderr.write(d.render() + "\n")
 

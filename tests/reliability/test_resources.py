@@ -267,3 +267,43 @@ def test_a_percept_whose_instances_multiply_past_the_limit_is_refused(capsys, tm
                    .replace("p(X) ~>", "p(X, _) ~>"))
     ran = in_process(capsys, "verify", theory, "--ltl", "G true", "--bound", "1")
     assert_input_error(ran, "pair.tr:2:9:", "p/2 with 10,201 instances")
+
+
+# --------------------------------------------------------- long runs
+
+
+def _simulation_peak(tmp_path, steps: int, *args) -> int:
+    """The most memory ``simulate`` of ``steps`` steps allocates, its output
+    going to a file (captured, it would be held)."""
+    import contextlib
+    import tracemalloc
+
+    from tr_proofs.cli import main
+
+    batches = ["[]", "[see(bottle, far, left)]", "[see(bottle, close, centre)]"]
+    run = write(tmp_path, f"run{steps}.percepts", "".join(batches[k % 3] + "\n" for k in range(steps)))
+    printed = tmp_path / f"out{steps}"
+    with open(printed, "w", encoding="utf-8") as fh, contextlib.redirect_stdout(fh):
+        tracemalloc.start()
+        try:
+            code = main(["simulate", str(BOTTLE), "--percepts", str(run), *args])
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    assert code == 0
+    text = printed.read_text(encoding="utf-8")
+    if args:
+        assert len(json.loads(text)["steps"]) == steps
+    else:
+        assert text.count("get_close_to(bottle)#") >= steps  # every step is printed
+    return peak
+
+
+@pytest.mark.parametrize("args", [[], ["--json"]], ids=["text", "json"])
+def test_a_long_simulation_is_printed_as_it_runs_not_held(tmp_path, args):
+    # 100,000 steps held every step (its belief store and evaluation) and then
+    # the whole output: memory grew with the run
+    _simulation_peak(tmp_path, 50, *args)  # the parsers, built once
+    short = _simulation_peak(tmp_path, 300, *args)
+    long = _simulation_peak(tmp_path, 1200, *args)
+    assert long < 2 * short, (short, long)

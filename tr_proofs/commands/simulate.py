@@ -13,7 +13,9 @@ simulator does not support.
 
 from __future__ import annotations
 
-from ..diagnostics import InputError, UnsupportedError
+import json
+
+from ..diagnostics import InputError, InternalError, UnsupportedError
 from ..lang.printer import print_term
 
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -45,39 +47,81 @@ def run(args, out) -> int:
     task = check_task(program, task, solver)
     trace = read_percepts(args.percepts, program)
 
-    steps = []
-    failure = None
+    # two runs of the (deterministic) program, neither holding its steps: the
+    # first finds the column widths and any construct the simulator refuses
+    # (before anything is printed, as one document under --json), the second
+    # prints each step as it is computed
+    def run_steps():
+        return iter_simulate(program, task, trace.batches, solver=Solver(program), keep_steps=False)
+
+    widths = [len(h) for h in _HEADERS]
+    refused = False
     try:
-        for step in iter_simulate(program, task, trace.batches, solver=solver):
-            steps.append(step)
+        for step in run_steps():
+            for i, cell in enumerate(_cells(step)):
+                widths[i] = max([widths[i]] + [len(line) for line in cell])
+    except SimulationError:
+        pass
+    except UnsupportedError:
+        if out.json_mode:
+            raise
+        refused = True
+    if out.json_mode:
+        return _stream_json(out, theory, task, trace, run_steps)
+
+    _print_heading(out, theory.path, trace, task)
+    failure = None
+    first = True
+    try:
+        for step in run_steps():
+            if first:
+                out.print()
+                out.print(_format_row([[h] for h in _HEADERS], widths))
+                out.print("  ".join("-" * w for w in widths))
+                first = False
+            out.print(_format_row(_cells(step), widths))
     except SimulationError as exc:
         failure = exc
-    except UnsupportedError as exc:
-        # keep the steps done so far on screen, then report as the CLI does
-        if not out.json_mode:
-            _print_table(out, theory.path, trace, task, steps)
-        raise exc
-
-    if out.json_mode:
-        doc = {
-            "theory": theory.path,
-            "task": print_term(task),
-            "percepts_file": trace.path,
-            "loop_start": trace.loop_start,
-            "steps": [s.to_json() for s in steps],
-            "status": "failed" if failure else "ok",
-        }
-        if failure is not None:
-            doc["error"] = {"step": failure.step, **failure.diagnostic().to_json()}
-            _report_failure(out, failure)
-        out.json(doc)
-        return EXIT_FAILED if failure else EXIT_OK
-
-    _print_table(out, theory.path, trace, task, steps)
+    if refused:
+        raise InternalError("the second run of the program did not stop where the first did")
     if failure is not None:
         _report_failure(out, failure)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _stream_json(out, theory, task, trace, run_steps) -> int:
+    """The ``--json`` document, written a step at a time, the same text as
+    ``json.dumps(doc, indent=2)`` of the whole."""
+    from ..runtime.simulate import SimulationError
+
+    def field(key, value, last=False) -> str:
+        return "  " + json.dumps(key) + ": " + _indented(value, "  ") + ("" if last else ",")
+
+    head = {"theory": theory.path, "task": print_term(task), "percepts_file": trace.path, "loop_start": trace.loop_start}
+    out.write_json_text("{\n" + "\n".join(field(k, v) for k, v in head.items()) + "\n  \"steps\": [")
+    failure = None
+    count = 0
+    try:
+        for step in run_steps():
+            out.write_json_text(("," if count else "") + "\n    " + _indented(step.to_json(), "    "))
+            count += 1
+    except SimulationError as exc:
+        failure = exc
+    tail = {"status": "failed" if failure else "ok"}
+    if failure is not None:
+        tail["error"] = {"step": failure.step, **failure.diagnostic().to_json()}
+    items = list(tail.items())
+    out.write_json_text(("\n  ]," if count else "],") + "\n" + "\n".join(field(k, v, last=n == len(items) - 1)
+                                                                        for n, (k, v) in enumerate(items)) + "\n}\n")
+    if failure is not None:
+        _report_failure(out, failure)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _indented(value, prefix: str) -> str:
+    return json.dumps(value, indent=2, ensure_ascii=False).replace("\n", "\n" + prefix)
 
 
 def _report_failure(out, failure) -> None:
@@ -112,29 +156,28 @@ def _chain(evaluation) -> str:
     return " > ".join(parts)
 
 
-def format_table(steps) -> str:
-    """The timeline as a text table; a cell with several items (percepts,
-    control actions) takes one line per item."""
-    rows = [[[h] for h in _HEADERS]] + [_cells(s) for s in steps]
-    widths = [max(len(line) for row in rows for line in row[i]) for i in range(len(_HEADERS))]
+def _format_row(row, widths) -> str:
+    """One row of the timeline; a cell with several items (percepts, control
+    actions) takes one line per item."""
     lines: list[str] = []
-    for n, row in enumerate(rows):
-        height = max(len(cell) for cell in row)
-        for k in range(height):
-            parts = []
-            for i, cell in enumerate(row):
-                text = cell[k] if k < len(cell) else ""
-                parts.append(text.rjust(widths[i]) if i == 0 else text.ljust(widths[i]))
-            lines.append("  ".join(parts).rstrip())
-        if n == 0:
-            lines.append("  ".join("-" * w for w in widths))
+    for k in range(max(len(cell) for cell in row)):
+        parts = []
+        for i, cell in enumerate(row):
+            text = cell[k] if k < len(cell) else ""
+            parts.append(text.rjust(widths[i]) if i == 0 else text.ljust(widths[i]))
+        lines.append("  ".join(parts).rstrip())
     return "\n".join(lines)
 
 
-def _print_table(out, theory_path: str, trace, task, steps) -> None:
+def format_table(steps) -> str:
+    """The timeline as a text table."""
+    rows = [[[h] for h in _HEADERS]] + [_cells(s) for s in steps]
+    widths = [max(len(line) for row in rows for line in row[i]) for i in range(len(_HEADERS))]
+    lines = [_format_row(rows[0], widths), "  ".join("-" * w for w in widths)]
+    return "\n".join(lines + [_format_row(row, widths) for row in rows[1:]])
+
+
+def _print_heading(out, theory_path: str, trace, task) -> None:
     loop = f", loop from batch {trace.loop_start}" if trace.loop_start is not None else ""
     n = len(trace.batches)
     out.print(f"task {print_term(task)}   ({theory_path}; {n} batch{'es' if n != 1 else ''} from {trace.path}{loop})")
-    if steps:
-        out.print()
-        out.print(format_table(steps))

@@ -116,11 +116,14 @@ def iter_simulate(
     *,
     solver: Optional[Solver] = None,
     allow_incomplete: bool = False,
+    keep_steps: bool = True,
 ) -> Iterator[Step]:
     """The steps of the run, one per batch, as they are computed.  ``task``
     None takes the theory's task.  A program failure at a step raises
     :class:`SimulationError` (with ``allow_incomplete``, a call with no
-    fireable rule gives an incomplete step instead and the run goes on)."""
+    fireable rule gives an incomplete step instead and the run goes on),
+    with the steps before it unless ``keep_steps`` is False (a long run
+    streamed holds none of them)."""
     program, theory_task = _program_of(theory_or_program)
     if task is None:
         task = theory_task
@@ -139,7 +142,8 @@ def iter_simulate(
             raise SimulationError(index, exc, done) from None
         control = tuple(control_actions(previous_actions, evaluation.actions, program))
         step = Step(index, store.percepts, evaluation, control, store.with_do(evaluation.do_facts))
-        done.append(step)
+        if keep_steps:
+            done.append(step)
         yield step
         previous = evaluation
         previous_actions = evaluation.actions
