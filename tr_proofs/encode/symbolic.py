@@ -240,14 +240,19 @@ class Evaluator:
 
     def _conj(self, items, ps, b, keep, depth) -> list[Sol]:
         sols = [Sol(TRUE, b)]
+        # the variables used after each conjunct, by one pass from the end (a
+        # set rebuilt from every later conjunct made a long guard quadratic); a
+        # conjunct that adds no variable shares its successor's set
+        afters = [frozenset(keep)] * len(items)
+        for i in range(len(items) - 1, 0, -1):
+            new = set(condition_vars(items[i])) - afters[i]
+            afters[i - 1] = afters[i] | new if new else afters[i]
         for i, item in enumerate(items):
-            later = set(keep)
-            for other in items[i + 1 :]:
-                later |= set(condition_vars(other))
+            later = afters[i]
             out: list[Sol] = []
             for s in sols:
                 mark = self._mark()
-                for t in self._solve(item, ps, dict(s.bindings), frozenset(later), depth):
+                for t in self._solve(item, ps, dict(s.bindings), later, depth):
                     c = conj(s.constraint, t.constraint)
                     if not z3.is_false(c):
                         out.append(Sol(c, t.bindings, s.support + t.support))
@@ -721,8 +726,6 @@ class Evaluator:
     def _apply_op(self, t: A.BinOp, lv, rv) -> Optional[SVal]:
         op, span = t.op, t.span
         if not isinstance(lv, ZVal) and not isinstance(rv, ZVal):
-            if op == "<<" and isinstance(rv, A.Num) and rv.value > 1_000_000:
-                raise UnsupportedError("a left shift this large", span, "the runtime would run out of memory")
             # both known: the runtime's own operator, its errors included
             return self._by_the_runtime(lambda ctx: ctx.binop(A.BinOp(op, lv, rv, span=span)), (lv, rv), t)
         if op in ("/", "//", "mod", "rem") and isinstance(rv, A.Num) and rv.value == 0:
