@@ -112,6 +112,8 @@ MAX_POSITION_DIGITS = 18
 
 @v_args(meta=True, inline=True)
 class ScriptToAst(P.ToAst):
+    extra_grammar = "proof.lark"
+
     def proof_script(self, meta, path, *rest):
         task = None
         items = []
@@ -127,12 +129,14 @@ class ScriptToAst(P.ToAst):
         return _Task(term)
 
     def p_define(self, meta, name, formula):
+        self._declares(name, "a definition")
         return Definition(P.atom_name(name), formula, self._s(meta))
 
     def p_kind(self, meta, tok):
         return str(tok)
 
     def p_theorem(self, meta, kind, name, statement, block):
+        self._declares(name, f"a {kind}")
         steps, end = block
         return TheoremSpec(kind, P.atom_name(name), statement, steps, self._s(meta), end)
 
@@ -141,9 +145,11 @@ class ScriptToAst(P.ToAst):
 
     # -- steps
     def s_fix(self, meta, name):
+        self._declares(name, "a state", extra="")
         return Step("fix", self._s(meta), name=str(name))
 
     def s_assume(self, meta, name, fact):
+        self._declares(name, "an assumed fact", extra="")
         return Step("assume", self._s(meta), name=str(name), fact=fact)
 
     def _with_block(self, kind, meta, name, fact, rest):
@@ -156,6 +162,7 @@ class ScriptToAst(P.ToAst):
         return Step(kind, self._s(meta), name=name, fact=fact, justification=just, block=block, block_end=end)
 
     def s_have(self, meta, name, fact, *rest):
+        self._declares(name, "a fact", extra="")
         return self._with_block("have", meta, str(name), fact, rest)
 
     def s_show(self, meta, fact, *rest):
@@ -168,6 +175,8 @@ class ScriptToAst(P.ToAst):
         return Step("case", self._s(meta), name=str(name))
 
     def s_obtain(self, meta, index, name, fact, source):
+        self._declares(index, "a state", extra="")
+        self._declares(name, "a fact", extra="")
         return Step("obtain", self._s(meta), name=str(index), fact=fact, names=(str(name), str(source)))
 
     def s_induction(self, meta):

@@ -9,6 +9,7 @@ into :class:`~tr_proofs.diagnostics.InputError` diagnostics a person can read.
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass
 from fractions import Fraction
 from importlib import resources
@@ -22,6 +23,9 @@ from ..lang import ast as A
 from ..logic import formula as L
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
+
+#: the source name of the language's builtin declarations (lang/builtins.py)
+BUILTINS_PATH = "<builtins>"
 
 
 @functools.lru_cache(maxsize=None)
@@ -114,6 +118,32 @@ def _number(tok: Token, negative: bool = False, span: Optional[Span] = None) -> 
     return A.Num(value, tok.type == "INT", text, span=span)
 
 
+@functools.lru_cache(maxsize=None)
+def reserved_words(extra: str = "") -> frozenset[str]:
+    """The words the grammar reserves (``true``, ``until``, ``or``, ``bel``, ...):
+    every keyword of teleor.lark (and of ``extra``, appended to it) spelled like
+    a name that the parser accepts in some state where it also accepts a name.
+    There the contextual lexer reads the word as the keyword, so a declaration
+    ``env true : bool`` would parse and its uses would be read as the constant;
+    declaring such a name is an error."""
+    starts = START_SYMBOLS + (("proof_script",) if extra else ())
+    parser = lark_parser(extra, starts)
+    keywords = {t.name: t.pattern.value for t in parser.terminals
+                if t.pattern.type == "str" and re.fullmatch(r"[a-z][A-Za-z0-9_]*", t.pattern.value)}
+    reserved: set[str] = set()
+    for actions in parser.parser.parser.parser.parse_table.states.values():
+        if "NAME" in actions:
+            reserved.update(keywords[k] for k in actions if k in keywords)
+    return frozenset(reserved)
+
+
+def check_not_reserved(name: str, span: Optional[Span], what: str, extra: str = "") -> None:
+    """Raise the located error for a declared ``name`` that is a reserved word."""
+    if name in reserved_words(extra):
+        raise _Reject(span, f"'{name}' is a reserved word and cannot name {what}",
+                      f"rename it, e.g. {name}_1; reserved words are the keywords of the language")
+
+
 class _Reactive:
     """The rules of a ``>>> ... <<<`` block while a procedure is being built."""
 
@@ -139,6 +169,17 @@ class ToAst(Transformer):
     def __init__(self, source: Source):
         super().__init__()
         self.source = source
+
+    #: the grammar appended to teleor.lark whose keywords are reserved too
+    extra_grammar = ""
+
+    def _declares(self, tok: Token, what: str, extra: Optional[str] = None) -> None:
+        """``tok`` declares a name: a reserved word is an error at it.  The
+        language's own declarations (``rel task(...)`` among the builtins) are
+        exempt: a program's ``task(N, C)`` is that builtin."""
+        if self.source.path != BUILTINS_PATH:
+            check_not_reserved(atom_name(tok), _tok_span(self.source, tok), what,
+                               self.extra_grammar if extra is None else extra)
 
     def _s(self, meta) -> Optional[Span]:
         return _span_of(self.source, meta)
@@ -330,6 +371,7 @@ class ToAst(Transformer):
 
     # ---- type definitions
     def def_head(self, meta, name, *params):
+        self._declares(name, "a type")
         return (atom_name(name), tuple(str(p) for p in params))
 
     def enum_def(self, meta, head, body, doc=None):
@@ -359,12 +401,15 @@ class ToAst(Transformer):
         return "..."
 
     def enum_atom(self, meta, name):
+        self._declares(name, "an enumeration value")
         return A.Atom(atom_name(name), span=self._s(meta))
 
     def enum_constructor(self, meta, name, types):
+        self._declares(name, "an enumeration constructor")
         return A.Compound(atom_name(name), tuple(_type_as_term(t) for t in types), span=self._s(meta))
 
     def enum_constructor0(self, meta, name):
+        self._declares(name, "an enumeration constructor")
         return A.Compound(atom_name(name), (), span=self._s(meta))
 
     def enum_string(self, meta, tok):
@@ -381,6 +426,7 @@ class ToAst(Transformer):
         return _unescape(str(tok)[1:-1])
 
     def sig(self, meta, name, *params):
+        self._declares(name, "a declared percept, action, procedure, relation or function")
         return A.Signature(atom_name(name), tuple(params), span=self._s(meta))
 
     def fun_sig(self, meta, sig, result):
@@ -401,9 +447,11 @@ class ToAst(Transformer):
         return A.Declaration(kind, sigs, doc, span=self._s(meta))
 
     def global_int(self, meta, name, value):
+        self._declares(name, "a global number")
         return A.GlobalNum("int", atom_name(name), value, span=self._s(meta))
 
     def global_num(self, meta, name, value):
+        self._declares(name, "a global number")
         return A.GlobalNum("num", atom_name(name), value, span=self._s(meta))
 
     def directive(self, meta, goal):
@@ -411,12 +459,14 @@ class ToAst(Transformer):
 
     # ---- rules
     def compound_head(self, meta, name, *args):
+        self._declares(name, "a rule's head (a relation, function, action or procedure)")
         return A.Compound(atom_name(name), tuple(args), span=self._s(meta))
 
     def curried_head(self, meta, head, *args):
         return A.Apply(head, tuple(args), span=self._s(meta))
 
     def atom_head(self, meta, name):
+        self._declares(name, "a rule's head (a relation, function, action or procedure)")
         return A.Atom(atom_name(name), span=self._s(meta))
 
     def rel_fact(self, meta, head):
@@ -545,6 +595,7 @@ class ToAst(Transformer):
         return A.Import(_unescape(str(tok)[1:-1]), span=self._s(meta))
 
     def env_var(self, meta, name, type_):
+        self._declares(name, "an env variable")
         return A.EnvVar(atom_name(name), type_, span=self._s(meta))
 
     def env_item(self, meta, *vars_):
@@ -557,6 +608,8 @@ class ToAst(Transformer):
         return A.Init(f, span=self._s(meta))
 
     def label(self, meta, tok):
+        if tok.type == "NAME":
+            self._declares(tok, "a label")
         return str(tok)
 
     def assume_item(self, meta, label, kind, f):
