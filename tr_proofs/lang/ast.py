@@ -23,6 +23,13 @@ from typing import Iterator, Optional, Union
 
 from ..diagnostics import Span
 
+#: How deep a structure may nest (terms in terms, formulas in formulas, proof
+#: blocks in proof blocks, a right-nested chain of => or U, definitions used in
+#: definitions, imports of imports): one limit for every command.  The walks
+#: over the syntax tree (checks, printing, the encoding) recurse, and stay well
+#: inside Python's recursion limit below it.
+MAX_NESTING = 100
+
 
 def _span() -> Optional[Span]:
     return field(default=None, compare=False, repr=False, kw_only=True)

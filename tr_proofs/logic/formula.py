@@ -24,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Iterator, Optional
 
-from ..diagnostics import Span
-from ..lang.ast import Condition, Term, TypeExpr
+from ..diagnostics import InputError, Span
+from ..lang.ast import MAX_NESTING, Condition, Term, TypeExpr
 
 
 def _span() -> Optional[Span]:
@@ -335,7 +335,7 @@ class DefinitionCycle(Exception):
 
 
 def expand_definitions(f: Formula, definitions: dict[str, Formula], *, bound: frozenset = frozenset(),
-                       chain: tuple[str, ...] = ()) -> Formula:
+                       chain: tuple[str, ...] = (), depth: int = 0, use: Optional[Span] = None) -> Formula:
     """``f`` with every use of a definition (a bare name, :class:`Prop`) replaced
     by its body, without capture.
 
@@ -347,6 +347,9 @@ def expand_definitions(f: Formula, definitions: dict[str, Formula], *, bound: fr
     variable of the body that a binder around the use also binds is first
     renamed to a fresh name: substitution is capture-avoiding.
 
+    Definitions used through more than :data:`MAX_NESTING` others, or an
+    expansion nested deeper than that, are an :class:`InputError` at the use.
+
     >>> from ..syntax.parser import parse_formula
     >>> body = parse_formula("bel see(bottle, far, R)")
     >>> f = expand_definitions(parse_formula("exists R. (R = left & any_far)"), {"any_far": body})
@@ -357,8 +360,12 @@ def expand_definitions(f: Formula, definitions: dict[str, Formula], *, bound: fr
     from dataclasses import fields, replace
 
     if isinstance(f, Prop) and not f.primed and f.name in definitions:
+        use = f.span if not chain else use  # where the outermost definition is used
         if f.name in chain:
             raise DefinitionCycle(chain[chain.index(f.name):] + (f.name,))
+        if len(chain) >= MAX_NESTING:
+            raise InputError.at(use, f"definitions nested more than {MAX_NESTING} deep: {chain[0]} uses {f.name} "
+                                f"through {len(chain) - 1} others", "use fewer intermediate definitions")
         body = definitions[f.name]
         clash = variable_names(body) & set(bound)
         if clash:
@@ -369,13 +376,16 @@ def expand_definitions(f: Formula, definitions: dict[str, Formula], *, bound: fr
                 taken.add(new)
                 mapping[name] = new
             body = rename_variables(body, mapping)
-        return expand_definitions(body, definitions, bound=bound, chain=chain + (f.name,))
+        return expand_definitions(body, definitions, bound=bound, chain=chain + (f.name,), depth=depth, use=use)
+    if depth > MAX_NESTING:
+        raise InputError.at(use or f.span, f"with its definitions expanded, this formula is nested more than {MAX_NESTING} deep",
+                            "state the property in smaller parts (lemmas)")
     inner = bound | {v.name for v in f.vars} if isinstance(f, (Forall, Exists)) else bound
     changes = {}
     for fl in fields(f):
         v = getattr(f, fl.name)
         if isinstance(v, Formula):
-            w = expand_definitions(v, definitions, bound=inner, chain=chain)
+            w = expand_definitions(v, definitions, bound=inner, chain=chain, depth=depth + 1, use=use)
             if w is not v:
                 changes[fl.name] = w
     return replace(f, **changes) if changes else f

@@ -86,6 +86,9 @@ def load_modules(path: str) -> list[A.Module]:
         if real in active:
             chain = " -> ".join(os.path.basename(x) for x in active + [real])
             raise InputError(Diagnostic("error", f"import cycle: {chain}", span))
+        if len(active) >= A.MAX_NESTING:
+            raise InputError(Diagnostic("error", f"imports nested more than {A.MAX_NESTING} deep", span,
+                                        "import the files from one place instead of through a chain"))
         active.append(real)
         try:
             module = parse_module_file(p)

@@ -360,12 +360,17 @@ class Checker:
         static = self.static_errors()
         if static:
             raise InputError(static)
+        failed: set[str] = set()  # definitions in error: one message for them, not one per later use
         for item in self.script.items:
             if isinstance(item, Definition):
                 self.raw_definitions[item.name] = item.formula
+                if L.definitions_used(item.formula, failed):
+                    failed.add(item.name)
+                    continue
                 try:
                     self.definitions[item.name] = self.prepare(item.formula, item.span)
                 except InputError as exc:
+                    failed.add(item.name)
                     errors.extend(exc.diagnostics)
             else:
                 rec = self.check_theorem(item)

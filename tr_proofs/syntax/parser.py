@@ -1263,12 +1263,11 @@ def parse_source(source: Source, start: str, extra_grammar: str = "", starts: tu
         tree = parser.parse(source.text, start=start)
     except UnexpectedInput as exc:
         raise InputError(_explain(exc, source, start, parser)) from None
-    except RecursionError:
-        raise InputError(_too_deep(source)) from None
     return transform(tree, source)
 
 
 def transform(tree: Tree, source: Source, transformer_cls=ToAst):
+    tree = _shallow(tree, source)
     try:
         return transformer_cls(source).transform(tree)
     except VisitError as exc:
@@ -1279,17 +1278,84 @@ def transform(tree: Tree, source: Source, transformer_cls=ToAst):
         if isinstance(inner, InputError):
             raise inner from None
         raise
-    except RecursionError:
-        raise InputError(_too_deep(source)) from None
 
 
-def _too_deep(source: Source, depth: int = 100) -> Diagnostic:
-    """Brackets nested past what the tree builder can follow: point at the
-    first bracket ``depth`` levels down."""
-    stack = _open_brackets(source.text, len(source.text), stop_at_depth=depth)
-    line, col = (stack[-1][0], stack[-1][1]) if len(stack) >= depth else (1, 1)
-    return Diagnostic("error", f"brackets nested more than {depth} deep", Span.point(source, line, col),
-                      "name the inner parts with rules or functions")
+#: How deep a parsed structure may nest: the one limit of every command
+#: (lang/ast.py states it), checked right after parsing.
+MAX_NESTING = A.MAX_NESTING
+
+#: Associative connectives whose flat chains (``c1 & c2 & ... & cn``) are
+#: rebuilt as balanced trees, so that a chain of any length nests only about
+#: log2(n) deep; short chains keep the parser's left-nested shape.
+_BALANCED_CHAINS = frozenset({"f_and", "f_or"})
+_SHORT_CHAIN = 16
+
+# Parser rules that add a level to lark's tree but not to what a person
+# nests: a rule body or a proof block is one level with its parent.
+_FLAT_RULES = frozenset({"conditions", "p_block", "p_fact", "term_cond", "f_bare", "tr_rhs", "action_seq",
+                         "pp_actions", "bel_term", "qvars", "qvar", "var_seq", "type_list", "p_labels", "p_names"})
+
+
+def _shallow(tree: Tree, source: Source) -> Tree:
+    """``tree`` with its long ``&`` and ``or`` chains balanced, once it is known
+    to nest at most :data:`MAX_NESTING` deep (otherwise a located error at the
+    first construct past the limit).  Iterative: any depth is measured."""
+    stack: list[tuple[object, int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if not isinstance(node, Tree):
+            continue
+        if node.data in _BALANCED_CHAINS:
+            _balance(node)
+        if node.data not in _FLAT_RULES:
+            depth += 1
+        if depth > MAX_NESTING:
+            raise InputError(_too_deep(source, node))
+        stack.extend((child, depth) for child in node.children)
+    return tree
+
+
+def _balance(node: Tree) -> None:
+    """Rebuild the left-nested chain under ``node`` (``((a & b) & c) & d``) as
+    a balanced tree of the same connective, in place, when it is long."""
+    operands = []
+    spine = node
+    while isinstance(spine, Tree) and spine.data == node.data and len(spine.children) == 2:
+        operands.append(spine.children[1])
+        spine = spine.children[0]
+    operands.append(spine)
+    if len(operands) <= _SHORT_CHAIN:
+        return
+    operands.reverse()
+
+    def build(lo: int, hi: int):
+        if hi - lo == 1:
+            return operands[lo]
+        mid = (lo + hi) // 2
+        left, right = build(lo, mid), build(mid, hi)
+        return Tree(node.data, [left, right], _joined_meta(left, right))
+
+    balanced = build(0, len(operands))  # recursion depth log2(n)
+    node.children = balanced.children
+
+
+def _joined_meta(left, right):
+    meta = Tree("_", []).meta
+    first, last = getattr(left, "meta", left), getattr(right, "meta", right)
+    for name in ("line", "column", "start_pos"):
+        setattr(meta, name, getattr(first, name, None))
+    for name in ("end_line", "end_column", "end_pos"):
+        setattr(meta, name, getattr(last, name, None))
+    meta.empty = getattr(first, "line", None) is None or getattr(last, "end_line", None) is None
+    return meta
+
+
+def _too_deep(source: Source, node: Tree) -> Diagnostic:
+    """A structure nested past :data:`MAX_NESTING`: at the first construct past it."""
+    meta = node.meta
+    line, col = (1, 1) if getattr(meta, "empty", True) else (meta.line, meta.column)
+    return Diagnostic("error", f"nested more than {MAX_NESTING} deep", Span.point(source, line, col),
+                      "name the inner parts (with a definition, a relation or a function), or split the proof into lemmas")
 
 
 def parse_program(text: str, path: str = "<program>") -> A.Module:
