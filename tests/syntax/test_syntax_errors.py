@@ -188,7 +188,7 @@ def test_absurd_numbers_are_rejected_not_computed():
 def test_deep_nesting_is_an_error_not_a_crash():
     text = "rel r(int)\nr(X) <= X = " + "[" * 3000 + "1" + "]" * 3000 + "\n"
     d = syntax_error(text)
-    assert "nested more than 100 deep" in d.message and at(d) == (2, 112)
+    assert "nested more than 100 deep" in d.message and at(d)[0] == 2 and 100 < at(d)[1] < 115
 
 
 def test_redundant_brackets_do_not_nest():

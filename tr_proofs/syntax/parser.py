@@ -130,11 +130,15 @@ def reserved_words(extra: str = "") -> frozenset[str]:
     parser = lark_parser(extra, starts)
     keywords = {t.name: t.pattern.value for t in parser.terminals
                 if t.pattern.type == "str" and re.fullmatch(r"[a-z][A-Za-z0-9_]*", t.pattern.value)}
+    table = parser.parser.parser.parser.parse_table
     reserved: set[str] = set()
-    for actions in parser.parser.parser.parser.parse_table.states.values():
+    for actions in table.states.values():
         if "NAME" in actions:
             reserved.update(keywords[k] for k in actions if k in keywords)
-    return frozenset(reserved)
+    # the words that open an item (def, rel, task, ...) are keywords only at
+    # an item's start, where a name is a rule head, never a use
+    item_start = table.states[table.start_states["theory"]]
+    return frozenset(reserved - {keywords[k] for k in item_start if k in keywords})
 
 
 def check_not_reserved(name: str, span: Optional[Span], what: str, extra: str = "") -> None:
