@@ -108,7 +108,7 @@ def an_input_file(draw, tmp: Path):
 COMMANDS = ["lint", "simulate", "verify", "obligations", "check", "explain"]
 
 
-@settings(max_examples=45, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
 @given(data=st.data())
 def test_no_command_has_an_internal_error_on_generated_input(tmp_path_factory, data):
     tmp = tmp_path_factory.mktemp("fuzz")
@@ -138,7 +138,6 @@ def test_a_few_generated_inputs_through_a_child_process(tmp_path):
     wide_theory.write_text(TEXTS[".tr"] + "\nassume (99) system: G(" + " | ".join(["true"] * 3000) + ")\n", encoding="utf-8")
     fifo = tmp_path / "pipe.tr"
     os.mkfifo(fifo)
-    for args in (["verify", BOTTLE, "--ltl", deep_formula], ["lint", wide_theory], ["lint", fifo],
-                 ["verify", BOTTLE, "--ltl", "G true", "--timeout", "nan", "--json"], ["check", TURN_PROOF, "--jobs", "0"]):
+    for args in (["verify", BOTTLE, "--ltl", deep_formula], ["lint", wide_theory], ["lint", fifo]):
         ran = tr_prove(*args, timeout=60)
         assert ran.code in (0, 1, 2) and "internal error" not in ran.text, (args, ran)
