@@ -33,7 +33,7 @@ option = st.one_of(
     st.tuples(st.sampled_from(["--task"]), st.sampled_from(["get_close_to(bottle)", "nope(", "get_close_to(X)", "true", ""])),
     st.tuples(st.sampled_from(["--json", "--quiet", "--no-such-option"])),
 )
-deep = st.integers(1, 400).flatmap(lambda n: st.sampled_from([
+deep = st.sampled_from([1, 30, 600, 1500]).flatmap(lambda n: st.sampled_from([
     "G(" + " & ".join(["true"] * n) + ")", " => ".join(["true"] * n), "(" * n + "true" + ")" * n,
     "G " * n + "true", "not " * n + "true", "bel see(" + "f(" * n + "a" + ")" * n + ", D, R)",
 ]))
@@ -141,3 +141,17 @@ def test_a_few_generated_inputs_through_a_child_process(tmp_path):
     for args in (["verify", BOTTLE, "--ltl", deep_formula], ["lint", wide_theory], ["lint", fifo]):
         ran = tr_prove(*args, timeout=60)
         assert ran.code in (0, 1, 2) and "internal error" not in ran.text, (args, ran)
+
+
+DEEP_600 = ["G(" + " & ".join(["true"] * 600) + ")", " => ".join(["true"] * 600), " U ".join(["true"] * 600),
+            "not " * 600 + "true", "bel see(" + "f(" * 600 + "a" + ")" * 600 + ", D, R)"]
+
+
+def test_every_deep_structure_in_every_place_has_no_internal_error(tmp_path):
+    # the structures the generator draws, each in a property and in an assumption
+    for i, text in enumerate(DEEP_600):
+        theory = tmp_path / f"deep{i}.tr"
+        theory.write_text(TEXTS[".tr"] + "\nassume (99) system: " + text + "\n", encoding="utf-8")
+        for args in (["verify", BOTTLE, "--ltl", text, "--bound", "1", "--timeout", "2"], ["lint", theory]):
+            code, out = run_in_process(args)
+            assert_no_internal_error(args[:3], code, out)
