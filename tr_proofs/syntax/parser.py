@@ -9,6 +9,7 @@ into :class:`~tr_proofs.diagnostics.InputError` diagnostics a person can read.
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass
 from fractions import Fraction
 from importlib import resources
@@ -23,6 +24,9 @@ from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from ..logic import formula as L
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
+
+#: the source name of the language's builtin declarations (lang/builtins.py)
+BUILTINS_PATH = "<builtins>"
 
 
 @functools.lru_cache(maxsize=None)
@@ -115,6 +119,36 @@ def _number(tok: Token, negative: bool = False, span: Optional[Span] = None) -> 
     return A.Num(value, tok.type == "INT", text, span=span)
 
 
+@functools.lru_cache(maxsize=None)
+def reserved_words(extra: str = "") -> frozenset[str]:
+    """The words the grammar reserves (``true``, ``until``, ``or``, ``bel``, ...):
+    every keyword of teleor.lark (and of ``extra``, appended to it) spelled like
+    a name that the parser accepts in some state where it also accepts a name.
+    There the contextual lexer reads the word as the keyword, so a declaration
+    ``env true : bool`` would parse and its uses would be read as the constant;
+    declaring such a name is an error."""
+    starts = START_SYMBOLS + (("proof_script",) if extra else ())
+    parser = lark_parser(extra, starts)
+    keywords = {t.name: t.pattern.value for t in parser.terminals
+                if t.pattern.type == "str" and re.fullmatch(r"[a-z][A-Za-z0-9_]*", t.pattern.value)}
+    table = parser.parser.parser.parser.parse_table
+    reserved: set[str] = set()
+    for actions in table.states.values():
+        if "NAME" in actions:
+            reserved.update(keywords[k] for k in actions if k in keywords)
+    # the words that open an item (def, rel, task, ...) are keywords only at
+    # an item's start, where a name is a rule head, never a use
+    item_start = table.states[table.start_states["theory"]]
+    return frozenset(reserved - {keywords[k] for k in item_start if k in keywords})
+
+
+def check_not_reserved(name: str, span: Optional[Span], what: str, extra: str = "") -> None:
+    """Raise the located error for a declared ``name`` that is a reserved word."""
+    if name in reserved_words(extra):
+        raise _Reject(span, f"'{name}' is a reserved word and cannot name {what}",
+                      f"rename it, e.g. {name}_1; reserved words are the keywords of the language")
+
+
 class _Reactive:
     """The rules of a ``>>> ... <<<`` block while a procedure is being built."""
 
@@ -140,6 +174,17 @@ class ToAst(Transformer):
     def __init__(self, source: Source):
         super().__init__()
         self.source = source
+
+    #: the grammar appended to teleor.lark whose keywords are reserved too
+    extra_grammar = ""
+
+    def _declares(self, tok: Token, what: str, extra: Optional[str] = None) -> None:
+        """``tok`` declares a name: a reserved word is an error at it.  The
+        language's own declarations (``rel task(...)`` among the builtins) are
+        exempt: a program's ``task(N, C)`` is that builtin."""
+        if self.source.path != BUILTINS_PATH:
+            check_not_reserved(atom_name(tok), _tok_span(self.source, tok), what,
+                               self.extra_grammar if extra is None else extra)
 
     def _s(self, meta) -> Optional[Span]:
         return _span_of(self.source, meta)
@@ -331,6 +376,7 @@ class ToAst(Transformer):
 
     # ---- type definitions
     def def_head(self, meta, name, *params):
+        self._declares(name, "a type")
         return (atom_name(name), tuple(str(p) for p in params))
 
     def enum_def(self, meta, head, body, doc=None):
@@ -360,12 +406,15 @@ class ToAst(Transformer):
         return "..."
 
     def enum_atom(self, meta, name):
+        self._declares(name, "an enumeration value")
         return A.Atom(atom_name(name), span=self._s(meta))
 
     def enum_constructor(self, meta, name, types):
+        self._declares(name, "an enumeration constructor")
         return A.Compound(atom_name(name), tuple(_type_as_term(t) for t in types), span=self._s(meta))
 
     def enum_constructor0(self, meta, name):
+        self._declares(name, "an enumeration constructor")
         return A.Compound(atom_name(name), (), span=self._s(meta))
 
     def enum_string(self, meta, tok):
@@ -382,6 +431,7 @@ class ToAst(Transformer):
         return _unescape(str(tok)[1:-1])
 
     def sig(self, meta, name, *params):
+        self._declares(name, "a declared percept, action, procedure, relation or function")
         return A.Signature(atom_name(name), tuple(params), span=self._s(meta))
 
     def fun_sig(self, meta, sig, result):
@@ -402,9 +452,11 @@ class ToAst(Transformer):
         return A.Declaration(kind, sigs, doc, span=self._s(meta))
 
     def global_int(self, meta, name, value):
+        self._declares(name, "a global number")
         return A.GlobalNum("int", atom_name(name), value, span=self._s(meta))
 
     def global_num(self, meta, name, value):
+        self._declares(name, "a global number")
         return A.GlobalNum("num", atom_name(name), value, span=self._s(meta))
 
     def directive(self, meta, goal):
@@ -412,12 +464,14 @@ class ToAst(Transformer):
 
     # ---- rules
     def compound_head(self, meta, name, *args):
+        self._declares(name, "a rule's head (a relation, function, action or procedure)")
         return A.Compound(atom_name(name), tuple(args), span=self._s(meta))
 
     def curried_head(self, meta, head, *args):
         return A.Apply(head, tuple(args), span=self._s(meta))
 
     def atom_head(self, meta, name):
+        self._declares(name, "a rule's head (a relation, function, action or procedure)")
         return A.Atom(atom_name(name), span=self._s(meta))
 
     def rel_fact(self, meta, head):
@@ -546,6 +600,7 @@ class ToAst(Transformer):
         return A.Import(_unescape(str(tok)[1:-1]), span=self._s(meta))
 
     def env_var(self, meta, name, type_):
+        self._declares(name, "an env variable")
         return A.EnvVar(atom_name(name), type_, span=self._s(meta))
 
     def env_item(self, meta, *vars_):
@@ -558,6 +613,8 @@ class ToAst(Transformer):
         return A.Init(f, span=self._s(meta))
 
     def label(self, meta, tok):
+        if tok.type == "NAME":
+            self._declares(tok, "a label")
         return str(tok)
 
     def assume_item(self, meta, label, kind, f):
@@ -1209,12 +1266,11 @@ def parse_source(source: Source, start: str, extra_grammar: str = "", starts: tu
         tree = parser.parse(source.text, start=start)
     except UnexpectedInput as exc:
         raise InputError(_explain(exc, source, start, parser)) from None
-    except RecursionError:
-        raise InputError(_too_deep(source)) from None
     return transform(tree, source)
 
 
 def transform(tree: Tree, source: Source, transformer_cls=ToAst):
+    tree = _shallow(tree, source)
     try:
         return transformer_cls(source).transform(tree)
     except VisitError as exc:
@@ -1225,17 +1281,84 @@ def transform(tree: Tree, source: Source, transformer_cls=ToAst):
         if isinstance(inner, InputError):
             raise inner from None
         raise
-    except RecursionError:
-        raise InputError(_too_deep(source)) from None
 
 
-def _too_deep(source: Source, depth: int = 100) -> Diagnostic:
-    """Brackets nested past what the tree builder can follow: point at the
-    first bracket ``depth`` levels down."""
-    stack = _open_brackets(source.text, len(source.text), stop_at_depth=depth)
-    line, col = (stack[-1][0], stack[-1][1]) if len(stack) >= depth else (1, 1)
-    return Diagnostic("error", f"brackets nested more than {depth} deep", Span.point(source, line, col),
-                      "name the inner parts with rules or functions")
+#: How deep a parsed structure may nest: the one limit of every command
+#: (lang/ast.py states it), checked right after parsing.
+MAX_NESTING = A.MAX_NESTING
+
+#: Associative connectives whose flat chains (``c1 & c2 & ... & cn``) are
+#: rebuilt as balanced trees, so that a chain of any length nests only about
+#: log2(n) deep; short chains keep the parser's left-nested shape.
+_BALANCED_CHAINS = frozenset({"f_and", "f_or"})
+_SHORT_CHAIN = 16
+
+# Parser rules that add a level to lark's tree but not to what a person
+# nests: a rule body or a proof block is one level with its parent.
+_FLAT_RULES = frozenset({"conditions", "p_block", "p_fact", "term_cond", "f_bare", "tr_rhs", "action_seq",
+                         "pp_actions", "bel_term", "qvars", "qvar", "var_seq", "type_list", "p_labels", "p_names"})
+
+
+def _shallow(tree: Tree, source: Source) -> Tree:
+    """``tree`` with its long ``&`` and ``or`` chains balanced, once it is known
+    to nest at most :data:`MAX_NESTING` deep (otherwise a located error at the
+    first construct past the limit).  Iterative: any depth is measured."""
+    stack: list[tuple[object, int]] = [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if not isinstance(node, Tree):
+            continue
+        if node.data in _BALANCED_CHAINS:
+            _balance(node)
+        if node.data not in _FLAT_RULES:
+            depth += 1
+        if depth > MAX_NESTING:
+            raise InputError(_too_deep(source, node))
+        stack.extend((child, depth) for child in node.children)
+    return tree
+
+
+def _balance(node: Tree) -> None:
+    """Rebuild the left-nested chain under ``node`` (``((a & b) & c) & d``) as
+    a balanced tree of the same connective, in place, when it is long."""
+    operands = []
+    spine = node
+    while isinstance(spine, Tree) and spine.data == node.data and len(spine.children) == 2:
+        operands.append(spine.children[1])
+        spine = spine.children[0]
+    operands.append(spine)
+    if len(operands) <= _SHORT_CHAIN:
+        return
+    operands.reverse()
+
+    def build(lo: int, hi: int):
+        if hi - lo == 1:
+            return operands[lo]
+        mid = (lo + hi) // 2
+        left, right = build(lo, mid), build(mid, hi)
+        return Tree(node.data, [left, right], _joined_meta(left, right))
+
+    balanced = build(0, len(operands))  # recursion depth log2(n)
+    node.children = balanced.children
+
+
+def _joined_meta(left, right):
+    meta = Tree("_", []).meta
+    first, last = getattr(left, "meta", left), getattr(right, "meta", right)
+    for name in ("line", "column", "start_pos"):
+        setattr(meta, name, getattr(first, name, None))
+    for name in ("end_line", "end_column", "end_pos"):
+        setattr(meta, name, getattr(last, name, None))
+    meta.empty = getattr(first, "line", None) is None or getattr(last, "end_line", None) is None
+    return meta
+
+
+def _too_deep(source: Source, node: Tree) -> Diagnostic:
+    """A structure nested past :data:`MAX_NESTING`: at the first construct past it."""
+    meta = node.meta
+    line, col = (1, 1) if getattr(meta, "empty", True) else (meta.line, meta.column)
+    return Diagnostic("error", f"nested more than {MAX_NESTING} deep", Span.point(source, line, col),
+                      "name the inner parts (with a definition, a relation or a function), or split the proof into lemmas")
 
 
 def parse_program(text: str, path: str = "<program>") -> A.Module:
