@@ -61,7 +61,7 @@ def test_a_flat_chain_of_5000_is_a_balanced_tree(op, word):
 def test_a_system_assumption_of_400_conjuncts_that_lint_accepts_the_encoder_reads(capsys, tmp_path):
     # verify crashed in the encoder's window check (a RecursionError at encode/state.py);
     # verifying with it is slow for other reasons (issue 17's resource blow-ups)
-    from tr_proofs.encode.state import window_assumption
+    from tr_proofs.logic.shapes import window_assumption
     from tr_proofs.logic.theory import load_theory
 
     theory = tmp_path / "wide.tr"

@@ -50,8 +50,13 @@ PROGRAM_DECLARATIONS = [
     ("enumeration value", "def dist ::= close | near | far", "def dist ::= close | near | false"),
     ("relation", "percept see(thing, dist, dir)", "percept see(thing, dist, dir)\nrel not(num)\nnot(X) <= X > 1"),
     ("global", "percept see(thing, dist, dir)", "percept see(thing, dist, dir)\nint once := 3"),
-    ("label", "assume (5) sensor:", "assume (true) sensor:"),
 ]
+
+
+def test_a_label_may_be_any_word_since_it_is_always_in_brackets(capsys, tmp_path):
+    # `(always)` and `(true)` are cited as labels, never read as formulas
+    theory = renamed(tmp_path, "assume (5) sensor:", "assume (true) sensor:")
+    assert in_process(capsys, "lint", theory).code == 0
 
 
 @pytest.mark.parametrize("what,old,new", PROGRAM_DECLARATIONS, ids=[d[0] for d in PROGRAM_DECLARATIONS])

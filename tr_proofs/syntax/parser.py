@@ -613,8 +613,8 @@ class ToAst(Transformer):
         return A.Init(f, span=self._s(meta))
 
     def label(self, meta, tok):
-        if tok.type == "NAME":
-            self._declares(tok, "a label")
+        # a label is always written in brackets, `(always)`, and cited so
+        # (`by (always)`): it is never read as a formula, so any word may be one
         return str(tok)
 
     def assume_item(self, meta, label, kind, f):
