@@ -95,6 +95,14 @@ def new_solver(settings: Optional[SolverSettings] = None, *, timeout: Optional[f
     return s
 
 
+def shown_unsat(*constraints: z3.BoolRef, timeout: float) -> bool:
+    """Z3 shows the constraints cannot hold together within ``timeout``
+    seconds; unknown or a timeout is not shown (the caller stays cautious)."""
+    s = new_solver(timeout=timeout)
+    s.add(*constraints)
+    return s.check() == z3.unsat
+
+
 class Tracked:
     """A solver whose labelled constraints are tracked by a literal per label."""
 

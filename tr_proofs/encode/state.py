@@ -26,7 +26,7 @@ from ..lang import ast as A
 from ..lang.printer import print_term
 from ..logic import formula as L
 from ..logic.theory import Assumption, Theory
-from ..solver import new_solver
+from ..solver import shown_unsat
 from .percepts import PerceptTable, StatePercepts
 from .program import (MAX_INSTANCES, CallInstance, RuleOutcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
                       held_solutions, outcome_key, reachable_instances, rule_outcomes, same_instance, value_key)
@@ -1092,8 +1092,4 @@ def _mentions(t: A.Term, names) -> bool:
 def _may_hold(c: z3.BoolRef) -> bool:
     """Whether a raise site's path condition may hold: false only when Z3
     shows it cannot (``X > 0`` before ``1 / X``); unknown counts as may."""
-    if z3.is_false(c):
-        return False
-    s = new_solver(timeout=2.0)
-    s.add(c)
-    return s.check() != z3.unsat
+    return not z3.is_false(c) and not shown_unsat(c, timeout=2.0)

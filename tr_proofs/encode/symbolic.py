@@ -47,7 +47,7 @@ import z3
 from ..diagnostics import RuntimeEvalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..lang.model import Program
-from ..solver import new_solver
+from ..solver import shown_unsat
 from .sorts import Sorts, num_val
 
 
@@ -414,9 +414,7 @@ class Evaluator:
             return False
         for i in range(len(sols)):
             for j in range(i + 1, len(sols)):
-                s = new_solver(timeout=5.0)
-                s.add(sols[i].constraint, sols[j].constraint)
-                if s.check() != z3.unsat:
+                if not shown_unsat(sols[i].constraint, sols[j].constraint, timeout=5.0):
                     return False
         return True
 
