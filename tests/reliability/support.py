@@ -65,3 +65,18 @@ def assert_input_error(ran: Ran, *words: str) -> None:
     assert "internal error" not in ran.text, ran.text
     for w in words:
         assert w in ran.err, (w, ran.err)
+
+
+#: a theory whose verify query (a product of two env ints equal to a
+#: semiprime) keeps Z3 busy for a long time: for timeouts and signals
+FACTORING = """\
+percept seen()
+durative go()
+tel t()
+t() {
+  seen() ~> go()
+  true ~> ()
+}
+env a : int, b : int
+task t()
+"""

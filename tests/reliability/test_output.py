@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-from reliability.support import BOTTLE, child_env, in_process, tr_prove
+from reliability.support import BOTTLE, FACTORING, child_env, in_process, tr_prove
 
 PROVED = "G(bel see(bottle, close, centre) => not (exists S. do move(S)))"
 
@@ -74,22 +74,9 @@ def test_an_irrational_model_is_unknown_not_bad_input(capsys):
     assert any("irrational" in n for n in doc["notes"])
 
 
-HARD = """\
-percept seen()
-durative go()
-tel t()
-t() {
-  seen() ~> go()
-  true ~> ()
-}
-env a : int, b : int
-task t()
-"""
-
-
 def test_after_a_timeout_the_bound_reached_is_reported(capsys, tmp_path):
     theory = tmp_path / "factor.tr"
-    theory.write_text(HARD, encoding="utf-8")
+    theory.write_text(FACTORING, encoding="utf-8")
     ran = in_process(capsys, "verify", theory, "--ltl", "G(not (a > 1 & b > 1 & a * b = 999999999989 * 1000000000039))",
                      "--timeout", "0.5", "--bound", "3", "--no-physics", "--json")
     assert ran.code == 1

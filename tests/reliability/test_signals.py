@@ -20,21 +20,9 @@ import time
 
 import pytest
 
-from reliability.support import TURN_PROOF, child_env
+from reliability.support import FACTORING, TURN_PROOF, child_env
 
 SEMIPRIME = "999999999989 * 1000000000039"
-
-HARD_VERIFY = """\
-percept seen()
-durative go()
-tel t()
-t() {
-  seen() ~> go()
-  true ~> ()
-}
-env a : int, b : int
-task t()
-"""
 
 HARD_OBLIGATIONS = f"""\
 percept pair(int, int)
@@ -128,7 +116,7 @@ def _workers_busy(seconds: float):
 @pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_stops_verify_in_the_middle_of_a_hard_query(tmp_path, signum, status):
     theory = tmp_path / "factor.tr"
-    theory.write_text(HARD_VERIFY, encoding="utf-8")
+    theory.write_text(FACTORING, encoding="utf-8")
     args = ["verify", theory, "--ltl", f"G(not (a > 1 & b > 1 & a * b = {SEMIPRIME}))", "--timeout", "600",
             "--no-physics", "--json"]
     code, took, out, err, left = _interrupt_in_the_middle(args, signum, _cpu_at_least(3.0), tmp_path)
