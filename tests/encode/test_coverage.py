@@ -10,7 +10,10 @@ from __future__ import annotations
 from encoder_coverage import NOT_DRAWN, NOT_ENCODED, case_trees, drawn_constructs, encoder_constructs, sample_cases
 
 BATCH = 100
-SEEDS = (0, 1, 2)
+# batches are drawn until every construct has been seen: a rare construct (a string
+# literal is about one batch in six without one) must not fail the test because the
+# installed hypothesis draws a different sequence for the same seed
+SEEDS = tuple(range(12))
 
 
 def test_the_generator_draws_every_node_kind_and_built_in_the_encoder_handles():
