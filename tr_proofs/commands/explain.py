@@ -1,4 +1,4 @@
-"""``tr-prove explain FILE.trp [--format text|md|latex] [--step]``.
+"""``tr-prove explain FILE.trp [--format text|md|latex|html] [--step]``.
 
 Checks the proof script, then renders each theorem's proof as a numbered
 derivation in the paper's notation (β_i ⊨ …, ε′_i ⊨ …, "by (1) and (2)"),
@@ -19,7 +19,8 @@ EXIT_OK, EXIT_FAILED = 0, 1
 
 def add_arguments(parser) -> None:
     parser.add_argument("script", metavar="FILE.trp", help="a proof script")
-    parser.add_argument("--format", choices=("text", "md", "latex"), default="text", help="Unicode text (default), Markdown, or a standalone LaTeX document")
+    parser.add_argument("--format", choices=("text", "md", "latex", "html"), default="text",
+                        help="Unicode text (default), Markdown, a standalone LaTeX document, or a self-contained HTML page (MathML)")
     parser.add_argument("--output", "-o", metavar="FILE", help="write the derivation to FILE instead of standard output")
     parser.add_argument("--step", action="store_true", help="on a terminal, show one line at a time")
     parser.add_argument("--allow-sorry", action="store_true", help="exit 0 even if the proof has sorry steps")
@@ -36,7 +37,9 @@ def run(args, out) -> int:
         check_output(args.output, [args.script], "--output")
     result = check_script(args.script, settings)
     derivations = Renderer(result, result.definitions).derivations()
-    render = {"text": render_text, "md": render_markdown, "latex": render_latex}[args.format]
+    render = {"text": render_text, "md": render_markdown, "latex": render_latex}.get(args.format)
+    if render is None:  # --format html: its own module (report/html.py)
+        from ..report.html import derivation_page as render
     text = render(derivations, result)
     ok = result.ok(allow_sorry=args.allow_sorry)
     if out.json_mode:

@@ -30,6 +30,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--save-counterexamples", metavar="DIR",
                         help="write a .percepts file per refuted obligation (its loop marked) that tr-prove simulate replays")
     parser.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved")
+    parser.add_argument("--graph", metavar="FILE.svg|FILE.dot",
+                        help="draw the regression picture: a cluster per call, a node per rule coloured by its verdict "
+                             "(SVG needs Graphviz's dot; without it the .dot file is written)")
+    parser.add_argument("--html", metavar="DIR",
+                        help="write DIR/index.html, a self-contained report: summary, picture, obligations, counterexample timelines")
     add_solver_arguments(parser)
 
 
@@ -47,6 +52,7 @@ def run(args, out) -> int:
     settings = settings_from(args)
     if args.save_counterexamples:
         prepare_output_dir(args.save_counterexamples, "--save-counterexamples")
+    check_pictures(args)
     theory = load_theory(args.theory)
     task = task_from(args, theory)
     progress = _Progress(out)
@@ -70,24 +76,42 @@ def run(args, out) -> int:
     for r in run_.results:
         if r.warning:
             out.diagnostic(Diagnostic("warning", r.warning))
+    document = json_document(run_, proof_notes, saved)
+    if args.graph or args.html:
+        from ..report.pictures import write_pictures
+
+        write_pictures(args, theory, task, run_, document, out)
     if out.json_mode:
-        counts = run_.counts()
-        out.json({
-            "theory": run_.theory,
-            "task": run_.task,
-            "bound": run_.bound,
-            "z3_version": run_.z3_version,
-            "proof_scripts_skipped": proof_notes,
-            "seconds": round(run_.seconds, 3),
-            "summary": counts,
-            "not_encoded": run_.problems,
-            "obligations": [dict(r.to_json(), saved_counterexample=saved.get(r.id)) for r in run_.results],
-        })
+        out.json(document)
     else:
         out.print(format_table(run_))
         if saved:
             out.print(f"counterexamples saved in {args.save_counterexamples}: {len(saved)} .percepts files")
     return EXIT_OK if run_.all_proved and run_.results else EXIT_FAILED
+
+
+def json_document(run_, proof_notes: list[str], saved: dict) -> dict:
+    """What ``--json`` prints (and what the HTML report shows)."""
+    return {
+        "theory": run_.theory,
+        "task": run_.task,
+        "bound": run_.bound,
+        "z3_version": run_.z3_version,
+        "proof_scripts_skipped": proof_notes,
+        "seconds": round(run_.seconds, 3),
+        "summary": run_.counts(),
+        "not_encoded": run_.problems,
+        "obligations": [dict(r.to_json(), saved_counterexample=saved.get(r.id)) for r in run_.results],
+    }
+
+
+def check_pictures(args) -> None:
+    """``--graph`` and ``--html`` checked before any work (a bad suffix, an
+    output that is an input or cannot be written)."""
+    if args.graph or args.html:
+        from ..report.pictures import check_picture_outputs
+
+        check_picture_outputs(args)
 
 
 def _file_name(ob_id: str, limit: int = 120) -> str:

@@ -1,0 +1,213 @@
+"""The regression picture: a TeleoR program as Nilsson draws it, coloured by
+what the obligations found.
+
+Each call instance reachable from the task is a cluster; each of its rules is
+a node labelled ``j: guard ~> action``.  A node's colour is the verdict of the
+rule's regression obligation (the paper's Definition 2)::
+
+    regression(C, j) proved, not vacuous      green    "proved"
+    regression(C, j) refuted                  red      "refuted"
+    regression(C, j) unknown                  amber    "unknown"
+    live_rule(C, j) refuted (never active)    grey     "dead"
+    rule 1 (the call's goal rule)             blue     "goal rule"
+
+Edges say what the regression claim is about.  A proved regression of rule j
+reaches ``up_j``: an earlier guard becomes true (or C is left), so rule j
+has a solid edge to every earlier rule that is not dead.  An unknown one has
+the same edges dotted (not shown either way).  A refuted one has a red
+self-loop: its counterexample keeps rule j active for ever.  A rule whose
+action calls a procedure has a dashed edge to the callee's cluster.
+
+The DOT text is written by hand (no Python package); Graphviz's ``dot``
+renders it to SVG when it is installed.
+
+>>> quote('see(Th, near, _) ~> "x"')
+'"see(Th, near, _) ~> \\\\"x\\\\""'
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from typing import Iterable, Optional
+
+from ..diagnostics import Diagnostic, InputError
+from ..lang import ast as A
+from ..lang.printer import print_condition, print_tel_action, print_term
+
+COLOURS = {
+    "proved": "#b7e4b0",
+    "refuted": "#f4a7a3",
+    "unknown": "#f8d98b",
+    "dead": "#d0d0d0",
+    "goal rule": "#b9d3f0",
+}
+
+VERDICTS = tuple(COLOURS)
+
+
+@dataclass
+class RuleNode:
+    """One rule of one call instance, with its verdict."""
+
+    id: str  # the DOT node name
+    call: str
+    index: int  # 1-based
+    guard: str
+    action: str
+    verdict: str
+    reaches: list[int] = field(default_factory=list)  # earlier rules of the same call
+    calls: list[str] = field(default_factory=list)  # call texts of callee instances
+
+
+@dataclass
+class Cluster:
+    call: str
+    rules: list[RuleNode]
+    goal_status: Optional[str] = None  # the task's goal obligation, for the task's cluster
+
+
+@dataclass
+class Picture:
+    task: str
+    clusters: list[Cluster]
+
+    def nodes(self) -> list[RuleNode]:
+        return [n for c in self.clusters for n in c.rules]
+
+
+def quote(text: str) -> str:
+    """A DOT string literal."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def _short(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _verdict(call: str, j: int, by_id: dict) -> str:
+    live = by_id.get(f"live_rule:{call}#{j}")
+    if live is not None and live.status == "refuted":
+        return "dead"
+    if j == 1:
+        return "goal rule"
+    reg = by_id.get(f"regression:{call}#{j}")
+    if reg is None:
+        return "unknown"
+    if reg.status == "proved" and reg.vacuous:
+        return "dead"
+    return reg.status
+
+
+def build_picture(theory, task: A.Term, results: Iterable) -> Picture:
+    """The picture of ``task``'s call instances with the verdicts of
+    ``results`` (the :class:`~tr_proofs.obligations.run.Result` list of a run)."""
+    from ..obligations.generate import survey
+
+    by_id = {r.id: r for r in results}
+    found = survey(theory, task)
+    names: dict[str, str] = {}
+    clusters: list[Cluster] = []
+    for n, inst in enumerate(found.instances):
+        names[inst.key] = f"c{n}"
+    for inst in found.instances:
+        params = inst.params()
+        schemas = found.schemas.get(inst.key, [])
+        nodes = []
+        for j, rule in enumerate(inst.rules, start=1):
+            guard = print_condition(A.substitute_condition(rule.guard, params))
+            if rule.action is not None:
+                action = print_tel_action(_substitute_action(rule.action, params))
+            else:
+                action = "++ " + ", ".join("…" for _ in rule.pp or ())
+            node = RuleNode(f"{names[inst.key]}r{j}", inst.text, j, guard, action, _verdict(inst.text, j, by_id))
+            if node.verdict in ("proved", "unknown"):
+                node.reaches = [i for i in range(1, j) if _verdict(inst.text, i, by_id) != "dead"]
+            schema = schemas[j - 1] if j - 1 < len(schemas) else None
+            for o in (schema.outcomes if schema else []):
+                if getattr(o, "child", None) is not None and o.child.text not in node.calls:
+                    node.calls.append(o.child.text)
+            nodes.append(node)
+        goal = by_id.get(f"goal:{inst.text}")
+        clusters.append(Cluster(inst.text, nodes, goal.status if goal is not None else None))
+    return Picture(print_term(task), clusters)
+
+
+def _substitute_action(action: A.TelAction, params: dict) -> A.TelAction:
+    from dataclasses import replace
+
+    if action.timed is not None:
+        return replace(action, timed=tuple((A.substitute_term(a, params), d) for a, d in action.timed))
+    return replace(action, items=tuple(A.substitute_term(i, params) for i in action.items))
+
+
+def to_dot(picture: Picture) -> str:
+    """The picture as DOT text: one ``subgraph cluster_…`` per call instance."""
+    first = {c.call: c.rules[0].id for c in picture.clusters if c.rules}
+    cluster_of = {c.call: f"cluster_{k}" for k, c in enumerate(picture.clusters)}
+    out = [
+        "digraph regression {",
+        "  compound=true; rankdir=BT; newrank=true;",
+        f"  label={quote('regression of ' + picture.task)}; labelloc=t; fontname=\"Helvetica\";",
+        '  node [shape=box, style="rounded,filled", fontname="Helvetica", fontsize=10];',
+        '  edge [fontname="Helvetica", fontsize=9];',
+    ]
+    for k, c in enumerate(picture.clusters):
+        title = c.call + (f"   (goal {c.goal_status})" if c.goal_status else "")
+        out.append(f"  subgraph cluster_{k} {{")
+        out.append(f"    label={quote(title)}; style=rounded; color=\"#777777\";")
+        for n in c.rules:
+            label = f"{n.index}: {_short(n.guard)}\n~> {_short(n.action)}\n[{n.verdict}]"
+            tip = f"{n.call} rule {n.index}: {n.verdict}"
+            out.append(f"    {n.id} [label={quote(label)}, fillcolor={quote(COLOURS[n.verdict])}, tooltip={quote(tip)}, "
+                       f"class={quote('rule ' + n.verdict.replace(' ', '-'))}];")
+        # keep the rules in program order, rule 1 on top (rankdir=BT)
+        for lower, upper in zip(c.rules[1:], c.rules):
+            out.append(f"    {lower.id} -> {upper.id} [style=invis];")
+        out.append("  }")
+    for c in picture.clusters:
+        ids = {n.index: n.id for n in c.rules}
+        for n in c.rules:
+            if n.verdict == "refuted":
+                out.append(f'  {n.id} -> {n.id} [color="#c0392b", label="stays active", class="stays"];')
+            style = "solid" if n.verdict == "proved" else "dotted"
+            for i in n.reaches:
+                out.append(f'  {n.id} -> {ids[i]} [style={style}, class="reaches"];')
+            for callee in n.calls:
+                target = first.get(callee)
+                if target is None:
+                    continue
+                attrs = "style=dashed, color=\"#555555\", class=\"calls\""
+                if callee != c.call:
+                    attrs += f", lhead={cluster_of[callee]}"
+                out.append(f"  {n.id} -> {target} [{attrs}];")
+    out.append("}")
+    return "\n".join(out) + "\n"
+
+
+def dot_program() -> Optional[str]:
+    return shutil.which("dot")
+
+
+def render_svg(dot_text: str, program: Optional[str] = None, timeout: float = 120.0) -> str:
+    """Graphviz's SVG of ``dot_text``; an :class:`InputError` when ``dot`` is
+    missing or fails (the caller still has the DOT text)."""
+    program = program or dot_program()
+    if program is None:
+        raise InputError(Diagnostic("error", "Graphviz's dot is not installed",
+                                    hint="install graphviz (apt-get install graphviz), or write FILE.dot"))
+    try:
+        done = subprocess.run([program, "-Tsvg"], input=dot_text.encode("utf-8"), capture_output=True, timeout=timeout)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise InputError(Diagnostic("error", f"dot failed: {exc}")) from None
+    if done.returncode != 0:
+        raise InputError(Diagnostic("error", "dot failed: " + done.stderr.decode("utf-8", "replace").strip()))
+    return done.stdout.decode("utf-8")
+
+
+def inline_svg(svg: str) -> str:
+    """The ``<svg>`` element alone (no XML declaration, no DOCTYPE, no comments
+    before it), to put inside an HTML page."""
+    start = svg.find("<svg")
+    return svg[start:] if start >= 0 else svg
