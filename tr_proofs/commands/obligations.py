@@ -80,7 +80,7 @@ def run(args, out) -> int:
     if args.graph or args.html:
         from ..report.pictures import write_pictures
 
-        write_pictures(args, theory, task, run_, document, out)
+        write_pictures(args, theory, task, document, out)
     if out.json_mode:
         out.json(document)
     else:

@@ -15,7 +15,8 @@ Edges say what the regression claim is about.  A proved regression of rule j
 reaches ``up_j``: an earlier guard becomes true (or C is left), so rule j
 has a solid edge to every earlier rule that is not dead.  An unknown one has
 the same edges dotted (not shown either way).  A refuted one has a red
-self-loop: its counterexample keeps rule j active for ever.  A rule whose
+self-loop: its counterexample keeps rule j active for ever (or, labelled so,
+stops the run with an error).  A rule whose
 action calls a procedure has a dashed edge to the callee's cluster.
 
 The DOT text is written by hand (no Python package); Graphviz's ``dot``
@@ -35,6 +36,7 @@ from typing import Iterable, Optional
 from ..diagnostics import Diagnostic, InputError
 from ..lang import ast as A
 from ..lang.printer import print_condition, print_tel_action, print_term
+from ..obligations.generate import survey
 
 COLOURS = {
     "proved": "#b7e4b0",
@@ -57,6 +59,7 @@ class RuleNode:
     guard: str
     action: str
     verdict: str
+    stops: bool = False  # refuted by a run that stops with an error, not by staying active
     reaches: list[int] = field(default_factory=list)  # earlier rules of the same call
     calls: list[str] = field(default_factory=list)  # call texts of callee instances
 
@@ -88,24 +91,22 @@ def _short(text: str, limit: int = 60) -> str:
 
 def _verdict(call: str, j: int, by_id: dict) -> str:
     live = by_id.get(f"live_rule:{call}#{j}")
-    if live is not None and live.status == "refuted":
+    if live is not None and live["status"] == "refuted":
         return "dead"
     if j == 1:
         return "goal rule"
     reg = by_id.get(f"regression:{call}#{j}")
     if reg is None:
         return "unknown"
-    if reg.status == "proved" and reg.vacuous:
+    if reg["status"] == "proved" and reg.get("vacuous"):
         return "dead"
-    return reg.status
+    return reg["status"]
 
 
-def build_picture(theory, task: A.Term, results: Iterable) -> Picture:
+def build_picture(theory, task: A.Term, obligations: Iterable[dict]) -> Picture:
     """The picture of ``task``'s call instances with the verdicts of
-    ``results`` (the :class:`~tr_proofs.obligations.run.Result` list of a run)."""
-    from ..obligations.generate import survey
-
-    by_id = {r.id: r for r in results}
+    ``obligations`` (the ``obligations`` list of ``tr-prove obligations --json``)."""
+    by_id = {o["id"]: o for o in obligations}
     found = survey(theory, task)
     names: dict[str, str] = {}
     clusters: list[Cluster] = []
@@ -122,6 +123,8 @@ def build_picture(theory, task: A.Term, results: Iterable) -> Picture:
             else:
                 action = "++ " + ", ".join("…" for _ in rule.pp or ())
             node = RuleNode(f"{names[inst.key]}r{j}", inst.text, j, guard, action, _verdict(inst.text, j, by_id))
+            reg = by_id.get(f"regression:{inst.text}#{j}")
+            node.stops = bool(reg and (reg.get("counterexample") or {}).get("stops"))
             if node.verdict in ("proved", "unknown"):
                 node.reaches = [i for i in range(1, j) if _verdict(inst.text, i, by_id) != "dead"]
             schema = schemas[j - 1] if j - 1 < len(schemas) else None
@@ -130,7 +133,7 @@ def build_picture(theory, task: A.Term, results: Iterable) -> Picture:
                     node.calls.append(o.child.text)
             nodes.append(node)
         goal = by_id.get(f"goal:{inst.text}")
-        clusters.append(Cluster(inst.text, nodes, goal.status if goal is not None else None))
+        clusters.append(Cluster(inst.text, nodes, goal["status"] if goal is not None else None))
     return Picture(print_term(task), clusters)
 
 
@@ -170,7 +173,7 @@ def to_dot(picture: Picture) -> str:
         ids = {n.index: n.id for n in c.rules}
         for n in c.rules:
             if n.verdict == "refuted":
-                out.append(f'  {n.id} -> {n.id} [color="#c0392b", label="stays active", class="stays"];')
+                out.append(f'  {n.id} -> {n.id} [color="#c0392b", label="{"the run stops" if n.stops else "stays active"}", class="stays"];')
             style = "solid" if n.verdict == "proved" else "dotted"
             for i in n.reaches:
                 out.append(f'  {n.id} -> {ids[i]} [style={style}, class="reaches"];')

@@ -51,8 +51,8 @@ def _say(out, text: str) -> None:
         out.print(text)
 
 
-def write_pictures(args, theory, task, run_, document: dict, out) -> None:
-    picture = graph.build_picture(theory, task, run_.results)
+def write_pictures(args, theory, task, document: dict, out) -> None:
+    picture = graph.build_picture(theory, task, document["obligations"])
     dot_text = graph.to_dot(picture)
     svg = None
     have_dot = graph.dot_program() is not None

@@ -1,0 +1,144 @@
+"""The regression picture (`tr-prove obligations --graph`): a cluster per call
+instance, a node per rule coloured by its regression verdict, the edges the
+regression claim is about, calls dashed; Graphviz renders it, and without
+Graphviz the .dot file is written with a note saying how to render it."""
+
+from __future__ import annotations
+
+import argparse
+import io
+import re
+
+import pytest
+
+from catalogue import FAR, NEAR, PAPER, TASK
+from report_runs import have_dot, paper_report
+from tr_proofs.cli import Output, main
+from tr_proofs.logic.theory import load_theory
+from tr_proofs.report import graph, pictures
+from tr_proofs.syntax.parser import parse_term
+
+RULES = {TASK: 4, NEAR: 3, FAR: 3}
+
+
+@pytest.fixture(scope="module")
+def theory():
+    return load_theory(str(PAPER))
+
+
+@pytest.fixture(scope="module")
+def picture(theory):
+    return graph.build_picture(theory, parse_term(TASK, "--task"), paper_report().doc["obligations"])
+
+
+def node(picture, call: str, rule: int) -> graph.RuleNode:
+    return next(n for n in picture.nodes() if n.call == call and n.index == rule)
+
+
+def test_a_cluster_per_call_instance_and_a_node_per_rule(picture):
+    assert [c.call for c in picture.clusters] == [TASK, NEAR, FAR]
+    assert {c.call: len(c.rules) for c in picture.clusters} == RULES
+    dot = graph.to_dot(picture)
+    assert dot.count("subgraph cluster_") == 3
+    assert len(re.findall(r'^\s+c\d+r\d+ \[label=', dot, re.M)) == sum(RULES.values())
+
+
+def test_the_colours_tell_the_papers_story(picture):
+    # rule 4 regresses by the Section 4.3 argument; rules 2 and 3 do not;
+    # rule 1 of each approach_until is dead
+    assert node(picture, TASK, 4).verdict == "proved"
+    assert node(picture, TASK, 2).verdict == node(picture, TASK, 3).verdict == "refuted"
+    assert node(picture, TASK, 1).verdict == "goal rule"
+    assert node(picture, NEAR, 1).verdict == node(picture, FAR, 1).verdict == "dead"
+    dot = graph.to_dot(picture)
+    c0r4 = next(line for line in dot.splitlines() if line.strip().startswith("c0r4 ["))
+    assert graph.COLOURS["proved"] in c0r4 and "4: true" in c0r4 and "turn(right, 0.5)" in c0r4
+    assert picture.clusters[0].goal_status == "refuted"
+    assert "(goal refuted)" in dot
+
+
+def test_labels_are_the_instantiated_guard_and_action(picture):
+    rule3 = node(picture, NEAR, 3)
+    assert (rule3.guard, rule3.action) == ("see(bottle, _, Dir)", "move(3.0), turn(Dir, 1.0)")
+
+
+def test_the_proved_regression_reaches_the_earlier_rules_and_refuted_ones_stay(picture):
+    dot = graph.to_dot(picture)
+    reaches = set(re.findall(r"(c\d+r\d+) -> (c\d+r\d+) \[style=solid", dot))
+    assert reaches == {("c0r4", "c0r1"), ("c0r4", "c0r2"), ("c0r4", "c0r3")}
+    stays = set(re.findall(r'(c\d+r\d+) -> \1 \[color="#c0392b", label="stays active"', dot))
+    assert stays == {"c0r2", "c0r3", "c1r2", "c1r3", "c2r2", "c2r3"}
+
+
+def test_calls_are_dashed_edges_into_the_callees_cluster(picture):
+    dot = graph.to_dot(picture)
+    calls = re.findall(r"(c\d+r\d+) -> (c\d+r\d+) \[style=dashed[^\]]*lhead=(cluster_\d+)", dot)
+    assert sorted(calls) == [("c0r2", "c1r1", "cluster_1"), ("c0r3", "c2r1", "cluster_2")]
+
+
+def test_an_unknown_regression_has_dotted_edges(theory):
+    doc = paper_report().doc
+    changed = [dict(o, status="unknown", counterexample=None) if o["id"] == f"regression:{TASK}#3" else o
+               for o in doc["obligations"]]
+    dot = graph.to_dot(graph.build_picture(theory, parse_term(TASK, "--task"), changed))
+    assert set(re.findall(r"c0r3 -> (c\d+r\d+) \[style=dotted", dot)) == {"c0r1", "c0r2"}
+    assert 'c0r3 -> c0r3' not in dot
+
+
+@pytest.mark.skipif(not have_dot(), reason="Graphviz's dot is not installed (apt-get install graphviz)")
+def test_the_svg_has_one_node_per_rule():
+    run = paper_report()
+    svg = run.picture.read_text(encoding="utf-8")
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg
+    assert svg.count('<g id="node') == sum(RULES.values())
+    assert svg.count('class="cluster"') == 3
+    assert f"wrote {run.picture}" in run.stderr  # a note on stderr: stdout is the JSON
+
+
+def _args(**kw) -> argparse.Namespace:
+    return argparse.Namespace(theory=str(PAPER), graph=kw.get("graph"), html=kw.get("html"))
+
+
+def test_without_dot_the_dot_file_is_written_and_the_command_says_how(theory, tmp_path, monkeypatch):
+    monkeypatch.setattr(graph, "dot_program", lambda: None)
+    target = tmp_path / "picture.svg"
+    args = _args(graph=str(target))
+    pictures.check_picture_outputs(args)
+    err = io.StringIO()
+    pictures.write_pictures(args, theory, parse_term(TASK, "--task"), paper_report().doc, Output(False, io.StringIO(), err))
+    assert not target.exists()
+    dot_file = tmp_path / "picture.dot"
+    assert dot_file.read_text(encoding="utf-8").startswith("digraph regression {")
+    assert "Graphviz's dot is not installed" in err.getvalue()
+    assert f"dot -Tsvg {dot_file} -o {target}" in err.getvalue()
+
+
+def test_a_dot_file_is_written_as_asked(theory, tmp_path):
+    target = tmp_path / "picture.dot"
+    out = io.StringIO()
+    pictures.write_pictures(_args(graph=str(target)), theory, parse_term(TASK, "--task"), paper_report().doc,
+                            Output(False, out, io.StringIO()))
+    text = target.read_text(encoding="utf-8")
+    assert text.count("subgraph cluster_") == 3
+    assert f"wrote {target} (render it with: dot -Tsvg {target}" in out.getvalue()
+
+
+@pytest.mark.parametrize("graph_arg, message", [
+    ("picture.png", "--graph picture.png: the file name must end in .svg or .dot"),
+    ("no/such/dir/picture.svg", "does not exist"),
+])
+def test_a_bad_graph_file_is_refused_before_any_work(capsys, tmp_path, monkeypatch, graph_arg, message):
+    monkeypatch.chdir(tmp_path)
+    code = main(["obligations", str(PAPER), "--graph", graph_arg])
+    out, err = capsys.readouterr()
+    assert code == 2 and message in err and "Traceback" not in err
+    assert out == ""  # refused before the obligations ran
+
+
+def test_the_theory_itself_is_not_an_output(capsys, tmp_path):
+    dot_copy = tmp_path / "t.dot"
+    dot_copy.write_text(PAPER.read_text(encoding="utf-8"), encoding="utf-8")
+    code = main(["obligations", str(dot_copy), "--graph", str(dot_copy)])
+    _, err = capsys.readouterr()
+    assert code == 2 and "is an input of this run" in err
+    assert dot_copy.read_text(encoding="utf-8") == PAPER.read_text(encoding="utf-8")
