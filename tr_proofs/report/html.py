@@ -381,13 +381,16 @@ def _mathml_tokens(text: str) -> str:
             if name in _TEMPORAL and following in (" ", "(", "¬", ""):
                 out.append(f'<mo mathvariant="bold">{name}</mo>')
             elif name in _BOLD and following == " ":
-                out.append(f'<mi mathvariant="bold">{name}</mi>')
+                out.append(f'<mi mathvariant="bold">{name}</mi><mspace width="0.3em"/>')
             else:
                 out.append(f"<mi>{esc(name)}</mi>")
         elif t.group("sym"):
             sym = t.group("sym")
-            tag = "mo" if sym in _OPERATORS else "mi"
-            out.append(f"<{tag}>{esc(sym)}</{tag}>")
+            if sym in "()[]":
+                out.append(f'<mo stretchy="false">{sym}</mo>')  # brackets keep the text's size
+            else:
+                tag = "mo" if sym in _OPERATORS else "mi"
+                out.append(f"<{tag}>{esc(sym)}</{tag}>")
     return "".join(out).replace("<mrow></mrow>", "")
 
 
