@@ -92,7 +92,7 @@ def main() -> None:
           f"{timelines} counterexample timelines)")
     print(f"{'page':28s} {'median s':>9s} {'best s':>8s}")
     print(f"{'one-line page (floor)':28s} {med_f:9.3f} {min(floor):8.3f}")
-    print(f"{"the report page":28s} {med_r:9.3f} {min(report):8.3f}")
+    print(f"{'the report page':28s} {med_r:9.3f} {min(report):8.3f}")
     print(f"ratio report/floor (medians): {med_r / med_f:.1f}; under 2 s: {'yes' if med_r < 2.0 else 'NO'}")
 
 
