@@ -15,6 +15,7 @@ from catalogue import FAR, NEAR, PAPER, TASK
 from report_runs import have_dot, paper_report
 from tr_proofs.cli import Output, main
 from tr_proofs.logic.theory import load_theory
+from tr_proofs.obligations.generate import survey
 from tr_proofs.report import graph, pictures
 from tr_proofs.syntax.parser import parse_term
 
@@ -22,13 +23,13 @@ RULES = {TASK: 4, NEAR: 3, FAR: 3}
 
 
 @pytest.fixture(scope="module")
-def theory():
-    return load_theory(str(PAPER))
+def found():
+    return survey(load_theory(str(PAPER)), parse_term(TASK, "--task"))  # the call instances and their rules
 
 
 @pytest.fixture(scope="module")
-def picture(theory):
-    return graph.build_picture(theory, parse_term(TASK, "--task"), paper_report().doc["obligations"])
+def picture(found):
+    return graph.build_picture(found, parse_term(TASK, "--task"), paper_report().doc["obligations"])
 
 
 def node(picture, call: str, rule: int) -> graph.RuleNode:
@@ -76,11 +77,11 @@ def test_calls_are_dashed_edges_into_the_callees_cluster(picture):
     assert sorted(calls) == [("c0r2", "c1r1", "cluster_1"), ("c0r3", "c2r1", "cluster_2")]
 
 
-def test_an_unknown_regression_has_dotted_edges(theory):
+def test_an_unknown_regression_has_dotted_edges(found):
     doc = paper_report().doc
     changed = [dict(o, status="unknown", counterexample=None) if o["id"] == f"regression:{TASK}#3" else o
                for o in doc["obligations"]]
-    dot = graph.to_dot(graph.build_picture(theory, parse_term(TASK, "--task"), changed))
+    dot = graph.to_dot(graph.build_picture(found, parse_term(TASK, "--task"), changed))
     assert set(re.findall(r"c0r3 -> (c\d+r\d+) \[style=dotted", dot)) == {"c0r1", "c0r2"}
     assert 'c0r3 -> c0r3' not in dot
 
@@ -99,13 +100,13 @@ def _args(**kw) -> argparse.Namespace:
     return argparse.Namespace(theory=str(PAPER), graph=kw.get("graph"), html=kw.get("html"))
 
 
-def test_without_dot_the_dot_file_is_written_and_the_command_says_how(theory, tmp_path, monkeypatch):
+def test_without_dot_the_dot_file_is_written_and_the_command_says_how(found, tmp_path, monkeypatch):
     monkeypatch.setattr(graph, "dot_program", lambda: None)
     target = tmp_path / "picture.svg"
     args = _args(graph=str(target))
     pictures.check_picture_outputs(args)
     err = io.StringIO()
-    pictures.write_pictures(args, theory, parse_term(TASK, "--task"), paper_report().doc, Output(False, io.StringIO(), err))
+    pictures.write_pictures(args, found, parse_term(TASK, "--task"), paper_report().doc, Output(False, io.StringIO(), err))
     assert not target.exists()
     dot_file = tmp_path / "picture.dot"
     assert dot_file.read_text(encoding="utf-8").startswith("digraph regression {")
@@ -113,10 +114,10 @@ def test_without_dot_the_dot_file_is_written_and_the_command_says_how(theory, tm
     assert f"dot -Tsvg {dot_file} -o {target}" in err.getvalue()
 
 
-def test_a_dot_file_is_written_as_asked(theory, tmp_path):
+def test_a_dot_file_is_written_as_asked(found, tmp_path):
     target = tmp_path / "picture.dot"
     out = io.StringIO()
-    pictures.write_pictures(_args(graph=str(target)), theory, parse_term(TASK, "--task"), paper_report().doc,
+    pictures.write_pictures(_args(graph=str(target)), found, parse_term(TASK, "--task"), paper_report().doc,
                             Output(False, out, io.StringIO()))
     text = target.read_text(encoding="utf-8")
     assert text.count("subgraph cluster_") == 3

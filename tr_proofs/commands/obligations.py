@@ -78,9 +78,10 @@ def run(args, out) -> int:
             out.diagnostic(Diagnostic("warning", r.warning))
     document = json_document(run_, proof_notes, saved)
     if args.graph or args.html:
+        from ..obligations.generate import survey
         from ..report.pictures import write_pictures
 
-        write_pictures(args, theory, task, document, out)
+        write_pictures(args, survey(theory, task), task, document, out)
     if out.json_mode:
         out.json(document)
     else:

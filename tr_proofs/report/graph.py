@@ -36,7 +36,6 @@ from typing import Iterable, Optional
 from ..diagnostics import Diagnostic, InputError
 from ..lang import ast as A
 from ..lang.printer import print_condition, print_tel_action, print_term
-from ..obligations.generate import survey
 
 COLOURS = {
     "proved": "#b7e4b0",
@@ -103,11 +102,11 @@ def _verdict(call: str, j: int, by_id: dict) -> str:
     return reg["status"]
 
 
-def build_picture(theory, task: A.Term, obligations: Iterable[dict]) -> Picture:
-    """The picture of ``task``'s call instances with the verdicts of
+def build_picture(found, task: A.Term, obligations: Iterable[dict]) -> Picture:
+    """The picture of ``task``'s call instances (``found``, the program survey
+    of :func:`tr_proofs.obligations.generate.survey`) with the verdicts of
     ``obligations`` (the ``obligations`` list of ``tr-prove obligations --json``)."""
     by_id = {o["id"]: o for o in obligations}
-    found = survey(theory, task)
     names: dict[str, str] = {}
     clusters: list[Cluster] = []
     for n, inst in enumerate(found.instances):

@@ -51,8 +51,10 @@ def _say(out, text: str) -> None:
         out.print(text)
 
 
-def write_pictures(args, theory, task, document: dict, out) -> None:
-    picture = graph.build_picture(theory, task, document["obligations"])
+def write_pictures(args, found, task, document: dict, out) -> None:
+    """Write what ``--graph`` and ``--html`` ask for; ``found`` is the program
+    survey (the call instances and their rules)."""
+    picture = graph.build_picture(found, task, document["obligations"])
     dot_text = graph.to_dot(picture)
     svg = None
     have_dot = graph.dot_program() is not None
