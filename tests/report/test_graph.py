@@ -143,3 +143,16 @@ def test_the_theory_itself_is_not_an_output(capsys, tmp_path):
     _, err = capsys.readouterr()
     assert code == 2 and "is an input of this run" in err
     assert dot_copy.read_text(encoding="utf-8") == PAPER.read_text(encoding="utf-8")
+
+
+def test_a_dot_that_fails_keeps_the_report_and_the_dot_text(found, tmp_path, monkeypatch):
+    monkeypatch.setattr(graph, "dot_program", lambda: "/bin/false")  # runs, exits 1, prints nothing
+    target = tmp_path / "picture.svg"
+    args = _args(graph=str(target), html=str(tmp_path / "report"))
+    pictures.check_picture_outputs(args)
+    err = io.StringIO()
+    pictures.write_pictures(args, found, parse_term(TASK, "--task"), paper_report().doc, Output(False, io.StringIO(), err))
+    assert not target.exists() and (tmp_path / "picture.dot").is_file()
+    assert "warning: dot failed (exit status 1), so" in err.getvalue()
+    page = (tmp_path / "report" / "index.html").read_text(encoding="utf-8")
+    assert "dot failed" in page and "digraph regression {" in page and "<svg" not in page.split('id="picture"')[1].split("<h2")[0]

@@ -33,7 +33,6 @@ import subprocess
 from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
-from ..diagnostics import Diagnostic, InputError
 from ..lang import ast as A
 from ..lang.printer import print_condition, print_tel_action, print_term
 
@@ -192,19 +191,25 @@ def dot_program() -> Optional[str]:
     return shutil.which("dot")
 
 
+class DotFailed(Exception):
+    """Graphviz's dot is missing, failed, or took too long: the caller keeps the DOT text."""
+
+
 def render_svg(dot_text: str, program: Optional[str] = None, timeout: float = 120.0) -> str:
-    """Graphviz's SVG of ``dot_text``; an :class:`InputError` when ``dot`` is
-    missing or fails (the caller still has the DOT text)."""
+    """Graphviz's SVG of ``dot_text``; :class:`DotFailed` when ``dot`` is
+    missing, fails or takes longer than ``timeout`` seconds."""
     program = program or dot_program()
     if program is None:
-        raise InputError(Diagnostic("error", "Graphviz's dot is not installed",
-                                    hint="install graphviz (apt-get install graphviz), or write FILE.dot"))
+        raise DotFailed("Graphviz's dot is not installed")
     try:
         done = subprocess.run([program, "-Tsvg"], input=dot_text.encode("utf-8"), capture_output=True, timeout=timeout)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        raise InputError(Diagnostic("error", f"dot failed: {exc}")) from None
+    except subprocess.TimeoutExpired:
+        raise DotFailed(f"dot took more than {timeout:g} s") from None
+    except OSError as exc:
+        raise DotFailed(f"dot could not run: {exc.strerror or exc}") from None
     if done.returncode != 0:
-        raise InputError(Diagnostic("error", "dot failed: " + done.stderr.decode("utf-8", "replace").strip()))
+        said = done.stderr.decode("utf-8", "replace").strip()
+        raise DotFailed(f"dot failed (exit status {done.returncode})" + (f": {said}" if said else ""))
     return done.stdout.decode("utf-8")
 
 
