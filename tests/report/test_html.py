@@ -54,6 +54,8 @@ def test_at_a_glance_rule_4_proved_rules_2_and_3_and_the_goal_refuted():
     task_line = next(line for line in glance.splitlines() if f"<code>{TASK}</code>" in line)
     assert "rule 4 proved" in task_line and "rule 2 refuted" in task_line and "rule 3 refuted" in task_line
     assert "goal refuted" in task_line
+    # each refutation links to its timeline
+    assert len(re.findall(r'refuted</span> \(<a href="#cex-\d+">timeline</a>\)', task_line)) == 3
 
 
 def test_the_assumptions_used_are_in_the_table():

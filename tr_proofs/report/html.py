@@ -101,18 +101,19 @@ def _anchor(n: int) -> str:
 def _glance(doc: dict) -> list[str]:
     """The story in a few lines: per call, what its regressions and its goal came to."""
     out = ['<ul class="glance">']
-    calls: dict[str, list[dict]] = {}
-    for o in doc["obligations"]:
+    calls: dict[str, list[tuple[int, dict]]] = {}
+    for n, o in enumerate(doc["obligations"]):
         if o.get("call") and o["kind"] in ("regression", "goal", "completeness"):
-            calls.setdefault(o["call"], []).append(o)
+            calls.setdefault(o["call"], []).append((n, o))
     for call, obs in calls.items():
         parts = []
-        for o in obs:
+        for n, o in obs:
             if o["kind"] == "regression":
                 what = f"rule {o['rule']}" + (" (vacuous: never active)" if o.get("vacuous") else "")
             else:
                 what = o["kind"]
-            parts.append(f'<span class="status status-{esc(o["status"])}">{esc(what)} {esc(o["status"])}</span>')
+            link = f' (<a href="#{_anchor(n)}">timeline</a>)' if o.get("counterexample") else ""
+            parts.append(f'<span class="status status-{esc(o["status"])}">{esc(what)} {esc(o["status"])}</span>{link}')
         out.append(f'<li><code>{esc(call)}</code>: ' + ", ".join(parts) + "</li>")
     out.append("</ul>")
     return out
