@@ -4,10 +4,12 @@ takes seconds; the tests only read what it wrote)."""
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import functools
 import io
 import json
+import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +35,7 @@ class ReportRun:
 @functools.lru_cache(maxsize=None)
 def paper_report() -> ReportRun:
     directory = Path(tempfile.mkdtemp(prefix="tr-proofs-report-"))
+    atexit.register(shutil.rmtree, directory, ignore_errors=True)
     picture = directory / "picture.svg"
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
