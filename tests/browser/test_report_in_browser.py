@@ -6,17 +6,13 @@ missing one fails."""
 
 from __future__ import annotations
 
-import contextlib
-import io
 import os
 import re
 import shutil
 
 import pytest
 
-from conftest import PROOFS
-from report_runs import have_dot, paper_report
-from tr_proofs.cli import main
+from report_runs import have_dot, paper_derivation, paper_report
 
 
 def chromium_path():
@@ -69,15 +65,10 @@ def report(browser):
 
 
 @pytest.fixture(scope="module")
-def explained(browser, tmp_path_factory):
-    target = tmp_path_factory.mktemp("explain") / "derivation.html"
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
-        code = main(["explain", str(PROOFS / "turn_regression.trp"), "--format", "html", "-o", str(target)])
-        text_code = main(["explain", str(PROOFS / "turn_regression.trp")])
-    assert code == text_code == 0
-    opened = Opened(browser, target)
-    yield opened, out.getvalue()
+def explained(browser):
+    derivation = paper_derivation()
+    opened = Opened(browser, derivation.page)
+    yield opened, derivation.text
     opened.page.close()
 
 

@@ -10,9 +10,8 @@ import re
 
 import pytest
 
-from catalogue import FAR, NEAR, PAPER, TASK
-from conftest import PROOFS
-from report_runs import have_dot, paper_report
+from catalogue import PAPER, TASK
+from report_runs import have_dot, paper_derivation, paper_report
 from tr_proofs.cli import main
 from tr_proofs.report.html import env_plots, mathml_formula, report_page, violating_step
 
@@ -152,15 +151,11 @@ def test_mathml_for_the_papers_notation():
     assert '<mo mathvariant="bold">W</mo>' in m and "<mi>bot_in_front</mi>" in m
 
 
-def test_explain_html_shows_the_derivation_steps_in_order(capsys, tmp_path):
-    target = tmp_path / "derivation.html"
-    code = main(["explain", str(PROOFS / "turn_regression.trp"), "--format", "html", "-o", str(target)])
-    capsys.readouterr()
-    assert code == 0
-    page = target.read_text(encoding="utf-8")
+def test_explain_html_shows_the_derivation_steps_in_order():
+    derivation = paper_derivation()
+    page = derivation.page.read_text(encoding="utf-8")
     assert not EXTERNAL.search(page)
-    code = main(["explain", str(PROOFS / "turn_regression.trp")])
-    text = capsys.readouterr().out
+    text = derivation.text
     for name in ("turn_sees_bottle", "rule4_regresses"):
         part = page[page.index(f'data-name="{name}"'):]
         part = part[:part.index("</section>")]
