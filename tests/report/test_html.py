@@ -133,6 +133,15 @@ def test_text_is_escaped():
     assert "digraph g { a -&gt; b }" in page and "no dot here" in page
 
 
+def test_a_proof_script_and_a_saved_counterexample_are_named():
+    doc = dict(paper_report().doc)
+    first, second = doc["obligations"][:2]
+    doc["obligations"] = [dict(first, proof_script="proofs/turn_regression.trp"),
+                          dict(second, saved_counterexample="cex/regression-rule2.percepts")]
+    page = report_page(doc, None, "", "")
+    assert "by the proof script proofs/turn_regression.trp" in page and "saved as cex/regression-rule2.percepts" in page
+
+
 def test_html_into_a_file_is_refused_before_any_work(capsys, tmp_path):
     target = tmp_path / "report.html"
     target.write_text("mine", encoding="utf-8")

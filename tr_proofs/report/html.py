@@ -170,6 +170,10 @@ def _table(doc: dict) -> list[str]:
             status += " (dead rule)"
         what = o["kind"] + (f" rule {o['rule']}" if o.get("rule") is not None else "")
         notes = list(o.get("notes") or [])
+        if o.get("proof_script"):
+            notes.insert(0, f"by the proof script {o['proof_script']}")
+        if o.get("saved_counterexample"):
+            notes.append(f"saved as {o['saved_counterexample']}")
         if o.get("counterexample"):
             notes.append(f'<a href="#{_anchor(n)}">counterexample</a>')
         notes_html = "<br>".join(x if x.startswith("<a ") else esc(x) for x in notes)
