@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     files = sorted(corpus.glob("*.qlg"))
 
     from tr_proofs.diagnostics import InputError
-    from tr_proofs.lang.builtins import all_builtins
+    from tr_proofs.program.builtins import all_builtins
     from tr_proofs.logic.theory import check_theory_file
     from tr_proofs.syntax.parser import lark_parser, parse_module_file
 

@@ -23,7 +23,7 @@ import time
 import z3
 
 from tr_proofs.encode.ltl import LassoUnrolling, LoopStructure, encode_lasso, term_count
-from tr_proofs.logic.formula import Always, And, Eventually, Implies, Next, Not, Prop, Unless, Until
+from tr_proofs.lang.formula import Always, And, Eventually, Implies, Next, Not, Prop, Unless, Until
 
 a, b, c = Prop("a"), Prop("b"), Prop("c")
 

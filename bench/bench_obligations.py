@@ -38,7 +38,7 @@ from collections import Counter
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from tr_proofs.kernel.discharge import SolverSettings, z3_version  # noqa: E402
+from tr_proofs.kernel.oracle import SolverSettings, z3_version  # noqa: E402
 from tr_proofs.logic.theory import load_theory  # noqa: E402
 from tr_proofs.obligations.run import run_obligations  # noqa: E402
 

@@ -32,7 +32,7 @@ import z3
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.ltl import term_count
 from tr_proofs.encode.state import TheoryEncoding
-from tr_proofs.kernel.discharge import SolverSettings, discharge
+from tr_proofs.kernel.oracle import SolverSettings, discharge
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.search.lasso import IncrementalLasso

@@ -9,7 +9,7 @@ Import them from any test module (``tests/`` is on ``sys.path`` through
     def test_something(f): ...
 
 Every strategy builds AST nodes (:mod:`tr_proofs.lang.ast`,
-:mod:`tr_proofs.logic.formula`) in the shape the parser produces, so that
+:mod:`tr_proofs.lang.formula`) in the shape the parser produces, so that
 ``parse(print(x)) == x`` is expected of each value; names avoid QuLog's
 reserved words (``RESERVED``).  Each factory builds its strategy once per set
 of arguments, so calling one inside ``@given`` costs nothing.
@@ -40,7 +40,7 @@ Formulas and theories
     max_depth=4)``: formulas over the given boolean env variables (``props``),
     numeric or enumerated env variables (``env_vars``), atoms to compare with
     (``values``) and quantified variables (``variables``, never G F X U W).
-    ``resolved=True`` writes env reads as :class:`~tr_proofs.logic.formula.EnvRef`
+    ``resolved=True`` writes env reads as :class:`~tr_proofs.lang.formula.EnvRef`
     (the shape after ``logic.resolve``); ``resolved=False`` as the parser reads
     them (unprimed ``x`` is an ``Atom``, ``x'`` an ``EnvRef``).
     ``assumptions(kind)`` (the shape each of sensor, action, physics, system
@@ -61,7 +61,7 @@ from hypothesis import strategies as st
 
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_condition
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 
 def _memo(factory):
     """Build each strategy once per set of arguments, so that hypothesis reuses

@@ -13,11 +13,9 @@
   transitively; ``bench/bench_trusted_base.py``) is printed, for
   docs/code-tour.md to quote.
 
-What the code does not meet yet is listed in a ``PENDING_*`` table with the
-reason and the work that removes it.  A pending entry that no longer occurs
-fails too, so each table only shrinks.  The last tests write small package
-trees to ``tmp_path`` and show that each check fails on a cycle or on a
-forbidden import.
+Every check holds with no exception listed.  The last tests write small
+package trees to ``tmp_path`` and show that each check fails on a cycle or on
+a forbidden import.
 """
 
 from __future__ import annotations
@@ -37,15 +35,17 @@ _spec.loader.exec_module(trusted_base)
 #: sub-package (``tr_proofs.encode``) or a top-level module (``tr_proofs.verify``).
 LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"diagnostics", "files", "solver"}),  # leaves: messages, output files, Z3 queries
-    frozenset({"lang"}),  # the program model: AST, printer, types, modes
-    frozenset({"syntax"}),  # text to AST
+    frozenset({"lang"}),  # the syntax trees: program and formula AST, printer
+    frozenset({"syntax"}),  # text to syntax trees
+    frozenset({"program"}),  # the checked program model: symbol tables, types, modes, built-ins
     frozenset({"runtime"}),  # the executable semantics
     frozenset({"logic"}),  # formulas, theories, the reference semantics
     frozenset({"encode"}),  # the Z3 meaning of states and formulas (trusted)
     frozenset({"kernel"}),  # the only code that decides "proved"
     frozenset({"search"}),  # lasso search and decoding (untrusted)
     frozenset({"report"}),  # derivations and counterexamples, as text, JSON, files
-    frozenset({"strategies", "verify", "obligations", "proof"}),  # using the kernel
+    frozenset({"strategies"}),  # which kernel rules to try; the vacuity check
+    frozenset({"verify", "obligations", "proof"}),  # using the kernel
     frozenset({"commands", "cli"}),  # the command line
 )
 
@@ -53,59 +53,11 @@ LAYERS: tuple[frozenset[str], ...] = (
 KERNEL_MAY_IMPORT = frozenset({
     "tr_proofs.diagnostics", "tr_proofs.solver",
     "tr_proofs.lang.ast", "tr_proofs.lang.printer",
-    "tr_proofs.logic.formula", "tr_proofs.logic.shapes", "tr_proofs.logic.theory", "tr_proofs.logic.semantics",
+    "tr_proofs.lang.formula", "tr_proofs.logic.shapes", "tr_proofs.logic.theory", "tr_proofs.logic.semantics",
     "tr_proofs.encode.bmc", "tr_proofs.encode.state",
 })
 
-#: Module cycles not removed yet: the modules of each, and why.
-PENDING_MODULE_CYCLES: dict[frozenset[str], str] = {
-    frozenset({"tr_proofs.verify", "tr_proofs.obligations.discharge"}):
-        "verify takes theory_vacuity from obligations.discharge, which calls verify_property lazily "
-        "(the strategies module of issue 10, item 4, on branch h-g)",
-}
-
-#: Package cycles not removed yet.
-PENDING_PACKAGE_CYCLES: dict[frozenset[str], str] = {
-    frozenset({"lang", "syntax", "logic", "runtime"}):
-        "syntax.parser builds logic.formula nodes, which lang.printer prints, while logic.theory, "
-        "lang.builtins and runtime.percepts parse text: the formula AST belongs beside the program "
-        "AST, below the parser, and the built-in declarations above it",
-    frozenset({"obligations", "verify"}):
-        "verify takes theory_vacuity from obligations.discharge, which calls verify_property "
-        "(the strategies module of branch h-g)",
-}
-
-#: Imports against the data-flow order, not removed yet: (importer, imported) and why.
-PENDING_LAYER_VIOLATIONS: dict[tuple[str, str], str] = {
-    ("tr_proofs.syntax.parser", "tr_proofs.logic.formula"): "the formula AST lives in logic/, above the parser",
-    ("tr_proofs.lang.printer", "tr_proofs.logic.formula"): "the formula AST lives in logic/, above the printer",
-    ("tr_proofs.lang.builtins", "tr_proofs.syntax.parser"): "the built-ins are declared in QuLog text, parsed",
-}
-
-#: Direct kernel imports outside KERNEL_MAY_IMPORT, not removed yet.
-PENDING_KERNEL_IMPORTS: dict[tuple[str, str], str] = {
-}
-
-#: Function-level imports of a module the importer also imports at top level
-#: (they hide nothing and save nothing), not removed yet: (importer, imported).
-#: They are in files other work of issue 10 and 17 is changing.
-PENDING_REPEATED_LAZY_IMPORTS: dict[tuple[str, str], str] = {
-    ("tr_proofs.kernel.rules", "tr_proofs.diagnostics"): "kernel (branch h-g)",
-    ("tr_proofs.proof.checker", "tr_proofs.kernel.sequent"): "the proof checker (branch h-g)",
-    ("tr_proofs.obligations.discharge", "tr_proofs.diagnostics"): "obligations (branch h-g)",
-    ("tr_proofs.encode.state", "tr_proofs.encode.percepts"): "encode (issue 17)",
-    ("tr_proofs.encode.state", "tr_proofs.lang.printer"): "encode (issue 17)",
-    ("tr_proofs.encode.percepts", "tr_proofs.lang.printer"): "encode (issue 17)",
-    ("tr_proofs.logic.formula", "tr_proofs.lang.ast"): "logic (issue 17)",
-    ("tr_proofs.logic.semantics", "tr_proofs.runtime.terms"): "logic (issue 17)",
-}
-
 SOLVER_MODULE = "tr_proofs.solver"
-#: Until the solver module exists (branch h-g, 4a4ad36), the modules that
-#: create a Z3 solver themselves.  Once tr_proofs/solver.py exists, only it may.
-PENDING_SOLVER_SITES = frozenset({
-    "tr_proofs.kernel.discharge", "tr_proofs.search.lasso", "tr_proofs.obligations.discharge", "tr_proofs.encode.symbolic",
-})
 
 
 # ---------------------------------------------------------------------------
@@ -257,11 +209,8 @@ def solver_sites(trees) -> dict[str, list[int]]:
     return out
 
 
-def _must_match(found: dict, pending: dict | frozenset, what: str) -> None:
-    new = {k: v for k, v in found.items() if k not in pending}
-    stale = [k for k in pending if k not in found]
-    problems = [f"{what}: {k} (line {v})" if not isinstance(v, list) else f"{what}: {k} (lines {v})" for k, v in new.items()]
-    problems += [f"{what}: {k} is listed as pending but no longer occurs: remove it from the table" for k in stale]
+def _must_be_none(found: dict, what: str) -> None:
+    problems = [f"{what}: {k} (line {v})" if not isinstance(v, list) else f"{what}: {k} (lines {v})" for k, v in found.items()]
     if problems:
         raise AssertionError("\n".join(problems))
 
@@ -274,38 +223,33 @@ FILES, GRAPH, TREES = import_graph(ROOT)
 
 
 def test_no_module_imports_itself_back():
-    found = {c: sorted(c) for c in module_cycles(GRAPH)}
-    _must_match(found, PENDING_MODULE_CYCLES, "an import cycle")
+    _must_be_none({c: sorted(c) for c in module_cycles(GRAPH)}, "an import cycle")
 
 
 def test_no_package_imports_itself_back():
-    found = {c: sorted(c) for c in package_cycles(GRAPH)}
-    _must_match(found, PENDING_PACKAGE_CYCLES, "a package cycle")
+    _must_be_none({c: sorted(c) for c in package_cycles(GRAPH)}, "a package cycle")
 
 
 def test_every_import_follows_the_data_flow_of_the_code_tour():
-    _must_match(layer_violations(GRAPH), PENDING_LAYER_VIOLATIONS, "an import against the data flow")
+    _must_be_none(layer_violations(GRAPH), "an import against the data flow")
 
 
 def test_the_kernel_imports_only_its_allow_list():
-    _must_match(kernel_imports_outside(GRAPH, KERNEL_MAY_IMPORT), PENDING_KERNEL_IMPORTS, "a kernel import outside the allow-list")
+    _must_be_none(kernel_imports_outside(GRAPH, KERNEL_MAY_IMPORT), "a kernel import outside the allow-list")
 
 
 def test_no_function_level_import_repeats_a_top_level_one():
-    _must_match(repeated_lazy_imports(GRAPH), PENDING_REPEATED_LAZY_IMPORTS, "a lazy import that repeats a top-level one")
+    _must_be_none(repeated_lazy_imports(GRAPH), "a lazy import that repeats a top-level one")
 
 
 def test_theorems_are_constructed_only_in_the_kernel():
-    _must_match(theorem_constructions(TREES), {}, "a Theorem constructed outside the kernel")
+    _must_be_none(theorem_constructions(TREES), "a Theorem constructed outside the kernel")
 
 
 def test_z3_solvers_are_created_only_in_the_solver_module():
     sites = solver_sites(TREES)
-    if SOLVER_MODULE in FILES:
-        _must_match(sites, frozenset({SOLVER_MODULE}), "a Z3 solver created outside the solver module")
-    else:
-        # pending: no solver module on this branch yet
-        _must_match(sites, PENDING_SOLVER_SITES, "a Z3 solver created in a new place")
+    assert SOLVER_MODULE in sites, "the solver module creates no Z3 solver: has it moved?"
+    _must_be_none({m: v for m, v in sites.items() if m != SOLVER_MODULE}, "a Z3 solver created outside the solver module")
 
 
 def test_the_trusted_base_is_measured_and_holds_no_search(capsys):
@@ -339,12 +283,12 @@ def _tree(tmp_path: Path, modules: dict[str, str]) -> Path:
 
 def test_a_lazy_import_that_closes_a_cycle_is_found(tmp_path):
     root = _tree(tmp_path, {
-        "lang.model": "from . import check\n",
-        "lang.check": "from . import model\n\ndef f():\n    from .model import g\n",
+        "program.model": "from . import check\n",
+        "program.check": "from . import model\n\ndef f():\n    from .model import g\n",
     })
     _, graph, _ = import_graph(root)
-    assert module_cycles(graph) == [frozenset({"tr_proofs.lang.model", "tr_proofs.lang.check"})]
-    assert set(repeated_lazy_imports(graph)) == {("tr_proofs.lang.check", "tr_proofs.lang.model")}
+    assert module_cycles(graph) == [frozenset({"tr_proofs.program.model", "tr_proofs.program.check"})]
+    assert set(repeated_lazy_imports(graph)) == {("tr_proofs.program.check", "tr_proofs.program.model")}
 
 
 def test_a_cycle_between_packages_is_found(tmp_path):
@@ -378,12 +322,3 @@ def test_a_theorem_or_a_solver_made_outside_their_module_is_found(tmp_path):
     _, _, trees = import_graph(root)
     assert theorem_constructions(trees) == {"tr_proofs.proof.checker": [5]}
     assert solver_sites(trees) == {"tr_proofs.proof.checker": [8]}
-
-
-def test_a_pending_entry_that_no_longer_occurs_fails():
-    import pytest
-
-    with pytest.raises(AssertionError, match="no longer occurs"):
-        _must_match({}, {("tr_proofs.a", "tr_proofs.b"): "fixed"}, "an import")
-    with pytest.raises(AssertionError, match="an import: "):
-        _must_match({("tr_proofs.a", "tr_proofs.b"): 3}, {}, "an import")

@@ -11,7 +11,7 @@ import z3
 from catalogue import CASES, assert_expected, assert_refuted_with, assert_unknown, case, load_case, verify_case
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.state import TheoryEncoding
-from tr_proofs.kernel.discharge import SolverSettings, discharge
+from tr_proofs.kernel.oracle import SolverSettings, discharge
 from tr_proofs.logic.semantics import TraceSemantics
 from tr_proofs.report.trace import replay
 from tr_proofs.lang.printer import print_term

@@ -6,8 +6,8 @@ the random seed of :class:`SolverSettings`, so that verdicts repeat).  A
 :class:`Tracked` solver tracks labelled constraints with one assumption
 literal per label (``Implies(label, c)``): one check answers a query and gives
 the labels of its unsat core, which :meth:`Tracked.minimise` shrinks by
-deletion.  :func:`decide` runs a whole :class:`Query`; the kernel's
-:func:`~tr_proofs.kernel.discharge.discharge` is the one call of it whose unsat
+deletion.  :func:`decide` runs a whole :class:`SolverQuery`; the kernel's
+:func:`~tr_proofs.kernel.oracle.discharge` is the one call of it whose unsat
 answer proves anything.
 
     unsat    a :class:`Verdict` with status "unsat" and the labels of a
@@ -47,7 +47,7 @@ class SolverSettings:
 
 
 @dataclass
-class Query:
+class SolverQuery:
     description: str
     labelled: list[tuple[str, z3.BoolRef]] = field(default_factory=list)
     background: list[z3.BoolRef] = field(default_factory=list)
@@ -171,7 +171,7 @@ class Tracked:
         return "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items())
 
 
-def decide(query: Query, settings: SolverSettings = SolverSettings()) -> Verdict:
+def decide(query: SolverQuery, settings: SolverSettings = SolverSettings()) -> Verdict:
     """Decide ``background ∧ labelled ∧ goal``: unsat, with the labels of a
     (minimised) core in the query's order; sat, with a model; or unknown."""
     start = time.perf_counter()

@@ -5,7 +5,9 @@ a strategy's answer is a kernel :class:`~tr_proofs.kernel.theorem.Theorem` or
 None with what was tried.  ``verify`` (:func:`progress_theorem`), the
 obligations (:func:`physics_regression`, :func:`physics_progress_obligation`,
 :func:`physics_goal`) and the proof checker's ``auto`` (:func:`auto_closed`)
-all call these, each with its own wording of what failed.
+all call these, each with its own wording of what failed.  The vacuity check
+(:func:`theory_vacuity`), which ``verify``, ``check`` and the obligations
+report, is here too, with :class:`Outcome`, the answer of an automatic attempt.
 
 The paper's argument (Section 4.3) through a physics assumption of the shape
 ``G((A W B) => F B)`` or ``G(A => F B)`` gives, for a state formula R, kernel
@@ -16,15 +18,21 @@ kernel rule *eventually* into ``F ¬R``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Iterator, Optional
 
+from .diagnostics import UnsupportedError
+from .encode.bmc import TraceEncoder
 from .logic.shapes import inductive_body, negate
-from .kernel.rules import (Failure, eventually_from_progress, k_induction, physics_progress, progress_shape,
-                           weaken_antecedent)
+from .kernel.rules import (Failure, eventually_from_progress, inconsistent_prefix, k_induction, physics_progress,
+                           progress_shape, weaken_antecedent, witness)
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
-from .logic import formula as L
-from .solver import SolverSettings
+from .lang import ast as A
+from .lang import formula as L
+from .logic.theory import Theory
+from .search.decode import decode_lasso
+from .solver import SolverSettings, decide
 
 PROGRESS_SHAPES = "G((A W B) => F B) or G(A => F B)"
 
@@ -156,6 +164,84 @@ def auto_closed(kt: KernelTheory, f: L.Formula, settings: SolverSettings, *, max
                 return th, tried
         tried.append(f"k-induction up to k = {max_k}")
     return None, tried
+
+
+# ------------------------------------------------------------ outcomes, vacuity
+
+
+@dataclass
+class Outcome:
+    """What an automatic attempt concluded: proved (with the kernel's
+    theorem), refuted (with a confirmed counterexample or the labels in
+    conflict) or unknown (with what was tried)."""
+
+    status: str  # proved | refuted | unknown
+    method: str
+    seconds: float = 0.0
+    labels: tuple[str, ...] = ()
+    vacuous: bool = False
+    counterexample: Optional[object] = None  # DecodedLasso
+    notes: list[str] = field(default_factory=list)
+    warning: Optional[str] = None
+    theorem: Optional[Theorem] = None
+    side_theorems: tuple[Theorem, ...] = ()  # completeness: G ¬raises(C)
+
+
+def theory_vacuity(theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
+                   kernel: Optional[KernelTheory] = None) -> Outcome:
+    """The vacuity obligation of ``theory`` running ``task``, as ``obligations``
+    discharges it: proved (a consistent lasso), refuted (inconsistent
+    assumptions: the conflicting labels in ``labels``; every theorem of the
+    theory is then vacuous) or unknown.  ``verify`` and ``check`` report it."""
+    kt = kernel if kernel is not None else KernelTheory.load(theory, task)
+    try:
+        return vacuity(kt, bound=bound, settings=settings)
+    except UnsupportedError as exc:
+        return Outcome("unknown", "not encoded", notes=[exc.message])
+
+
+def vacuity(kt: KernelTheory, *, bound: int, settings: SolverSettings) -> Outcome:
+    """The vacuity obligation in ``kt``: a consistent lasso (the witness), or a
+    prefix that no trace has; raises the UnsupportedError that keeps the
+    theory from being encoded."""
+    enc = kt.encoding()
+    te = TraceEncoder(enc)
+    notes: list[str] = []
+    for k in range(1, bound + 1):
+        lq = te.lasso_query(None, k, description=f"a consistent lasso of {k} states")
+        v = decide(lq.query, settings)  # a search: a lasso found is re-checked as a witness
+        if v.status == "sat":
+            decoded = decode_lasso(enc, lq, v.model)
+            thm = witness(kt, decoded.trace, None, "a consistent infinite trace")
+            if isinstance(thm, Theorem):
+                return Outcome("proved", f"witness (a consistent lasso of {n_states(k)})", theorem=thm)
+            return Outcome("unknown", "witness", notes=[thm.reason])
+        if v.status == "unknown":
+            return Outcome("unknown", "lasso search", notes=[f"Z3 answered unknown for a consistent lasso of {k} states ({v.reason})"] + notes)
+        # no lasso of k states: is a prefix of k states already impossible,
+        # under what every assumption (physics and LTL system ones included)
+        # requires of a prefix?  That is the kernel theorem G false.
+        r = inconsistent_prefix(kt, k, settings)
+        if isinstance(r, Theorem):
+            labels = r.labels
+            states = n_states(k)
+            return Outcome("refuted", f"inconsistent assumptions (no consistent prefix of {states})", labels=labels,
+                           notes=[f"{', '.join(labels)} conflict: no trace prefix of {states} satisfies them all"
+                                  " (a minimal conflicting set, minimised by deletion)"],
+                           theorem=r)
+        if r.verdict is None:
+            # the prefix is impossible only in a bounded encoding
+            return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {n_states(k)}, but only in a bounded encoding: {r.reason}"])
+        if r.verdict.status == "unknown":
+            notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
+    _, left_out = te.prefix_query(1)
+    return Outcome("unknown", "lasso search",
+                   notes=[f"no consistent lasso of up to {bound} states, and no prefix of up to {bound} states shown impossible"]
+                   + notes + left_out)
+
+
+def n_states(k: int) -> str:
+    return f"{k} state{'s' if k != 1 else ''}"
 
 
 def _show(f: L.Formula) -> str:

@@ -25,10 +25,10 @@ from .kernel.rules import k_induction, state_validity
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
 from .lang import ast as A
-from .logic import formula as L
+from .lang import formula as L
 from .logic.shapes import inductive_body
 from .logic.theory import Theory
-from .obligations.discharge import Outcome, theory_vacuity
+from .strategies import Outcome, theory_vacuity
 from .search.decode import DecodedLasso, confirm, decode_lasso
 from .search.lasso import incremental
 from .strategies import progress_theorem
@@ -79,7 +79,7 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
 
     With ``vacuity``, a result that is not refuted (a refutation is a
     consistent trace) also carries the theory's vacuity obligation
-    (:func:`~tr_proofs.obligations.discharge.theory_vacuity`): when it is
+    (:func:`~tr_proofs.strategies.theory_vacuity`): when it is
     refuted, the assumptions admit no trace and ``vacuous`` is true."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")

@@ -28,7 +28,7 @@ from tr_proofs.diagnostics import RuntimeEvalError, UnsupportedError
 from tr_proofs.search.decode import pin_trace
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
 from tr_proofs.logic.theory import Theory
 

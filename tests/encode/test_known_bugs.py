@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from tr_proofs.lang import ast as A
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
 from tr_proofs.logic.theory import theory_from_modules
 from tr_proofs.syntax.parser import parse_theory_text

@@ -26,7 +26,7 @@ from tr_proofs.encode.ltl import (
     encode_lasso,
     term_count,
 )
-from tr_proofs.logic.formula import (
+from tr_proofs.lang.formula import (
     Always,
     And,
     BoolConst,

@@ -43,7 +43,7 @@ from tr_proofs.diagnostics import UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.program import value_key
 from tr_proofs.encode.state import INIT, TheoryEncoding
-from tr_proofs.kernel.discharge import discharge
+from tr_proofs.kernel.oracle import discharge
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property

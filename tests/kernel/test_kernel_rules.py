@@ -14,11 +14,11 @@ import z3
 from tr_proofs.diagnostics import RuleError, SoundnessError
 from tr_proofs.kernel import proof_rules as K
 from tr_proofs.kernel import rules as R
-from tr_proofs.kernel.discharge import Query, SolverSettings, discharge
+from tr_proofs.kernel.oracle import SolverQuery, SolverSettings, discharge
 from tr_proofs.kernel.sequent import ENV, STATE, Fact, Index, OrFact, Pos, Sequent, geq
 from tr_proofs.kernel.theorem import Theorem
 from tr_proofs.kernel.theory import KernelTheory
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.syntax.parser import parse_formula
@@ -327,7 +327,7 @@ def test_a_witness_that_is_not_a_consistent_trace_is_refused(paper):
 
 def test_discharge_unsat_gives_a_minimal_core():
     x = z3.Int("x")
-    q = Query("test")
+    q = SolverQuery("test")
     q.add("(a)", x > 3)
     q.add("(b)", x > 5)
     q.add("(c)", x < 10)
@@ -338,13 +338,13 @@ def test_discharge_unsat_gives_a_minimal_core():
 
 def test_discharge_sat_gives_a_model_and_unknown_is_not_a_pass(tmp_path):
     x = z3.Real("x")
-    q = Query("sat")
+    q = SolverQuery("sat")
     q.add("(a)", x > 3)
     v = discharge(q)
     assert v.status == "sat" and v.model is not None and not v.unsat
     # a nonlinear query with a tiny timeout: unknown, never unsat
     a, b, c = z3.Ints("a b c")
-    hard = Query("hard")
+    hard = SolverQuery("hard")
     hard.goal.append(z3.And(a > 1, b > 1, c > 1, a * a * a + b * b * b == c * c * c + 7 * a * b * c + 1234567))
     v = discharge(hard, SolverSettings(timeout=0.001))
     assert v.status in ("unknown", "sat") and not v.unsat
@@ -352,7 +352,7 @@ def test_discharge_sat_gives_a_model_and_unknown_is_not_a_pass(tmp_path):
 
 def test_discharge_writes_smtlib2(tmp_path):
     x = z3.Int("x")
-    q = Query("dump me")
+    q = SolverQuery("dump me")
     q.add("(a)", x > 3)
     q.goal.append(x < 0)
     v = discharge(q, SolverSettings(smt2_dir=str(tmp_path)))

@@ -18,7 +18,7 @@ from tr_proofs.kernel import rules as R
 from tr_proofs.kernel.sequent import Fact, Pos, Sequent
 from tr_proofs.kernel.theorem import _KERNEL, Theorem
 from tr_proofs.kernel.theory import KernelTheory
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.syntax.parser import parse_formula

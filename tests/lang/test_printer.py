@@ -20,7 +20,7 @@ from tr_proofs.lang.printer import (
     print_term,
     print_type,
 )
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.syntax.parser import parse_formula, parse_module_file, parse_program, parse_term, parse_theory_text
 
 DATA = Path(__file__).resolve().parent.parent / "data"

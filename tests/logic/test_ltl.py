@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tr_proofs.lang.ast import Var
-from tr_proofs.logic.formula import (
+from tr_proofs.lang.formula import (
     Always,
     And,
     BoolConst,

@@ -7,7 +7,7 @@ import pytest
 
 from tr_proofs.diagnostics import DiagnosticSink, InputError
 from tr_proofs.lang import ast as A
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import theory_from_modules
 from tr_proofs.syntax.parser import parse_formula, parse_theory_text

@@ -10,7 +10,7 @@ import pytest
 
 from tr_proofs.diagnostics import InputError, Source, Span
 from tr_proofs.lang import ast as A
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.theory import check_theory_file, load_theory, word_span
 
 PROGRAM = """\

@@ -7,7 +7,7 @@ import pytest
 
 from catalogue import FAR, NEAR, PAPER, PAPER_VERDICTS, TASK
 from tr_proofs.lang.printer import print_formula
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.obligations.generate import KINDS, obligations, survey
 from tr_proofs.syntax.parser import parse_term

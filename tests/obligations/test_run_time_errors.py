@@ -16,7 +16,7 @@ from tr_proofs.cli import main
 from tr_proofs.diagnostics import RuntimeEvalError, SoundnessError
 from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.lang import ast as A
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.obligations import discharge as D

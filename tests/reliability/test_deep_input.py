@@ -11,7 +11,7 @@ import pytest
 
 from reliability.support import BOTTLE, assert_input_error, in_process
 from tr_proofs.lang.ast import MAX_NESTING
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.syntax.parser import parse_formula
 
 LIMIT = f"nested more than {MAX_NESTING} deep"

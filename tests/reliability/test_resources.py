@@ -191,7 +191,7 @@ def test_confirming_a_counterexample_does_not_enumerate_unused_or_indistinguisha
 
 
 def _doubling_chain(tmp_path, links: int):
-    from tr_proofs.logic.formula import MAX_EXPANDED_SUBFORMULAS
+    from tr_proofs.lang.formula import MAX_EXPANDED_SUBFORMULAS
 
     lines = [f'theory "{BOTTLE}"', "define d0 = rot_spd = 0"]
     lines += [f"define d{k} = d{k - 1} & d{k - 1}" for k in range(1, links)]
@@ -211,7 +211,7 @@ def test_a_chain_of_doubling_definitions_is_refused_where_it_passes_the_limit(tm
 
 
 def test_the_size_of_an_expansion_is_counted_without_expanding_it():
-    from tr_proofs.logic.formula import expanded_size
+    from tr_proofs.lang.formula import expanded_size
     from tr_proofs.syntax.parser import parse_formula
 
     defs = {"d0": parse_formula("rot_spd = 0"), "e0": parse_formula("fwd_spd = 0")}
@@ -225,7 +225,7 @@ def test_the_size_of_an_expansion_is_counted_without_expanding_it():
 def test_the_user_guide_states_the_resource_limits():
     from conftest import REPO
     from tr_proofs.encode.percepts import MAX_PERCEPT_INSTANCES
-    from tr_proofs.logic.formula import MAX_EXPANDED_SUBFORMULAS
+    from tr_proofs.lang.formula import MAX_EXPANDED_SUBFORMULAS
     from tr_proofs.runtime.solve import MAX_SHIFT
 
     guide = (REPO / "docs" / "user-guide.md").read_text(encoding="utf-8")

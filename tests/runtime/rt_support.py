@@ -8,7 +8,7 @@ from typing import Iterable, Optional
 
 from tr_proofs.diagnostics import DiagnosticSink
 from tr_proofs.lang import ast as A
-from tr_proofs.lang.model import Program, build_program
+from tr_proofs.program.model import Program, build_program
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.runtime.evaluate import Evaluation, evaluate_call

@@ -25,7 +25,7 @@ from conftest import PROOFS, THEORIES
 from tr_proofs.diagnostics import InputError, UnsupportedError
 from tr_proofs.encode.bmc import TraceEncoder
 from tr_proofs.encode.state import TheoryEncoding
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.proof.checker import check_script

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from tr_proofs.cli import main
 from tr_proofs.encode.ltl import encode_prefix
 from tr_proofs.lang import ast as A
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.logic.ltl import Lasso, holds
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
 from tr_proofs.logic.theory import load_theory

@@ -9,7 +9,7 @@ import pytest
 
 from tr_proofs.diagnostics import InputError
 from tr_proofs.lang import ast as A
-from tr_proofs.logic import formula as L
+from tr_proofs.lang import formula as L
 from tr_proofs.syntax.parser import parse_formula, parse_program, parse_term, parse_theory_text
 
 p, q, r = L.Prop("p"), L.Prop("q"), L.Prop("r")

@@ -57,8 +57,8 @@ def run(args, out) -> int:
 
 def summarise(theory) -> dict:
     """The lint summary of a loaded theory (or program) as plain data."""
-    from ..lang.builtins import system_hook
-    from ..lang.check import robotic_action_signatures
+    from ..program.builtins import system_hook
+    from ..program.check import robotic_action_signatures
     from ..lang.printer import print_formula, print_term, print_type, print_type_body
 
     p = theory.program

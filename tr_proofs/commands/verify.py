@@ -79,7 +79,7 @@ def settings_from(args):
 
 
 def task_from(args, theory):
-    from ..lang.check import check_ground_call
+    from ..program.check import check_ground_call
     from ..syntax.parser import parse_term
 
     if args.task is None:

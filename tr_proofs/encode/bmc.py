@@ -1,7 +1,7 @@
 """Trace queries: bounded lassos and k-induction windows.
 
 :class:`TraceEncoder` turns a :class:`~tr_proofs.encode.state.TheoryEncoding`
-into :class:`~tr_proofs.solver.Query` objects:
+into :class:`~tr_proofs.solver.SolverQuery` objects:
 
 * :meth:`lasso_query` — k states and a loop back (selectors l_0..l_{k−1}) that
   satisfy every assumption and violate the property: a real infinite
@@ -32,10 +32,10 @@ from typing import Callable, Optional
 import z3
 
 from ..diagnostics import InternalError, UnsupportedError
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.shapes import is_window, window_assumption
 from ..logic.theory import ACTION, FRAME, Assumption
-from ..solver import Query
+from ..solver import SolverQuery
 from .ltl import LoopStructure, encode_lasso, encode_prefix
 from .state import INIT, TheoryEncoding
 from .symbolic import ZVal, conj, disj
@@ -54,7 +54,7 @@ class RigidValues:
 
 @dataclass
 class LassoQuery:
-    query: Query
+    query: SolverQuery
     loop: LoopStructure
     k: int
     rigid: RigidValues
@@ -84,7 +84,7 @@ class TraceEncoder:
                 self.physics.append(a)
 
     # ------------------------------------------------------------- pieces
-    def add_state(self, q: Query, i: int) -> None:
+    def add_state(self, q: SolverQuery, i: int) -> None:
         st = self.enc.state(i)
         q.background.extend(st.typing)
         for c in st.action_constraints:
@@ -97,14 +97,14 @@ class TraceEncoder:
         frame = self.enc.frame_constraint(i)
         q.add(FRAME, frame)
 
-    def add_transition(self, q: Query, i: int, j: int, guard: Optional[z3.BoolRef] = None) -> None:
+    def add_transition(self, q: SolverQuery, i: int, j: int, guard: Optional[z3.BoolRef] = None) -> None:
         for a, vars_, body in self.windows:
             c = self.enc.window(vars_, body, i, j, {})
             q.add(a.tag, c if guard is None else z3.Implies(guard, c))
         if j == i + 1:
             q.add(ACTION, self.enc.history(i, j))
 
-    def add_init(self, q: Query) -> None:
+    def add_init(self, q: SolverQuery) -> None:
         for f in self.enc.theory.init:
             q.add(INIT, self.enc.state_formula(f, 0, {}))
         q.add(ACTION, self.enc.history_start())
@@ -113,7 +113,7 @@ class TraceEncoder:
     def lasso_query(self, prop: Optional[L.Formula], k: int, *, description: str = "") -> LassoQuery:
         """Lassos of k states satisfying the assumptions and, if ``prop`` is given,
         violating it (without ``prop``: any consistent lasso, the vacuity check)."""
-        q = Query(description or f"lasso of {k} states")
+        q = SolverQuery(description or f"lasso of {k} states")
         loop = LoopStructure.selectors(k, prefix="loop")
         env_loop = loop.stretched(2)
         q.background.append(loop.exactly_one())
@@ -207,11 +207,11 @@ class TraceEncoder:
         return make(f, leaf)
 
     # ---------------------------------------------------------- induction
-    def base_query(self, body: L.Formula, k: int) -> Query:
+    def base_query(self, body: L.Formula, k: int) -> SolverQuery:
         """No trace prefix of the first k positions violates P (P a state or
         window formula)."""
         span = 2 if L.is_temporal(body) else 1
-        q = Query(f"k-induction base, k = {k}")
+        q = SolverQuery(f"k-induction base, k = {k}")
         n = k + span - 1
         for i in range(n):
             self.add_state(q, i)
@@ -221,7 +221,7 @@ class TraceEncoder:
         q.goal.append(disj([z3.Not(self._local(body, i)) for i in range(k)]))
         return q
 
-    def prefix_query(self, k: int) -> tuple[Query, list[str]]:
+    def prefix_query(self, k: int) -> tuple[SolverQuery, list[str]]:
         """Is there a trace prefix of k states at all?  Unsat means no
         consistent trace exists.  The first k states with their per-state
         constraints, windows and ``init``, and of every other assumption what
@@ -231,7 +231,7 @@ class TraceEncoder:
         state k, k+1, … with its per-state constraints (no window links it to
         the prefix: any later state of a consistent trace is one).  Also the notes: assumptions that could not be
         encoded so (left out, which only weakens the query)."""
-        q = Query(f"a trace prefix of {k} states")
+        q = SolverQuery(f"a trace prefix of {k} states")
         for i in range(k):
             self.add_state(q, i)
         for i in range(k - 1):
@@ -259,11 +259,11 @@ class TraceEncoder:
                 left_out.append(f"{a.tag} is not used on prefixes: {exc.message}")
         return q, left_out
 
-    def step_query(self, body: L.Formula, k: int) -> Query:
+    def step_query(self, body: L.Formula, k: int) -> SolverQuery:
         """From any window where P holds at k consecutive positions, it holds at
         the next one."""
         span = 2 if L.is_temporal(body) else 1
-        q = Query(f"k-induction step, k = {k}")
+        q = SolverQuery(f"k-induction step, k = {k}")
         n = k + span
         for i in range(n):
             self.add_state(q, i)

@@ -24,8 +24,8 @@ from fractions import Fraction
 from typing import Iterable, Iterator, Optional
 
 from ..lang import ast as A
-from ..lang.model import Program
-from ..logic import formula as L
+from ..program.model import Program
+from ..lang import formula as L
 
 NUMERIC = ("num", "int", "nat")
 COMPARISONS = ("<", ">", "=<", ">=", "=", "\\=", "==", "\\==", "=:=", "=\\=")

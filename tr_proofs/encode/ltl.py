@@ -102,7 +102,7 @@ from typing import Callable, Optional, Sequence, Union
 import z3
 
 from ..diagnostics import InternalError
-from ..logic.formula import (
+from ..lang.formula import (
     Always,
     And,
     BoolConst,
@@ -503,7 +503,7 @@ def encode_holds(formula: Formula, k: int, loop: LoopStructure, leaf: LeafEncodi
     positive positions only (asserted, tracked, implied by a guard): never
     wrap it in ``Not``; encode ``Not(formula)`` instead.
 
-    >>> from tr_proofs.logic.formula import Always, And, Eventually, Not, Prop
+    >>> from tr_proofs.lang.formula import Always, And, Eventually, Not, Prop
     >>> p = Prop("p")
     >>> ps = [z3.Bool(f"p@{i}") for i in range(3)]
     >>> loop = LoopStructure.selectors(3)
@@ -564,7 +564,7 @@ def encode_prefix(formula: Formula, n: int, leaf: LeafEncoding,
     is existential, as it must be.  A rigid quantifier over a temporal body is
     not looked into: possible, not necessary.  Linear in n × |φ|.
 
-    >>> from tr_proofs.logic.formula import Prop
+    >>> from tr_proofs.lang.formula import Prop
     >>> p = Prop("p")
     >>> from tr_proofs.solver import new_solver
     >>> s = new_solver()

@@ -24,8 +24,8 @@ import z3
 
 from ..diagnostics import UnsupportedError
 from ..lang import ast as A
-from ..lang.model import Program
-from ..lang.printer import print_term
+from ..program.model import Program
+from ..lang.printer import print_term, print_type
 from .sorts import Sorts
 from .symbolic import FALSE, TRUE, PerceptSource, SVal, ZVal, conj, terms_equal
 
@@ -149,8 +149,6 @@ def _param_type_name(p: A.Param) -> str:
     t = p.base_type
     if isinstance(t, A.TypeName) and not t.args:
         return t.name
-    from ..lang.printer import print_type
-
     return print_type(t) if t is not None else "term"
 
 

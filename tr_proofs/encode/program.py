@@ -18,7 +18,7 @@ import z3
 
 from ..diagnostics import InternalError, Span, UnsupportedError
 from ..lang import ast as A
-from ..lang.model import Program, ProcedureInfo
+from ..program.model import Program, ProcedureInfo
 from ..lang.printer import print_term
 from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, is_builtin_function, terms_equal
 

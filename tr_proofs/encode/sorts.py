@@ -28,7 +28,7 @@ import z3
 
 from ..diagnostics import InternalError, UnsupportedError
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 
 NUMERIC = ("num", "int", "nat")
 
@@ -243,7 +243,7 @@ def open_constants(program: Program, sources: Iterable = ()) -> dict[str, tuple[
     that this misses is refused by the encoding (:meth:`Sorts.require_value`).
 
     >>> from tr_proofs.syntax.parser import parse_program, parse_formula
-    >>> from tr_proofs.lang.model import build_program
+    >>> from tr_proofs.program.model import build_program
     >>> from tr_proofs.diagnostics import DiagnosticSink
     >>> prog = build_program([parse_program("def thing ::= bottle | ...\\npercept see(thing)")], DiagnosticSink())
     >>> open_constants(prog, [parse_formula("G(not bel see(cup))")])
@@ -251,7 +251,7 @@ def open_constants(program: Program, sources: Iterable = ()) -> dict[str, tuple[
     """
     from dataclasses import fields, is_dataclass
 
-    from ..logic import formula as L
+    from ..lang import formula as L
 
     open_types = {name: td.body for name, td in program.types.items() if isinstance(td.body, A.EnumType) and td.body.open}
     found: dict[str, list[A.Atom]] = {name: [] for name in open_types}

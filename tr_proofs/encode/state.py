@@ -23,11 +23,11 @@ import z3
 
 from ..diagnostics import InternalError, UnsupportedError
 from ..lang import ast as A
-from ..lang.printer import print_term
-from ..logic import formula as L
+from ..lang.printer import print_term, print_type
+from ..lang import formula as L
 from ..logic.theory import Assumption, Theory
 from ..solver import shown_unsat
-from .percepts import PerceptTable, StatePercepts
+from .percepts import PerceptTable, StatePercepts, _param_type_name
 from .program import (MAX_INSTANCES, CallInstance, RuleOutcome, check_acyclic, RuleSchema, SurveySource, SymbolicItem, action_vars, instantiate_call,
                       held_solutions, outcome_key, reachable_instances, rule_outcomes, same_instance, value_key)
 from .sorts import Sorts, num_val
@@ -1046,9 +1046,6 @@ def uniqueness_assumption(a: Assumption, program) -> Optional[tuple[str, tuple[i
         return None
     if not all(isinstance(x, A.Var) and not x.anonymous and x.name in qvars for x in t1.args + t2.args):
         return None
-    from ..lang.printer import print_type
-    from .percepts import _param_type_name
-
     keys, needed, used = [], set(), []
     for i, (x, y, p) in enumerate(zip(t1.args, t2.args, info.sig.params)):
         want = _param_type_name(p)

@@ -46,7 +46,7 @@ import z3
 
 from ..diagnostics import RuntimeEvalError, Span, UnsupportedError
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 from ..solver import shown_unsat
 from .sorts import Sorts, num_val
 

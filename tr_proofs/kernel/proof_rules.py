@@ -38,9 +38,10 @@ from typing import Optional
 import z3
 
 from ..diagnostics import RuleError
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.shapes import is_window, negate, window_assumption
-from .discharge import Query, SolverSettings, Verdict, discharge
+from ..logic.theory import ACTION, FRAME
+from .oracle import SolverQuery, SolverSettings, Verdict, discharge
 from .sequent import ENV, STATE, AnyFact, Fact, Index, OrFact, Pos, Sequent, check_fact, geq
 from .theorem import _KERNEL, Check, Theorem
 from .theory import KernelTheory, kernel_theory
@@ -332,8 +333,6 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     window system assumptions between b and b+1) and the hypotheses, each
     tracked; unsat proves the goal.  Returns a :class:`LocalStep`: the
     theorem or None, the labels and hypotheses Z3 needed, and its verdict."""
-    from ..logic.theory import ACTION, FRAME
-
     encoding = kernel_theory(kt).encoding()
     theory = kt.theory
     goal = target.goal
@@ -366,7 +365,7 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
         lo = min(a for a, _ in offsets)
         hi = max(b for _, b in offsets)
     _need(hi - lo <= 1, "a local step spans at most two consecutive states")
-    q = Query(f"local step: {goal}")
+    q = SolverQuery(f"local step: {goal}")
     states = list(range(hi - lo + 1))
     for s in states:
         st = encoding.state(s)
@@ -405,7 +404,7 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     if bounded:
         return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded))
     # a context that is unsatisfiable without the goal proves anything: say so
-    alone = Query(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
+    alone = SolverQuery(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
     c = discharge(alone, settings)
     conflict = _split(c.labels_used) if c.unsat else None
     # the assumptions that make the fact slots exact are used too

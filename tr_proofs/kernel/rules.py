@@ -3,7 +3,7 @@
 Every rule here either returns a :class:`~tr_proofs.kernel.theorem.Theorem` or
 a :class:`Failure` saying why not; none trusts a caller's claim.  A rule that
 rests on Z3 builds its own queries from the theory encoding and decides them
-through :func:`~tr_proofs.kernel.discharge.discharge`; an encoding that
+through :func:`~tr_proofs.kernel.oracle.discharge`; an encoding that
 restricts the state space (bounded fact slots, an unfolding depth, unnamed
 values of an open enumeration) never yields a theorem.
 
@@ -38,10 +38,13 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import RuleError, SoundnessError
-from ..logic import formula as L
+from ..diagnostics import RuleError, RuntimeEvalError, SoundnessError, UnsupportedError
+from ..encode.bmc import TraceEncoder
+from ..lang import formula as L
+from ..lang.printer import print_formula
+from ..logic.semantics import TraceSemantics
 from ..logic.shapes import inductive_body, negate
-from .discharge import Query, SolverSettings, Verdict, discharge
+from .oracle import SolverQuery, SolverSettings, Verdict, discharge
 from .theorem import _KERNEL, Check, Theorem
 from .theory import KernelTheory, kernel_theory
 
@@ -60,7 +63,7 @@ class Failure:
         return self.verdict is not None and self.verdict.status == "sat"
 
 
-def _check(query: Query, verdict: Verdict) -> Check:
+def _check(query: SolverQuery, verdict: Verdict) -> Check:
     return Check(query.description, verdict.labels_used, verdict.seconds)
 
 
@@ -80,8 +83,6 @@ def _restricted(encoding) -> Optional[str]:
 def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
                 settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P by k-induction (k ≥ 1), or a Failure."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
 
     if k < 1:
@@ -122,8 +123,6 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
     give a model of the premise (its first k states, and its first k states or
     2k environment positions satisfy each pre), so there is none, and G false
     holds of every consistent trace."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     if k < 1:
         raise RuleError("inconsistent prefix", f"a prefix needs at least one state, not {k}")
@@ -142,13 +141,11 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
 def state_validity(kt: KernelTheory, body: L.Formula,
                    settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P for a state formula P that holds in every consistent state."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     if L.is_temporal(body):
         raise RuleError("state validity", "state validity applies to a temporal-free formula")
     te = TraceEncoder(encoding)
-    q = Query("state validity")
+    q = SolverQuery("state validity")
     te.add_state(q, 0)
     q.goal.append(z3.Not(encoding.state_formula(body, 0, {})))
     v = discharge(q, settings)
@@ -192,8 +189,6 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     m ≥ i: a contradiction.  For π = G(A ⇒ F B), A at 2i+1 is enough and (b)
     is not needed.
     """
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     a = kt.theory.assumption(physics_label)
     if a is None or a.kind != "physics":
@@ -208,7 +203,7 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     checks: list[Check] = []
     labels: list[str] = [a.tag]
 
-    def need(q: Query) -> Optional[Failure]:
+    def need(q: SolverQuery) -> Optional[Failure]:
         v = discharge(q, settings)
         checks.append(_check(q, v))
         if not v.unsat:
@@ -216,14 +211,14 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
         labels.extend(x for x in v.labels_used if x not in labels)
         return None
 
-    q = Query(f"(a) {_show(active)} gives A in ε′")
+    q = SolverQuery(f"(a) {_show(active)} gives A in ε′")
     te.add_state(q, 0)
     q.goal.append(z3.And(encoding.state_formula(active, 0, {}), z3.Not(encoding.env_formula(cond, 1, {}))))
     failed = need(q)
     if failed:
         return failed
     if weak_until:
-        q = Query("(b) A carries over from ε′_i to ε_i+1 while the rule stays active")
+        q = SolverQuery("(b) A carries over from ε′_i to ε_i+1 while the rule stays active")
         te.add_state(q, 0)
         te.add_state(q, 1)
         te.add_transition(q, 0, 1)
@@ -233,7 +228,7 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
         if failed:
             return failed
     for position, where in ((0, "ε"), (1, "ε′")):
-        q = Query(f"({'c' if position == 0 else 'd'}) B in {where} ends {_show(active)}")
+        q = SolverQuery(f"({'c' if position == 0 else 'd'}) B in {where} ends {_show(active)}")
         te.add_state(q, 0)
         q.goal.append(z3.And(encoding.env_formula(goal, position, {}), encoding.state_formula(active, 0, {})))
         failed = need(q)
@@ -289,10 +284,6 @@ def witness(kt: KernelTheory, trace, claim: Optional[L.Formula], description: st
     ``claim`` None: the claim is that a consistent trace exists at all (the
     assumptions are not vacuous).  The lasso is re-checked here by the
     reference semantics; the solver that found it is not trusted."""
-    from ..logic.semantics import TraceSemantics
-
-    from ..diagnostics import RuntimeEvalError, UnsupportedError
-
     kernel_theory(kt)
     sem = TraceSemantics(kt.theory, kt.task, trace)
     try:
@@ -309,8 +300,6 @@ def witness(kt: KernelTheory, trace, claim: Optional[L.Formula], description: st
 
 
 def _show(f: L.Formula) -> str:
-    from ..lang.printer import print_formula
-
     return print_formula(f)
 
 
@@ -344,8 +333,6 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
 
     With P = ¬up_j (no earlier rule active, C still executing) and
     P′ = active(C, j) this turns physics progress into progress(C, j)."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     if not isinstance(th, Theorem) or not th.closed or th.exists:
         raise RuleError("stronger antecedent", "the premise is not a closed theorem about every trace")
@@ -357,7 +344,7 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
     if L.is_temporal(stronger) or L.is_temporal(f.arg.left):
         raise RuleError("stronger antecedent", "the antecedents must be state formulas")
     te = TraceEncoder(encoding)
-    q = Query("the stronger antecedent implies the weaker")
+    q = SolverQuery("the stronger antecedent implies the weaker")
     te.add_state(q, 0)
     q.goal.append(z3.And(encoding.state_formula(stronger, 0, {}), z3.Not(encoding.state_formula(f.arg.left, 0, {}))))
     v = discharge(q, settings)

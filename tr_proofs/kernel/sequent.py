@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 from typing import Optional, Union
 
 from ..diagnostics import RuleError, SoundnessError
-from ..logic import formula as L
+from ..lang import formula as L
+from ..lang.printer import print_formula
 
 STATE, ENV = "state", "env"
 
@@ -98,8 +99,6 @@ class Fact:
         return self.pos.indices()
 
     def __str__(self) -> str:
-        from ..lang.printer import print_formula
-
         return f"{print_formula(self.formula)} at {self.pos}"
 
 

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from typing import Optional
 
 from ..diagnostics import SoundnessError, Span
-from ..logic import formula as L
+from ..lang import formula as L
+from ..lang.printer import print_formula
 from .sequent import Sequent
 from .theory import Context, KernelTheory  # noqa: F401 (Context: what a theorem is about)
 
@@ -92,8 +93,6 @@ class Theorem:
         return self.sequent.is_closed
 
     def __repr__(self) -> str:
-        from ..lang.printer import print_formula
-
         return f"Theorem({self.context.task} ⊢ {print_formula(self.formula)} at {self.sequent.goal.pos} by {self.rule})"
 
 

@@ -24,9 +24,10 @@ from dataclasses import dataclass
 from typing import Iterable, Optional
 
 from ..diagnostics import SoundnessError, UnsupportedError
+from ..encode.state import TheoryEncoding
 from ..lang import ast as A
 from ..lang.printer import print_term
-from ..logic import formula as L
+from ..lang import formula as L
 _LOADER = object()  # held by KernelTheory.load only
 
 
@@ -47,8 +48,6 @@ class KernelTheory:
     def __init__(self, token, theory, task: A.Term, formulas: tuple[L.Formula, ...]):
         if token is not _LOADER:
             raise SoundnessError("a kernel theory is loaded by KernelTheory.load only")
-        from ..encode.state import TheoryEncoding
-
         self.theory = theory
         self.task = task
         self.context = _context_of(theory, task, TheoryEncoding.VERSION)
@@ -71,8 +70,6 @@ class KernelTheory:
         if task is None:
             task = theory.task
         if task is None:
-            from ..encode.state import TheoryEncoding
-
             TheoryEncoding(theory, None, formulas=list(formulas))  # raises: a theory without a task
             raise SoundnessError("the encoding accepted a theory without a task")
         return KernelTheory(_LOADER, theory, task, formulas)
@@ -91,8 +88,6 @@ class KernelTheory:
         """The encoding of this theory and task; raises the UnsupportedError
         that keeps it from being built."""
         if self._encoding is None and self._problem is None:
-            from ..encode.state import TheoryEncoding
-
             try:
                 self._encoding = TheoryEncoding(self.theory, self.task, formulas=list(self._formulas))
             except UnsupportedError as exc:

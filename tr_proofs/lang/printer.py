@@ -27,7 +27,7 @@ from __future__ import annotations
 from fractions import Fraction
 from typing import Iterable, Optional, Sequence, Union
 
-from ..logic import formula as L
+from . import formula as L
 from . import ast as A
 
 

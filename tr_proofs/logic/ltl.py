@@ -33,7 +33,7 @@ U and F are the least, G and W the greatest solutions of the expansion laws
 check this evaluator against both that fixpoint reading and a textbook
 evaluator over the steps of the infinite word.)
 
->>> from tr_proofs.logic.formula import Always, Eventually, Prop
+>>> from tr_proofs.lang.formula import Always, Eventually, Prop
 >>> lasso = Lasso(3, 1)                      # 0 1 2 1 2 1 2 …
 >>> p_at = (True, False, True)               # p holds at positions 0 and 2
 >>> holds(Always(Eventually(Prop("p"))), lasso, lambda a, i: p_at[i])
@@ -54,7 +54,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..diagnostics import TrProofsError
-from .formula import (
+from ..lang.formula import (
     QUANTIFIERS,
     Always,
     And,

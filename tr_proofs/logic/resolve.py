@@ -3,8 +3,8 @@
 After :func:`resolve_theory`:
 
 * an unprimed name in a comparison that is a declared environment variable is an
-  :class:`~tr_proofs.logic.formula.EnvRef`; a bare name in formula position
-  (:class:`~tr_proofs.logic.formula.Prop`) is a declared ``bool`` env variable;
+  :class:`~tr_proofs.lang.formula.EnvRef`; a bare name in formula position
+  (:class:`~tr_proofs.lang.formula.Prop`) is a declared ``bool`` env variable;
 * every quantified variable has a type (given, or inferred from where it is used,
   with int ⊂ num);
 * each assumption has the parts its kind allows:
@@ -28,7 +28,7 @@ from typing import Iterator, Optional
 
 from ..diagnostics import DiagnosticSink, InputError, Span
 from ..lang import ast as A
-from . import formula as L
+from ..lang import formula as L
 
 @dataclass(frozen=True)
 class Assumption:
@@ -111,7 +111,7 @@ def _check_actuated(theory, sink: DiagnosticSink) -> None:
 
 
 def _check_task(theory, sink: DiagnosticSink) -> None:
-    from ..lang.check import check_ground_call
+    from ..program.check import check_ground_call
 
     check_ground_call(theory.program, theory.task, sink, what="task")
 
@@ -503,7 +503,7 @@ class Resolver:
     def _reachable(self, call: A.Term, span) -> None:
         """A procedure call that the task can never reach makes active(C, N) and
         do C false: worth a warning, since it is likely a mistake."""
-        from ..lang.check import reachable_procedures
+        from ..program.check import reachable_procedures
 
         task = self.theory.task
         if not isinstance(task, (A.Compound, A.Atom)):
@@ -522,14 +522,14 @@ class Resolver:
         name, arity = A.call_key(term)
         kind = self.program.kind_of(name)
         if kind is None and "action" in kinds:
-            from ..lang.check import primitive_action_signature
-            from ..lang.model import ActionInfo
+            from ..program.check import primitive_action_signature
+            from ..program.model import ActionInfo
 
             legacy = primitive_action_signature(self.program, name)
             if legacy is not None:
                 return self._typed_args(term, ActionInfo(legacy, "tel_action"), span, local_ok)
         if kind not in kinds:
-            from ..lang.builtins import builtin_relation
+            from ..program.builtins import builtin_relation
 
             what = " or ".join(kinds)
             builtin = builtin_relation(name) if "relation" in kinds and kind is None else None
@@ -564,7 +564,7 @@ class Resolver:
                 self._note_type(arg.name, ptype, arg.span)
                 self._declared_fits(arg, ptype, name, span)
             elif ptype is not None and not isinstance(arg, A.Var):
-                from ..lang.check import term_fits_type
+                from ..program.check import term_fits_type
 
                 problem = term_fits_type(self.program, arg, ptype)
                 if problem:

@@ -38,8 +38,8 @@ from typing import Iterable, Optional
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
-from ..runtime.terms import term_key
-from . import formula as L
+from ..runtime.terms import same_value, term_key
+from ..lang import formula as L
 from .ltl import Lasso, holds as ltl_holds
 from .theory import Theory
 
@@ -73,8 +73,6 @@ class LassoTrace:
 
 def value_equal(a: A.Term, b: A.Term) -> bool:
     """Equality by value, as the runtime compares terms (3 = 3.0)."""
-    from ..runtime.terms import same_value
-
     return same_value(a, b)
 
 

@@ -1,6 +1,6 @@
 """The shapes of formulas that decide which rule or query applies.
 
-Pure predicates and rewrites on :mod:`tr_proofs.logic.formula` trees, with no
+Pure predicates and rewrites on :mod:`tr_proofs.lang.formula` trees, with no
 encoding behind them: the kernel, the encoder and the proof checker all ask
 the same question ("is this a window?", "is this ``G P`` with P inductive?")
 and get the same answer from here.
@@ -11,7 +11,7 @@ and get the same answer from here.
   assumptions the k-induction step may use);
 * an *inductive* property is ``G P`` with P a state or window formula.
 
->>> from tr_proofs.logic import formula as L
+>>> from tr_proofs.lang import formula as L
 >>> p = L.Prop("bot_in_front")
 >>> is_window(L.Next(p)), is_window(L.Next(L.Next(p)))
 (True, False)
@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from typing import Optional
 
-from . import formula as L
+from ..lang import formula as L
 
 
 def strip_foralls(f: L.Formula) -> tuple[tuple[L.QVar, ...], L.Formula]:

@@ -6,7 +6,7 @@ reads one (or a plain ``.qlg`` program, a theory without environment), follows
 its imports (relative to the importing file, each file once, cycles rejected),
 builds the program model, runs the static checks and resolves the formulas:
 after loading, every environment variable in a formula is an
-:class:`~tr_proofs.logic.formula.EnvRef` and every quantified variable has a
+:class:`~tr_proofs.lang.formula.EnvRef` and every quantified variable has a
 type.
 """
 
@@ -18,10 +18,10 @@ from typing import Optional
 
 from ..diagnostics import Diagnostic, DiagnosticSink, InputError, Span
 from ..lang import ast as A
-from ..lang.check import check_program
-from ..lang.model import Program, build_program
+from ..program.check import check_program
+from ..program.model import Program, build_program
 from ..syntax.parser import parse_module_file
-from . import formula as L
+from ..lang import formula as L
 from .resolve import Assumption, resolve_theory, word_span  # noqa: F401 - Assumption and word_span are used through this module
 
 

@@ -32,7 +32,7 @@ vacuity        a consistent lasso is the witness; when there is none of k states
                conflicting set of labels
 
 Counterexamples are made *canonical* before they are reported
-(:func:`canonical_counterexample`): among the lassos of the length bounded
+(:mod:`tr_proofs.search.canonical`): among the lassos of the length bounded
 model checking found, the one with the fewest percept facts, then the earliest
 loop start, then the lexicographically least facts, choices and environment
 values (0 and the theory's own numbers first).  So a counterexample is small,
@@ -46,39 +46,28 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Optional
 
-import z3
-
-from ..diagnostics import InternalError, SoundnessError, UnsupportedError
-from ..solver import Query, SolverSettings, decide, new_solver
-from ..strategies import PROGRESS_SHAPES, physics_goal, physics_progress_obligation, physics_regression
-from ..kernel.rules import dead_rule_regression, inconsistent_prefix, witness
+from ..diagnostics import InternalError, RuntimeEvalError, SoundnessError, UnsupportedError
+from ..solver import SolverSettings
+from ..strategies import (PROGRESS_SHAPES, Outcome, n_states, physics_goal, physics_progress_obligation,
+                          physics_regression, vacuity)
+from ..kernel.rules import dead_rule_regression, witness
 from ..kernel.theorem import Theorem
 from ..kernel.theory import KernelTheory
 from ..lang import ast as A
 from ..lang.printer import print_term
-from ..logic import formula as L
+from ..lang import formula as L
+from ..logic.semantics import TraceSemantics
 from ..logic.theory import Theory
+from ..program.modes import ground_action_violations
+from ..report.trace import replay
 from ..runtime.terms import same_value
+from ..search.canonical import canonical_counterexample, canonical_lasso, theory_numbers
+from ..verify import verify_property
 from .generate import Obligation
 
-
-
-@dataclass
-class Outcome:
-    status: str  # proved | refuted | unknown
-    method: str
-    seconds: float = 0.0
-    labels: tuple[str, ...] = ()
-    vacuous: bool = False
-    counterexample: Optional[object] = None  # DecodedLasso
-    notes: list[str] = field(default_factory=list)
-    warning: Optional[str] = None
-    theorem: Optional[Theorem] = None
-    side_theorems: tuple[Theorem, ...] = ()  # completeness: G ¬raises(C)
 
 
 class Workspace:
@@ -109,7 +98,7 @@ class Workspace:
         """The numbers written in the theory, smallest magnitude first: the
         values a canonical counterexample tries after 0."""
         if self._numbers is None:
-            self._numbers = _theory_numbers(self.theory)
+            self._numbers = theory_numbers(self.theory)
         return self._numbers
 
 
@@ -119,7 +108,7 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
         if ob.kind == "ground_action":
             out = _ground_action(ob, ws)
         elif ob.kind == "vacuity":
-            out = _vacuity(ws)
+            out = vacuity(ws.kernel, bound=ws.bound, settings=ws.settings)
         elif ob.kind == "completeness":
             out = _completeness(ob, ws)
         elif ob.kind == "live_rule":
@@ -171,8 +160,6 @@ def never_raises(ob: Obligation) -> L.Formula:
 
 
 def _ground_action(ob: Obligation, ws: Workspace) -> Outcome:
-    from ..lang.modes import ground_action_violations
-
     name = A.call_key(ob.call_term)[0]
     info = ws.theory.program.procedures[name]
     problems = [v for v in ground_action_violations(ws.theory.program, info) if v.rule == ob.rule]
@@ -188,8 +175,6 @@ def _encoded(ws: Workspace) -> KernelTheory:
 
 
 def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
-    from ..verify import verify_property
-
     # the strategies below try the paper's argument themselves, in their order
     return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
                            settings=ws.settings, kernel=_encoded(ws), progress=False, vacuity=False)
@@ -199,9 +184,13 @@ def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = 
     """An Outcome from a VerifyResult; a counterexample is made canonical."""
     cex = r.counterexample
     if r.status == "refuted" and cex is not None:
-        cex = canonical_counterexample(ws, ob.formula, cex)
+        cex = _canonical(ws, ob.formula, cex)
     return Outcome(r.status, r.method, labels=r.labels, counterexample=cex,
                    notes=list(notes if notes is not None else r.notes), theorem=r.theorem)
+
+
+def _canonical(ws: Workspace, prop: L.Formula, found):
+    return canonical_counterexample(ws.encoding(), prop, found, settings=ws.settings, numbers=ws.numbers())
 
 
 def _by_verify(ob: Obligation, ws: Workspace) -> Outcome:
@@ -236,11 +225,11 @@ def _without_run_time_errors(ob: Obligation, ws: Workspace, out: Outcome, sites)
         labels = tuple(dict.fromkeys(out.labels + r.theorem.labels))
         return dataclasses.replace(out, method=f"{out.method}; no run-time error in its guards ({r.method})", labels=labels,
                                    side_theorems=(r.theorem,))
-    cex = canonical_counterexample(ws, prop, r.counterexample) if r.status == "refuted" else None
+    cex = _canonical(ws, prop, r.counterexample) if r.status == "refuted" else None
     for k in range(1, min(ws.bound, 3) + 1):
         if cex is not None:
             break
-        cex = canonical_lasso(ws, prop, k)
+        cex = canonical_lasso(ws.encoding(), prop, k, settings=ws.settings, numbers=ws.numbers())
     if cex is not None:
         note = _error_note(ws, ob, cex)
         return Outcome("refuted", "bounded model checking: a run that stops with a run-time error", counterexample=cex,
@@ -253,9 +242,6 @@ def _without_run_time_errors(ob: Obligation, ws: Workspace, out: Outcome, sites)
 
 def _error_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
     """Where the counterexample's run stops with an error, and why."""
-    from ..diagnostics import RuntimeEvalError
-    from ..logic.semantics import TraceSemantics
-
     sem = TraceSemantics(ws.theory, ws.task, decoded.trace)
     for i, st in enumerate(decoded.trace.states):
         try:
@@ -268,8 +254,6 @@ def _error_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
 
 def _stuck_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
     """Where the counterexample's run stops: the call and its belief store."""
-    from ..report.trace import replay
-
     for step in replay(ws.theory, ws.task, decoded.trace):
         stuck = step.evaluation.stuck_call
         if stuck is not None and ob.call_term is not None and same_value(stuck, ob.call_term):  # by value, as the runtime
@@ -306,7 +290,7 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
         return Outcome("proved", f"vacuous: the rule is never active (G ¬active by {dead.method})", labels=thm.labels,
                        vacuous=True, theorem=thm)
     if dead.status == "refuted":
-        tried.append(f"not vacuous: the rule is active on a consistent lasso of {_states(len(dead.counterexample.trace.states))}")
+        tried.append(f"not vacuous: the rule is active on a consistent lasso of {n_states(len(dead.counterexample.trace.states))}")
     else:
         tried.append("not shown to be dead: " + ("; ".join(dead.notes) or dead.method))
     # 2. the paper's argument through a physics assumption
@@ -357,216 +341,8 @@ def _goal(ob: Obligation, ws: Workspace) -> Outcome:
     return Outcome("unknown", r.method, notes=list(r.notes) + tried)
 
 
-def _vacuity(ws: Workspace) -> Outcome:
-    """A consistent lasso (the witness), or a prefix that no trace has."""
-    from ..encode.bmc import TraceEncoder
-    from ..search.decode import decode_lasso
-
-    enc = ws.encoding()
-    te = TraceEncoder(enc)
-    notes: list[str] = []
-    for k in range(1, ws.bound + 1):
-        lq = te.lasso_query(None, k, description=f"a consistent lasso of {k} states")
-        v = decide(lq.query, ws.settings)  # a search: a lasso found is re-checked as a witness
-        if v.status == "sat":
-            decoded = decode_lasso(enc, lq, v.model)
-            thm = witness(ws.kernel, decoded.trace, None, "a consistent infinite trace")
-            if isinstance(thm, Theorem):
-                return Outcome("proved", f"witness (a consistent lasso of {_states(k)})", theorem=thm)
-            return Outcome("unknown", "witness", notes=[thm.reason])
-        if v.status == "unknown":
-            return Outcome("unknown", "lasso search", notes=[f"Z3 answered unknown for a consistent lasso of {k} states ({v.reason})"] + notes)
-        # no lasso of k states: is a prefix of k states already impossible,
-        # under what every assumption (physics and LTL system ones included)
-        # requires of a prefix?  That is the kernel theorem G false.
-        r = inconsistent_prefix(ws.kernel, k, ws.settings)
-        if isinstance(r, Theorem):
-            labels = r.labels
-            states = _states(k)
-            return Outcome("refuted", f"inconsistent assumptions (no consistent prefix of {states})", labels=labels,
-                           notes=[f"{', '.join(labels)} conflict: no trace prefix of {states} satisfies them all"
-                                  " (a minimal conflicting set, minimised by deletion)"],
-                           theorem=r)
-        if r.verdict is None:
-            # the prefix is impossible only in a bounded encoding
-            return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {_states(k)}, but only in a bounded encoding: {r.reason}"])
-        if r.verdict.status == "unknown":
-            notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
-    _, left_out = te.prefix_query(1)
-    return Outcome("unknown", "lasso search",
-                   notes=[f"no consistent lasso of up to {ws.bound} states, and no prefix of up to {ws.bound} states shown impossible"]
-                   + notes + left_out)
-
-
-def theory_vacuity(theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),
-                   kernel: Optional[KernelTheory] = None) -> Outcome:
-    """The vacuity obligation of ``theory`` running ``task``, as ``obligations``
-    discharges it: proved (a consistent lasso), refuted (inconsistent
-    assumptions: the conflicting labels in ``labels``; every theorem of the
-    theory is then vacuous) or unknown.  ``verify`` and ``check`` report it."""
-    ws = Workspace(theory, task, bound=bound, settings=settings, kernel=kernel)
-    try:
-        return _vacuity(ws)
-    except UnsupportedError as exc:
-        return Outcome("unknown", "not encoded", notes=[exc.message])
-
-
 def vacuity_json(out: Optional[Outcome]) -> Optional[dict]:
     """The ``vacuity`` object of ``verify --json`` and ``check --json``."""
     if out is None:
         return None
     return {"status": out.status, "method": out.method, "assumptions_used": list(out.labels), "notes": list(out.notes)}
-
-
-def _states(k: int) -> str:
-    return f"{k} state{'s' if k != 1 else ''}"
-
-
-# -------------------------------------------------------- counterexamples
-
-
-def canonical_counterexample(ws: Workspace, prop: L.Formula, found, *, budget: float = 5.0):
-    """The canonical lasso of the length of ``found`` that violates ``prop``
-    (see the module docstring), or ``found`` if it cannot be had cheaply or does
-    not re-check.  Only sat answers are used here: nothing is proved."""
-    canonical = canonical_lasso(ws, prop, len(found.trace.states), budget=budget)
-    return canonical if canonical is not None else found
-
-
-def canonical_lasso(ws: Workspace, prop: L.Formula, k: int, *, budget: float = 5.0):
-    """The canonical lasso of k states that violates ``prop``, if there is one,
-    it can be had cheaply and the reference semantics confirms it; else None."""
-    from ..encode.bmc import TraceEncoder
-    from ..search.decode import confirm, decode_lasso
-
-    enc = ws.encoding()
-    lq = TraceEncoder(enc).lasso_query(prop, k, description=f"the canonical lasso of {k} states")
-    search = _ModelSearch(lq.query, ws.settings, budget)
-    if not search.start():
-        return None
-    states = [enc.state(i) for i in range(k)]
-    flags = [b for st in states for b in st.percepts.present.values()]
-    flags += [flag for st in states for rows in st.percepts.slots.values() for flag, _ in rows]
-    search.fewest(flags)
-    for _, lit in lq.loop.targets:
-        if search.prefer(lit):
-            break
-    for f in flags:
-        search.prefer(z3.Not(f))
-    for st in states:
-        for choices in st.choices.values():
-            for ch in choices:
-                if ch.sel is not None and search.prefer(ch.sel):
-                    break
-    for st in states:
-        for name, var in ws.theory.env.items():
-            info = enc.sorts.info(var.type)
-            for x in (st.env[name], st.post[name]):
-                search.value(x, _candidates(enc, info, ws.numbers()))
-        for rows in st.percepts.slots.values():
-            for flag, vals in rows:
-                if search.holds(flag):
-                    for v in vals:
-                        search.value(v.expr, _candidates(enc, enc.sorts.info(v.type), ws.numbers()))
-    for _, const, type_name in lq.rigid.names:
-        search.value(const, _candidates(enc, enc.sorts.info(type_name), ws.numbers()))
-    try:
-        decoded = decode_lasso(enc, lq, search.model)
-    except UnsupportedError:
-        return None
-    if confirm(enc, decoded, prop).ok:
-        return decoded
-    return None
-
-
-class _ModelSearch:
-    """Lexicographic preferences over the models of a query, one incremental
-    solver: each preference is kept if the query stays satisfiable with it."""
-
-    def __init__(self, query: Query, settings: SolverSettings, budget: float):
-        self.solver = new_solver(settings, timeout=min(settings.timeout, 2.0))
-        for c in query.background:
-            self.solver.add(c)
-        for c in query.goal:
-            self.solver.add(c)
-        for _, c in query.labelled:
-            self.solver.add(c)
-        self.deadline = time.perf_counter() + budget
-        self.model: Optional[z3.ModelRef] = None
-
-    def start(self) -> bool:
-        if self.solver.check() != z3.sat:
-            return False
-        self.model = self.solver.model()
-        return True
-
-    def holds(self, c: z3.BoolRef) -> bool:
-        return z3.is_true(self.model.eval(c, model_completion=True))
-
-    def prefer(self, c: z3.BoolRef) -> bool:
-        """Keep ``c`` if some model of everything kept so far satisfies it."""
-        if self.holds(c):
-            # the current model already satisfies it: keep it without a check
-            self.solver.add(c)
-            return True
-        if time.perf_counter() > self.deadline:
-            return False
-        self.solver.push()
-        self.solver.add(c)
-        if self.solver.check() == z3.sat:
-            self.model = self.solver.model()
-            return True
-        self.solver.pop()
-        return False
-
-    def fewest(self, flags: list[z3.BoolRef]) -> None:
-        """Lower the number of true ``flags`` while the query stays satisfiable."""
-        if not flags:
-            return
-        n = sum(1 for f in flags if self.holds(f))
-        while n > 0 and self.prefer(z3.PbLe([(f, 1) for f in flags], n - 1)):
-            n = sum(1 for f in flags if self.holds(f))
-        # keep the minimum for the preferences that follow (the current model has it)
-        self.prefer(z3.PbLe([(f, 1) for f in flags], n))
-
-    def value(self, x: z3.ExprRef, candidates: list[z3.ExprRef]) -> None:
-        """Fix ``x`` to the first candidate some model allows, else to its value
-        in the current model."""
-        for c in candidates:
-            if c.sort() == x.sort() and self.prefer(x == c):
-                return
-        self.solver.add(x == self.model.eval(x, model_completion=True))
-
-
-def _candidates(enc, info, numbers: list[Fraction]) -> list[z3.ExprRef]:
-    if info.kind == "bool":
-        return [z3.BoolVal(False), z3.BoolVal(True)]
-    if info.kind in ("enum", "range"):
-        return [enc.sorts.const(v, info.name) for v in info.values]
-    if info.kind == "num":
-        return [z3.RealVal(f"{x.numerator}/{x.denominator}") for x in numbers]
-    if info.kind == "int":
-        return [z3.IntVal(x.numerator) for x in numbers if x.denominator == 1]
-    return []
-
-
-def _theory_numbers(theory: Theory, limit: int = 16) -> list[Fraction]:
-    """0 and the numbers written in the theory's modules, smallest magnitude first."""
-    found: set[Fraction] = {Fraction(0)}
-    seen: set[int] = set()
-    stack: list = [theory.modules]
-    while stack:
-        x = stack.pop()
-        if isinstance(x, A.Num):
-            found.add(x.value)
-            continue
-        if x is None or isinstance(x, (str, int, float, bool, Fraction)) or id(x) in seen:
-            continue
-        seen.add(id(x))
-        if isinstance(x, dict):
-            stack.extend(x.values())
-        elif isinstance(x, (list, tuple, set, frozenset)):
-            stack.extend(x)
-        elif dataclasses.is_dataclass(x) and not isinstance(x, type):
-            stack.extend(getattr(x, f.name) for f in dataclasses.fields(x) if f.name not in ("span", "meta", "source"))
-    return sorted(found, key=lambda v: (abs(v), v < 0))[:limit]

@@ -30,7 +30,7 @@ from ..encode.percepts import PerceptTable
 from ..encode.program import instantiate_call, reachable_instances, value_key
 from ..encode.sorts import Sorts
 from ..encode.symbolic import Evaluator
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.theory import Theory
 
 KINDS = ("vacuity", "completeness", "ground_action", "live_rule", "regression", "progress", "goal")

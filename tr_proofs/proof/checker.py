@@ -40,15 +40,15 @@ from typing import Callable, Optional, Union
 from ..diagnostics import Diagnostic, InputError, RuleError, Span, UnsupportedError
 from ..kernel import proof_rules as K
 from ..solver import SolverSettings, z3_version
-from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent
+from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent, check_fact
 from ..kernel.theorem import Theorem
 from ..kernel.theory import KernelTheory
 from ..lang import ast as A
 from ..lang.printer import print_formula, print_term
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.shapes import window_assumption
 from ..logic.theory import ACTION, FRAME, Theory, load_theory, word_span
-from ..obligations.discharge import Outcome, theory_vacuity
+from ..strategies import Outcome, auto_closed, theory_vacuity
 from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
 
 
@@ -372,8 +372,6 @@ class Checker:
         facts = tuple(Fact(formula, self.position(p, seq, allow_new=allow_new)) for p in spec.positions)
         for f in facts:
             try:
-                from ..kernel.sequent import check_fact
-
                 check_fact(f)
             except RuleError as exc:
                 raise StepFailure(str(exc)) from None
@@ -907,8 +905,6 @@ class Checker:
     def _auto_closed(self, target: Sequent, record) -> Theorem:
         """The automatic strategies on a closed goal; the theorem they give may
         state an equivalent formula (``F ¬¬P`` as ``F P``): the caller checks."""
-        from ..strategies import auto_closed
-
         th, tried = auto_closed(self.encoded(), target.goal.formula, self.settings)
         if th is not None:
             record.rule = f"auto: {th.rule}"

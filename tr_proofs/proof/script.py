@@ -15,7 +15,7 @@ from lark.exceptions import UnexpectedInput
 
 from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
-from ..logic import formula as L
+from ..lang import formula as L
 from ..syntax import parser as P
 
 

@@ -16,7 +16,7 @@ from typing import Optional
 from ..kernel.sequent import ENV, Fact, OrFact, Pos
 from ..lang import ast as A
 from ..lang.printer import print_condition, print_formula, print_term
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.theory import ACTION, FRAME
 
 BELIEF = (L.Bel, L.Do, L.Active)

@@ -9,7 +9,7 @@ one, matching actions by functor/arity and comparing arguments by value:
     a in old and in new, equal by value              continue(a)
 
 >>> from tr_proofs.syntax.parser import parse_term
->>> from tr_proofs.lang.model import Program
+>>> from tr_proofs.program.model import Program
 >>> old = (parse_term("move(3.0)"),)
 >>> new = (parse_term("move(4.5)"), parse_term("turn(right, 0.5)"))
 >>> [str(c) for c in control_actions(old, new, Program())]
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 from typing import Optional, Sequence
 
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 from ..lang.printer import print_term
 from .terms import term_key
 

@@ -34,7 +34,7 @@ effects that the runtime does not model: a rule using one raises
 :class:`~tr_proofs.diagnostics.UnsupportedError` when it fires.
 
 >>> from tr_proofs.syntax.parser import parse_program, parse_term
->>> from tr_proofs.lang.model import build_program
+>>> from tr_proofs.program.model import build_program
 >>> from tr_proofs.diagnostics import DiagnosticSink
 >>> prog = build_program([parse_program(
 ...     "percept seen(int)\\ndurative go(int)\\n"
@@ -53,8 +53,8 @@ from typing import Optional
 
 from ..diagnostics import InputError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
-from ..lang.check import primitive_action_signature
-from ..lang.model import Program
+from ..program.check import primitive_action_signature
+from ..program.model import Program
 from ..lang.printer import print_term
 from .solve import Solver, node_text
 from .store import BeliefStore

@@ -26,7 +26,7 @@ from typing import Iterable, Optional, Sequence
 
 from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 from ..lang.printer import print_term
 from ..syntax.parser import parse_source, read_source
 from .store import check_percept_fact

@@ -23,7 +23,7 @@ from typing import Iterable, Iterator, Optional, Sequence
 
 from ..diagnostics import InputError, RuntimeEvalError
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 from ..lang.printer import print_term
 from .control import ControlAction, control_actions
 from .evaluate import Evaluation, Firing, check_task, evaluate_call

@@ -29,7 +29,7 @@ than ``step_limit`` steps ends in :class:`~tr_proofs.diagnostics.RuntimeEvalErro
 (runaway recursion), never a hang.
 
 >>> from tr_proofs.syntax.parser import parse_program
->>> from tr_proofs.lang.model import build_program
+>>> from tr_proofs.program.model import build_program
 >>> from tr_proofs.diagnostics import DiagnosticSink
 >>> prog = build_program([parse_program("rel p(?int)\\np(2)\\np(1)")], DiagnosticSink())
 >>> from tr_proofs.runtime.store import BeliefStore
@@ -50,7 +50,7 @@ from typing import Callable, Iterator, Optional
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
-from ..lang.model import FunctionInfo, Program, RelationInfo
+from ..program.model import FunctionInfo, Program, RelationInfo
 from ..lang.printer import print_term
 from .store import BeliefStore
 from .terms import (

@@ -3,7 +3,7 @@ program's fixed knowledge, and the ``do`` facts.
 
 DESIGN.md (Semantics, belief store): β is a finite set of ground percept facts
 plus the program's ``rel``/``fun`` rules and facts plus ``do`` facts.  The rules
-stay in the :class:`~tr_proofs.lang.model.Program`; this class holds the facts
+stay in the :class:`~tr_proofs.program.model.Program`; this class holds the facts
 that change from one step to the next.  Facts keep the order in which they
 arrived: that is the order in which the solver tries them, so it decides the
 *first inferable instance* of a guard.  A fact that arrives twice is kept once,
@@ -22,7 +22,7 @@ from typing import Iterable, Optional
 
 from ..diagnostics import Diagnostic, InputError
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 from ..lang.printer import print_term
 from .terms import is_ground, term_key
 from .types import value_has_type
@@ -32,7 +32,7 @@ class BeliefStore:
     """``BeliefStore(program, percepts, do_facts=())``.
 
     >>> from tr_proofs.syntax.parser import parse_program, parse_term
-    >>> from tr_proofs.lang.model import build_program
+    >>> from tr_proofs.program.model import build_program
     >>> from tr_proofs.diagnostics import DiagnosticSink
     >>> prog = build_program([parse_program("def d ::= near | far\\npercept see(d)")], DiagnosticSink())
     >>> store = BeliefStore(prog, [parse_term("see(far)"), parse_term("see(near)")])

@@ -10,7 +10,7 @@ values; an open one (``def thing ::= bottle | drop | ...``) also holds any
 atom it does not name.  A range ``1 .. 16`` holds those integers.
 
 >>> from tr_proofs.lang.ast import Num, TypeName
->>> from tr_proofs.lang.model import Program
+>>> from tr_proofs.program.model import Program
 >>> value_has_type(Program(), Num.of(3), TypeName("nat")) is None
 True
 >>> value_has_type(Program(), Num.of("3.0"), TypeName("int"))
@@ -22,7 +22,7 @@ from __future__ import annotations
 from typing import Optional
 
 from ..lang import ast as A
-from ..lang.model import Program
+from ..program.model import Program
 from ..lang.printer import print_term
 
 _ANY = ("term", "any", "atomic")

@@ -23,7 +23,7 @@ import z3
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
 from ..encode.program import SymbolicItem, value_key
 from ..encode.state import TheoryEncoding

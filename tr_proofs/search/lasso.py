@@ -25,7 +25,7 @@ from ..encode.bmc import RigidValues, TraceEncoder
 from ..encode.ltl import LassoUnrolling, term_count
 from ..encode.state import INIT, LoopTarget
 from ..solver import SolverSettings, Tracked, z3_version
-from ..logic import formula as L
+from ..lang import formula as L
 from ..logic.theory import ACTION, FRAME
 
 
@@ -73,7 +73,7 @@ class IncrementalLasso:
     the negated property one over the states.
 
     Every assumption is tracked by a literal per label, exactly as in
-    :func:`~tr_proofs.kernel.discharge.discharge` (``Implies(label, c)``, by
+    :func:`~tr_proofs.kernel.oracle.discharge` (``Implies(label, c)``, by
     :class:`~tr_proofs.solver.Tracked`), and
     every check assumes act_k and all the label literals: an unsat answer
     comes with the labels of its core (act_k, the bound, is not a label).

@@ -2,7 +2,7 @@
 
 The grammar lives in ``teleor.lark`` (package data); this module builds one LALR
 parser for it, turns lark's trees into :mod:`tr_proofs.lang.ast` and
-:mod:`tr_proofs.logic.formula` nodes with source spans, and turns lark's errors
+:mod:`tr_proofs.lang.formula` nodes with source spans, and turns lark's errors
 into :class:`~tr_proofs.diagnostics.InputError` diagnostics a person can read.
 """
 
@@ -21,7 +21,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
 from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
-from ..logic import formula as L
+from ..lang import formula as L
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
 

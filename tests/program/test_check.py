@@ -1,4 +1,4 @@
-"""Static checks of TeleoR programs (tr_proofs.lang.check).
+"""Static checks of TeleoR programs (tr_proofs.program.check).
 
 Each test writes a small program with one mistake and requires the error (or
 warning) at the right line, naming the offending thing; the good programs must
@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from tr_proofs.diagnostics import DiagnosticSink, InputError
 from tr_proofs.lang import ast as A
-from tr_proofs.lang.check import (
+from tr_proofs.program.check import (
     Types,
     called_procedures,
     check_program,
@@ -24,7 +24,7 @@ from tr_proofs.lang.check import (
     reachable_procedures,
     term_fits_type,
 )
-from tr_proofs.lang.model import build_program
+from tr_proofs.program.model import build_program
 from tr_proofs.syntax.parser import parse_program, parse_term
 
 HEADER = """\

@@ -13,7 +13,7 @@
   incompatible types within one rule;
 * the shape of an action: ``()``, one procedure call, or primitive actions run
   in parallel (never a procedure call among them, never one functor twice);
-* modes (:mod:`tr_proofs.lang.modes`): every ``!`` argument is bound where the
+* modes (:mod:`tr_proofs.program.modes`): every ``!`` argument is bound where the
   call is reached, and every variable of a rule's action is a parameter or
   bound by the guard (the paper's guarantee of ground actions).
 
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Iterable, Optional
 
 from ..diagnostics import DiagnosticSink, Span
-from . import ast as A
+from ..lang import ast as A
 from . import builtins as B
 from .model import Program, ProcedureInfo, constructor_arg_type, robotic_action_signatures
 from .modes import (
@@ -41,7 +41,7 @@ from .modes import (
     relation_callee,
     var_occurrences,
 )
-from .printer import print_term, print_type, print_type_body
+from ..lang.printer import print_term, print_type, print_type_body
 
 __all__ = [
     "check_program",
@@ -94,7 +94,7 @@ def term_fits_type(program: Program, term: A.Term, type_: Optional[A.TypeExpr]) 
     value), otherwise a message saying why not.
 
     >>> from tr_proofs.syntax.parser import parse_program, parse_term
-    >>> from tr_proofs.lang.model import build_program
+    >>> from tr_proofs.program.model import build_program
     >>> prog = build_program([parse_program("def dir ::= left | right")], DiagnosticSink())
     >>> term_fits_type(prog, parse_term("up"), A.TypeName("dir"))
     'up is not a value of type dir (left | right)'

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 from typing import Iterator, Optional
 
 from ..diagnostics import InputError, Span
-from ..lang.ast import MAX_NESTING, Condition, Term, TypeExpr
+from . import ast as A
+from .ast import MAX_NESTING, Condition, Term, TypeExpr
 
 
 def _span() -> Optional[Span]:
@@ -273,8 +274,6 @@ def _map_nodes(x, fn):
 def _binder_names(node) -> tuple[str, ...]:
     """The variable names a QuLog condition node binds by name (``exists X``,
     ``forall X``, ``N of X``)."""
-    from ..lang import ast as A
-
     if isinstance(node, (A.ExistsCond, A.ForallCond, A.NOf)):
         return tuple(node.vars)
     return ()
@@ -283,8 +282,6 @@ def _binder_names(node) -> tuple[str, ...]:
 def variable_names(x) -> set[str]:
     """Every variable name in a formula (or term, or condition): free, bound
     by a formula quantifier, or local to a ``bel`` query."""
-    from ..lang import ast as A
-
     names: set[str] = set()
 
     def note(node):
@@ -305,8 +302,6 @@ def rename_variables(x, mapping: dict[str, str]):
     an alpha-renaming (it keeps the meaning of everything but what refers to
     the renamed names from outside ``x``)."""
     from dataclasses import replace
-
-    from ..lang import ast as A
 
     if not mapping:
         return x

@@ -1,4 +1,4 @@
-"""Mode analysis and the guarantee of ground actions (tr_proofs.lang.modes)."""
+"""Mode analysis and the guarantee of ground actions (tr_proofs.program.modes)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from tr_proofs.diagnostics import DiagnosticSink
 from tr_proofs.lang import ast as A
-from tr_proofs.lang.model import build_program
-from tr_proofs.lang.modes import (
+from tr_proofs.program.model import build_program
+from tr_proofs.program.modes import (
     ModeAnalysis,
     UngroundedActionVariable,
     action_terms,

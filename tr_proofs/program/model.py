@@ -4,7 +4,7 @@
 :class:`Program`: its types, percepts, primitive actions, TeleoR procedures,
 relations and functions, each with its declaration and its rules in source
 order.  It reports duplicate definitions; the type, mode and reference checks
-are in :mod:`tr_proofs.lang.check`.
+are in :mod:`tr_proofs.program.check`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from typing import Iterable, Optional
 
 from ..diagnostics import DiagnosticSink, Span
-from . import ast as A
+from ..lang import ast as A
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """The one function through which Z3 can prove anything: :func:`discharge`.
 
-A :class:`Query` holds labelled constraints (the assumptions a proof may rest
+A :class:`SolverQuery` holds labelled constraints (the assumptions a proof may rest
 on, one label each: ``(1)``, ``(frame)``, ``(Action)``, ...), background
 constraints (typing and definitions of auxiliary variables, which restrict
 nothing) and the goal constraints (the negation of what is claimed).
@@ -21,12 +21,12 @@ unsat answer a proof is that a kernel rule built the query.
 
 from __future__ import annotations
 
-from ..solver import Query, SolverSettings, Verdict, decide, z3_version
+from ..solver import SolverQuery, SolverSettings, Verdict, decide, z3_version
 
-__all__ = ["Query", "SolverSettings", "Verdict", "discharge", "z3_version"]
+__all__ = ["SolverQuery", "SolverSettings", "Verdict", "discharge", "z3_version"]
 
 
-def discharge(query: Query, settings: SolverSettings = SolverSettings()) -> Verdict:
+def discharge(query: SolverQuery, settings: SolverSettings = SolverSettings()) -> Verdict:
     """Decide ``background ∧ labelled ∧ goal``: unsat proves the claim whose
     negation is the goal, from the labels in the (minimised) core."""
     return decide(query, settings)

@@ -35,7 +35,8 @@ import functools
 from dataclasses import dataclass
 from typing import Optional
 
-from . import ast as A
+from ..lang import ast as A
+from ..syntax.parser import parse_program
 
 #: Built-in type names and the number of type arguments each takes
 #: (the manual's section 5.2, plus the TeleoR types of percept and action terms).
@@ -146,8 +147,6 @@ class Builtin:
 
 
 def _parse(text: str, hook: bool = False) -> dict[str, Builtin]:
-    from ..syntax.parser import parse_program
-
     module = parse_program(text, "<builtins>")
     table: dict[str, Builtin] = {}
     for item in module.items:

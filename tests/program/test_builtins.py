@@ -1,4 +1,4 @@
-"""The QuLog built-ins (tr_proofs.lang.builtins)."""
+"""The QuLog built-ins (tr_proofs.program.builtins)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from tr_proofs.lang import ast as A
-from tr_proofs.lang.builtins import (
+from tr_proofs.program.builtins import (
     BUILTIN_TYPES,
     all_builtins,
     builtin_action,

@@ -25,7 +25,7 @@ procedure: every variable of the rule's action must be a parameter of the
 procedure or bound by the guard.
 
 >>> from tr_proofs.syntax.parser import parse_program
->>> from tr_proofs.lang.model import build_program
+>>> from tr_proofs.program.model import build_program
 >>> from tr_proofs.diagnostics import DiagnosticSink
 >>> m = parse_program('''
 ... percept see(num)
@@ -45,7 +45,8 @@ from dataclasses import dataclass, field
 from typing import Callable, Iterator, Optional
 
 from ..diagnostics import Span
-from . import ast as A
+from ..lang import ast as A
+from ..lang.printer import print_term
 from . import builtins as B
 from .model import Program, ProcedureInfo
 
@@ -205,8 +206,6 @@ class UngroundedActionVariable:
 
     @property
     def message(self) -> str:
-        from .printer import print_term
-
         what = "the anonymous variable _" if self.variable == "_" else f"variable {self.variable}"
         return (f"{what} of the action {print_term(self.action)} is not bound: it is not a parameter of "
                 f"{self.procedure} and the guard does not bind it in a ? position (rule {self.rule} of {self.procedure})")
@@ -255,8 +254,6 @@ class ModeAnalysis:
     def _evaluated(self, term: A.Term, bound: frozenset[str]) -> None:
         """Function calls and arithmetic inside ``term`` need bound variables."""
         for sub in self._evaluable_subterms(term):
-            from .printer import print_term
-
             for v in var_occurrences(sub):
                 if v.anonymous or v.name not in bound:
                     self._problem(v, f"{_name(v)} is not bound when {print_term(sub)} is evaluated")
@@ -334,8 +331,6 @@ class ModeAnalysis:
         return bound | frozenset(text_variables(c.text))
 
     def _Comparison(self, c: A.Comparison, bound):
-        from .printer import print_term
-
         left, right = c.left, c.right
         self._evaluated(left, bound)
         self._evaluated(right, bound)
@@ -391,8 +386,6 @@ class ModeAnalysis:
         return self._call(t, args, sigs, callee.default_mode, bound)
 
     def _call(self, t: A.Term, args, sigs, default: str, bound: frozenset[str]) -> frozenset[str]:
-        from .printer import print_term
-
         for a in args:
             self._evaluated(a, bound)
         chosen = None
@@ -418,8 +411,6 @@ class ModeAnalysis:
         return frozenset(out)
 
     def _apply(self, t: A.Apply, bound: frozenset[str]) -> frozenset[str]:
-        from .printer import print_term
-
         fn = t.fn
         self.require(fn, bound, f"the relation of {print_term(t)}")
         code = None
@@ -527,7 +518,7 @@ def ground_action_violations(program: Program, info: ProcedureInfo) -> list[Ungr
     are not included: :func:`guard_mode_problems` reports those.
 
     The analysis trusts the declarations (a ``?`` argument is ground when the
-    call succeeds; :func:`tr_proofs.lang.check.check_program` checks that each
+    call succeeds; :func:`tr_proofs.program.check.check_program` checks that each
     rule of a relation binds its ``?`` arguments).  A call of a name with no
     declaration at all (undefined, or defined in a file that was not given) is
     taken to bind everything it mentions: check_program reports such a call as

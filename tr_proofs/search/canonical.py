@@ -1,0 +1,174 @@
+"""Canonical counterexamples: among the lassos of one length that violate a
+property, the one with the fewest percept facts, then the earliest loop start,
+then the lexicographically least facts, choices and environment values (0 and
+the theory's own numbers first).
+
+So a counterexample is small, and it is the same whatever else the solver was
+asked before (the same with ``--jobs 1`` and ``--jobs 8``).  Untrusted search:
+only sat answers are used, nothing is proved, and a canonical lasso is
+reported only once the reference semantics has confirmed it
+(:func:`~tr_proofs.search.decode.confirm`); where it does not, or cannot be
+had within the budget, the lasso found first is kept.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from fractions import Fraction
+from typing import Optional
+
+import z3
+
+from ..diagnostics import UnsupportedError
+from ..encode.bmc import TraceEncoder
+from ..lang import ast as A
+from ..lang import formula as L
+from ..solver import SolverQuery, SolverSettings, new_solver
+from .decode import confirm, decode_lasso
+
+
+def canonical_counterexample(enc, prop: L.Formula, found, *, settings: SolverSettings, numbers: list[Fraction],
+                             budget: float = 5.0):
+    """The canonical lasso of the length of ``found`` that violates ``prop``
+    in the theory encoding ``enc`` (see the module docstring), or ``found`` if
+    it cannot be had cheaply or does not re-check.  ``numbers``: the values an
+    environment or percept number tries after 0 (:func:`theory_numbers`)."""
+    canonical = canonical_lasso(enc, prop, len(found.trace.states), settings=settings, numbers=numbers, budget=budget)
+    return canonical if canonical is not None else found
+
+
+def canonical_lasso(enc, prop: L.Formula, k: int, *, settings: SolverSettings, numbers: list[Fraction],
+                    budget: float = 5.0):
+    """The canonical lasso of k states that violates ``prop``, if there is one,
+    it can be had cheaply and the reference semantics confirms it; else None."""
+    lq = TraceEncoder(enc).lasso_query(prop, k, description=f"the canonical lasso of {k} states")
+    search = _ModelSearch(lq.query, settings, budget)
+    if not search.start():
+        return None
+    states = [enc.state(i) for i in range(k)]
+    flags = [b for st in states for b in st.percepts.present.values()]
+    flags += [flag for st in states for rows in st.percepts.slots.values() for flag, _ in rows]
+    search.fewest(flags)
+    for _, lit in lq.loop.targets:
+        if search.prefer(lit):
+            break
+    for f in flags:
+        search.prefer(z3.Not(f))
+    for st in states:
+        for choices in st.choices.values():
+            for ch in choices:
+                if ch.sel is not None and search.prefer(ch.sel):
+                    break
+    for st in states:
+        for name, var in enc.theory.env.items():
+            info = enc.sorts.info(var.type)
+            for x in (st.env[name], st.post[name]):
+                search.value(x, _candidates(enc, info, numbers))
+        for rows in st.percepts.slots.values():
+            for flag, vals in rows:
+                if search.holds(flag):
+                    for v in vals:
+                        search.value(v.expr, _candidates(enc, enc.sorts.info(v.type), numbers))
+    for _, const, type_name in lq.rigid.names:
+        search.value(const, _candidates(enc, enc.sorts.info(type_name), numbers))
+    try:
+        decoded = decode_lasso(enc, lq, search.model)
+    except UnsupportedError:
+        return None
+    if confirm(enc, decoded, prop).ok:
+        return decoded
+    return None
+
+
+class _ModelSearch:
+    """Lexicographic preferences over the models of a query, one incremental
+    solver: each preference is kept if the query stays satisfiable with it."""
+
+    def __init__(self, query: SolverQuery, settings: SolverSettings, budget: float):
+        self.solver = new_solver(settings, timeout=min(settings.timeout, 2.0))
+        for c in query.background:
+            self.solver.add(c)
+        for c in query.goal:
+            self.solver.add(c)
+        for _, c in query.labelled:
+            self.solver.add(c)
+        self.deadline = time.perf_counter() + budget
+        self.model: Optional[z3.ModelRef] = None
+
+    def start(self) -> bool:
+        if self.solver.check() != z3.sat:
+            return False
+        self.model = self.solver.model()
+        return True
+
+    def holds(self, c: z3.BoolRef) -> bool:
+        return z3.is_true(self.model.eval(c, model_completion=True))
+
+    def prefer(self, c: z3.BoolRef) -> bool:
+        """Keep ``c`` if some model of everything kept so far satisfies it."""
+        if self.holds(c):
+            # the current model already satisfies it: keep it without a check
+            self.solver.add(c)
+            return True
+        if time.perf_counter() > self.deadline:
+            return False
+        self.solver.push()
+        self.solver.add(c)
+        if self.solver.check() == z3.sat:
+            self.model = self.solver.model()
+            return True
+        self.solver.pop()
+        return False
+
+    def fewest(self, flags: list[z3.BoolRef]) -> None:
+        """Lower the number of true ``flags`` while the query stays satisfiable."""
+        if not flags:
+            return
+        n = sum(1 for f in flags if self.holds(f))
+        while n > 0 and self.prefer(z3.PbLe([(f, 1) for f in flags], n - 1)):
+            n = sum(1 for f in flags if self.holds(f))
+        # keep the minimum for the preferences that follow (the current model has it)
+        self.prefer(z3.PbLe([(f, 1) for f in flags], n))
+
+    def value(self, x: z3.ExprRef, candidates: list[z3.ExprRef]) -> None:
+        """Fix ``x`` to the first candidate some model allows, else to its value
+        in the current model."""
+        for c in candidates:
+            if c.sort() == x.sort() and self.prefer(x == c):
+                return
+        self.solver.add(x == self.model.eval(x, model_completion=True))
+
+
+def _candidates(enc, info, numbers: list[Fraction]) -> list[z3.ExprRef]:
+    if info.kind == "bool":
+        return [z3.BoolVal(False), z3.BoolVal(True)]
+    if info.kind in ("enum", "range"):
+        return [enc.sorts.const(v, info.name) for v in info.values]
+    if info.kind == "num":
+        return [z3.RealVal(f"{x.numerator}/{x.denominator}") for x in numbers]
+    if info.kind == "int":
+        return [z3.IntVal(x.numerator) for x in numbers if x.denominator == 1]
+    return []
+
+
+def theory_numbers(theory, limit: int = 16) -> list[Fraction]:
+    """0 and the numbers written in the theory's modules, smallest magnitude first."""
+    found: set[Fraction] = {Fraction(0)}
+    seen: set[int] = set()
+    stack: list = [theory.modules]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, A.Num):
+            found.add(x.value)
+            continue
+        if x is None or isinstance(x, (str, int, float, bool, Fraction)) or id(x) in seen:
+            continue
+        seen.add(id(x))
+        if isinstance(x, dict):
+            stack.extend(x.values())
+        elif isinstance(x, (list, tuple, set, frozenset)):
+            stack.extend(x)
+        elif dataclasses.is_dataclass(x) and not isinstance(x, type):
+            stack.extend(getattr(x, f.name) for f in dataclasses.fields(x) if f.name not in ("span", "meta", "source"))
+    return sorted(found, key=lambda v: (abs(v), v < 0))[:limit]
