@@ -229,7 +229,7 @@ def vacuity(kt: KernelTheory, *, bound: int, settings: SolverSettings) -> Outcom
                            notes=[f"{', '.join(labels)} conflict: no trace prefix of {states} satisfies them all"
                                   " (a minimal conflicting set, minimised by deletion)"],
                            theorem=r)
-        if r.verdict is None:
+        if r.bounded:
             # the prefix is impossible only in a bounded encoding
             return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {n_states(k)}, but only in a bounded encoding: {r.reason}"])
         if r.verdict.status == "unknown":

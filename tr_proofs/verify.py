@@ -113,7 +113,7 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
         r = state_validity(kt, body, settings)
         if isinstance(r, Theorem):
             return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
-        if r.verdict is None:
+        if r.bounded:
             # valid in every state the bounded encoding represents: no lasso of
             # it can violate the property, and a proof resting on the bound is none
             notes.append("every state of the bounded encoding satisfies the property, so no lasso search can refute it; "
@@ -167,7 +167,7 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
             r = k_induction(kt, prop, k, settings)
             if isinstance(r, Theorem):
                 return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
-            if r.verdict is None:
+            if r.bounded:
                 # base and step hold on the bounded encoding: no lasso of it violates the property
                 notes.insert(0, f"no counterexample up to bound {k}, and k-induction (k = {k}) closes on the bounded encoding, "
                                 "so no lasso of it violates the property; it is not proved because " + r.reason)

@@ -1,7 +1,16 @@
 """The kernel's inference rules for trace properties.
 
 Every rule here either returns a :class:`~tr_proofs.kernel.theorem.Theorem` or
-a :class:`Failure` saying why not; none trusts a caller's claim.  A rule that
+a :class:`Failure` saying why not; none trusts a caller's claim.  The kernel's
+one failure convention: a rule applied where it does not apply (a premise or
+formula of the wrong shape, a label the theory lacks) raises
+:class:`~tr_proofs.diagnostics.RuleError` naming the rule; a rule that applies
+but whose Z3 query is not unsat (sat, unknown, a timeout, unsat only on a
+bounded encoding) returns a value saying so (:class:`Failure` here,
+:class:`~tr_proofs.kernel.proof_rules.LocalStep` without a theorem for a local
+step), never raises; :class:`~tr_proofs.diagnostics.SoundnessError` is a broken
+invariant of the kernel (a forged theorem, premises of two kernel theories),
+never a verdict.  A rule that
 rests on Z3 builds its own queries from the theory encoding and decides them
 through :func:`~tr_proofs.kernel.oracle.discharge`; an encoding that
 restricts the state space (bounded fact slots, an unfolding depth, unnamed
@@ -51,12 +60,16 @@ from .theory import KernelTheory, kernel_theory
 
 @dataclass
 class Failure:
-    """Why a rule did not produce a theorem: a countermodel (``verdict.model``),
-    an unknown or a timeout from Z3, or a bound the proof would rest on."""
+    """Why a rule that applies did not produce a theorem: a countermodel
+    (``verdict.model``), an unknown or a timeout from Z3 (``verdict``), Z3's
+    unsat only on a bounded encoding (``bounded``: the proof would rest on the
+    bound), or a witness the reference semantics does not confirm.  A value,
+    not an exception: the claim is unproved, the step was not wrong."""
 
     reason: str
     verdict: Optional[Verdict] = None
     checks: list[Check] = field(default_factory=list)
+    bounded: bool = False
 
     @property
     def countermodel(self) -> bool:
@@ -104,7 +117,7 @@ def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
         return Failure(f"the step case for k = {k} is {_word(step)}", step, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     labels = _with_bounds(encoding, base.labels_used + step.labels_used)
     return Theorem(_KERNEL, kt, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
 
@@ -133,7 +146,7 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
         return Failure(f"a prefix of {k} states is {'possible' if v.status == 'sat' else _word(v)}", v, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     return Theorem(_KERNEL, kt, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
                    labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
 
@@ -154,7 +167,7 @@ def state_validity(kt: KernelTheory, body: L.Formula,
         return Failure(f"the state formula is {_word(v)}", v, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     return Theorem(_KERNEL, kt, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
                    checks=tuple(checks))
 
@@ -236,7 +249,7 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
             return failed
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
     return Theorem(_KERNEL, kt, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
                    checks=tuple(checks))
@@ -353,6 +366,6 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
         return Failure(f"the stronger antecedent does not imply the weaker one ({_word(v)})", v, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     return Theorem(_KERNEL, kt, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
                    premises=(th,), labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
