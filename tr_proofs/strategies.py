@@ -30,6 +30,7 @@ from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
 from .lang import ast as A
 from .lang import formula as L
+from .lang.printer import print_formula
 from .logic.theory import Theory
 from .search.decode import decode_lasso
 from .solver import SolverSettings, decide
@@ -245,6 +246,4 @@ def n_states(k: int) -> str:
 
 
 def _show(f: L.Formula) -> str:
-    from .lang.printer import print_formula
-
     return print_formula(f)

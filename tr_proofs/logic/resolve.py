@@ -29,6 +29,10 @@ from typing import Iterator, Optional
 from ..diagnostics import DiagnosticSink, InputError, Span
 from ..lang import ast as A
 from ..lang import formula as L
+from ..lang.printer import print_type
+from ..program.builtins import builtin_relation
+from ..program.check import check_ground_call, primitive_action_signature, reachable_procedures, term_fits_type
+from ..program.model import ActionInfo
 
 @dataclass(frozen=True)
 class Assumption:
@@ -111,8 +115,6 @@ def _check_actuated(theory, sink: DiagnosticSink) -> None:
 
 
 def _check_task(theory, sink: DiagnosticSink) -> None:
-    from ..program.check import check_ground_call
-
     check_ground_call(theory.program, theory.task, sink, what="task")
 
 
@@ -143,8 +145,6 @@ def _term_env_refs(t: A.Term) -> Iterator[str]:
 
 
 def _show_type(t: Optional[A.TypeExpr]) -> str:
-    from ..lang.printer import print_type
-
     return print_type(t) if t is not None else "?"
 
 
@@ -503,8 +503,6 @@ class Resolver:
     def _reachable(self, call: A.Term, span) -> None:
         """A procedure call that the task can never reach makes active(C, N) and
         do C false: worth a warning, since it is likely a mistake."""
-        from ..program.check import reachable_procedures
-
         task = self.theory.task
         if not isinstance(task, (A.Compound, A.Atom)):
             return
@@ -522,15 +520,10 @@ class Resolver:
         name, arity = A.call_key(term)
         kind = self.program.kind_of(name)
         if kind is None and "action" in kinds:
-            from ..program.check import primitive_action_signature
-            from ..program.model import ActionInfo
-
             legacy = primitive_action_signature(self.program, name)
             if legacy is not None:
                 return self._typed_args(term, ActionInfo(legacy, "tel_action"), span, local_ok)
         if kind not in kinds:
-            from ..program.builtins import builtin_relation
-
             what = " or ".join(kinds)
             builtin = builtin_relation(name) if "relation" in kinds and kind is None else None
             if builtin is not None:
@@ -564,8 +557,6 @@ class Resolver:
                 self._note_type(arg.name, ptype, arg.span)
                 self._declared_fits(arg, ptype, name, span)
             elif ptype is not None and not isinstance(arg, A.Var):
-                from ..program.check import term_fits_type
-
                 problem = term_fits_type(self.program, arg, ptype)
                 if problem:
                     self.sink.error(arg.span or span, problem)

@@ -38,6 +38,9 @@ from typing import Iterable, Optional
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
+from ..runtime.evaluate import evaluate_call
+from ..runtime.solve import Solver
+from ..runtime.store import BeliefStore
 from ..runtime.terms import same_value, term_key
 from ..lang import formula as L
 from .ltl import Lasso, holds as ltl_holds
@@ -89,8 +92,6 @@ class TraceSemantics:
     """Formulas evaluated on one explicit lasso of one theory and task."""
 
     def __init__(self, theory: Theory, task: A.Term, trace: LassoTrace, *, stop_at_errors: bool = False):
-        from ..runtime.solve import Solver
-
         # stop_at_errors: a state where evaluating a call's rules raises is a
         # robot that has stopped there (the chain down to that call, no
         # actions), not a failure of the semantics
@@ -116,9 +117,6 @@ class TraceSemantics:
         return ev
 
     def _evaluate(self, i: int, previous):
-        from ..runtime.evaluate import evaluate_call
-        from ..runtime.store import BeliefStore
-
         store = BeliefStore(self.program, self.trace.states[i].percepts)
         return evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=previous,
                              stop_at_errors=self.stop_at_errors)
@@ -155,8 +153,6 @@ class TraceSemantics:
         return ev.error is not None and value_equal(ev.stuck_call, call)
 
     def store(self, i: int):
-        from ..runtime.store import BeliefStore
-
         ev = self.evaluation(i)
         return BeliefStore(self.program, self.trace.states[i].percepts, ev.do_facts)
 

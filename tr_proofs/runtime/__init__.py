@@ -11,31 +11,8 @@ Data flows through the modules in this order:
 * :mod:`.simulate`: a run over percept batches, one step per batch.
 
 The Z3 encoding takes this runtime as its reference semantics.
+
+The package re-exports nothing: importing one module (the reference semantics
+needs ``solve``, ``evaluate`` and ``store``) runs this file, and a re-export
+here would put percept files and simulation runs in the trusted base.
 """
-
-from .control import ControlAction, control_actions
-from .evaluate import Evaluation, Firing, check_task, evaluate_call
-from .percepts import PerceptTrace, format_percepts, parse_percepts, read_percepts, write_percepts
-from .simulate import SimulationError, SimulationStep, iter_simulate, simulate
-from .solve import Solver
-from .store import BeliefStore
-
-__all__ = [
-    "BeliefStore",
-    "Solver",
-    "Firing",
-    "Evaluation",
-    "evaluate_call",
-    "check_task",
-    "ControlAction",
-    "control_actions",
-    "PerceptTrace",
-    "read_percepts",
-    "parse_percepts",
-    "format_percepts",
-    "write_percepts",
-    "SimulationStep",
-    "SimulationError",
-    "simulate",
-    "iter_simulate",
-]
