@@ -293,14 +293,14 @@ def test_a_lazy_import_that_closes_a_cycle_is_found(tmp_path):
 
 def test_a_cycle_between_packages_is_found(tmp_path):
     root = _tree(tmp_path, {
-        "syntax.parser": "from ..logic import formula\n",
-        "logic.formula": "X = 1\n",
+        "syntax.parser": "from ..logic import shapes\n",
+        "logic.shapes": "X = 1\n",
         "logic.theory": "from ..syntax.parser import parse\n",
     })
     _, graph, _ = import_graph(root)
     assert module_cycles(graph) == []
     assert package_cycles(graph) == [frozenset({"syntax", "logic"})]
-    assert set(layer_violations(graph)) == {("tr_proofs.syntax.parser", "tr_proofs.logic.formula")}
+    assert set(layer_violations(graph)) == {("tr_proofs.syntax.parser", "tr_proofs.logic.shapes")}
 
 
 def test_a_kernel_import_of_search_is_forbidden(tmp_path):
