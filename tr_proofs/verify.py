@@ -25,10 +25,10 @@ from .kernel.rules import k_induction, state_validity
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
 from .lang import ast as A
-from .logic import formula as L
+from .lang import formula as L
 from .logic.shapes import inductive_body
 from .logic.theory import Theory
-from .obligations.discharge import Outcome, theory_vacuity
+from .strategies import Outcome, theory_vacuity
 from .search.decode import DecodedLasso, confirm, decode_lasso
 from .search.lasso import incremental
 from .strategies import progress_theorem
@@ -79,7 +79,7 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
 
     With ``vacuity``, a result that is not refuted (a refutation is a
     consistent trace) also carries the theory's vacuity obligation
-    (:func:`~tr_proofs.obligations.discharge.theory_vacuity`): when it is
+    (:func:`~tr_proofs.strategies.theory_vacuity`): when it is
     refuted, the assumptions admit no trace and ``vacuous`` is true."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
@@ -113,7 +113,7 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
         r = state_validity(kt, body, settings)
         if isinstance(r, Theorem):
             return VerifyResult("proved", "state validity (one symbolic state)", elapsed(), bound, r.labels, theorem=r)
-        if r.verdict is None:
+        if r.bounded:
             # valid in every state the bounded encoding represents: no lasso of
             # it can violate the property, and a proof resting on the bound is none
             notes.append("every state of the bounded encoding satisfies the property, so no lasso search can refute it; "
@@ -167,7 +167,7 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
             r = k_induction(kt, prop, k, settings)
             if isinstance(r, Theorem):
                 return VerifyResult("proved", f"k-induction (k = {k})", elapsed(), bound, r.labels, theorem=r, notes=notes)
-            if r.verdict is None:
+            if r.bounded:
                 # base and step hold on the bounded encoding: no lasso of it violates the property
                 notes.insert(0, f"no counterexample up to bound {k}, and k-induction (k = {k}) closes on the bounded encoding, "
                                 "so no lasso of it violates the property; it is not proved because " + r.reason)

@@ -1,9 +1,18 @@
 """The kernel's inference rules for trace properties.
 
 Every rule here either returns a :class:`~tr_proofs.kernel.theorem.Theorem` or
-a :class:`Failure` saying why not; none trusts a caller's claim.  A rule that
+a :class:`Failure` saying why not; none trusts a caller's claim.  The kernel's
+one failure convention: a rule applied where it does not apply (a premise or
+formula of the wrong shape, a label the theory lacks) raises
+:class:`~tr_proofs.diagnostics.RuleError` naming the rule; a rule that applies
+but whose Z3 query is not unsat (sat, unknown, a timeout, unsat only on a
+bounded encoding) returns a value saying so (:class:`Failure` here,
+:class:`~tr_proofs.kernel.proof_rules.LocalStep` without a theorem for a local
+step), never raises; :class:`~tr_proofs.diagnostics.SoundnessError` is a broken
+invariant of the kernel (a forged theorem, premises of two kernel theories),
+never a verdict.  A rule that
 rests on Z3 builds its own queries from the theory encoding and decides them
-through :func:`~tr_proofs.kernel.discharge.discharge`; an encoding that
+through :func:`~tr_proofs.kernel.oracle.discharge`; an encoding that
 restricts the state space (bounded fact slots, an unfolding depth, unnamed
 values of an open enumeration) never yields a theorem.
 
@@ -38,29 +47,36 @@ from typing import Optional
 
 import z3
 
-from ..diagnostics import RuleError, SoundnessError
-from ..logic import formula as L
+from ..diagnostics import RuleError, RuntimeEvalError, SoundnessError, UnsupportedError
+from ..encode.bmc import TraceEncoder
+from ..lang import formula as L
+from ..lang.printer import print_formula
+from ..logic.semantics import TraceSemantics
 from ..logic.shapes import inductive_body, negate
-from .discharge import Query, SolverSettings, Verdict, discharge
+from .oracle import SolverQuery, SolverSettings, Verdict, discharge
 from .theorem import _KERNEL, Check, Theorem
 from .theory import KernelTheory, kernel_theory
 
 
 @dataclass
 class Failure:
-    """Why a rule did not produce a theorem: a countermodel (``verdict.model``),
-    an unknown or a timeout from Z3, or a bound the proof would rest on."""
+    """Why a rule that applies did not produce a theorem: a countermodel
+    (``verdict.model``), an unknown or a timeout from Z3 (``verdict``), Z3's
+    unsat only on a bounded encoding (``bounded``: the proof would rest on the
+    bound), or a witness the reference semantics does not confirm.  A value,
+    not an exception: the claim is unproved, the step was not wrong."""
 
     reason: str
     verdict: Optional[Verdict] = None
     checks: list[Check] = field(default_factory=list)
+    bounded: bool = False
 
     @property
     def countermodel(self) -> bool:
         return self.verdict is not None and self.verdict.status == "sat"
 
 
-def _check(query: Query, verdict: Verdict) -> Check:
+def _check(query: SolverQuery, verdict: Verdict) -> Check:
     return Check(query.description, verdict.labels_used, verdict.seconds)
 
 
@@ -80,8 +96,6 @@ def _restricted(encoding) -> Optional[str]:
 def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
                 settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P by k-induction (k ≥ 1), or a Failure."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
 
     if k < 1:
@@ -103,7 +117,7 @@ def k_induction(kt: KernelTheory, prop: L.Formula, k: int,
         return Failure(f"the step case for k = {k} is {_word(step)}", step, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     labels = _with_bounds(encoding, base.labels_used + step.labels_used)
     return Theorem(_KERNEL, kt, prop, rule=f"k-induction (k = {k})", labels=labels, checks=tuple(checks))
 
@@ -122,8 +136,6 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
     give a model of the premise (its first k states, and its first k states or
     2k environment positions satisfy each pre), so there is none, and G false
     holds of every consistent trace."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     if k < 1:
         raise RuleError("inconsistent prefix", f"a prefix needs at least one state, not {k}")
@@ -134,7 +146,7 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
         return Failure(f"a prefix of {k} states is {'possible' if v.status == 'sat' else _word(v)}", v, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     return Theorem(_KERNEL, kt, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
                    labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
 
@@ -142,13 +154,11 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
 def state_validity(kt: KernelTheory, body: L.Formula,
                    settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
     """T, C ⊢ G P for a state formula P that holds in every consistent state."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     if L.is_temporal(body):
         raise RuleError("state validity", "state validity applies to a temporal-free formula")
     te = TraceEncoder(encoding)
-    q = Query("state validity")
+    q = SolverQuery("state validity")
     te.add_state(q, 0)
     q.goal.append(z3.Not(encoding.state_formula(body, 0, {})))
     v = discharge(q, settings)
@@ -157,7 +167,7 @@ def state_validity(kt: KernelTheory, body: L.Formula,
         return Failure(f"the state formula is {_word(v)}", v, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     return Theorem(_KERNEL, kt, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
                    checks=tuple(checks))
 
@@ -192,8 +202,6 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     m ≥ i: a contradiction.  For π = G(A ⇒ F B), A at 2i+1 is enough and (b)
     is not needed.
     """
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     a = kt.theory.assumption(physics_label)
     if a is None or a.kind != "physics":
@@ -208,7 +216,7 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     checks: list[Check] = []
     labels: list[str] = [a.tag]
 
-    def need(q: Query) -> Optional[Failure]:
+    def need(q: SolverQuery) -> Optional[Failure]:
         v = discharge(q, settings)
         checks.append(_check(q, v))
         if not v.unsat:
@@ -216,14 +224,14 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
         labels.extend(x for x in v.labels_used if x not in labels)
         return None
 
-    q = Query(f"(a) {_show(active)} gives A in ε′")
+    q = SolverQuery(f"(a) {_show(active)} gives A in ε′")
     te.add_state(q, 0)
     q.goal.append(z3.And(encoding.state_formula(active, 0, {}), z3.Not(encoding.env_formula(cond, 1, {}))))
     failed = need(q)
     if failed:
         return failed
     if weak_until:
-        q = Query("(b) A carries over from ε′_i to ε_i+1 while the rule stays active")
+        q = SolverQuery("(b) A carries over from ε′_i to ε_i+1 while the rule stays active")
         te.add_state(q, 0)
         te.add_state(q, 1)
         te.add_transition(q, 0, 1)
@@ -233,7 +241,7 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
         if failed:
             return failed
     for position, where in ((0, "ε"), (1, "ε′")):
-        q = Query(f"({'c' if position == 0 else 'd'}) B in {where} ends {_show(active)}")
+        q = SolverQuery(f"({'c' if position == 0 else 'd'}) B in {where} ends {_show(active)}")
         te.add_state(q, 0)
         q.goal.append(z3.And(encoding.env_formula(goal, position, {}), encoding.state_formula(active, 0, {})))
         failed = need(q)
@@ -241,7 +249,7 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
             return failed
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     statement = L.Always(L.Implies(active, L.Eventually(negate(active))))
     return Theorem(_KERNEL, kt, statement, rule=f"physics progress by {a.tag}", labels=_with_bounds(encoding, labels),
                    checks=tuple(checks))
@@ -289,10 +297,6 @@ def witness(kt: KernelTheory, trace, claim: Optional[L.Formula], description: st
     ``claim`` None: the claim is that a consistent trace exists at all (the
     assumptions are not vacuous).  The lasso is re-checked here by the
     reference semantics; the solver that found it is not trusted."""
-    from ..logic.semantics import TraceSemantics
-
-    from ..diagnostics import RuntimeEvalError, UnsupportedError
-
     kernel_theory(kt)
     sem = TraceSemantics(kt.theory, kt.task, trace)
     try:
@@ -309,8 +313,6 @@ def witness(kt: KernelTheory, trace, claim: Optional[L.Formula], description: st
 
 
 def _show(f: L.Formula) -> str:
-    from ..lang.printer import print_formula
-
     return print_formula(f)
 
 
@@ -344,8 +346,6 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
 
     With P = ¬up_j (no earlier rule active, C still executing) and
     P′ = active(C, j) this turns physics progress into progress(C, j)."""
-    from ..encode.bmc import TraceEncoder
-
     encoding = kernel_theory(kt).encoding()
     if not isinstance(th, Theorem) or not th.closed or th.exists:
         raise RuleError("stronger antecedent", "the premise is not a closed theorem about every trace")
@@ -357,7 +357,7 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
     if L.is_temporal(stronger) or L.is_temporal(f.arg.left):
         raise RuleError("stronger antecedent", "the antecedents must be state formulas")
     te = TraceEncoder(encoding)
-    q = Query("the stronger antecedent implies the weaker")
+    q = SolverQuery("the stronger antecedent implies the weaker")
     te.add_state(q, 0)
     q.goal.append(z3.And(encoding.state_formula(stronger, 0, {}), z3.Not(encoding.state_formula(f.arg.left, 0, {}))))
     v = discharge(q, settings)
@@ -366,6 +366,6 @@ def weaken_antecedent(kt: KernelTheory, th: Theorem, stronger: L.Formula,
         return Failure(f"the stronger antecedent does not imply the weaker one ({_word(v)})", v, checks)
     bounded = _restricted(encoding)
     if bounded:
-        return Failure(bounded, None, checks)
+        return Failure(bounded, None, checks, bounded=True)
     return Theorem(_KERNEL, kt, L.Always(L.Implies(stronger, f.arg.right)), rule="stronger antecedent",
                    premises=(th,), labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))

@@ -38,8 +38,11 @@ from typing import Iterable, Optional
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
-from ..runtime.terms import term_key
-from . import formula as L
+from ..runtime.evaluate import evaluate_call
+from ..runtime.solve import Solver
+from ..runtime.store import BeliefStore
+from ..runtime.terms import same_value, term_key
+from ..lang import formula as L
 from .ltl import Lasso, holds as ltl_holds
 from .theory import Theory
 
@@ -73,8 +76,6 @@ class LassoTrace:
 
 def value_equal(a: A.Term, b: A.Term) -> bool:
     """Equality by value, as the runtime compares terms (3 = 3.0)."""
-    from ..runtime.terms import same_value
-
     return same_value(a, b)
 
 
@@ -91,8 +92,6 @@ class TraceSemantics:
     """Formulas evaluated on one explicit lasso of one theory and task."""
 
     def __init__(self, theory: Theory, task: A.Term, trace: LassoTrace, *, stop_at_errors: bool = False):
-        from ..runtime.solve import Solver
-
         # stop_at_errors: a state where evaluating a call's rules raises is a
         # robot that has stopped there (the chain down to that call, no
         # actions), not a failure of the semantics
@@ -118,9 +117,6 @@ class TraceSemantics:
         return ev
 
     def _evaluate(self, i: int, previous):
-        from ..runtime.evaluate import evaluate_call
-        from ..runtime.store import BeliefStore
-
         store = BeliefStore(self.program, self.trace.states[i].percepts)
         return evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=previous,
                              stop_at_errors=self.stop_at_errors)
@@ -157,8 +153,6 @@ class TraceSemantics:
         return ev.error is not None and value_equal(ev.stuck_call, call)
 
     def store(self, i: int):
-        from ..runtime.store import BeliefStore
-
         ev = self.evaluation(i)
         return BeliefStore(self.program, self.trace.states[i].percepts, ev.do_facts)
 
