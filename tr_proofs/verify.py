@@ -21,7 +21,7 @@ from typing import Optional
 from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder
 from .solver import SolverSettings, z3_version
-from .kernel.rules import k_induction, state_validity
+from .kernel.rules import initial_state, k_induction, state_validity
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
 from .lang import ast as A
@@ -121,6 +121,14 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
             return unknown("state validity on a bounded encoding", bound)
         if not r.countermodel:
             notes.append(r.reason)
+    if not L.is_temporal(prop):
+        # a state formula is a claim about state 0: init and one state decide it
+        r = initial_state(kt, prop, settings)
+        if isinstance(r, Theorem):
+            return VerifyResult("proved", "initial state (init and one symbolic state)", elapsed(), bound, r.labels, theorem=r)
+        if r.verdict is None:
+            notes.append("the initial state satisfies the property on the bounded encoding; it is not proved because " + r.reason)
+            return unknown("initial state on a bounded encoding", bound)
     if progress:
         thm, method, tried = progress_theorem(kt, prop, settings)
         if thm is not None:

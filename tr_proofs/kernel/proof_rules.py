@@ -10,6 +10,7 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
 
     Γ ⊢ φ@p  (φ@p ∈ Γ)                                           hypothesis
     Γ ⊢ φ@p  by Z3 on one or two symbolic states                 local
+             (citing (init): states 0 and 1, with init at state 0)
     Γ ⊢ Gφ@p    q ≥ p   ⟹   Γ ⊢ φ@q                              G elimination
     j fresh, j ≥ p; Γ ⊢ φ@j   ⟹   Γ ⊢ Gφ@p                       G introduction (states)
     j fresh; Γ ⊢ φ@ε_j, φ@ε′_j (j ≥ i)   ⟹   Γ ⊢ Gφ@ε_i          G introduction (environment)
@@ -332,13 +333,16 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     window system assumptions between b and b+1) and the hypotheses, each
     tracked; unsat proves the goal.  Returns a :class:`LocalStep`: the
     theorem or None, the labels and hypotheses Z3 needed, and its verdict."""
+    from ..encode.state import INIT
     from ..logic.theory import ACTION, FRAME
 
     encoding = kernel_theory(kt).encoding()
     theory = kt.theory
     goal = target.goal
     for lab in labels:
-        _need(lab in (ACTION, FRAME) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
+        _need(lab in (ACTION, FRAME, INIT) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
+    if INIT in labels:
+        _need(bool(theory.init), "the theory has no init: (init) states nothing")
     _need(_local_formula(goal.formula, goal.pos), "a local step proves a formula without temporal operators (or X on one)")
     index = goal.pos.index
     usable: list[tuple[str, AnyFact]] = []
@@ -366,6 +370,8 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
         lo = min(a for a, _ in offsets)
         hi = max(b for _, b in offsets)
     _need(hi - lo <= 1, "a local step spans at most two consecutive states")
+    # (init) constrains the first state: symbolic state 0 must be state 0 itself
+    _need(INIT not in labels or (index is None and lo == 0), f"(init) holds at state 0 (and e(0), e'(0)), not at {goal.pos}")
     q = Query(f"local step: {goal}")
     states = list(range(hi - lo + 1))
     for s in states:
@@ -380,6 +386,9 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
             if a.tag in labels and a.kind in ("sensor", "action"):
                 q.add(a.tag, encoding.assertion_constraint(a, s))
 
+    if INIT in labels:
+        for f in theory.init:
+            q.add(INIT, encoding.state_formula(f, 0, {}))
     for a in theory.assumptions:
         if a.tag in labels and a.kind == "system":
             w = window_assumption(a.formula)

@@ -24,6 +24,12 @@ State validity (the case k = 0: no hypothesis, no base)::
     ───────────────────────────────────────────────────  state validity
                           T, C ⊢ G P
 
+Initial state (a state formula P about state 0, from ``init``)::
+
+      Init ∧ Cons(0) ⊨ P(0)                            (Z3 unsat)
+    ───────────────────────────────────────────────────  initial state
+                          T, C ⊢ P
+
 Inconsistent prefix (the vacuity check; pre_n below, at the rule)::
 
       Init ∧ Cons(0..k−1) ∧ ⋀ pre(LTL assumptions) ⊨ ⊥   (Z3 unsat)
@@ -159,6 +165,29 @@ def state_validity(kt: KernelTheory, body: L.Formula,
     if bounded:
         return Failure(bounded, None, checks)
     return Theorem(_KERNEL, kt, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
+                   checks=tuple(checks))
+
+
+def initial_state(kt: KernelTheory, body: L.Formula,
+                  settings: SolverSettings = SolverSettings()) -> Theorem | Failure:
+    """T, C ⊢ P for a temporal-free P that holds in the first state of every
+    consistent trace: the theory's ``init`` and the constraints of one state
+    (the k-induction base for k = 1, without its step)."""
+    from ..encode.bmc import TraceEncoder
+
+    encoding = kernel_theory(kt).encoding()
+    if L.is_temporal(body):
+        raise RuleError("initial state", "the initial-state rule applies to a temporal-free formula")
+    q = TraceEncoder(encoding).base_query(body, 1)
+    q.description = "initial state"
+    v = discharge(q, settings)
+    checks = [_check(q, v)]
+    if not v.unsat:
+        return Failure(f"the formula at state 0 is {_word(v)}", v, checks)
+    bounded = _restricted(encoding)
+    if bounded:
+        return Failure(bounded, None, checks)
+    return Theorem(_KERNEL, kt, body, rule="initial state", labels=_with_bounds(encoding, v.labels_used),
                    checks=tuple(checks))
 
 

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional, Union
 
 from ..diagnostics import Diagnostic, InputError, RuleError, Span, UnsupportedError
+from ..encode.state import INIT
 from ..kernel import proof_rules as K
 from ..solver import SolverSettings, z3_version
 from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent
@@ -754,6 +755,11 @@ class Checker:
             return self._local(target, just, record)
         return self._structural(target, just.names, record)
 
+    def citable_labels(self) -> list[str]:
+        """The labels a local step may cite: the theory's assumptions, (Action),
+        (frame), and (init) when the theory has an init."""
+        return self.theory.labels() + [ACTION, FRAME] + ([INIT] if self.theory.init else [])
+
     def _temporal_assumption(self, label: str) -> bool:
         a = self.theory.assumption(label)
         if a is None:
@@ -787,9 +793,11 @@ class Checker:
         return th
 
     def _local(self, target: Sequent, just: Justification, record) -> Theorem:
-        missing = [lab for lab in just.labels if lab not in (ACTION, FRAME) and self.theory.assumption(lab) is None]
+        missing = [lab for lab in just.labels if lab not in self.citable_labels()]
         if missing:
-            have = ", ".join(self.theory.labels() + [ACTION, FRAME])
+            if missing == [INIT]:
+                raise StepFailure("the theory has no init: (init) states nothing")
+            have = ", ".join(self.citable_labels())
             raise StepFailure(f"the theory has no assumption {', '.join(missing)} (it has {have})")
         step = K.local(self.encoded(), target, list(just.labels), settings=self.settings,
                        hyp_names=list(just.names) if just.names else None)
