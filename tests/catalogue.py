@@ -460,3 +460,67 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
 
 __all__ = ["CASES", "Case", "assert_expected", "assert_proved", "assert_refuted_with", "assert_unknown", "case",
            "load_case", "theory_file", "theory_text", "verify_case"]
+
+
+# ------------------------------------------------------------ broken scripts
+#
+# The proof author's usual mistakes (issue 13), each a one-place edit of a
+# checked proof under proofs/.  The check must report exactly one error, at the
+# line of the mistake, with the caret on the bad token (``caret``: the text
+# the caret starts at) and, where the script or the theory has a near name, a
+# "did you mean" for it.
+
+PROOFS = REPO / "proofs"
+
+
+@dataclass(frozen=True)
+class BrokenScript:
+    name: str
+    proof: str  # a file under proofs/
+    old: str
+    new: str
+    line: str  # a fragment of the line the error must be at
+    message: str  # a fragment of the error message
+    caret: str  # the text the caret points at (the start of the line's step when it is the keyword)
+    did_you_mean: Optional[str] = None
+
+    def text(self) -> str:
+        source = (PROOFS / self.proof).read_text(encoding="utf-8")
+        if self.old not in source:
+            raise AssertionError(f"{self.name}: {self.old!r} is not in {self.proof}")
+        return source.replace(self.old, self.new, 1)
+
+    def write(self, directory: Path) -> Path:
+        """The broken script beside a copy of proofs/ (its theory path is relative)."""
+        (directory / "proofs").mkdir(exist_ok=True)
+        path = directory / "proofs" / f"{self.name}.trp"
+        path.write_text(self.text(), encoding="utf-8")
+        return path
+
+
+BROKEN_SCRIPTS = [
+    BrokenScript("missing_case", "approach_regression.trp",
+                 "  case stops:\n    show F not active(get_close_to(bottle), 2) at i from stops\n", "",
+                 line="cases not active(get_close_to(bottle), 2) at i", message="case 2 has no `case NAME:`", caret="cases"),
+    BrokenScript("wrong_label", "turn_regression.trp",
+                 "have sees: sees_bottle at j by (5), (frame)", "have sees: sees_bottle at j by (55), (frame)",
+                 line="have sees:", message="no assumption (55)", caret="(55)", did_you_mean="(5)"),
+    BrokenScript("procedure_typo", "turn_regression.trp",
+                 "  assume turning: active(get_close_to(bottle), 4) at i\n  % By the",
+                 "  assume turning: active(get_close_too(bottle), 4) at i\n  % By the",
+                 line="assume turning:", message="undefined procedure get_close_too", caret="get_close_too",
+                 did_you_mean="get_close_to"),
+    BrokenScript("obtain_shape", "turn_regression.trp",
+                 "obtain j, front: bot_in_front at e(j) | e'(j) from seen", "obtain j, front: bot_in_front at e(j) from seen",
+                 line="obtain j, front:", message="from seen the hit is", caret="obtain"),
+    BrokenScript("env_typo", "turn_regression.trp",
+                 "have no_front: not bot_in_front at e(j) from unseen", "have no_front: not bot_in_frnt at e(j) from unseen",
+                 line="have no_front:", message="undeclared environment variable bot_in_frnt", caret="bot_in_frnt",
+                 did_you_mean="bot_in_front"),
+    BrokenScript("fact_typo", "turn_regression.trp",
+                 "    show F sees_bottle at i from sees\n", "    show F sees_bottle at i from seess\n",
+                 line="from seess", message="no fact or theorem named seess", caret="seess", did_you_mean="sees"),
+    BrokenScript("index_typo", "turn_regression.trp",
+                 "have sees: sees_bottle at j by", "have sees: sees_bottle at jj by",
+                 line="have sees:", message="unknown index jj", caret="jj", did_you_mean="j"),
+]

@@ -108,13 +108,14 @@ def test_deleting_an_assumption_fails_the_check_at_a_named_step(tmp_path, label,
 # --------------------------------------------------------------- broken scripts
 
 
-def test_a_missing_case_leaves_the_goal_open_at_qed(tmp_path):
+def test_a_missing_case_is_named_at_its_cases_step(tmp_path):
     text = PAPER_PROOF.read_text()
     start = text.index("  case unseen:")
     end = text.index("\nqed", start)
     broken = text[:start] + text[end + 1:]
     path = write_script(tmp_path, broken)
-    assert_fails_at(path, line_of(broken, "qed"), "goal still open")
+    assert_fails_at(path, line_of(broken, "cases bot_in_front"), "case 2 has no `case NAME:`")
+    assert len(check_script(str(path)).errors) == 1  # not also "the goal still open" at qed
 
 
 def test_a_wrong_label_is_a_step_that_does_not_follow(tmp_path):

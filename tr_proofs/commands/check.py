@@ -63,8 +63,7 @@ def run(args, out) -> int:
             for s in t.steps:
                 indent = "  " * (s.depth + 1)
                 used = f"  [{', '.join(s.labels_used)}]" if s.labels_used else ""
-                what = (f"{s.name}: " if s.name and s.kind in ("have", "assume", "case", "obtain") else "") + (s.fact_text or s.text)
-                out.print(f"  {s.line:4d}  {_MARK.get(s.status, s.status):6s} {indent}{s.kind} {what}{used}  ({s.seconds:.2f}s)")
+                out.print(f"  {s.line:4d}  {_MARK.get(s.status, s.status):6s} {indent}{s.row_text()}{used}  ({s.seconds:.2f}s)")
         out.print("")
         proved = sum(1 for t in result.theorems if t.status == "proved")
         summary = f"{proved}/{len(result.theorems)} theorems proved"

@@ -33,6 +33,7 @@ hypothesis, a theorem proved earlier in the script).
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional, Union
@@ -50,6 +51,7 @@ from ..logic import formula as L
 from ..logic.shapes import window_assumption
 from ..logic.theory import ACTION, FRAME, Theory, load_theory, word_span
 from ..obligations.discharge import Outcome, theory_vacuity
+from .names import hint_for, token_span
 from .script import Definition, FactSpec, Justification, PosSpec, ProofScript, Step, TheoremSpec, parse_script_file
 
 
@@ -74,12 +76,24 @@ class StepRecord:
     message: str = ""
     counterexample: Optional[str] = None
     warning: Optional[str] = None
+    span: Optional[Span] = None  # where the error points: the bad token, or the step
+    hint: Optional[str] = None
+    index: Optional[object] = None  # obtain: the index it introduces (kernel Index)
+
+    def row_text(self) -> str:
+        """The step as the step table prints it: its kind, name and fact, or,
+        when it established nothing, its script line as written."""
+        if self.fact_text:
+            named = f"{self.name}: " if self.name and self.kind in ("have", "assume", "case", "obtain") else ""
+            return f"{self.kind} {named}{self.fact_text}"
+        return self.text or self.kind
 
     def to_json(self) -> dict:
         return {"line": self.line, "kind": self.kind, "status": self.status, "rule": self.rule,
                 "fact": self.fact_text, "assumptions_used": self.labels_used, "assumptions_cited": self.cited,
                 "hypotheses_used": self.hyps_used, "goal_before": self.goal_before, "goal_after": self.goal_after,
-                "seconds": round(self.seconds, 3), "message": self.message or None, "warning": self.warning}
+                "seconds": round(self.seconds, 3), "message": self.message or None, "warning": self.warning,
+                "hint": self.hint}
 
 
 @dataclass
@@ -130,21 +144,35 @@ class CheckResult:
 
 
 class StepFailure(Exception):
-    def __init__(self, message: str, counterexample: Optional[str] = None):
+    """A step the checker cannot accept: the message, a countermodel, the
+    span of the bad token (the step's start otherwise), a hint (a near name,
+    the labels that would do), and how many of the steps after it belong to
+    it and are not checked (``skip``)."""
+
+    def __init__(self, message: str, counterexample: Optional[str] = None, *, span: Optional[Span] = None,
+                 hint: Optional[str] = None, skip: int = 0, token: Optional[str] = None):
         super().__init__(message)
+        self.token = token  # the bad name as written in the step: the caret goes there when span is None
         self.message = message
         self.counterexample = counterexample
+        self.span = span
+        self.hint = hint
+        self.skip = skip
 
 
 # --------------------------------------------------------------- the goals
 
 
 class Open:
-    """An open goal: a sequent still to prove, and what to do with its theorem."""
+    """An open goal: a sequent still to prove, and what to do with its theorem.
+    ``lacking``: the names (hypotheses, indices) that a failed step in scope
+    should have introduced; a step that uses one, or a Z3 step that fails
+    without them, is not checked (it is not a second error)."""
 
-    def __init__(self, seq: Sequent, done: Callable[[Theorem], None]):
+    def __init__(self, seq: Sequent, done: Callable[[Theorem], None], lacking: frozenset = frozenset()):
         self.seq = seq
         self.done = done
+        self.lacking = frozenset(lacking)
 
 
 class CaseSlot:
@@ -164,6 +192,8 @@ class CaseGroup:
         self.pos = pos
         self.names: list[Optional[str]] = [None, None]
         self.theorems: list[Optional[Theorem]] = [None, None]
+        self.admit = False  # the cases step failed: its cases are checked, the goal is admitted
+        self.line = 0  # of the cases step
 
     def hyp(self, which: int) -> Fact:
         if which == 0:
@@ -172,7 +202,9 @@ class CaseGroup:
 
     def closed(self, which: int, th: Theorem) -> None:
         self.theorems[which] = th
-        if all(t is not None for t in self.theorems):
+        if all(t is not None for t in self.theorems) and self.admit:
+            self.parent.done(K.sorry(self.checker.kernel, self.parent.seq))
+        elif all(t is not None for t in self.theorems):
             th = K.excluded_middle(self.parent.seq, self.names[0], self.theorems[0], self.names[1], self.theorems[1], self.prop, self.pos)
             self.parent.done(th)
 
@@ -195,6 +227,9 @@ class Checker:
         self._encoded: dict[L.Formula, None] = {}  # the script formulas the encoding is built from, in order
         self.records: list[StepRecord] = []
         self.depth = 0
+        self._lacking: frozenset = frozenset()  # of the goal the current step works on
+        self._rest: list[Step] = []  # the steps after it in its block
+        self._pending_skip = 0
 
     # ---------------------------------------------------------- formulas
     def prepare(self, f: L.Formula, span: Optional[Span], definitions: Optional[dict[str, L.Formula]] = None) -> L.Formula:
@@ -363,7 +398,9 @@ class Checker:
     def position(self, spec: PosSpec, seq: Sequent, *, allow_new: Optional[str] = None) -> Pos:
         if spec.index is not None and spec.index not in seq.index_names() and spec.index != allow_new:
             known = ", ".join(sorted(seq.index_names())) or "none"
-            raise StepFailure(f"unknown index {spec.index} (the indices here: {known})")
+            span = token_span(self.script.source, spec.span, spec.index) if spec.span is not None else None
+            raise StepFailure(f"unknown index {spec.index} (the indices here: {known})", span=span, token=spec.index,
+                              hint=hint_for(spec.index, seq.index_names()))
         if spec.env is None:
             return Pos(STATE, spec.index, spec.offset)
         return Pos(ENV, spec.index, spec.offset, 1 if spec.env == "post" else 0)
@@ -409,8 +446,8 @@ class Checker:
         out = []
         for s in rec.steps:
             if s.status == "failed":
-                span = Span.point(self.script.source, s.line, s.column)
-                out.append(Diagnostic("error", s.message, span))
+                span = s.span or Span.point(self.script.source, s.line, s.column)
+                out.append(Diagnostic("error", s.message, span, s.hint))
         return out
 
     def warnings_of(self, theorems: list[TheoremRecord]) -> list[Diagnostic]:
@@ -470,28 +507,51 @@ class Checker:
     # ------------------------------------------------------------ blocks
     def run_block(self, steps: list[Step], goal: Open, end: Optional[Span]) -> None:
         goals: list[Union[Open, CaseSlot]] = [goal]
-        for step in steps:
+        skip = 0  # steps that belong to a failed step and are not checked
+        for n, step in enumerate(steps):
+            if skip:
+                skip -= 1
+                self.records.append(self._record(step, "skipped", message="not checked: it belongs to the failed step above"))
+                continue
             if not goals:
                 self._fail_record(step, "the proof is already complete: nothing is left to prove here")
                 continue
-            before = self._goal_text(goals[0])
+            head = goals[0]
+            lacking = head.group.parent.lacking if isinstance(head, CaseSlot) else head.lacking
+            self._lacking = lacking
+            self._rest = steps[n + 1:]
             started = time.perf_counter()
-            record = StepRecord(step.span.line if step.span else 0, step.span.column if step.span else 1, step.kind, "ok", self.depth,
-                                text=self.script.source.line(step.span.line).strip() if step.span else "", name=step.name, goal_before=before)
+            record = self._record(step, "ok", goal_before=self._goal_text(head))
             self.records.append(record)
+            unusable = [x for x in self._names_used(step) if x in lacking]
+            self._pending_skip = 0
             try:
+                if unusable:
+                    raise StepFailure(f"not checked: it uses {', '.join(unusable)}, which a failed step above did not introduce")
                 self.apply(step, goals, record)
             except (StepFailure, RuleError, UnsupportedError, InputError) as exc:
                 record.status = "failed"
                 if isinstance(exc, StepFailure):
                     record.message = exc.message
                     record.counterexample = exc.counterexample
+                    record.span, record.hint, skip = exc.span, exc.hint, exc.skip
+                    if record.span is None and exc.token is not None:
+                        record.span = token_span(self.script.source, step.span, exc.token)
+                    self._pending_skip = skip
                 elif isinstance(exc, RuleError):
                     record.message = f"the kernel refuses this step: {exc}"
                 elif isinstance(exc, UnsupportedError):
                     record.message = exc.message
+                    record.span = exc.span
                 else:
                     record.message = "; ".join(d.message for d in exc.diagnostics)
+                    record.span, record.hint = self._bad_token(exc.diagnostics[0])
+                if unusable or (lacking and record.counterexample is not None):
+                    # a consequence of the failure above, not a mistake of its own
+                    record.status = "skipped"
+                    if not unusable:
+                        record.message = (f"not checked: the step's context lacks {', '.join(sorted(lacking))}, "
+                                          f"which a failed step above did not introduce ({record.message})")
                 record.message += self._context_text(goals)
                 if record.counterexample:
                     record.message += "\n    countermodel (Z3):\n      " + record.counterexample.replace("\n", "\n      ")
@@ -500,28 +560,111 @@ class Checker:
             record.goal_after = self._goal_text(goals[0]) if goals else "no goals"
         if goals:
             line, col = (end.line, end.column) if end is not None else (0, 1)
-            rec = StepRecord(line, col, "qed", "failed", self.depth,
+            rec = StepRecord(line, col, "qed", "failed", self.depth, text="qed",
                              message="the proof ends with the goal still open: " + self._goal_text(goals[0]) + self._context_text(goals))
             self.records.append(rec)
             while goals:
                 self._skip(goals, rec)
 
+    def _record(self, step: Step, status: str, **kw) -> StepRecord:
+        return StepRecord(step.span.line if step.span else 0, step.span.column if step.span else 1, step.kind, status, self.depth,
+                          text=self.script.source.line(step.span.line).strip() if step.span else step.kind, name=step.name, **kw)
+
+    @staticmethod
+    def _names_used(step: Step) -> list[str]:
+        """The hypotheses and indices a step names (not those it introduces)."""
+        out: list[str] = []
+        if step.justification is not None:
+            out += list(step.justification.names)
+        if step.kind == "obtain":
+            out.append(step.names[1])
+        if step.kind == "contradiction":
+            out += list(step.names)
+        positions = list(step.fact.positions) if step.fact is not None else []
+        if step.position is not None:
+            positions.append(step.position)
+        fresh = step.name if step.kind == "obtain" else None
+        out += [p.index for p in positions if p.index is not None and p.index != fresh]
+        return list(dict.fromkeys(out))
+
+    def _bad_token(self, d: Diagnostic) -> tuple[Optional[Span], Optional[str]]:
+        """Where a formula's error points, and a near name of the theory or
+        the script for the word there when the diagnostic has no hint."""
+        if d.span is None:
+            return None, d.hint
+        hint = d.hint
+        word = d.span.source.line(d.span.line)[d.span.column - 1:]
+        m = re.match(r"[A-Za-z_][A-Za-z0-9_]*", word)
+        if m and not (hint or "").startswith("did you mean"):
+            near = hint_for(m.group(0), self._known_names())
+            if near is not None:
+                hint = near + (f" ({hint})" if hint else "")
+        return d.span, hint
+
+    def _known_names(self) -> list[str]:
+        """The names a formula of the script may use: environment variables,
+        definitions, procedures, percepts, actions, relations, constants."""
+        program = self.theory.program
+        names = list(self.theory.env) + list(self.raw_definitions)
+        for attr in ("procedures", "percepts", "actions", "relations", "functions"):
+            table = getattr(program, attr, None)
+            if isinstance(table, dict):
+                names += [k if isinstance(k, str) else k[0] for k in table]
+        for t in (getattr(program, "types", None) or {}).values():
+            names += [str(c) for c in getattr(t, "constants", ()) or ()]
+        return names
+
     def _recover(self, step: Step, goals, record: StepRecord) -> None:
-        """Go on after a failed step: a failed `have` is admitted as a hypothesis
-        (so the steps after it are still checked); any other failed step admits
-        the goal it was working on.  The theorem has failed either way."""
+        """Go on after a failed step, admitting the failed step's own work and
+        never an enclosing goal: a failed ``have``, ``assume`` or ``obtain`` is
+        admitted with the fact as written (so the steps after it are still
+        checked in the context they expect), and when that fact cannot be
+        read its name is *lacking* (steps using it are not checked); a failed
+        ``fix`` leaves its index lacking; a failed ``cases`` still opens its
+        two cases; a failed ``show`` (or any closing step) admits its goal.
+        The theorem has failed either way."""
         head = goals[0] if goals else None
-        if step.kind == "have" and isinstance(head, Open) and isinstance(record.fact, Fact) \
-                and head.seq.hyp(step.name) is None:
-            lemma = K.sorry(self.kernel, head.seq.with_goal(record.fact))
-            name = step.name
-            goals[0] = Open(head.seq.with_hyp(name, record.fact), lambda th: head.done(K.cut(lemma, th, name)))
+        if not isinstance(head, Open):
+            if isinstance(head, CaseSlot) and step.kind != "case":
+                self._skip(goals, record)
             return
-        self._skip(goals, record)
+        seq = head.seq
+        admit_parent = lambda th: head.done(K.sorry(self.kernel, seq))  # noqa: E731
+        kind = step.kind
+        if kind == "have" and isinstance(record.fact, Fact) and seq.hyp(step.name) is None:
+            lemma = K.sorry(self.kernel, seq.with_goal(record.fact))
+            name = step.name
+            goals[0] = Open(seq.with_hyp(name, record.fact), lambda th: head.done(K.cut(lemma, th, name)), head.lacking)
+        elif kind == "have":
+            goals[0] = Open(seq, head.done, head.lacking | {step.name})
+        elif kind == "assume":
+            goal = seq.goal
+            inner = seq.with_goal(Fact(goal.formula.right, goal.pos)) if isinstance(goal.formula, L.Implies) else seq
+            if isinstance(record.fact, Fact) and seq.hyp(step.name) is None:
+                goals[0] = Open(inner.with_hyp(step.name, record.fact), admit_parent, head.lacking)
+            else:
+                goals[0] = Open(inner, admit_parent, head.lacking | {step.name})
+        elif kind == "obtain":
+            j, (name, _source) = step.name, step.names
+            fresh = j not in seq.index_names() and j not in seq.mentioned_indices() and seq.hyp(name) is None
+            if fresh and isinstance(record.fact, (Fact, OrFact)) and record.index is not None:
+                goals[0] = Open(seq.with_index(record.index).with_hyp(name, record.fact), admit_parent, head.lacking)
+            else:
+                goals[0] = Open(seq, admit_parent, head.lacking | {j, name})
+        elif kind == "fix":
+            goals[0] = Open(seq, admit_parent, head.lacking | {step.name})
+        elif kind == "cases" and not self._pending_skip:
+            group = CaseGroup(self, head, L.BoolConst(True), seq.goal.pos)
+            group.admit = True
+            goals[0:1] = [CaseSlot(group, 0), CaseSlot(group, 1)]
+        elif kind == "case":
+            pass  # a `case` out of place: the goal is the one it was
+        else:
+            self._skip(goals, record)
 
     def _skip(self, goals, record: StepRecord) -> None:
-        """After a failure: admit the goal the step was working on, so that the
-        rest of the script is still checked (the theorem has failed anyway)."""
+        """Admit the first open goal, so that the rest of the script is still
+        checked (the theorem has failed anyway)."""
         if not goals:
             return
         g = goals.pop(0)
@@ -532,8 +675,7 @@ class Checker:
         g.done(K.sorry(self.kernel, g.seq))
 
     def _fail_record(self, step: Step, message: str) -> None:
-        self.records.append(StepRecord(step.span.line if step.span else 0, step.span.column if step.span else 1, step.kind, "failed",
-                                       self.depth, message=message))
+        self.records.append(self._record(step, "failed", message=message))
 
     def _goal_text(self, g) -> str:
         if isinstance(g, CaseSlot):
@@ -567,15 +709,22 @@ class Checker:
         head = goals[0]
         if isinstance(head, CaseSlot):
             if step.kind != "case":
-                raise StepFailure("expected `case NAME:` to start the next case of `cases`")
+                where = head.group.line
+                raise StepFailure(f"expected `case NAME:` to start case {head.which + 1} of the `cases` on line {where}"
+                                  + (": the case above is already proved" if head.which else ""))
             group = head.group
             name = step.name
             if head.seq.hyp(name) is not None:
                 raise StepFailure(f"the name {name} is already in use")
             group.names[head.which] = name
-            fact = group.hyp(head.which)
             which = head.which
-            goals[0] = Open(head.seq.with_hyp(name, fact), lambda th, w=which: group.closed(w, th))
+            if group.admit:
+                # the cases step failed: its hypotheses cannot be stated
+                goals[0] = Open(head.seq, lambda th, w=which: group.closed(w, th), group.parent.lacking | {name})
+                record.rule = f"case {which + 1} (of a failed cases step)"
+                return
+            fact = group.hyp(head.which)
+            goals[0] = Open(head.seq.with_hyp(name, fact), lambda th, w=which: group.closed(w, th), group.parent.lacking)
             record.fact, record.fact_text, record.rule = fact, self.show_fact(fact), f"case {which + 1} of the excluded middle"
             return
         if step.kind == "case":
@@ -599,13 +748,15 @@ class Checker:
             if all(p is not None for p in premises):
                 head.done(K.g_intro(head.seq, j, premises))
 
-        goals[0:1] = [Open(inner.with_goal(Fact(goal.formula.arg, pos)), lambda th, n=n: closed(n, th)) for n, pos in enumerate(positions)]
+        goals[0:1] = [Open(inner.with_goal(Fact(goal.formula.arg, pos)), lambda th, n=n: closed(n, th), head.lacking)
+                       for n, pos in enumerate(positions)]
         record.rule = "G introduction"
         record.fact_text = f"{j} ≥ {ix.bound}"
 
     def _step_assume(self, step, goals, head: Open, record) -> None:
         goal = head.seq.goal
         fact = self.fact(step.fact, head.seq)
+        record.fact = fact
         if not isinstance(goal.formula, L.Implies):
             raise StepFailure(f"assume needs a goal ψ ⇒ φ; the goal is {self.show_fact(goal)}")
         if fact != Fact(goal.formula.left, goal.pos):
@@ -614,7 +765,7 @@ class Checker:
         if head.seq.hyp(name) is not None:
             raise StepFailure(f"the name {name} is already in use")
         child = head.seq.with_hyp(name, fact).with_goal(Fact(goal.formula.right, goal.pos))
-        goals[0] = Open(child, lambda th: head.done(K.imp_intro(th, name)))
+        goals[0] = Open(child, lambda th: head.done(K.imp_intro(th, name)), head.lacking)
         record.fact, record.fact_text, record.rule = fact, self.show_fact(fact), "⇒ introduction (assumption)"
 
     def _step_have(self, step, goals, head: Open, record) -> None:
@@ -626,7 +777,7 @@ class Checker:
             raise StepFailure(f"the name {name} is already in use")
         record.fact, record.fact_text = fact, self.show_fact(fact)
         lemma = self.prove(head.seq.with_goal(fact), step, record)
-        goals[0] = Open(head.seq.with_hyp(name, fact), lambda th: head.done(K.cut(lemma, th, name)))
+        goals[0] = Open(head.seq.with_hyp(name, fact), lambda th: head.done(K.cut(lemma, th, name)), head.lacking)
 
     def _step_show(self, step, goals, head: Open, record) -> None:
         fact = self.fact(step.fact, head.seq)
@@ -641,17 +792,49 @@ class Checker:
         prop = self.prepare(step.formula, step.span)
         pos = self.position(step.position, head.seq)
         group = CaseGroup(self, head, prop, pos)
+        group.line = step.span.line if step.span else 0
+        self._count_cases(step, group)
         goals[0:1] = [CaseSlot(group, 0), CaseSlot(group, 1)]
         record.rule = "excluded middle"
         record.fact = OrFact((group.hyp(0), group.hyp(1)))
         record.fact_text = f"F {self.show_formula(prop)} or G ¬{self.show_formula(prop)} at {pos}"
+
+    def _count_cases(self, step: Step, group: CaseGroup) -> None:
+        """A ``cases`` has two cases, each opened by ``case NAME:`` at the
+        column of the ``cases`` line (the steps after it in its block, up to
+        one written further left, are its own).  With fewer, which case a
+        lone ``case`` line means cannot be told: the step fails here, naming
+        the missing one, and the steps of its cases are not checked (a case
+        checked with the other case's hypothesis gives only misleading
+        errors).  Scripts that indent ``case`` lines differently are left to
+        the step-by-step check."""
+        column = step.span.column if step.span else 1
+        own = []
+        for st in self._rest:
+            if st.span is not None and st.span.column < column:
+                break
+            own.append(st)
+        lines = [st for st in own if st.kind == "case" and st.span is not None and st.span.column == column]
+        if len(lines) >= 2 or (not lines and any(st.kind == "case" for st in own)):
+            return
+        what = f"case 1 is {self.show_fact(group.hyp(0))}, case 2 is {self.show_fact(group.hyp(1))}"
+        line = step.span.line if step.span else 0
+        if not lines:
+            message = f"the `cases` on line {line} has 2 cases; neither has a `case NAME:` ({what})"
+        else:
+            missing = 2 if own and own[0] is lines[0] else 1
+            message = (f"the `cases` on line {line} has 2 cases; case {missing} has no `case NAME:` "
+                       f"(only `case {lines[0].name}:` on line {lines[0].span.line} follows; {what})")
+        raise StepFailure(message, span=step.span, skip=len(own),
+                          hint="start each case with `case NAME:` at the column of `cases`, case 1 (the F case) first; "
+                               "the steps of these cases are not checked until then")
 
     def _step_obtain(self, step, goals, head: Open, record) -> None:
         j = step.name
         name, source = step.names
         src = head.seq.hyp(source)
         if src is None:
-            raise StepFailure(f"no fact named {source} here")
+            raise StepFailure(f"no fact named {source} here", token=source, hint=hint_for(source, [n for n, _ in head.seq.hyps]))
         if not isinstance(src, Fact) or not isinstance(src.formula, L.Eventually):
             raise StepFailure(f"{source} is {self.show_fact(src)}, not F P")
         if j in head.seq.index_names() or j in head.seq.mentioned_indices():
@@ -660,13 +843,14 @@ class Checker:
         expected = tuple(Fact(src.formula.arg, p) for p in positions)
         expected_fact = expected[0] if len(expected) == 1 else OrFact(expected)
         given = self.fact(step.fact, head.seq.with_index(ix), allow_new=j)
+        record.fact, record.index = given, ix
         if given != expected_fact:
             raise StepFailure(f"from {source} the hit is {self.show_fact(expected_fact)}, not {self.show_fact(given)}")
         if head.seq.hyp(name) is not None:
             raise StepFailure(f"the name {name} is already in use")
         ev = K.hypothesis(self.kernel, head.seq.with_goal(src), source)
         child = head.seq.with_index(ix).with_hyp(name, expected_fact)
-        goals[0] = Open(child, lambda th: head.done(K.f_elim(head.seq, ev, j, name, th)))
+        goals[0] = Open(child, lambda th: head.done(K.f_elim(head.seq, ev, j, name, th)), head.lacking)
         record.fact, record.fact_text, record.rule = expected_fact, f"{j} ≥ {ix.bound}: " + self.show_fact(expected_fact), "F elimination"
         record.name, record.hyps_used = name, [source]
 
@@ -684,7 +868,8 @@ class Checker:
             if all(t is not None for t in ths):
                 head.done(K.induction(head.seq, ths[0], ths[1]))
 
-        goals[0:1] = [Open(head.seq.with_goal(base), lambda th: closed(0, th)), Open(head.seq.with_goal(stepf), lambda th: closed(1, th))]
+        goals[0:1] = [Open(head.seq.with_goal(base), lambda th: closed(0, th), head.lacking),
+                       Open(head.seq.with_goal(stepf), lambda th: closed(1, th), head.lacking)]
         record.rule = "induction"
         record.fact_text = f"{self.show_fact(base)}; {self.show_fact(stepf)}"
 
@@ -719,7 +904,8 @@ class Checker:
             return K.hypothesis(self.kernel, seq.with_goal(h), name)
         if name in self.proved:
             return self.proved[name]
-        raise StepFailure(f"no fact or theorem named {name} here")
+        raise StepFailure(f"no fact or theorem named {name} here", token=name,
+                          hint=hint_for(name, [n for n, _ in seq.hyps] + list(self.proved)))
 
     def prove(self, target: Sequent, step: Step, record: StepRecord) -> Theorem:
         return K.at_span(self._prove(target, step, record), step.span)
@@ -731,7 +917,7 @@ class Checker:
             result: list[Theorem] = []
             self.depth += 1
             try:
-                self.run_block(list(step.block), Open(target, result.append), step.block_end)
+                self.run_block(list(step.block), Open(target, result.append, self._lacking), step.block_end)
             finally:
                 self.depth -= 1
             record.rule = "proof block"
@@ -795,10 +981,12 @@ class Checker:
     def _local(self, target: Sequent, just: Justification, record) -> Theorem:
         missing = [lab for lab in just.labels if lab not in self.citable_labels()]
         if missing:
+            span = token_span(self.script.source, just.span, missing[0])
             if missing == [INIT]:
-                raise StepFailure("the theory has no init: (init) states nothing")
+                raise StepFailure("the theory has no init: (init) states nothing", span=span)
             have = ", ".join(self.citable_labels())
-            raise StepFailure(f"the theory has no assumption {', '.join(missing)} (it has {have})")
+            raise StepFailure(f"the theory has no assumption {', '.join(missing)} (it has {have})", span=span,
+                              hint=hint_for(missing[0], self.citable_labels()))
         step = K.local(self.encoded(), target, list(just.labels), settings=self.settings,
                        hyp_names=list(just.names) if just.names else None)
         record.rule = "local (Z3)"
