@@ -312,6 +312,7 @@ class LocalStep:
     states: int
     bounded: list[str] = field(default_factory=list)
     conflict: Optional[tuple[list[str], list[str]]] = None  # (labels, hypotheses)
+    first: int = 0  # the offset (from the goal's index) of symbolic state 0
 
 
 _HYP = "hyp:"  # the tracking label of a hypothesis in a local step's query (kernel-internal)
@@ -409,10 +410,10 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     v = discharge(q, settings)
     used, hyps = _split(v.labels_used)
     if not v.unsat:
-        return LocalStep(None, v, used, hyps, len(states))
+        return LocalStep(None, v, used, hyps, len(states), first=lo)
     bounded = encoding.restrictions
     if bounded:
-        return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded))
+        return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded), first=lo)
     # a context that is unsatisfiable without the goal proves anything: say so
     alone = Query(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
     c = discharge(alone, settings)
@@ -420,7 +421,7 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     # the assumptions that make the fact slots exact are used too
     used = list(dict.fromkeys(used + list(encoding.bound_labels)))
     th = _theorem(kt, target, "local (Z3)", labels=tuple(used), checks=(Check(q.description, v.labels_used, v.seconds),))
-    return LocalStep(th, v, used, hyps, len(states), conflict=conflict)
+    return LocalStep(th, v, used, hyps, len(states), conflict=conflict, first=lo)
 
 
 def _local_formula(f: L.Formula, pos: Pos) -> bool:

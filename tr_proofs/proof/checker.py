@@ -999,7 +999,8 @@ class Checker:
                 raise StepFailure("the encoding is bounded: " + "; ".join(step.bounded))
             if v.status == "sat":
                 raise StepFailure(f"{self.show_fact(target.goal)} does not follow from " + (", ".join(just.labels) or "nothing")
-                                  + " and the hypotheses", self._countermodel(v.model, step.states))
+                                  + " and the hypotheses", self._countermodel(v.model, step.states, target.goal.pos.index, step.first),
+                                  span=just.span, hint=self._more_labels(target, just))
             raise StepFailure(f"Z3 could not decide this step ({v.status}: {v.reason})")
         return step.theorem
 
@@ -1016,7 +1017,42 @@ class Checker:
                           + "), so it proves anything: " + ("a case that cannot happen, or assumptions that contradict each other"
                                                              if hyps else "the assumptions cited contradict each other"))
 
-    def _countermodel(self, model, n: int) -> str:
+    def _more_labels(self, target: Sequent, just: Justification) -> str:
+        """What would make a failed local step follow: the labels to cite as
+        well (Z3 with every assumption that a local step may cite, and every
+        usable hypothesis, reports those it needed), or that even all of them
+        do not give it."""
+        labels = [lab for lab in self.citable_labels() if not self._temporal_assumption(lab)]
+        try:
+            step = K.local(self.encoded(), target, labels, settings=self.settings)
+        except RuleError as exc:
+            return f"with every assumption the step is not a local one either: {exc}"
+        if step.theorem is not None:
+            extra = [lab for lab in step.labels_used if lab not in just.labels]
+            hyps = [h for h in step.hyps_used if just.names and h not in just.names]
+            parts = ([", ".join(extra)] if extra else []) + ([f"the hypothesis {', '.join(hyps)}"] if hyps else [])
+            if parts:
+                return "it follows if you also cite " + " and ".join(parts)
+            return "it follows with these labels on a larger encoding; cite them again"
+        if step.verdict.status != "sat":
+            return f"with every assumption Z3 does not decide it either ({step.verdict.status})"
+        temporal = [lab for lab in self.citable_labels() if self._temporal_assumption(lab)]
+        g_facts = [n for n, h in target.hyps if isinstance(h, Fact) and isinstance(h.formula, L.Always)]
+        advice = []
+        if g_facts:
+            advice.append(f"{', '.join(g_facts)} {'is a G fact' if len(g_facts) == 1 else 'are G facts'}: "
+                          f"instantiate at {target.goal.pos} with `have NAME: ... at {target.goal.pos} from {g_facts[0]}`")
+        if temporal:
+            advice.append(f"the temporal assumptions ({', '.join(temporal)}) are used with `by LABEL from FACT`")
+        return "it does not follow even with all assumptions: check your hypotheses" + ("; " + "; ".join(advice) if advice else "")
+
+    @staticmethod
+    def _state_name(index: Optional[str], offset: int) -> str:
+        if index is None:
+            return str(offset)
+        return index if offset == 0 else f"{index}+{offset}"
+
+    def _countermodel(self, model, n: int, index: Optional[str] = None, first: int = 0) -> str:
         from ..search.decode import decode_states
 
         try:
@@ -1029,7 +1065,7 @@ class Checker:
             post = ", ".join(f"{a} = {print_term(b)}" for a, b in st.post.items())
             percepts = ", ".join(print_term(p) for p in st.percepts) or "none"
             chain = " > ".join(f"{c}#{r}" for c, r in fired) or "nothing"
-            lines.append(f"state {'b' if k == 0 else 'b+1'}: ε: {env or '-'}; percepts: {percepts}; fires {chain}; ε′: {post or '-'}")
+            lines.append(f"state {self._state_name(index, first + k)}: ε: {env or '-'}; percepts: {percepts}; fires {chain}; ε′: {post or '-'}")
         return "\n".join(lines)
 
     def _structural(self, target: Sequent, names: tuple[str, ...], record) -> Theorem:
