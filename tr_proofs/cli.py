@@ -27,6 +27,7 @@ from .diagnostics import Diagnostic, InputError, RuntimeEvalError, TrProofsError
 COMMANDS = {
     "check": ("replay a proof script, with a status per step", "check"),
     "explain": ("render a checked proof as a derivation a student can follow", "explain"),
+    "goals": ("show the open goal and the hypotheses at a line of a proof script", "goals"),
     "lint": ("parse, type and mode check a program or theory and summarise it", "lint"),
     "simulate": ("run a program on a sequence of percept batches", "simulate"),
     "verify": ("prove or refute one LTL property of a theory", "verify"),
@@ -36,7 +37,7 @@ COMMANDS = {
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 #: the commands that run Z3 (and so need Z3's own Ctrl-C handling replaced)
-SOLVING = {"check", "explain", "verify", "obligations"}
+SOLVING = {"check", "explain", "goals", "verify", "obligations"}
 
 #: how long after a signal the run may take to stop on its own before it is ended
 STOP_WITHIN = 1.5

@@ -79,6 +79,8 @@ class StepRecord:
     span: Optional[Span] = None  # where the error points: the bad token, or the step
     hint: Optional[str] = None
     index: Optional[object] = None  # obtain: the index it introduces (kernel Index)
+    before: Optional[dict] = None  # the first open goal and its context when the step starts (goals_at)
+    after: Optional[dict] = None  # ... and when it has run (None: no goal is left)
 
     def row_text(self) -> str:
         """The step as the step table prints it: its kind, name and fact, or,
@@ -125,6 +127,7 @@ class CheckResult:
     z3_version: str = field(default_factory=z3_version)
     warnings: list[Diagnostic] = field(default_factory=list)
     vacuity: Optional[Outcome] = None  # the theory's vacuity obligation
+    script: Optional[ProofScript] = None  # what was checked
 
     @property
     def vacuous(self) -> bool:
@@ -521,7 +524,7 @@ class Checker:
             self._lacking = lacking
             self._rest = steps[n + 1:]
             started = time.perf_counter()
-            record = self._record(step, "ok", goal_before=self._goal_text(head))
+            record = self._record(step, "ok", goal_before=self._goal_text(head), before=self.context_of(head))
             self.records.append(record)
             unusable = [x for x in self._names_used(step) if x in lacking]
             self._pending_skip = 0
@@ -558,6 +561,7 @@ class Checker:
                 self._recover(step, goals, record)
             record.seconds = time.perf_counter() - started
             record.goal_after = self._goal_text(goals[0]) if goals else "no goals"
+            record.after = self.context_of(goals[0]) if goals else None
         if goals:
             line, col = (end.line, end.column) if end is not None else (0, 1)
             rec = StepRecord(line, col, "qed", "failed", self.depth, text="qed",
@@ -681,6 +685,21 @@ class Checker:
         if isinstance(g, CaseSlot):
             return f"{self.show_fact(g.group.parent.seq.goal)} (case {g.which + 1}: {self.show_fact(g.group.hyp(g.which))})"
         return self.show_fact(g.seq.goal)
+
+    def context_of(self, g) -> dict:
+        """A goal as an infoview shows it: the goal, the indices with their
+        bounds, the hypotheses in force (and, before ``case NAME:``, which
+        case comes next)."""
+        if isinstance(g, CaseSlot):
+            seq = g.group.parent.seq
+            case = f"case {g.which + 1} of the cases on line {g.group.line}: {self.show_fact(g.group.hyp(g.which))}" \
+                if not g.group.admit else f"case {g.which + 1} of the failed cases on line {g.group.line}"
+        else:
+            seq, case = g.seq, None
+        return {"goal": self.show_fact(seq.goal),
+                "indices": [f"{ix.name} ≥ {ix.bound if ix.bound is not None else 0}" for ix in seq.indices],
+                "hypotheses": [{"name": name, "fact": self.show_fact(h)} for name, h in seq.hyps],
+                "next_case": case}
 
     def _context_text(self, goals) -> str:
         if not goals or isinstance(goals[0], CaseSlot):
@@ -1166,4 +1185,4 @@ def check_script(path: str, settings: SolverSettings = SolverSettings()) -> Chec
     # inconsistent assumptions make every theorem vacuous: the summary says so
     vacuity = theory_vacuity(theory, task, settings=settings) if theorems else None
     return CheckResult(path, theory.path, print_term(task), theorems, errors, dict(checker.definitions), time.perf_counter() - start,
-                       warnings=checker.warnings_of(theorems), vacuity=vacuity)
+                       warnings=checker.warnings_of(theorems), vacuity=vacuity, script=script)
