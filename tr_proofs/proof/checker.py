@@ -79,6 +79,9 @@ class StepRecord:
     span: Optional[Span] = None  # where the error points: the bad token, or the step
     hint: Optional[str] = None
     index: Optional[object] = None  # obtain: the index it introduces (kernel Index)
+    half: Optional[str] = None  # the first step on one half of an environment G introduction: which half
+    shared: bool = False  # a have whose fact serves the other half too
+    subgoals: list = field(default_factory=list)  # induction: the base and the step it leaves
     before: Optional[dict] = None  # the first open goal and its context when the step starts (goals_at)
     after: Optional[dict] = None  # ... and when it has run (None: no goal is left)
 
@@ -176,6 +179,12 @@ class Open:
         self.seq = seq
         self.done = done
         self.lacking = frozenset(lacking)
+        # G introduction over the environment sequence: the other half's goal,
+        # which a `have` in this half, before anything else changes the
+        # context, serves as well; and which half this is, for explain
+        self.sibling: Optional["Open"] = None
+        self.half: Optional[str] = None
+        self.shared: frozenset = frozenset()  # hypotheses the first half proved for this one
 
 
 class CaseSlot:
@@ -525,6 +534,8 @@ class Checker:
             self._rest = steps[n + 1:]
             started = time.perf_counter()
             record = self._record(step, "ok", goal_before=self._goal_text(head), before=self.context_of(head))
+            if isinstance(head, Open) and head.half is not None:
+                record.half, head.half = head.half, None  # announced once, at the half's first step
             self.records.append(record)
             unusable = [x for x in self._names_used(step) if x in lacking]
             self._pending_skip = 0
@@ -767,8 +778,13 @@ class Checker:
             if all(p is not None for p in premises):
                 head.done(K.g_intro(head.seq, j, premises))
 
-        goals[0:1] = [Open(inner.with_goal(Fact(goal.formula.arg, pos)), lambda th, n=n: closed(n, th), head.lacking)
-                       for n, pos in enumerate(positions)]
+        halves = [Open(inner.with_goal(Fact(goal.formula.arg, pos)), lambda th, n=n: closed(n, th), head.lacking)
+                  for n, pos in enumerate(positions)]
+        if len(halves) == 2:
+            halves[0].sibling = halves[1]
+            for n, (h, pos) in enumerate(zip(halves, positions)):
+                h.half = f"{'first' if n == 0 else 'second'} half, at {pos.paper()}"
+        goals[0:1] = halves
         record.rule = "G introduction"
         record.fact_text = f"{j} ≥ {ix.bound}"
 
@@ -792,11 +808,27 @@ class Checker:
         if isinstance(fact, OrFact):
             raise StepFailure("have states one fact (an alternative is what obtain gives)")
         name = step.name
+        if head.seq.hyp(name) == fact and name in head.shared:
+            # proved in the first half before the split's second goal began
+            record.fact, record.fact_text, record.rule = fact, self.show_fact(fact), "hypothesis (shared from the first half)"
+            record.hyps_used = [name]
+            return
         if head.seq.hyp(name) is not None or name in self.proved:
             raise StepFailure(f"the name {name} is already in use")
         record.fact, record.fact_text = fact, self.show_fact(fact)
         lemma = self.prove(head.seq.with_goal(fact), step, record)
-        goals[0] = Open(head.seq.with_hyp(name, fact), lambda th: head.done(K.cut(lemma, th, name)), head.lacking)
+        new_head = Open(head.seq.with_hyp(name, fact), lambda th: head.done(K.cut(lemma, th, name)), head.lacking)
+        sib = head.sibling
+        if sib is not None and any(g is sib for g in goals) and sib.seq.indices == head.seq.indices \
+                and sib.seq.hyps == head.seq.hyps:
+            # the other half has the same context: the lemma holds there too
+            new_sib = Open(sib.seq.with_hyp(name, fact), lambda th: sib.done(K.cut(lemma, th, name)), sib.lacking)
+            new_sib.half, new_sib.sibling, new_sib.shared = sib.half, None, sib.shared | {name}
+            goals[[i for i, g in enumerate(goals) if g is sib][0]] = new_sib
+            new_head.sibling = new_sib
+            record.shared = True
+        new_head.shared = head.shared
+        goals[0] = new_head
 
     def _step_show(self, step, goals, head: Open, record) -> None:
         fact = self.fact(step.fact, head.seq)
@@ -816,7 +848,7 @@ class Checker:
         goals[0:1] = [CaseSlot(group, 0), CaseSlot(group, 1)]
         record.rule = "excluded middle"
         record.fact = OrFact((group.hyp(0), group.hyp(1)))
-        record.fact_text = f"F {self.show_formula(prop)} or G ¬{self.show_formula(prop)} at {pos}"
+        record.fact_text = f"F {self.show_formula(prop)} or {self.show_formula(group.hyp(1).formula)} at {pos}"
 
     def _count_cases(self, step: Step, group: CaseGroup) -> None:
         """A ``cases`` has two cases, each opened by ``case NAME:`` at the
@@ -890,6 +922,7 @@ class Checker:
         goals[0:1] = [Open(head.seq.with_goal(base), lambda th: closed(0, th), head.lacking),
                        Open(head.seq.with_goal(stepf), lambda th: closed(1, th), head.lacking)]
         record.rule = "induction"
+        record.subgoals = [base, stepf]
         record.fact_text = f"{self.show_fact(base)}; {self.show_fact(stepf)}"
 
     def _step_contradiction(self, step, goals, head: Open, record) -> None:
@@ -909,7 +942,7 @@ class Checker:
         head.done(K.sorry(self.kernel, head.seq))
 
     def _step_auto(self, step, goals, head: Open, record) -> None:
-        record.fact_text = self.show_fact(head.seq.goal)
+        record.fact, record.fact_text = head.seq.goal, self.show_fact(head.seq.goal)
         th = self.auto(head.seq, record)
         goals.pop(0)
         head.done(th)

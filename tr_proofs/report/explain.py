@@ -10,6 +10,7 @@ standalone LaTeX document.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -138,13 +139,17 @@ class Renderer:
             numbers: dict[str, int] = {}
             n = 0
             for s in t.steps:
+                if s.half:
+                    # G introduction over the environment sequence proves φ at two positions per j
+                    text = s.half[0].upper() + s.half[1:]
+                    d.lines.append(Line(None, s.depth, text + ":", _latex_text(text + ":"), "", "", s.status, heading=True))
                 line = self._line(s, numbers, n)
                 if line.number is not None:
                     n = line.number
                     if s.name and s.kind in ("have", "assume", "obtain"):
                         numbers[s.name] = n
                 if s.kind == "case" and s.name:
-                    numbers[s.name] = -(len([x for x in d.lines if x.heading]) + 1)
+                    numbers[s.name] = -1 if "case 1" in s.rule else -2
                 d.lines.append(line)
             out.append(d)
         return out
@@ -156,7 +161,7 @@ class Renderer:
             if k is None:
                 refs.append(nm)
             elif k < 0:
-                refs.append("the case hypothesis")
+                refs.append(f"the hypothesis of case {-k} ({nm})")
             else:
                 refs.append(str(k))
         return ", ".join(refs)
@@ -197,6 +202,10 @@ class Renderer:
             return Line(n + 1, s.depth, "Contradiction.", "\\text{Contradiction.}",
                         f"{self._refs(s.hyps_used, numbers)} ({s.rule})", _latex_text(f"{self._refs(s.hyps_used, numbers)} ({s.rule})"), status, note)
         if s.kind == "induction":
+            if len(s.subgoals) == 2:
+                (b, bl), (st, stl) = self.claim(s.subgoals[0]), self.claim(s.subgoals[1])
+                return Line(n + 1, s.depth, f"By induction, it suffices that {b} and {st}.",
+                            f"\\text{{By induction, it suffices that }} {bl} \\text{{ and }} {stl}", "induction", "induction", status, note)
             return Line(n + 1, s.depth, f"By induction: {s.fact_text}.", _latex_text(f"By induction: {s.fact_text}."), "induction", "induction", status, note)
         if s.kind in ("have", "show", "sorry", "auto", "qed"):
             if s.fact is None:
@@ -268,14 +277,28 @@ def render_markdown(derivations: list[Derivation], result) -> str:
         out.append("")
         out.append(f"**{d.statement}**")
         out.append("")
+        # a sub-step nests under the list item of its parent line: indented by
+        # the width of each enclosing item's marker ("9. " is 3, "13. " is 4)
+        widths: list[int] = []  # marker widths of the enclosing items, outermost first
+        last_width = 0
+        depth_now = 0
         for ln in d.lines:
-            indent = "  " * ln.depth
+            if ln.depth > depth_now:
+                widths.append(last_width)
+                out.append("")  # a list that does not start at 1 interrupts no paragraph: a blank line first
+            while len(widths) > ln.depth:
+                widths.pop()
+            depth_now = ln.depth
+            indent = " " * sum(widths)
             if ln.heading:
                 out.append(f"{indent}- *{ln.claim}*")
+                last_width = 2
                 continue
             just = f" — *{ln.justification}*" if ln.justification else ""
             note = f" ({ln.note})" if ln.note else ""
-            out.append(f"{indent}{ln.number}. {ln.claim}{just}{note}")
+            marker = f"{ln.number}. "
+            out.append(f"{indent}{marker}{ln.claim}{just}{note}")
+            last_width = len(marker)
         used = f" Assumptions used: {_label_words(d.labels)}." if d.labels else ""
         out.append("")
         out.append(("∎" if d.status == "proved" else f"*{d.status}*") + used)
@@ -324,7 +347,24 @@ def render_latex(derivations: list[Derivation], result) -> str:
 _TEX = {"\\": "\\textbackslash{}", "_": "\\_", "%": "\\%", "$": "\\$", "#": "\\#", "&": "\\&", "{": "\\{", "}": "\\}", "^": "\\^{}", "~": "\\~{}"}
 
 
+_PAPER_POS = re.compile(r"(ε′|ε|β|τ)_(\{[^}]*\}|[A-Za-z0-9]+)")
+_POS_TEX = {"ε′": "\\varepsilon'", "ε": "\\varepsilon", "β": "\\beta", "τ": "\\tau"}
+
+
 def _tex_escape(text: str) -> str:
+    """Text for a LaTeX text run: special characters escaped, the paper's
+    positions (ε′_i, ε_{j+1}, β_j) as math (no stray prime, no visible _)."""
+    out, at = [], 0
+    for m in _PAPER_POS.finditer(text):
+        out.append(_tex_escape_plain(text[at:m.start()]))
+        sub = m.group(2).strip("{}")
+        out.append(f"${_POS_TEX[m.group(1)]}_{{{sub}}}$")
+        at = m.end()
+    out.append(_tex_escape_plain(text[at:]))
+    return "".join(out)
+
+
+def _tex_escape_plain(text: str) -> str:
     text = "".join(_TEX.get(c, c) for c in text)
     for u, t in (("⊨", "$\\models$"), ("¬", "$\\neg$"), ("∧", "$\\wedge$"), ("∨", "$\\vee$"), ("⇒", "$\\Rightarrow$"),
                  ("≥", "$\\geq$"), ("∃", "$\\exists$"), ("∀", "$\\forall$"), ("′", "'"), ("ε", "$\\varepsilon$"), ("β", "$\\beta$"),
