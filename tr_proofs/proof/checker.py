@@ -33,6 +33,7 @@ hypothesis, a theorem proved earlier in the script).
 
 from __future__ import annotations
 
+import os
 import re
 import time
 from dataclasses import dataclass, field
@@ -224,13 +225,29 @@ class CaseGroup:
 # ----------------------------------------------------------------- checker
 
 
+@dataclass
+class Imports:
+    """The scripts imported in one check: each is checked once (``done``: its
+    theorems by name, a Theorem when proved, else its status), and the chain
+    of scripts being checked, to find a cycle."""
+
+    done: dict[str, dict[str, object]] = field(default_factory=dict)
+    chain: list[str] = field(default_factory=list)
+
+
 class Checker:
-    def __init__(self, script: ProofScript, theory: Theory, task: A.Term, settings: SolverSettings):
+    def __init__(self, script: ProofScript, theory: Theory, task: A.Term, settings: SolverSettings,
+                 kernel: Optional[KernelTheory] = None, imports: Optional["Imports"] = None):
         self.script = script
         self.theory = theory
         self.task = task
         self.settings = settings
-        self.kernel = KernelTheory.load(theory, task)
+        # an imported script shares the importer's kernel theory, so that its
+        # theorems are premises the kernel accepts here
+        self.kernel = kernel if kernel is not None else KernelTheory.load(theory, task)
+        self.imports = imports if imports is not None else Imports()
+        self.imported: dict[str, tuple[object, str]] = {}  # name -> (Theorem, or the status of one not proved; file)
+        self.import_warnings: list[Diagnostic] = []
         self.context = self.kernel.context
         self.definitions: dict[str, L.Formula] = {}
         self.raw_definitions: dict[str, L.Formula] = {}
@@ -433,7 +450,16 @@ class Checker:
     def check(self) -> tuple[list[TheoremRecord], list[Diagnostic]]:
         theorems: list[TheoremRecord] = []
         errors: list[Diagnostic] = []
+        self.imports.chain.append(os.path.realpath(self.script.path))
+        try:
+            self._load_imports()
+        finally:
+            self.imports.chain.pop()
         static = self.static_errors()
+        for item in self.script.items:
+            if isinstance(item, TheoremSpec) and item.name in self.imported:
+                static.append(Diagnostic("error", f"a theorem named {item.name} is imported from {self.imported[item.name][1]}",
+                                         word_span(item.span, item.name), "give the theorem another name"))
         if static:
             raise InputError(static)
         failed: set[str] = set()  # definitions in error: one message for them, not one per later use
@@ -454,6 +480,50 @@ class Checker:
                 errors.extend(self._errors_of(rec))
         return theorems, errors
 
+    def _load_imports(self) -> None:
+        """Check each imported script (once per check) against this theory
+        and task, with this kernel theory, and make its proved theorems
+        citable by name.  A script about another theory or task, a cycle of
+        imports and a file that does not parse are bad input at the import."""
+        for imp in self.script.imports:
+            path = self.script.import_file(imp)
+            real = os.path.realpath(path)
+            if real in self.imports.chain:
+                cycle = self.imports.chain[self.imports.chain.index(real):] + [real]
+                raise InputError.at(imp.span, "the imports form a cycle: " + " -> ".join(os.path.basename(c) for c in cycle),
+                                    "a script may import only scripts that do not import it")
+            if real not in self.imports.done:
+                self.imports.done[real] = self._check_import(imp, path)
+            theorems = self.imports.done[real]
+            for name, th in theorems.items():
+                self.imported.setdefault(name, (th, imp.path))
+                if isinstance(th, Theorem):
+                    self.proved.setdefault(name, th)
+            unproved = [f"{n} ({st})" for n, st in theorems.items() if not isinstance(st, Theorem)]
+            if unproved:
+                self.import_warnings.append(Diagnostic("warning", f"{imp.path} does not prove {', '.join(unproved)}: "
+                                                       "those theorems cannot be cited", imp.span,
+                                                       f"run tr-prove check {imp.path}"))
+
+    def _check_import(self, imp, path: str) -> dict[str, object]:
+        try:
+            other = parse_script_file(path)
+        except InputError as exc:
+            raise InputError([Diagnostic(d.severity, d.message, d.span or imp.span, d.hint) for d in exc.diagnostics]) from None
+        task = other.task if other.task is not None else self.theory.task
+        if os.path.realpath(other.theory_file) != os.path.realpath(self.theory.path) or task is None \
+                or print_term(task) != print_term(self.task):
+            raise InputError.at(imp.span, f"{imp.path} is about {other.theory_path}"
+                                + (f", task {print_term(task)}" if task is not None else "")
+                                + f"; this script is about {self.script.theory_path}, task {print_term(self.task)}",
+                                "a script imports theorems about its own theory and task only")
+        sub = Checker(other, self.theory, self.task, self.settings, kernel=self.kernel, imports=self.imports)
+        records, _errors = sub.check()
+        out: dict[str, object] = dict((n, th) for n, (th, _) in sub.imported.items())
+        for r in records:
+            out[r.name] = r.theorem if r.status == "proved" and r.theorem is not None else r.status
+        return out
+
     def _errors_of(self, rec: TheoremRecord) -> list[Diagnostic]:
         out = []
         for s in rec.steps:
@@ -463,7 +533,7 @@ class Checker:
         return out
 
     def warnings_of(self, theorems: list[TheoremRecord]) -> list[Diagnostic]:
-        return [Diagnostic("warning", s.warning, Span.point(self.script.source, s.line, s.column))
+        return self.import_warnings + [Diagnostic("warning", s.warning, Span.point(self.script.source, s.line, s.column))
                 for rec in theorems for s in rec.steps if s.warning]
 
     def check_theorem(self, spec: TheoremSpec) -> TheoremRecord:
@@ -956,6 +1026,8 @@ class Checker:
             return K.hypothesis(self.kernel, seq.with_goal(h), name)
         if name in self.proved:
             return self.proved[name]
+        if name in self.imported:
+            raise StepFailure(f"{name}, imported from {self.imported[name][1]}, is {self.imported[name][0]} there, not proved", token=name)
         raise StepFailure(f"no fact or theorem named {name} here", token=name,
                           hint=hint_for(name, [n for n, _ in seq.hyps] + list(self.proved)))
 

@@ -84,6 +84,14 @@ class TheoremSpec:
 
 
 @dataclass(frozen=True)
+class ScriptImport:
+    """``import "other.trp"``: the path as written, relative to the script."""
+
+    path: str
+    span: Optional[Span]
+
+
+@dataclass(frozen=True)
 class ProofScript:
     path: str
     theory_path: str  # as written
@@ -91,6 +99,10 @@ class ProofScript:
     task: Optional[A.Term]
     items: tuple[Union[Definition, TheoremSpec], ...]
     source: Source
+    imports: tuple[ScriptImport, ...] = ()
+
+    def import_file(self, imp: ScriptImport) -> str:
+        return os.path.normpath(os.path.join(os.path.dirname(self.path), imp.path))
 
     @property
     def theory_file(self) -> str:
@@ -117,13 +129,20 @@ class ScriptToAst(P.ToAst):
     def proof_script(self, meta, path, *rest):
         task = None
         items = []
+        imports = []
         for r in rest:
             if isinstance(r, _Task):
                 task = r.term
+            elif isinstance(r, ScriptImport):
+                imports.append(r)
             else:
                 items.append(r)
         text = str(path)[1:-1]
-        return (text, Span(self.source, path.line, path.column, path.end_line or path.line, path.end_column or path.column), task, tuple(items))
+        return (text, Span(self.source, path.line, path.column, path.end_line or path.line, path.end_column or path.column), task,
+                tuple(items), tuple(imports))
+
+    def p_import(self, meta, path):
+        return ScriptImport(str(path)[1:-1], self._s(meta))
 
     def p_task(self, meta, term):
         return _Task(term)
@@ -260,8 +279,8 @@ def parse_script_text(text: str, path: str = "<script>") -> ProofScript:
         tree = parser.parse(text, start="proof_script")
     except UnexpectedInput as exc:
         raise InputError(P._explain(exc, source, "proof_script", parser)) from None
-    theory_path, theory_span, task, items = P.transform(tree, source, ScriptToAst)
-    return ProofScript(path, theory_path, theory_span, task, items, source)
+    theory_path, theory_span, task, items, imports = P.transform(tree, source, ScriptToAst)
+    return ProofScript(path, theory_path, theory_span, task, items, source, imports)
 
 
 def parse_script_file(path: str) -> ProofScript:
