@@ -608,6 +608,21 @@ class Init(Item):
     formula: "object"  # logic.formula.Formula
 
 
+@dataclass(frozen=True)
+class Goal(Item):
+    """``goal FORMULA``: what the task is for (its goal obligation)."""
+
+    formula: "object"  # logic.formula.Formula
+
+
+@dataclass(frozen=True)
+class Invariant(Item):
+    """``invariant (label) FORMULA``: a safety property with an obligation of its own."""
+
+    label: str
+    formula: "object"  # logic.formula.Formula
+
+
 ASSUMPTION_KINDS = ("sensor", "action", "physics", "system")
 RESERVED_LABELS = ("frame", "Action")
 

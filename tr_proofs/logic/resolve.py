@@ -66,6 +66,10 @@ def resolve_theory(theory, sink: DiagnosticSink) -> None:
             resolved.append(Assumption(a.label, a.kind, f, a.span))
     theory.assumptions = resolved
     theory.init = [f for f in (Resolver(theory, sink).formula(f, "init") for f in theory.init) if f is not None]
+    if theory.goal is not None:
+        theory.goal = Resolver(theory, sink).formula(theory.goal, "property")
+    theory.invariants = [Assumption(a.label, a.kind, f, a.span) for a in theory.invariants
+                         for f in [Resolver(theory, sink).formula(a.formula, "property")] if f is not None]
     _check_actuated(theory, sink)
     if theory.task is not None:
         _check_task(theory, sink)

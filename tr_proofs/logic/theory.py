@@ -41,6 +41,8 @@ class Theory:
     assumptions: list[Assumption] = field(default_factory=list)
     task: Optional[A.Term] = None
     task_span: Optional[Span] = None
+    goal: Optional[L.Formula] = None  # `goal FORMULA`: the goal obligation instead of F active(T, 1)
+    invariants: list[Assumption] = field(default_factory=list)  # `invariant (label) FORMULA` (kind "invariant")
     warnings: list[Diagnostic] = field(default_factory=list)
 
     def assumption(self, label: str) -> Optional[Assumption]:
@@ -190,6 +192,20 @@ def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: Diagnos
                     continue
                 labels[item.label] = item.span
                 theory.assumptions.append(Assumption(item.label, item.kind, item.formula, item.span))
+            elif isinstance(item, A.Goal):
+                if theory.goal is not None:
+                    sink.error(item.span, "a theory states one goal", "join the properties with & in one goal")
+                else:
+                    theory.goal = item.formula
+            elif isinstance(item, A.Invariant):
+                label_span = word_span(item.span, f"({item.label})")
+                if item.label in A.RESERVED_LABELS or item.label == "init":
+                    sink.error(label_span, f"({item.label}) is reserved", "choose another label")
+                elif item.label in labels:
+                    sink.error(label_span, f"duplicate label ({item.label}) (first at {labels[item.label]})")
+                else:
+                    labels[item.label] = item.span
+                    theory.invariants.append(Assumption(item.label, "invariant", item.formula, item.span))
             elif isinstance(item, A.Task):
                 if tasks_here and item is tasks_here[0]:
                     theory.task, theory.task_span = item.call, item.span

@@ -128,6 +128,8 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
             out = _regression(ob, ws)
         elif ob.kind == "goal":
             out = _goal(ob, ws)
+        elif ob.kind == "invariant":
+            out = _from_verify(ob, ws, _verify(ob.formula, ws))
         elif ob.kind == "progress":
             out = _progress(ob, ws)
         else:
@@ -140,7 +142,7 @@ def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
     return out
 
 
-UNIVERSAL = ("completeness", "regression", "progress", "goal")
+UNIVERSAL = ("completeness", "regression", "progress", "goal", "invariant")
 
 
 def _check_proved(ob: Obligation, out: Outcome) -> None:
@@ -348,9 +350,10 @@ def _goal(ob: Obligation, ws: Workspace) -> Outcome:
     (kernel rule physics progress gives G(R ⇒ F ¬R), kernel rule eventually
     gives F ¬R from it), else bounded model checking for a counterexample."""
     tried: list[str] = []
-    thm, method = physics_goal(_encoded(ws), L.Active(ob.call_term, 1), ws.settings, tried)
-    if thm is not None:
-        return Outcome("proved", method, labels=thm.labels, theorem=thm)
+    if ob.formula == L.Eventually(L.Active(ob.call_term, 1)):  # not the theory's own `goal`
+        thm, method = physics_goal(_encoded(ws), L.Active(ob.call_term, 1), ws.settings, tried)
+        if thm is not None:
+            return Outcome("proved", method, labels=thm.labels, theorem=thm)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)

@@ -8,7 +8,8 @@ regression(C, j)   j > 1: G(active(C,j) ⇒ F ¬active(C,j)), the paper's
                    Definition 2 (equivalently G(active(C,j) ⇒
                    ((active(C,j) W up_j) ⇒ F up_j)))
 progress(C, j)     with ``--progress``: G(active(C,j) ⇒ F up_j)
-goal(T)            F active(T, 1)
+goal(T)            F active(T, 1), or the theory's ``goal FORMULA``
+invariant(label)   the theory's ``invariant (label) FORMULA``
 completeness(C)    G(do C ⇒ g1 ∨ … ∨ gn), gi the existential closure of C's
                    guard i
 ground_action      every variable of rule j's action is a parameter or bound
@@ -33,7 +34,7 @@ from ..encode.symbolic import Evaluator
 from ..logic import formula as L
 from ..logic.theory import Theory
 
-KINDS = ("vacuity", "completeness", "ground_action", "live_rule", "regression", "progress", "goal")
+KINDS = ("vacuity", "completeness", "ground_action", "live_rule", "regression", "progress", "goal", "invariant")
 
 
 @dataclass(frozen=True)
@@ -47,6 +48,8 @@ class Obligation:
 
     @property
     def title(self) -> str:
+        if self.kind == "invariant":
+            return f"invariant {self.id.split(':', 1)[1]}"
         where = self.call or ""
         if self.rule is not None:
             where += f" rule {self.rule}"
@@ -106,5 +109,8 @@ def obligations(theory: Theory, task: A.Term, *, progress: bool = False, found: 
                 out.append(Obligation(f"progress:{key}#{j}", "progress", key, j,
                                       L.Always(L.Implies(act, L.Eventually(up))), call))
         if inst.key == value_key(task):
-            out.append(Obligation(f"goal:{key}", "goal", key, None, L.Eventually(L.Active(call, 1)), call))
+            goal = theory.goal if theory.goal is not None else L.Eventually(L.Active(call, 1))
+            out.append(Obligation(f"goal:{key}", "goal", key, None, goal, call))
+            for inv in theory.invariants:
+                out.append(Obligation(f"invariant:{inv.tag}", "invariant", key, None, inv.formula, call))
     return out

@@ -623,6 +623,12 @@ class ToAst(Transformer):
     def task_item(self, meta, term):
         return A.Task(term, span=self._s(meta))
 
+    def goal_item(self, meta, f):
+        return A.Goal(f, span=self._s(meta))
+
+    def invariant_item(self, meta, label, f):
+        return A.Invariant(label, f, span=self._s(meta))
+
     # ---- formulas
     def f_entails(self, meta, left, right):
         return L.Entails(left, right, span=self._s(meta))
@@ -828,7 +834,7 @@ _ERROR_EXAMPLES: dict[str, dict[str, tuple[str, ...]]] = {
 
 _ITEM_KEYWORDS = frozenset(
     "DEF TEL TEL_START TEL_ATOMIC REL MREL DYN ACT FUN MFUN PERCEPT TEL_PERCEPT DURATIVE DISCRETE "
-    "TEL_ACTION TELEOR IMPORT ENV ACTUATED INIT ASSUME TASK".split()
+    "TEL_ACTION TELEOR IMPORT ENV ACTUATED INIT ASSUME TASK GOAL INVARIANT".split()
 )
 _TEMPORAL_NAMES = {"G": "always", "F": "eventually", "X": "next", "U": "until", "W": "unless"}
 _CLOSER = {"(": ")", "[": "]", "{": "}"}
