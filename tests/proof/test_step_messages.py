@@ -39,3 +39,15 @@ def test_a_step_that_no_label_saves_says_so_and_points_at_the_g_fact(tmp_path):
     error = broken(tmp_path, "      have no_front: not bot_in_front at e(j) from unseen\n", "")
     assert error.hint.startswith("it does not follow even with all assumptions"), error.render()
     assert "unseen is a G fact" in error.hint and "at j" in error.hint
+
+
+def test_an_unused_definition_in_error_fails_the_check_and_the_summary_says_so(tmp_path, capsys):
+    from tr_proofs.cli import main
+
+    path = tmp_path / "s.trp"
+    path.write_text(f'theory "{THEORIES / "battery_robot.tr"}"\ndefine bad = batery = 100\n'
+                    "theorem full: battery = 100\nproof\n  show battery = 100 at 0 by (init)\nqed\n")
+    assert main(["check", str(path)]) == 1
+    out = capsys.readouterr()
+    assert "1/1 theorems proved, but 1 error elsewhere in the script (failing the check)" in out.out
+    assert "did you mean battery?" in out.err and ":2:14: error:" in out.err

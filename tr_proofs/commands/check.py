@@ -71,6 +71,10 @@ def run(args, out) -> int:
             summary += f", {result.sorries} sorry" + ("" if args.allow_sorry else " (failing the check; --allow-sorry accepts them)")
         if result.vacuous:
             summary += ", all vacuously (failing the check): " + inconsistency_sentence(result.vacuity)
+        if result.errors and proved == len(result.theorems):
+            # an error outside every proof (an unused definition that does not resolve) still fails the check
+            n = len(result.errors)
+            summary += f", but {n} error{'s' if n != 1 else ''} elsewhere in the script (failing the check)"
         summary += f" in {result.seconds:.2f} s (z3 {result.z3_version})"
         out.print(summary)
     for d in sorted(result.warnings + result.errors, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)):

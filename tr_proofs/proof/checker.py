@@ -473,7 +473,9 @@ class Checker:
                     self.definitions[item.name] = self.prepare(item.formula, item.span)
                 except InputError as exc:
                     failed.add(item.name)
-                    errors.extend(exc.diagnostics)
+                    for d in exc.diagnostics:
+                        span, hint = self._bad_token(d)
+                        errors.append(Diagnostic(d.severity, d.message, span, hint))
             else:
                 rec = self.check_theorem(item)
                 theorems.append(rec)
