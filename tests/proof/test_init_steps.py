@@ -85,3 +85,14 @@ def test_verify_refutes_a_false_state_formula(capsys):
     code = main(["verify", str(BATTERY), "--ltl", "battery = 90", "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert code == 1 and doc["status"] == "refuted"
+
+
+def test_auto_on_a_state_zero_goal_uses_init(tmp_path):
+    body = ("theorem within: G(battery =< 100)\nproof\n  induction\n  show battery =< 100 at 0 by auto\n"
+            "  show G(battery =< 100 => X battery =< 100) at 0\n  proof\n    fix j\n    assume now: battery =< 100 at j\n"
+            "    show X battery =< 100 at j by auto\n  qed\nqed\n")
+    path = write(tmp_path, body)
+    result = check_script(str(path))
+    assert result.ok(), errors(path)
+    base = result.theorems[0].steps[1]
+    assert base.labels_used == ["(init)"]

@@ -1009,7 +1009,7 @@ class Checker:
     def _step_sorry(self, step, goals, head: Open, record) -> None:
         record.status = "sorry"
         record.rule = "sorry"
-        record.fact_text = self.show_fact(head.seq.goal)
+        record.fact, record.fact_text = head.seq.goal, self.show_fact(head.seq.goal)
         goals.pop(0)
         head.done(K.sorry(self.kernel, head.seq))
 
@@ -1071,6 +1071,12 @@ class Checker:
         """The labels a local step may cite: the theory's assumptions, (Action),
         (frame), and (init) when the theory has an init."""
         return self.theory.labels() + [ACTION, FRAME] + ([INIT] if self.theory.init else [])
+
+    def _local_labels(self, goal: Fact) -> list[str]:
+        """Every label a local step on ``goal`` may cite: no temporal
+        assumption, and (init) only for a goal about state 0 itself."""
+        first = goal.pos.index is None and goal.pos.offset == 0 and goal.pos.half == 0
+        return [lab for lab in self.citable_labels() if not self._temporal_assumption(lab) and (lab != INIT or first)]
 
     def _temporal_assumption(self, label: str) -> bool:
         a = self.theory.assumption(label)
@@ -1148,9 +1154,8 @@ class Checker:
         well (Z3 with every assumption that a local step may cite, and every
         usable hypothesis, reports those it needed), or that even all of them
         do not give it."""
-        labels = [lab for lab in self.citable_labels() if not self._temporal_assumption(lab)]
         try:
-            step = K.local(self.encoded(), target, labels, settings=self.settings)
+            step = K.local(self.encoded(), target, self._local_labels(target.goal), settings=self.settings)
         except RuleError as exc:
             return f"with every assumption the step is not a local one either: {exc}"
         if step.theorem is not None:
@@ -1245,16 +1250,14 @@ class Checker:
     def auto(self, target: Sequent, record) -> Theorem:
         record.rule = "auto"
         goal = target.goal
-        if target.is_closed:
+        if target.is_closed and L.is_temporal(goal.formula):
             th = self._auto_closed(target, record)
             if th.sequent != target:
                 raise StepFailure(f"auto proves {self.show_formula(th.sequent.goal.formula)}, which is not the goal as stated "
                                   f"({self.show_formula(goal.formula)}): state the theorem as the kernel's rule gives it")
             return th
         # a local goal: Z3 with every assumption, reporting what it used
-        labels = self.theory.labels() + [ACTION, FRAME]
-        labels = [lab for lab in labels if not self._temporal_assumption(lab)]
-        step = K.local(self.encoded(), target, labels, settings=self.settings)
+        step = K.local(self.encoded(), target, self._local_labels(goal), settings=self.settings)
         record.labels_used, record.hyps_used = step.labels_used, step.hyps_used
         self._warn_context(record, step)
         if step.theorem is None:
