@@ -96,3 +96,13 @@ def test_auto_on_a_state_zero_goal_uses_init(tmp_path):
     assert result.ok(), errors(path)
     base = result.theorems[0].steps[1]
     assert base.labels_used == ["(init)"]
+
+
+def test_a_system_assumption_of_any_shape_is_citable_at_state_zero(tmp_path):
+    theory = tmp_path / "t.tr"
+    theory.write_text(BATTERY.read_text() + "assume (busy) system: G F do work()\n")
+    body = ("theorem busy_always: G F do work()\nproof\n  show G F do work() at 0 by (busy)\nqed\n")
+    path = write(tmp_path, body, theory)
+    result = check_script(str(path))
+    assert result.ok(), errors(path)
+    assert result.theorems[0].theorem.labels == ("(busy)",)

@@ -1090,8 +1090,14 @@ class Checker:
         label = temporal[0]
         a = self.theory.assumption(label)
         f = a.formula
+        start = Pos.zero(STATE if a.kind == "system" else ENV)
+        if target.goal == Fact(f, start) and not just.names:
+            # the assumption itself, where it holds: at state 0 (system) or ε_0 (physics)
+            record.rule, record.labels_used = f"assumption {a.tag}", [a.tag]
+            return K.assumption(self.kernel, target, label)
         if not (isinstance(f, L.Always) and isinstance(f.arg, L.Implies)):
-            raise StepFailure(f"{a.tag} is not of the form G(A => B); it cannot be instantiated and applied")
+            raise StepFailure(f"{a.tag} is not of the form G(A => B); it cannot be instantiated and applied",
+                              hint=f"state it where it holds, `have NAME: {print_formula(f)} at {start} by {a.tag}`, and use it from there")
         goal = target.goal
         if f.arg.right != goal.formula:
             raise StepFailure(f"{a.tag} gives {self.show_formula(f.arg.right)}, not {self.show_formula(goal.formula)}")
