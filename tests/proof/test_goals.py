@@ -90,3 +90,15 @@ def test_a_line_past_the_end_is_bad_input(capsys):
     assert main(["goals", f"{PAPER}:999"]) == 2
     assert "lines, not 999" in capsys.readouterr().err
     assert main(["goals", str(PAPER)]) == 2
+
+
+def test_inside_steps_that_were_not_checked_it_says_so(tmp_path):
+    from catalogue import BROKEN_SCRIPTS
+    import shutil
+
+    shutil.copytree(PROOFS.parent / "theories", tmp_path / "theories")
+    broken = next(b for b in BROKEN_SCRIPTS if b.name == "missing_case")
+    path = broken.write(tmp_path)
+    line = next(n for n, text in enumerate(path.read_text().splitlines(), 1) if "have driving:" in text)
+    a = goals_at(str(path), line + 3)
+    assert a.where == "not checked" and a.goal is None and "not checked" in a.render()

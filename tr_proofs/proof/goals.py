@@ -50,6 +50,9 @@ class GoalsAt:
         if self.theorem is None:
             return head + "not inside a theorem's proof"
         lines = [head + f"theorem {self.theorem}, {self.where}" + (f" on line {self.step_line}" if self.step_line else "")]
+        if self.where == "not checked":
+            lines.append("  not checked: the step belongs to a failed step above it (tr-prove check says which)")
+            return "\n".join(lines)
         if self.goal is None:
             lines.append("  no goals: the proof is complete here")
             return "\n".join(lines)
@@ -83,7 +86,12 @@ def goals_at(path: str, line: int, settings: SolverSettings = SolverSettings(),
         return out
     record = next(r for r in result.theorems if r.name == spec.name and r.line == spec.span.line)
     out.theorem = spec.name
-    steps = [s for s in record.steps if s.kind != "theorem" and s.line <= line and (s.before is not None or s.kind == "qed")]
+    last = [s for s in record.steps if s.kind != "theorem" and s.line <= line]
+    if last and last[-1].status == "skipped" and last[-1].before is None:
+        # a step the checker did not run: it belongs to a failed step before it
+        out.where, out.step_line, out.status = "not checked", last[-1].line, "skipped"
+        return out
+    steps = [s for s in last if s.before is not None or s.kind == "qed"]
     at = [s for s in steps if s.line == line and s.before is not None]
     if at:
         step, context, out.where = at[0], at[0].before, "before the step"
