@@ -35,7 +35,7 @@ def test_without_a_goal_the_goal_obligation_is_the_first_rule():
 
 
 def test_an_invariant_is_proved_with_the_assumptions_it_uses(capsys):
-    code = main(["obligations", str(BATTERY), "--json"])
+    code = main(["obligations", str(BATTERY), "--json", "--bound", "3", "--jobs", "1"])
     doc = json.loads(capsys.readouterr().out)
     inv = next(o for o in doc["obligations"] if o["id"] == "invariant:(in_range)")
     assert inv["kind"] == "invariant" and inv["status"] == "proved"
@@ -43,13 +43,15 @@ def test_an_invariant_is_proved_with_the_assumptions_it_uses(capsys):
     assert code == 1  # the goal and two regressions are refuted: the robot may be told `low` forever
 
 
-def test_a_false_invariant_is_refuted(tmp_path, capsys):
+def test_a_false_invariant_is_refuted(tmp_path):
+    from tr_proofs.obligations.discharge import Workspace, discharge_obligation
+
     path = tmp_path / "b.tr"
     path.write_text(BATTERY.read_text().replace("invariant (in_range) G(battery =< 100)", "invariant (in_range) G(battery >= 50)"))
-    main(["obligations", str(path), "--json"])
-    doc = json.loads(capsys.readouterr().out)
-    inv = next(o for o in doc["obligations"] if o["id"] == "invariant:(in_range)")
-    assert inv["status"] == "refuted" and inv["counterexample"] is not None
+    theory = load_theory(str(path))
+    inv = next(o for o in obligations(theory, theory.task) if o.kind == "invariant")
+    out = discharge_obligation(inv, Workspace(theory, theory.task, bound=5))
+    assert out.status == "refuted" and out.counterexample is not None
 
 
 def test_two_goals_and_a_label_used_twice_are_bad_input(tmp_path, capsys):

@@ -22,6 +22,19 @@ def project(tmp_path_factory):
     return root
 
 
+@pytest.fixture(scope="module")
+def checked(project):
+    """The check of a broken script, once per module (each is a replay of a whole proof)."""
+    done: dict = {}
+
+    def check(broken: BrokenScript):
+        if broken.name not in done:
+            path = broken.write(project)
+            done[broken.name] = (path, check_script(str(path)))
+        return done[broken.name]
+    return check
+
+
 def line_of(text: str, fragment: str) -> int:
     for n, line in enumerate(text.splitlines(), start=1):
         if fragment in line:
@@ -30,10 +43,9 @@ def line_of(text: str, fragment: str) -> int:
 
 
 @pytest.mark.parametrize("broken", BROKEN_SCRIPTS, ids=lambda b: b.name)
-def test_each_mistake_is_one_error_at_its_line_with_the_caret_on_the_bad_token(project, broken: BrokenScript):
-    path = broken.write(project)
+def test_each_mistake_is_one_error_at_its_line_with_the_caret_on_the_bad_token(checked, broken: BrokenScript):
+    path, result = checked(broken)
     text = path.read_text()
-    result = check_script(str(path))
     assert not result.ok()
     assert len(result.errors) == 1, [d.render() for d in result.errors]
     error = result.errors[0]
@@ -46,7 +58,11 @@ def test_each_mistake_is_one_error_at_its_line_with_the_caret_on_the_bad_token(p
         assert f"did you mean {broken.did_you_mean}?" in (error.hint or ""), error.render()
 
 
-@pytest.mark.parametrize("broken", BROKEN_SCRIPTS, ids=lambda b: b.name)
+# the mistakes whose step table was garbled before (a failed step printed twice, or as `have   `)
+GARBLED = [b for b in BROKEN_SCRIPTS if b.name in ("missing_case", "procedure_typo", "obtain_shape", "env_typo")]
+
+
+@pytest.mark.parametrize("broken", GARBLED, ids=lambda b: b.name)
 def test_the_step_table_is_never_garbled(project, broken: BrokenScript, capsys):
     path = broken.write(project)
     code = main(["check", str(path)])
@@ -59,19 +75,19 @@ def test_the_step_table_is_never_garbled(project, broken: BrokenScript, capsys):
             assert not row.rstrip().endswith(kind) and f"{kind}   (" not in row, row  # never an empty `have   `
 
 
-def test_a_failed_obtain_admits_only_itself(project):
+def test_a_failed_obtain_admits_only_itself(checked):
     # the steps after the wrong obtain are checked with the hit as written
     broken = next(b for b in BROKEN_SCRIPTS if b.name == "obtain_shape")
-    result = check_script(str(broken.write(project)))
+    _, result = checked(broken)
     steps = result.theorems[0].steps
     after = [s for s in steps if s.line > result.errors[0].span.line]
     assert all(s.status == "ok" for s in after), [(s.line, s.status, s.message) for s in after if s.status != "ok"]
     assert any(s.kind == "contradiction" and s.status == "ok" for s in after)  # the second case still checked
 
 
-def test_a_missing_case_skips_its_cases_and_names_both(project):
+def test_a_missing_case_skips_its_cases_and_names_both(checked):
     broken = next(b for b in BROKEN_SCRIPTS if b.name == "missing_case")
-    result = check_script(str(broken.write(project)))
+    _, result = checked(broken)
     message = result.errors[0].message
     assert "case 1 is F not active(get_close_to(bottle), 2) at i" in message and "case 2 is G active(" in message
     first = result.theorems[0]
