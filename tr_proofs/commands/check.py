@@ -63,8 +63,7 @@ def run(args, out) -> int:
             for s in t.steps:
                 indent = "  " * (s.depth + 1)
                 used = f"  [{', '.join(s.labels_used)}]" if s.labels_used else ""
-                what = (f"{s.name}: " if s.name and s.kind in ("have", "assume", "case", "obtain") else "") + (s.fact_text or s.text)
-                out.print(f"  {s.line:4d}  {_MARK.get(s.status, s.status):6s} {indent}{s.kind} {what}{used}  ({s.seconds:.2f}s)")
+                out.print(f"  {s.line:4d}  {_MARK.get(s.status, s.status):6s} {indent}{s.row_text()}{used}  ({s.seconds:.2f}s)")
         out.print("")
         proved = sum(1 for t in result.theorems if t.status == "proved")
         summary = f"{proved}/{len(result.theorems)} theorems proved"
@@ -72,6 +71,10 @@ def run(args, out) -> int:
             summary += f", {result.sorries} sorry" + ("" if args.allow_sorry else " (failing the check; --allow-sorry accepts them)")
         if result.vacuous:
             summary += ", all vacuously (failing the check): " + inconsistency_sentence(result.vacuity)
+        if result.errors and proved == len(result.theorems):
+            # an error outside every proof (an unused definition that does not resolve) still fails the check
+            n = len(result.errors)
+            summary += f", but {n} error{'s' if n != 1 else ''} elsewhere in the script (failing the check)"
         summary += f" in {result.seconds:.2f} s (z3 {result.z3_version})"
         out.print(summary)
     for d in sorted(result.warnings + result.errors, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)):

@@ -10,6 +10,7 @@ decided from the index bounds (:func:`~tr_proofs.kernel.sequent.geq`).
 
     Γ ⊢ φ@p  (φ@p ∈ Γ)                                           hypothesis
     Γ ⊢ φ@p  by Z3 on one or two symbolic states                 local
+             (citing (init): states 0 and 1, with init at state 0)
     Γ ⊢ Gφ@p    q ≥ p   ⟹   Γ ⊢ φ@q                              G elimination
     j fresh, j ≥ p; Γ ⊢ φ@j   ⟹   Γ ⊢ Gφ@p                       G introduction (states)
     j fresh; Γ ⊢ φ@ε_j, φ@ε′_j (j ≥ i)   ⟹   Γ ⊢ Gφ@ε_i          G introduction (environment)
@@ -38,6 +39,7 @@ from typing import Optional
 import z3
 
 from ..diagnostics import RuleError
+from ..encode.state import INIT
 from ..lang import formula as L
 from ..logic.shapes import is_window, negate, window_assumption
 from ..logic.theory import ACTION, FRAME
@@ -312,6 +314,7 @@ class LocalStep:
     states: int
     bounded: list[str] = field(default_factory=list)
     conflict: Optional[tuple[list[str], list[str]]] = None  # (labels, hypotheses)
+    first: int = 0  # the offset (from the goal's index) of symbolic state 0
 
 
 _HYP = "hyp:"  # the tracking label of a hypothesis in a local step's query (kernel-internal)
@@ -337,7 +340,9 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     theory = kt.theory
     goal = target.goal
     for lab in labels:
-        _need(lab in (ACTION, FRAME) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
+        _need(lab in (ACTION, FRAME, INIT) or theory.assumption(lab) is not None, f"the theory has no assumption {lab}")
+    if INIT in labels:
+        _need(bool(theory.init), "the theory has no init: (init) states nothing")
     _need(_local_formula(goal.formula, goal.pos), "a local step proves a formula without temporal operators (or X on one)")
     index = goal.pos.index
     usable: list[tuple[str, AnyFact]] = []
@@ -365,6 +370,8 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
         lo = min(a for a, _ in offsets)
         hi = max(b for _, b in offsets)
     _need(hi - lo <= 1, "a local step spans at most two consecutive states")
+    # (init) constrains the first state: symbolic state 0 must be state 0 itself
+    _need(INIT not in labels or (index is None and lo == 0), f"(init) holds at state 0 (and e(0), e'(0)), not at {goal.pos}")
     q = SolverQuery(f"local step: {goal}")
     states = list(range(hi - lo + 1))
     for s in states:
@@ -379,6 +386,9 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
             if a.tag in labels and a.kind in ("sensor", "action"):
                 q.add(a.tag, encoding.assertion_constraint(a, s))
 
+    if INIT in labels:
+        for f in theory.init:
+            q.add(INIT, encoding.state_formula(f, 0, {}))
     for a in theory.assumptions:
         if a.tag in labels and a.kind == "system":
             w = window_assumption(a.formula)
@@ -399,10 +409,10 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     v = discharge(q, settings)
     used, hyps = _split(v.labels_used)
     if not v.unsat:
-        return LocalStep(None, v, used, hyps, len(states))
+        return LocalStep(None, v, used, hyps, len(states), first=lo)
     bounded = encoding.restrictions
     if bounded:
-        return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded))
+        return LocalStep(None, v, used, hyps, len(states), bounded=list(bounded), first=lo)
     # a context that is unsatisfiable without the goal proves anything: say so
     alone = SolverQuery(f"{q.description} (its context alone)", labelled=list(q.labelled), background=list(q.background))
     c = discharge(alone, settings)
@@ -410,7 +420,7 @@ def local(kt: KernelTheory, target: Sequent, labels: list[str], *, settings: Sol
     # the assumptions that make the fact slots exact are used too
     used = list(dict.fromkeys(used + list(encoding.bound_labels)))
     th = _theorem(kt, target, "local (Z3)", labels=tuple(used), checks=(Check(q.description, v.labels_used, v.seconds),))
-    return LocalStep(th, v, used, hyps, len(states), conflict=conflict)
+    return LocalStep(th, v, used, hyps, len(states), conflict=conflict, first=lo)
 
 
 def _local_formula(f: L.Formula, pos: Pos) -> bool:
