@@ -186,6 +186,7 @@ class Outcome:
     warning: Optional[str] = None
     theorem: Optional[Theorem] = None
     side_theorems: tuple[Theorem, ...] = ()  # completeness: G ¬raises(C)
+    reaches: Optional[dict] = None  # a proved regression: the earlier rules it reaches (obligations/reach.py)
 
 
 def theory_vacuity(theory: Theory, task: A.Term, *, bound: int = 20, settings: SolverSettings = SolverSettings(),

@@ -67,6 +67,7 @@ from ..runtime.terms import same_value
 from ..search.canonical import canonical_counterexample, canonical_lasso, theory_numbers
 from ..verify import verify_property
 from .generate import Obligation
+from .reach import physics_reach
 
 
 
@@ -296,7 +297,8 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     # 2. the paper's argument through a physics assumption
     thm, shaped = physics_regression(_encoded(ws), active, ws.settings, tried)
     if thm is not None:
-        return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm)
+        reaches = physics_reach(ws.kernel, ob.call_term, ob.rule, thm, ws.settings)  # reporting only
+        return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm, reaches=reaches)
     # 3. a counterexample
     r = _verify(ob.formula, ws)
     if r.status != "unknown":

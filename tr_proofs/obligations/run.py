@@ -47,6 +47,7 @@ class Result:
     notes: list[str] = field(default_factory=list)
     warning: Optional[str] = None
     proof_script: Optional[str] = None
+    reaches: Optional[dict] = None  # a proved regression: the earlier rules it reaches
 
     def to_json(self) -> dict:
         return {
@@ -63,6 +64,7 @@ class Result:
             "notes": self.notes,
             "warning": self.warning,
             "proof_script": self.proof_script,
+            "reaches": self.reaches,
         }
 
 
@@ -97,7 +99,8 @@ def _result(ob: Obligation, outcome, theory: Theory, task: A.Term) -> Result:
         cex_json = counterexample_json(theory, task, cex.trace, cex.rigid)
         percepts = percepts_file_text(cex.trace, header=_percepts_header(ob, outcome, theory, task, cex))
     return Result(ob.id, ob.kind, ob.call, ob.rule, outcome.status, outcome.method, outcome.seconds, outcome.vacuous,
-                  list(outcome.labels), cex_json, percepts, list(outcome.notes), outcome.warning)
+                  list(outcome.labels), cex_json, percepts, list(outcome.notes), outcome.warning,
+                  reaches=outcome.reaches)
 
 
 def _percepts_header(ob: Obligation, outcome, theory: Theory, task: A.Term, cex) -> str:
