@@ -11,10 +11,16 @@ rule's regression obligation (the paper's Definition 2)::
     live_rule(C, j) refuted (never active)    grey     "dead"
     rule 1 (the call's goal rule)             blue     "goal rule"
 
-Edges say what the regression claim is about.  A proved regression of rule j
-reaches ``up_j``: an earlier guard becomes true (or C is left), so rule j
-has a solid edge to every earlier rule that is not dead.  An unknown one has
-the same edges dotted (not shown either way).  A refuted one has a red
+Edges say what the regression's proof reached.  A regression of rule j
+proved by physics progress through ``G((A W B) => F B)`` shows that B comes
+true while rule j is active, in a state where rule j is not active; the
+obligation's ``reaches`` (:mod:`tr_proofs.obligations.reach`) lists the
+earlier rules whose guard is consistent with B there, and rule j has a solid
+edge to each that is not dead; an earlier rule for which Z3 could not decide
+that has an amber dotted edge marked "?".  A regression proved some other
+way (a proof script) and an unknown one say only the claim, an earlier rule
+becomes active or C is left: dotted edges to every earlier rule that is not
+dead.  A refuted one has a red
 self-loop: its counterexample keeps rule j active for ever (or, labelled so,
 stops the run with an error).  A rule whose
 action calls a procedure has a dashed edge to the callee's cluster.
@@ -59,6 +65,8 @@ class RuleNode:
     verdict: str
     stops: bool = False  # refuted by a run that stops with an error, not by staying active
     reaches: list[int] = field(default_factory=list)  # earlier rules of the same call
+    reach_unknown: list[int] = field(default_factory=list)  # earlier rules the reach check did not decide
+    claimed: bool = False  # ``reaches`` is the claim (every earlier live rule), not what a proof reached
     calls: list[str] = field(default_factory=list)  # call texts of callee instances
 
 
@@ -123,8 +131,13 @@ def build_picture(found, task: A.Term, obligations: Iterable[dict]) -> Picture:
             node = RuleNode(f"{names[inst.key]}r{j}", inst.text, j, guard, action, _verdict(inst.text, j, by_id))
             reg = by_id.get(f"regression:{inst.text}#{j}")
             node.stops = bool(reg and (reg.get("counterexample") or {}).get("stops"))
-            if node.verdict in ("proved", "unknown"):
-                node.reaches = [i for i in range(1, j) if _verdict(inst.text, i, by_id) != "dead"]
+            live = [i for i in range(1, j) if _verdict(inst.text, i, by_id) != "dead"]
+            reached = reg.get("reaches") if reg else None
+            if node.verdict == "proved" and reached is not None:
+                node.reaches = [i for i in live if i in reached["rules"]]
+                node.reach_unknown = [i for i in live if i in reached["unknown"]]
+            elif node.verdict in ("proved", "unknown"):
+                node.reaches, node.claimed = live, True
             schema = schemas[j - 1] if j - 1 < len(schemas) else None
             for o in (schema.outcomes if schema else []):
                 if getattr(o, "child", None) is not None and o.child.text not in node.calls:
@@ -172,9 +185,13 @@ def to_dot(picture: Picture) -> str:
         for n in c.rules:
             if n.verdict == "refuted":
                 out.append(f'  {n.id} -> {n.id} [color="#c0392b", label="{"the run stops" if n.stops else "stays active"}", class="stays"];')
-            style = "solid" if n.verdict == "proved" else "dotted"
             for i in n.reaches:
-                out.append(f'  {n.id} -> {ids[i]} [style={style}, class="reaches"];')
+                if n.claimed:
+                    out.append(f'  {n.id} -> {ids[i]} [style=dotted, class="claims"];')
+                else:
+                    out.append(f'  {n.id} -> {ids[i]} [style=solid, class="reaches"];')
+            for i in n.reach_unknown:
+                out.append(f'  {n.id} -> {ids[i]} [style=dotted, color="#b7791f", label="?", class="reaches-unknown"];')
             for callee in n.calls:
                 target = first.get(callee)
                 if target is None:

@@ -143,8 +143,10 @@ def report_page(doc: dict, svg: Optional[str], dot_text: str, dot_note: str = ""
     body.append('<h2 id="picture">The regression picture</h2>')
     body.append("<p>A cluster per call instance, a node per rule (rule 1 on top). Green: regression proved; "
                 "red: refuted (it stays active for ever on a counterexample); amber: unknown; grey: dead (never "
-                "active); blue: the goal rule. A solid edge goes to the earlier rules that a proved regression "
-                "reaches; a dashed edge is a call.</p>")
+                "active); blue: the goal rule. A solid edge goes to the earlier rules whose guard can hold where "
+                "the proof of a regression reaches its physics assumption's B (an amber dotted one marked ? where Z3 "
+                "could not tell); dotted edges, to every earlier rule, are only the claim of a regression that is "
+                "unknown or proved another way; a dashed edge is a call.</p>")
     if svg is not None:
         body.append('<div class="picture">' + svg + "</div>")
     else:
@@ -172,6 +174,8 @@ def _table(doc: dict) -> list[str]:
         notes = list(o.get("notes") or [])
         if o.get("proof_script"):
             notes.insert(0, f"by the proof script {o['proof_script']}")
+        if o.get("reaches") is not None:
+            notes.insert(0, reaches_note(o["reaches"]))
         if o.get("saved_counterexample"):
             notes.append(f"saved as {o['saved_counterexample']}")
         if o.get("counterexample"):
@@ -184,6 +188,25 @@ def _table(doc: dict) -> list[str]:
                    f"<td>{esc(used)}</td><td>{o['seconds']:.2f}</td><td>{notes_html}</td></tr>")
     out += ["</tbody>", "</table>"]
     return out
+
+
+def reaches_note(reaches: dict) -> str:
+    """The table's note on the rules a proved regression reaches.
+
+    >>> reaches_note({"through": "(4)", "becomes_true": "b", "rules": [1, 3], "unknown": [2]})
+    'reaches rules 1, 3 (the guards that can hold where b, by (4), holds); rule 2 undecided'
+    """
+    def rules(ns: list) -> str:
+        return ("rule " if len(ns) == 1 else "rules ") + ", ".join(str(n) for n in ns)
+
+    where = f"{reaches['becomes_true']}, by {reaches['through']}"
+    if reaches["rules"]:
+        text = f"reaches {rules(reaches['rules'])} (the guards that can hold where {where}, holds)"
+    else:
+        text = f"no earlier guard can hold where {where}, holds"
+    if reaches["unknown"]:
+        text += f"; {rules(reaches['unknown'])} undecided"
+    return text
 
 
 def _active(step: dict, call: str, rule: int) -> bool:
