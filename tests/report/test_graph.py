@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import re
 
 import pytest
@@ -75,6 +76,86 @@ def test_calls_are_dashed_edges_into_the_callees_cluster(picture):
     dot = graph.to_dot(picture)
     calls = re.findall(r"(c\d+r\d+) -> (c\d+r\d+) \[style=dashed[^\]]*lhead=(cluster_\d+)", dot)
     assert sorted(calls) == [("c0r2", "c1r1", "cluster_1"), ("c0r3", "c2r1", "cluster_2")]
+
+
+def test_rule_4_reaches_the_rules_whose_guard_can_hold_once_a_bottle_is_in_front(picture):
+    # By hand: rule 4 (true ~> turn(right, 0.5)) regresses through (4),
+    # G(((rot_spd = 0.5 & fwd_spd = 0) W bot_in_front) => F bot_in_front), so
+    # what its proof reaches is B = bot_in_front.  Where a bottle is in front,
+    # (5) says some see(bottle, D, R) is believed, and nothing bounds D: the
+    # guards see(bottle, close, _), see(bottle, near, _) and see(bottle, far, _)
+    # of rules 1, 2 and 3 can each hold there.  So rules 1 to 3, and this time
+    # because the proof's B allows each of them, not because they come earlier.
+    reg = next(o for o in paper_report().doc["obligations"] if o["id"] == f"regression:{TASK}#4")
+    assert reg["reaches"] == {"through": "(4)", "becomes_true": "bot_in_front", "rules": [1, 2, 3], "unknown": []}
+    rule4 = node(picture, TASK, 4)
+    assert (rule4.reaches, rule4.reach_unknown, rule4.claimed) == ([1, 2, 3], [], False)
+    dot = graph.to_dot(picture)
+    assert set(re.findall(r'c0r4 -> (c\d+r\d+) \[style=solid, class="reaches"', dot)) == {"c0r1", "c0r2", "c0r3"}
+    # the refuted regressions reach nothing
+    assert all(o["reaches"] is None for o in paper_report().doc["obligations"] if o["status"] != "proved")
+
+
+# rule 3 walks home: (arrive) says walking at speed 1 until home gets the
+# robot home, where (seen) makes at(home) believed and (found) makes no
+# lost(_) believed.  So the proof of its regression reaches rule 1 and never
+# rule 2, which is live (lost(home) can be believed away from home).
+WALK = """\
+def place ::= home | shop
+percept at(place), lost(place)
+durative go(num)
+
+tel walk(place)
+walk(P) {
+    at(P) ~> ()
+    lost(P) ~> ()
+    true ~> go(1.0)
+}
+
+env at_home : bool, speed : num
+actuated speed
+assume (go) action: forall S. do go(S) |- speed = S
+assume (arrive) physics: G((speed = 1.0 W at_home) => F at_home)
+assume (seen) sensor: at_home |- bel at(home)
+assume (found) sensor: at_home |- not (exists P. bel lost(P))
+assume (keep) system: forall K. G(speed' = K => X(speed = K))
+task walk(home)
+"""
+
+
+def test_a_proved_rule_reaches_only_the_earlier_rule_its_proof_makes_true(tmp_path, capsys):
+    theory = tmp_path / "walk.tr"
+    theory.write_text(WALK, encoding="utf-8")
+    picture_file = tmp_path / "walk.dot"
+    code = main(["obligations", str(theory), "--json", "--jobs", "1", "--graph", str(picture_file)])
+    out, _ = capsys.readouterr()
+    by_id = {o["id"]: o for o in json.loads(out)["obligations"]}
+    assert code == 1  # rule 2 stays active while lost: refuted
+    assert by_id["regression:walk(home)#3"]["status"] == "proved"
+    assert by_id["live_rule:walk(home)#2"]["status"] == "proved"  # rule 2 is not dead: it is left out by the proof
+    assert by_id["regression:walk(home)#3"]["reaches"] == {"through": "(arrive)", "becomes_true": "at_home",
+                                                          "rules": [1], "unknown": []}
+    dot = picture_file.read_text(encoding="utf-8")
+    assert re.findall(r"c0r3 -> (c\d+r\d+) \[style=(?!invis)", dot) == ["c0r1"]  # invis: the rule order
+
+
+def _with_reaches(reaches):
+    return [dict(o, reaches=reaches) if o["id"] == f"regression:{TASK}#4" else o for o in paper_report().doc["obligations"]]
+
+
+def test_an_undecided_reach_keeps_its_edge_drawn_differently(found):
+    changed = _with_reaches({"through": "(4)", "becomes_true": "bot_in_front", "rules": [1], "unknown": [2, 3]})
+    dot = graph.to_dot(graph.build_picture(found, parse_term(TASK, "--task"), changed))
+    assert re.findall(r'c0r4 -> (c\d+r\d+) \[style=solid', dot) == ["c0r1"]
+    assert re.findall(r'c0r4 -> (c\d+r\d+) \[style=dotted, color="#b7791f", label="\?", class="reaches-unknown"', dot) \
+        == ["c0r2", "c0r3"]
+
+
+def test_a_regression_proved_without_a_recorded_reach_draws_only_the_claim(found):
+    # a proof script proves the claim and says nothing of which rule comes next
+    dot = graph.to_dot(graph.build_picture(found, parse_term(TASK, "--task"), _with_reaches(None)))
+    assert set(re.findall(r'c0r4 -> (c\d+r\d+) \[style=dotted, class="claims"', dot)) == {"c0r1", "c0r2", "c0r3"}
+    assert "c0r4 -> c0r1 [style=solid" not in dot
 
 
 def test_an_unknown_regression_has_dotted_edges(found):
