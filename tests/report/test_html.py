@@ -65,6 +65,14 @@ def test_the_assumptions_used_are_in_the_table():
     assert "physics progress by (4)" in row
 
 
+def test_the_table_says_which_rules_a_proved_regression_reaches():
+    page = paper_report().page
+    row = next(r for r in page.split("<tr ") if f'data-id="regression:{TASK}#4"' in r)
+    assert "reaches rules 1, 2, 3 (the guards that can hold where bot_in_front, by (4), holds)" in row
+    refuted = next(r for r in page.split("<tr ") if f'data-id="regression:{TASK}#2"' in r)
+    assert "reaches" not in refuted
+
+
 @pytest.mark.skipif(not have_dot(), reason="Graphviz's dot is not installed (apt-get install graphviz)")
 def test_the_picture_is_inline():
     page = paper_report().page
