@@ -239,7 +239,8 @@ class Once(Condition):
 
 @dataclass(frozen=True)
 class NOf(Condition):
-    """``N of Vars :: C`` and friends: commits to N solutions."""
+    """``N of Vars :: C``, ``N of C`` (no ``vars``) and ``N of exists Vs C``
+    (``body`` an :class:`ExistsCond`): commits to N solutions."""
 
     count: Term
     vars: tuple[str, ...]
@@ -394,6 +395,8 @@ class Declaration(Item):
     kind: str
     signatures: tuple[Signature, ...]
     doc: Optional[str] = None
+    #: written in the older form ``name : act(string, nat)``
+    colon: bool = field(default=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -506,6 +509,7 @@ class QCase(QAction):
 
     keyword: str
     alternatives: tuple[tuple[Condition, ActionSeq], ...]
+    timeout: Optional[tuple[Term, ActionSeq]] = None  # wait_case's ``timeout T ~> As``
 
 
 @dataclass(frozen=True)
@@ -518,6 +522,65 @@ class QQuery(QAction):
     """``?(Cond)``: a query run as an action."""
 
     cond: Condition
+
+
+@dataclass(frozen=True)
+class QFrom(QAction):
+    """``Message from Agent [:: Cond]`` (``from_thread``): wait for a message
+    that matches."""
+
+    message: Term
+    op: str
+    source: Term
+    guard: Optional[Condition] = None
+
+
+@dataclass(frozen=True)
+class ReceiveAlt(Node):
+    """One alternative of ``receive``: ``Msg from Agent [:: C] ~> As``, or
+    ``query Q from_thread Handle [:: C] ~> As`` (``kind`` is ``query``)."""
+
+    kind: str  # "from" | "from_thread" | "query"
+    message: Term
+    source: Term
+    guard: Optional[Condition]
+    body: ActionSeq
+
+
+@dataclass(frozen=True)
+class QReceive(QAction):
+    alternatives: tuple[ReceiveAlt, ...]
+    timeout: Optional[tuple[Term, ActionSeq]] = None
+
+
+@dataclass(frozen=True)
+class ExceptAlt(Node):
+    """``Pattern [:: C] ~> As``: a handler of ``try ... except { ... }``."""
+
+    pattern: Term
+    guard: Optional[Condition]
+    body: ActionSeq
+
+
+@dataclass(frozen=True)
+class QTry(QAction):
+    body: QAction
+    handlers: tuple[ExceptAlt, ...]
+
+
+@dataclass(frozen=True)
+class QRepeat(QAction):
+    """``repeat A [until C]``."""
+
+    body: QAction
+    until: Optional[Condition] = None
+
+
+@dataclass(frozen=True)
+class QAtomic(QAction):
+    """``atomic_action A``."""
+
+    body: QAction
 
 
 @dataclass(frozen=True)

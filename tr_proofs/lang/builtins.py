@@ -52,6 +52,7 @@ BUILTIN_TYPES: dict[str, int] = {
     "agent_handle": 0,  # an agent's name, possibly name@host
     "tel_percept_term": 0,  # any percept fact of the program
     "percept_term": 0,
+    "dyn_term": 0,  # a fact of a dyn relation
     "typeE": 1,  # the type of a type
     "atom_naming": 1,
     "term_naming": 1,

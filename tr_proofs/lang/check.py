@@ -326,6 +326,13 @@ class Types:
             if isinstance(term, (A.Atom, A.AgentHandle)):
                 return None
             return f"{_show(term)} is not an agent handle (name or name@host)"
+        if name == "dyn_term":
+            # a fact of a dyn relation (what remember and forget take)
+            if isinstance(term, (A.Compound, A.Atom)):
+                info = self.program.relations.get(A.call_key(term)[0])
+                if info is not None and info.keyword == "dyn":
+                    return None
+            return f"{_show(term)} is not a fact of a dyn relation"
         if name in ("tel_percept_term", "percept_term"):
             if isinstance(term, (A.Compound, A.Atom)):
                 return None
@@ -1169,12 +1176,43 @@ class TypeChecker:
             for cond, seq in q.alternatives:
                 self.condition(scope, cond)
                 self.qactions(scope, seq.actions)
+            self._timeout(scope, q.timeout)
+        elif isinstance(q, A.QReceive):
+            for alt in q.alternatives:
+                self.term_calls(scope, alt.message)
+                if alt.guard is not None:
+                    self.condition(scope, alt.guard)
+                self.qactions(scope, alt.body.actions)
+            self._timeout(scope, q.timeout)
+        elif isinstance(q, A.QFrom):
+            self.term_calls(scope, q.message)
+            if q.guard is not None:
+                self.condition(scope, q.guard)
+        elif isinstance(q, A.QTry):
+            self.qaction(scope, q.body)
+            for h in q.handlers:
+                self.term_calls(scope, h.pattern)
+                if h.guard is not None:
+                    self.condition(scope, h.guard)
+                self.qactions(scope, h.body.actions)
+        elif isinstance(q, A.QRepeat):
+            self.qaction(scope, q.body)
+            if q.until is not None:
+                self.condition(scope, q.until)
+        elif isinstance(q, A.QAtomic):
+            self.qaction(scope, q.body)
         elif isinstance(q, (A.QWait, A.QQuery)):
             self.condition(scope, q.cond)
         elif isinstance(q, A.QOpaque):
             pass
         else:
             raise TypeError(f"check: unexpected action {q!r}")
+
+    def _timeout(self, scope: _Scope, timeout) -> None:
+        """``timeout T ~> As`` of a wait_case or receive: T is a number of seconds."""
+        if timeout is not None:
+            self.arg(scope, timeout[0], A.TypeName("num"), "the timeout")
+            self.qactions(scope, timeout[1].actions)
 
     def qcall(self, scope: _Scope, term: A.Term) -> None:
         if isinstance(term, (A.Var, A.Apply)):

@@ -458,7 +458,9 @@ def _required(term: A.Term, type_: Optional[A.TypeExpr], mode: str, bound: froze
 
 
 def _binds(term: A.Term, type_: Optional[A.TypeExpr], mode: str) -> set[str]:
-    if mode == "??":
+    # ?? may leave the argument unbound; @ leaves it unchanged (the manual's
+    # Modes page: "the call does not instantiate any variables in the term")
+    if mode in ("??", "@"):
         return set()
     if mode == "?":
         return named_vars(term)

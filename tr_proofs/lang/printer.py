@@ -24,6 +24,7 @@ text back as the same tree.
 
 from __future__ import annotations
 
+import re
 from fractions import Fraction
 from typing import Iterable, Optional, Sequence, Union
 
@@ -219,9 +220,14 @@ def _constructor_arg(t: A.Term) -> str:
     return print_term(t)
 
 
+#: an operator naming a constructor, written bare before its bracket (teleor.lark's OPNAME)
+_OPERATOR_NAME = re.compile(r"[~#&*+\-/<=>?@^\\:!]+")
+
+
 def _enum_value(t: A.Term) -> str:
     if isinstance(t, A.Compound):
-        return print_atom(t.functor) + "(" + ", ".join(_constructor_arg(a) for a in t.args) + ")"
+        name = t.functor if _OPERATOR_NAME.fullmatch(t.functor) else print_atom(t.functor)
+        return name + "(" + ", ".join(_constructor_arg(a) for a in t.args) + ")"
     return print_term(t)
 
 
@@ -273,6 +279,7 @@ _STANDS_IN = {
     "exists": frozenset((_C_EXISTS, _C_NOT)),
     "a": frozenset((_C_CONJ, _C_EXISTS, _C_NOT, _C_A)),
     "simple": _ANYWHERE,
+    "n_of": frozenset((_C_EXISTS,)),  # `N of ...` is an exists_conditions
 }
 
 
@@ -286,7 +293,7 @@ def _cond_kind(c: A.Condition) -> str:
     if isinstance(c, (A.Negation, A.Once, A.ForallCond)):
         return "a"
     if isinstance(c, A.NOf):
-        return "conj"
+        return "n_of"
     return "simple"
 
 
@@ -313,7 +320,11 @@ def _cond(c: A.Condition, where: int) -> str:
         cons = _cond(c.consequent, _C_EXISTS)
         return f"forall {_vars(c.vars)} ({ante} => {cons})"
     if isinstance(c, A.NOf):
-        return f"{print_term(c.count)} of {_vars(c.vars)} :: {_cond(c.body, _C_EXISTS)}"
+        if c.vars:
+            return f"{print_term(c.count)} of {_vars(c.vars)} :: {_cond(c.body, _C_EXISTS)}"
+        if isinstance(c.body, A.ExistsCond):
+            return f"{print_term(c.count)} of exists {_vars(c.body.vars)} {_cond(c.body.body, _C_CONJ)}"
+        return f"{print_term(c.count)} of {_cond(c.body, _C_CONJ)}"
     if isinstance(c, A.Truth):
         return "true" if c.value else "false"
     if isinstance(c, A.Query):
@@ -363,8 +374,26 @@ def _qaction(q: A.QAction) -> str:
     if isinstance(q, A.QForall):
         return f"forall {_vars(q.vars)} {{{_cond(q.cond, _C_EXISTS)} ~> {print_qactions(q.body)}}}"
     if isinstance(q, A.QCase):
-        alts = "  ".join(f"{_cond(c, _C_CONJ)} ~> {print_qactions(seq)}" for c, seq in q.alternatives)
-        return f"{q.keyword} {{{alts}}}"
+        alts = [f"{_cond(c, _C_CONJ)} ~> {print_qactions(seq)}" for c, seq in q.alternatives]
+        return f"{q.keyword} {{{'  '.join(alts + _timeout(q.timeout))}}}"
+    if isinstance(q, A.QReceive):
+        alts = [_receive_alt(a) for a in q.alternatives]
+        return f"receive {{{'  '.join(alts + _timeout(q.timeout))}}}"
+    if isinstance(q, A.QFrom):
+        return f"{print_term(q.message)} {q.op} {print_term(q.source)}" + _guard(q.guard)
+    if isinstance(q, A.QTry):
+        handlers = "  ".join(f"{print_term(h.pattern)}{_guard(h.guard)} ~> {print_qactions(h.body)}" for h in q.handlers)
+        return f"try {_qaction(q.body)} except {{{handlers}}}"
+    if isinstance(q, A.QRepeat):
+        body = _qaction(q.body)
+        if q.until is None:
+            return f"repeat {body}"
+        # a repeat inside keeps its own until only in a block
+        if isinstance(q.body, A.QRepeat) and q.body.until is None:
+            body = "{" + body + "}"
+        return f"repeat {body} until {_cond(q.until, _C_A)}"
+    if isinstance(q, A.QAtomic):
+        return f"atomic_action {_qaction(q.body)}"
     if isinstance(q, A.QWait):
         return f"wait({_cond(q.cond, _C_CONJ)})"
     if isinstance(q, A.QQuery):
@@ -372,6 +401,22 @@ def _qaction(q: A.QAction) -> str:
     if isinstance(q, A.QOpaque):
         return q.text
     raise TypeError(f"cannot print action {q!r}")
+
+
+def _guard(c: Optional[A.Condition]) -> str:
+    return "" if c is None else " :: " + _cond(c, _C_CONJ)
+
+
+def _timeout(t: Optional[tuple[A.Term, A.ActionSeq]]) -> list[str]:
+    return [] if t is None else [f"timeout {print_term(t[0])} ~> {print_qactions(t[1])}"]
+
+
+def _receive_alt(a: A.ReceiveAlt) -> str:
+    if a.kind == "query":
+        head = f"query {print_term(a.message)} from_thread {print_term(a.source)}"
+    else:
+        head = f"{print_term(a.message)} {a.kind} {print_term(a.source)}"
+    return f"{head}{_guard(a.guard)} ~> {print_qactions(a.body)}"
 
 
 def print_tel_rule(r: A.TelRule) -> str:
@@ -423,6 +468,12 @@ def print_item(item: A.Item) -> str:
         if item.params:
             head += "(" + _vars(item.params) + ")"
         return f"def {head} {print_type_body(item.body)}{_doc(item.doc)}"
+    if isinstance(item, A.Declaration) and item.colon and len(item.signatures) == 1 and item.kind in _CODE_KINDS:
+        s = item.signatures[0]
+        text = f"{print_atom(s.name)} : {item.kind}(" + ", ".join(_param(p) for p in s.params) + ")"
+        if s.result is not None:
+            text += " -> " + print_type(s.result)
+        return text + _doc(item.doc)
     if isinstance(item, A.Declaration):
         sigs = ", ".join(_signature(s) for s in item.signatures)
         return f"{item.kind} {sigs}{_doc(item.doc)}"
@@ -462,6 +513,9 @@ def print_item(item: A.Item) -> str:
     if isinstance(item, A.Task):
         return "task " + print_term(item.call)
     raise TypeError(f"cannot print item {item!r}")
+
+
+_CODE_KINDS = ("rel", "act", "dyn", "tel", "fun")
 
 
 def _procedure(p: A.Procedure) -> str:

@@ -157,6 +157,14 @@ class _Reactive:
         self.span = span
 
 
+@dataclass(frozen=True)
+class _Timeout:
+    """``timeout T ~> As`` while a wait_case or receive is being built."""
+
+    term: A.Term
+    body: A.ActionSeq
+
+
 class _Reject(Exception):
     """Raised inside the transformer for input that parses but is not valid."""
 
@@ -260,6 +268,15 @@ class ToAst(Transformer):
     def list_comprehension(self, meta, elem, cond):
         return A.Comprehension("list", elem, cond, span=self._s(meta))
 
+    def empty_set(self, meta):
+        return A.SetTerm((), span=self._s(meta))
+
+    def set_term(self, meta, *items):
+        return A.SetTerm(tuple(items), span=self._s(meta))
+
+    def set_comprehension(self, meta, elem, cond):
+        return A.Comprehension("set", elem, cond, span=self._s(meta))
+
     def binop(self, meta, left, op, right):
         return A.BinOp(str(op), left, right, span=self._s(meta))
 
@@ -278,7 +295,7 @@ class ToAst(Transformer):
     def _op(self, meta, *toks):
         return " ".join(str(t) for t in toks)
 
-    concat_op = add_op = mul_op = pow_op = test_op = qeq_op = f_add_op = f_mul_op = send_op = assign_op = _op
+    concat_op = add_op = mul_op = pow_op = test_op = qeq_op = f_add_op = f_mul_op = send_op = assign_op = from_op = _op
     decl_kw = fun_kw = while_kw = mode = _op
 
     def f_cmp(self, meta, tok):
@@ -319,6 +336,30 @@ class ToAst(Transformer):
 
     def qeq_part(self, meta, *_):
         return None
+
+    def listof_cond(self, meta, *_):
+        return A.OpaqueCondition("listof", self._text(meta), span=self._s(meta))
+
+    def query_at_cond(self, meta, *_):
+        return A.OpaqueCondition("query_at (a query answered by another agent)", self._text(meta), span=self._s(meta))
+
+    remote_query = query_at_cond
+
+    def var_type_seq(self, meta, *_):
+        return None
+
+    def pedro_handle(self, meta, *_):
+        return None
+
+    def n_of_vars(self, meta, count, vars_, body):
+        return A.NOf(_number(count, span=_tok_span(self.source, count)), vars_, body, span=self._s(meta))
+
+    def n_of_exists(self, meta, count, vars_, body):
+        inner = A.ExistsCond(vars_, body, span=self._s(meta))
+        return A.NOf(_number(count, span=_tok_span(self.source, count)), (), inner, span=self._s(meta))
+
+    def n_of_plain(self, meta, count, body):
+        return A.NOf(_number(count, span=_tok_span(self.source, count)), (), body, span=self._s(meta))
 
     def not_cond(self, meta, body):
         return A.Negation(body, span=self._s(meta))
@@ -386,12 +427,17 @@ class ToAst(Transformer):
         return A.TypeDef(head[0], head[1], body, doc, span=self._s(meta))
 
     def range_body(self, meta, low, high):
-        return A.RangeType(_small_int(low, self._s(meta), "the range bound"), _small_int(high, self._s(meta), "the range bound"),
-                           span=self._s(meta))
+        return A.RangeType(self._bound(low, meta), self._bound(high, meta), span=self._s(meta))
 
     def range_body_paren(self, meta, low, high):
-        return A.RangeType(_small_int(low, self._s(meta), "the range bound"), _small_int(high, self._s(meta), "the range bound"),
-                           parenthesized=True, span=self._s(meta))
+        return A.RangeType(self._bound(low, meta), self._bound(high, meta), parenthesized=True, span=self._s(meta))
+
+    def _bound(self, signed: tuple, meta) -> int:
+        """A range bound, ``12`` or ``-10``."""
+        return (-1 if len(signed) == 2 else 1) * _small_int(signed[-1], self._s(meta), "the range bound")
+
+    def signed_int(self, meta, *toks):
+        return toks
 
     def enum_alts(self, meta, *alts):
         is_open = bool(alts) and alts[-1] == "..."
@@ -445,6 +491,13 @@ class ToAst(Transformer):
         type_ = parts.pop(0)
         default = parts.pop(0) if parts else None
         return A.Param(type_, name, default, span=self._s(meta))
+
+    def colon_declaration(self, meta, name, code, doc=None):
+        # the older form `name : act(string, nat)`: a declaration of kind act
+        self._declares(name, "a declared percept, action, procedure, relation or function")
+        params = tuple(t if isinstance(t, A.Param) else A.Param(t, span=t.span) for t in code.args)
+        sig = A.Signature(atom_name(name), params, code.result, span=self._s(meta))
+        return A.Declaration(code.kind, (sig,), doc, colon=True, span=self._s(meta))
 
     def declaration(self, meta, kind, *rest):
         doc = rest[-1] if rest and isinstance(rest[-1], str) else None
@@ -563,6 +616,14 @@ class ToAst(Transformer):
     def q_call(self, meta, term):
         if isinstance(term, (A.Compound, A.Atom, A.Apply, A.Var)):
             return A.QCall(term, span=self._s(meta))
+        if isinstance(term, A.SetTerm) and len(term.items) <= 1:
+            # `{}` and `{a}` in action position are blocks (the grammar reads
+            # them as set terms first: a set is never an action)
+            if not term.items:
+                return A.QBlock(None, span=self._s(meta))
+            return A.QBlock(A.ActionSeq((self.q_call(meta, term.items[0]),), span=self._s(meta)), span=self._s(meta))
+        if isinstance(term, A.SetTerm):
+            raise _Reject(self._s(meta), "a set is not an action", "a block of actions is written {A1 ; A2}, with ';'")
         raise _Reject(self._s(meta), "expected an action call here")
 
     def q_send(self, meta, message, op, target):
@@ -594,6 +655,46 @@ class ToAst(Transformer):
 
     def case_alt(self, meta, cond, seq):
         return (cond, seq)
+
+    def q_wait(self, meta, cond):
+        return A.QWait(cond, span=self._s(meta))
+
+    def q_wait_case(self, meta, *parts):
+        timeout = parts[-1] if parts and isinstance(parts[-1], _Timeout) else None
+        alts = parts[:-1] if timeout is not None else parts
+        return A.QCase("wait_case", tuple(alts), (timeout.term, timeout.body) if timeout else None, span=self._s(meta))
+
+    def timeout_alt(self, meta, term, seq):
+        return _Timeout(term, seq)
+
+    def q_receive(self, meta, *parts):
+        timeout = parts[-1] if parts and isinstance(parts[-1], _Timeout) else None
+        alts = parts[:-1] if timeout is not None else parts
+        return A.QReceive(tuple(alts), (timeout.term, timeout.body) if timeout else None, span=self._s(meta))
+
+    def receive_alt(self, meta, message, op, source, *rest):
+        guard = rest[0] if len(rest) == 2 else None
+        return A.ReceiveAlt(op, message, source, guard, rest[-1], span=self._s(meta))
+
+    def receive_query(self, meta, message, source, *rest):
+        guard = rest[0] if len(rest) == 2 else None
+        return A.ReceiveAlt("query", message, source, guard, rest[-1], span=self._s(meta))
+
+    def q_from(self, meta, message, op, source, guard=None):
+        return A.QFrom(message, op, source, guard, span=self._s(meta))
+
+    def q_try(self, meta, body, *handlers):
+        return A.QTry(body, tuple(handlers), span=self._s(meta))
+
+    def except_alt(self, meta, pattern, *rest):
+        guard = rest[0] if len(rest) == 2 else None
+        return A.ExceptAlt(pattern, guard, rest[-1], span=self._s(meta))
+
+    def q_repeat(self, meta, body, until=None):
+        return A.QRepeat(body, until, span=self._s(meta))
+
+    def q_atomic(self, meta, body):
+        return A.QAtomic(body, span=self._s(meta))
 
     # ---- theory items
     def import_item(self, meta, tok):
@@ -1089,8 +1190,11 @@ def _previous_name(error: UnexpectedToken) -> Optional[Token]:
     if not stack:
         return None
     last = stack[-1]
-    if isinstance(last, Tree) and last.data == "atom" and len(last.children) == 1:
-        last = last.children[0]
+    # the parser may already have reduced the name to a condition (a QuLog
+    # action may end with conditions, `M from A :: C`, so a condition can be
+    # followed by almost anything in LALR's merged states)
+    while isinstance(last, Tree) and last.data in ("conditions", "term_cond", "atom") and last.children:
+        last = last.children[-1]
     return last if isinstance(last, Token) and last.type == "NAME" else None
 
 
