@@ -95,7 +95,8 @@ def unknown_reason(ob: dict) -> str:
 
 
 def _short(text: str) -> str:
-    text = re.sub(r"\s+", " ", text).strip()
+    # the construct comes before " at LINE..." (the place, which differs per rule)
+    text = re.sub(r"\s+", " ", text).strip().split(" at ")[0].rstrip(" :")
     text = re.sub(r"\(line \d+\)|line \d+|at [\w./-]+:\d+:\d+", "", text).strip()
     return text[:90]
 
