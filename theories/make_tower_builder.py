@@ -46,7 +46,8 @@ for b in B:
     w(f"assume (s_held_{b}) sensor: pos{b} = -1 |- bel holding({b})")
     w(f"assume (s_not_held_{b}) sensor: not (pos{b} = -1) |- not bel holding({b})")
 four = lambda v: "(" + " | ".join(f"{v} = {b}" for b in B) + ")"
-w("assume (s_only_on) sensor: true |- not bel (on(P, Q) & not (P in [2, 5, 9, 6])) & not bel (on(P, Q) & not (Q in [2, 5, 9, 6]))")
+w("assume (s_only_on) sensor: true |- not bel (on(P, Q) & not (P in [2, 5, 9, 6])) & not bel (on(P, Q) & not (Q in [2, 5, 9, 6]))"
+  " & not bel (on(P, Q) & P = Q)")
 w("assume (s_only_table) sensor: true |- not bel (on_table(P) & not (P in [2, 5, 9, 6]))")
 w("assume (s_only_held) sensor: true |- not bel (holding(P) & not (P in [2, 5, 9, 6]))")
 w('''
@@ -80,6 +81,14 @@ assume (w_arm) system: forall K: arm_mode, T: block. G(arm' = K & target' = T =>
 for b in B:
     w(f"assume (w_still_{b}) system: forall P. G(pos{b}' = P & not (arm' = lifting & target' = {b}) & "
       f"not (pos{b}' = -1 & (arm' = lowering | arm' = stacking)) => X pos{b} = P)")
+w("% and when it moves, it moves where the arm takes it: a lifted block into the hand,")
+w("% a lowered one onto the table, a stacked one onto the target")
+for b in B:
+    w(f"assume (w_lift_{b}) system: forall P. G(pos{b}' = P & arm' = lifting & target' = {b} => X(pos{b} = P | pos{b} = -1))")
+    w(f"assume (w_lower_{b}) system: G(pos{b}' = -1 & arm' = lowering => X(pos{b} = -1 | pos{b} = 0))")
+    for c in B:
+        if c != b:
+            w(f"assume (w_stack_{b}_{c}) system: G(pos{b}' = -1 & arm' = stacking & target' = {c} => X(pos{b} = -1 | pos{b} = {c}))")
 w('''
 % ---------------------------------------------------------------- physics
 % an action done long enough completes unless its precondition is lost:
