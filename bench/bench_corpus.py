@@ -44,7 +44,7 @@ if "--repo" in sys.argv[:-1]:
 sys.path.insert(0, str(REPO))
 
 from tr_proofs.diagnostics import InputError  # noqa: E402
-from tr_proofs.kernel.discharge import z3_version  # noqa: E402
+from tr_proofs.kernel.oracle import z3_version  # noqa: E402
 from tr_proofs.logic.theory import load_theory  # noqa: E402
 
 
