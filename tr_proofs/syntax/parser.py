@@ -696,6 +696,24 @@ class ToAst(Transformer):
     def f_compare(self, meta, left, op, right):
         return L.Compare(op, left, right, span=self._s(meta))
 
+    def f_tolerance(self, meta, left, op, centre, radius):
+        """``A = B ± C``, the paper's tolerance (Section 4.1): A lies between
+        B − C and B + C, whichever of them is the larger, so a negative C means
+        the same as its absolute value::
+
+            A = B ± C   ≡   (B − C =< A ∧ A =< B + C) ∨ (B + C =< A ∧ A =< B − C)
+        """
+        span = self._s(meta)
+        if str(op) != "=":
+            raise _Reject(span, f"a tolerance ± goes with =, not {op}", "write A = B ± C: A lies between B - C and B + C")
+        low = A.BinOp("-", centre, radius, span=span)
+        high = A.BinOp("+", centre, radius, span=span)
+
+        def between(lo, hi):
+            return L.And(L.Compare("=<", lo, left, span=span), L.Compare("=<", left, hi, span=span), span=span)
+
+        return L.Or(between(low, high), between(high, low), span=span)
+
     def f_bare(self, meta, expr):
         # a lone expression is a formula only when it names a boolean env variable
         if isinstance(expr, A.Atom):
