@@ -31,6 +31,7 @@ COMMANDS = {
     "simulate": ("run a program on a sequence of percept batches", "simulate"),
     "verify": ("prove or refute one LTL property of a theory", "verify"),
     "obligations": ("generate and discharge the per-rule proof obligations", "obligations"),
+    "monitor": ("check a theory's assumptions against a logged run", "monitor"),
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2

@@ -1,0 +1,52 @@
+"""``tr-prove monitor THEORY --log FILE [--format jsonl|csv|rosbag] [--mapping FILE.toml] [--task CALL] [--json]``.
+
+Checks a logged run against the theory: the program's actions against the
+logged ones, and every assumption on the finite trace (docs/monitor.md).
+
+Exit status: 0 no violation (eventualities may be pending: a finite log cannot
+refute them); 1 a violation or a difference in the actions; 2 bad input (a
+log line that does not read is reported at FILE:LINE:COL).
+"""
+
+from __future__ import annotations
+
+from ..diagnostics import InputError
+
+EXIT_OK, EXIT_VIOLATED = 0, 1
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("theory", metavar="THEORY", help="a theory (.tr) file with the environment and the assumptions")
+    parser.add_argument("--log", required=True, metavar="FILE",
+                        help="the logged run: JSON Lines (.jsonl), CSV (.csv) or a ROS 1/ROS 2 bag (.bag, or a bag directory)")
+    parser.add_argument("--format", choices=("jsonl", "csv", "rosbag"), help="the log's format (default: from the file name)")
+    parser.add_argument("--mapping", metavar="FILE.toml",
+                        help="for a bag: which topic and field give the percepts, the actions and each environment variable")
+    parser.add_argument("--task", metavar="CALL", help="the task call (default: the theory's task)")
+
+
+def run(args, out) -> int:
+    from ..logic.theory import load_theory
+    from ..monitor.check import Monitor
+    from ..monitor.decode import Decoder
+    from ..monitor.log import open_log
+    from ..monitor.report import format_report
+    from ..runtime.evaluate import check_task
+    from ..runtime.solve import Solver
+    from ..syntax.parser import parse_term
+
+    theory = load_theory(args.theory)
+    if args.task is not None:
+        task = parse_term(args.task, "--task")
+    elif theory.task is not None:
+        task = theory.task
+    else:
+        raise InputError.at(None, f"{args.theory} has no task", "add a `task CALL` line to the theory, or give --task CALL")
+    task = check_task(theory.program, task, Solver(theory.program))
+    log = open_log(args.log, list(theory.env), args.format, args.mapping)
+    result = Monitor(theory, task, Decoder(theory, args.log)).run(log)
+    if out.json_mode:
+        out.json(result.to_json())
+    else:
+        out.print(format_report(result))
+    return EXIT_VIOLATED if result.violated else EXIT_OK
