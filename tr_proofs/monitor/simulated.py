@@ -48,7 +48,7 @@ def _speeds(actions: tuple) -> tuple:
     return rot, fwd
 
 
-def robot_run(steps: int, *, slip_at: Optional[int] = None, unseen_at: Optional[int] = None,
+def robot_run(steps: int, *, slip_at: Optional[int] = None, slip_speed: float = 0.4, unseen_at: Optional[int] = None,
               with_actions: bool = True, spin_at_end: int = 0) -> Iterator[dict]:
     """``steps`` records (steps numbered from 1) of the cycle, then
     ``spin_at_end`` more of the robot spinning with no bottle in front."""
@@ -62,7 +62,7 @@ def robot_run(steps: int, *, slip_at: Optional[int] = None, unseen_at: Optional[
         actions = ACTIONS[percepts]
         rot_after, fwd_after = _speeds(actions)
         if number == slip_at:
-            rot_after = 0.4
+            rot_after = slip_speed
         record = {"time": round((number - 1) * DT, 6), "percepts": list(percepts)}
         if with_actions:
             record["actions"] = list(actions)
