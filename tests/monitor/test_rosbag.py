@@ -11,7 +11,7 @@ from conftest import REPO
 from tr_proofs.cli import main
 from tr_proofs.monitor.simulated import robot_run
 
-rosbags = pytest.importorskip("rosbags")
+import rosbags  # noqa: F401,E402 - the test extra installs it; CI must run this file, not skip it
 
 BOTTLE = REPO / "theories" / "bottle_robot.tr"
 

@@ -274,7 +274,6 @@ class Monitor:
         self.state_cache = BoundedCache()
         self.pair_cache = BoundedCache()
         self.action_cache = BoundedCache()
-        self.env_pair_cache = BoundedCache()
 
     def _report(self, label, kind, formula, how) -> AssumptionReport:
         r = AssumptionReport(label, kind, formula, how)
@@ -343,96 +342,77 @@ class Monitor:
 
     # --------------------------------------------------------------- run
     def run(self, steps: Iterable[RawStep]) -> MonitorResult:
-        previous = None  # (skey, state, raw)
+        # the loop runs once per step of a log that may be long: what it uses
+        # is in local variables, and each part is skipped when it has nothing
+        # to do (a state seen before has its results in state_cache)
+        history = self.history
+        state_cache, action_cache, pair_cache = self.state_cache, self.action_cache, self.pair_cache
+        conf = self.conformance
+        across = bool(self.state_windows or self.env_windows)
+        state_progressions, env_progressions = self.state_progressions, self.env_progressions
+        prev_key = prev_state = prev_raw = None
         first_time = last_time = None
         count = 0
-        conf = self.conformance
-        state_cache = self.state_cache
         for raw in steps:
             count += 1
-            if first_time is None:
-                first_time = raw.time
-            last_time = raw.time
-            skey = (raw.percepts, raw.env, tuple(map(type, raw.env)), raw.post, tuple(map(type, raw.post)))
-            if self.history:  # β depends on the step before: nothing to share
-                entry = self._state(raw, previous[1] if previous is not None else None)
+            key = raw.key
+            if history:  # β depends on the step before: nothing to share
+                entry = self._state(raw, prev_state)
             else:
-                entry = state_cache.get(skey)
+                entry = state_cache.get(key)
                 if entry is None:
-                    entry = state_cache.put(skey, self._state(raw, None))
+                    entry = state_cache.put(key, self._state(raw, None))
             state, failed, frame, state_vals, env_vals, env_windows = entry
-            n = raw.number
-            # conformance
+            n, t = raw.number, raw.time
+            if count == 1:
+                first_time = t
+                self._check_init(raw, state)
             if state.problem is not None:
                 conf.stuck += 1
                 if conf.first is None:
                     conf.first = self._finding(raw, state, message=state.problem)
             if raw.actions is not None:
                 conf.checked += 1
-                akey = (raw.percepts, raw.actions)
-                diff = self.action_cache.get(akey, _MISSING)
+                diff = _MISSING if history else action_cache.get(key, _MISSING)
                 if diff is _MISSING:
-                    diff = self.action_cache.put(akey, self._difference(raw, state))
+                    diff = self._difference(raw, state)
+                    if not history:
+                        action_cache.put(key, diff)
                 if diff is not None:
                     conf.differences += 1
-                    if conf.first is None or conf.first.get("step", n) > n:
+                    if conf.first is None:
                         conf.first = self._finding(raw, state, **diff)
-            # assertions, frame, init
-            for r in failed:
-                r.violations += 1
-                if r.first is None:
-                    r.first = self._finding(raw, state)
+            if failed:
+                for r in failed:
+                    self._violation(r, raw, state)
             if frame:
-                self.frame.violations += 1
-                if self.frame.first is None:
-                    self.frame.first = self._finding(raw, state)
-            if count == 1:
-                for r, f in self.init:
-                    r.checked = 1
-                    sem = _GivenStates(self.theory, self.task, (state.trace,), (state.evaluation,), self.solver)
-                    if not sem.state_holds(f, 0):
-                        r.violations, r.first = 1, self._finding(raw, state)
-            for r in env_windows:
-                r.violations += 1
-                if r.first is None:
-                    r.first = self._finding(raw, state, position="ε′ after ε")
-            # windows across steps
-            if previous is not None:
-                pkey, pstate, praw = previous
-                if self.state_windows:
-                    key = (pkey, skey)
-                    bad = None if self.history else self.pair_cache.get(key)
-                    if bad is None:
-                        sem = _GivenStates(self.theory, self.task, (pstate.trace, state.trace), (pstate.evaluation, state.evaluation), self.solver)
-                        bad = tuple(r for r, f in self.state_windows if not sem.holds(f))
-                        if not self.history:
-                            self.pair_cache.put(key, bad)
-                    for r in bad:
-                        r.violations += 1
-                        if r.first is None:
-                            r.first = self._finding(praw, pstate, next_step=self._finding(raw, state))
-                if self.env_windows:
-                    key = (pkey, skey)
-                    bad = self.env_pair_cache.get(key)
-                    if bad is None:
-                        bad = self.env_pair_cache.put(key, tuple(r for r, f in self.env_windows
-                                                                 if not _window(self, pstate.trace.post, state.trace.env, f)))
-                    for r in bad:
-                        r.violations += 1
-                        if r.first is None:
-                            r.first = self._finding(praw, pstate, position="ε of the next step after ε′",
-                                                    next_step=self._finding(raw, state))
-            # progressions
-            t = raw.time
-            for (r, m), val in zip(self.state_progressions, state_vals):
-                for origin in m.read(val, (n, n, t)):
-                    self._progression_violation(r, raw, state, origin)
-            for (r, m), (v0, v1) in zip(self.env_progressions, env_vals):
-                for origin in m.read(v0, (2 * n, n, t)):
-                    self._progression_violation(r, raw, state, origin, "ε")
-                for origin in m.read(v1, (2 * n + 1, n, t)):
-                    self._progression_violation(r, raw, state, origin, "ε′")
-            previous = (skey, state, raw)
+                self._violation(self.frame, raw, state)
+            if env_windows:
+                for r in env_windows:
+                    self._violation(r, raw, state, position="ε′ after ε")
+            if across and prev_state is not None:
+                pair = None if history else pair_cache.get((prev_key, key))
+                if pair is None:
+                    pair = self._across(prev_state, state)
+                    if not history:
+                        pair_cache.put((prev_key, key), pair)
+                bad_states, bad_env = pair
+                for r in bad_states:
+                    self._violation(r, prev_raw, prev_state, next_step=self._finding(raw, state))
+                for r in bad_env:
+                    self._violation(r, prev_raw, prev_state, position="ε of the next step after ε′", next_step=self._finding(raw, state))
+            if state_progressions:
+                for (r, m), val in zip(state_progressions, state_vals):
+                    for origin in m.read(val, (n, n, t)):
+                        self._progression_violation(r, raw, state, origin)
+            if env_progressions:
+                for (r, m), (v0, v1) in zip(env_progressions, env_vals):
+                    for origin in m.read(v0, (2 * n, n, t)):
+                        self._progression_violation(r, raw, state, origin, "ε")
+                    for origin in m.read(v1, (2 * n + 1, n, t)):
+                        self._progression_violation(r, raw, state, origin, "ε′")
+            prev_key, prev_state, prev_raw = key, state, raw
+            last_time = t
         for r, _ in self.assertions:
             r.checked = count
         if self.frame is not None:
@@ -448,6 +428,28 @@ class Monitor:
                          for (text, o), awaited in zip(m.pending(), m.awaited())]
         duration = (last_time - first_time) if first_time is not None else 0.0
         return MonitorResult(self.theory.path, self.decoder.path, print_term(self.task), count, duration, conf, self.reports)
+
+    def _check_init(self, raw: RawStep, state: _State) -> None:
+        for r, f in self.init:
+            r.checked = 1
+            sem = _GivenStates(self.theory, self.task, (state.trace,), (state.evaluation,), self.solver)
+            if not sem.state_holds(f, 0):
+                self._violation(r, raw, state)
+
+    def _across(self, before: _State, after: _State) -> tuple:
+        """The window assumptions that fail from one step to the next: (over
+        the states, over the environment from ε′ to the next ε)."""
+        bad_states: tuple = ()
+        if self.state_windows:
+            sem = _GivenStates(self.theory, self.task, (before.trace, after.trace), (before.evaluation, after.evaluation), self.solver)
+            bad_states = tuple(r for r, f in self.state_windows if not sem.holds(f))
+        bad_env = tuple(r for r, f in self.env_windows if not _window(self, before.trace.post, after.trace.env, f))
+        return bad_states, bad_env
+
+    def _violation(self, r: AssumptionReport, raw: RawStep, state: _State, **extra) -> None:
+        r.violations += 1
+        if r.first is None:
+            r.first = self._finding(raw, state, **extra)
 
     # ---------------------------------------------------------- findings
     def _finding(self, raw: RawStep, state: _State, **extra) -> dict:

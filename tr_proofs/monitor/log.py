@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 from dataclasses import dataclass
 from typing import Iterator, Optional, Sequence
 
@@ -57,11 +58,12 @@ class RawStep:
     reader's keys for the decoder (a tuple of fact texts, or one QuLog list
     text); ``actions`` None when the log does not say; ``env`` and ``post``
     the readings of the theory's environment variables, in the theory's
-    order, as JSON values or text."""
+    order, as JSON values or text; ``key`` a hashable value that two steps
+    share only when these four are the same."""
 
-    __slots__ = ("number", "line", "text", "time", "percepts", "actions", "env", "post")
+    __slots__ = ("number", "line", "text", "time", "percepts", "actions", "env", "post", "key")
 
-    def __init__(self, number, line, text, time, percepts, actions, env, post):
+    def __init__(self, number, line, text, time, percepts, actions, env, post, key=None):
         self.number = number
         self.line = line
         self.text = text
@@ -70,17 +72,26 @@ class RawStep:
         self.actions = actions
         self.env = env
         self.post = post
+        self.key = key  # equal keys: equal percepts, actions and readings
 
     def error(self, path: str, message: str, near: Optional[str] = None, hint: Optional[str] = None) -> InputError:
         """A located error on this step's line, at the first place ``near``
         occurs in it (the start of the line otherwise)."""
         column = 1
         width = 1
+        text = self.text.rstrip("\r\n")
         if near:
-            at = self.text.find(near)
+            at = text.find(near)
             if at >= 0:
                 column, width = at + 1, len(near)
-        return located(path, self.line, self.text, column, message, hint, width)
+        return located(path, self.line, text, column, message, hint, width)
+
+
+#: a JSON number, exactly (``float`` also takes ``nan``, ``inf`` and ``1_0``)
+_JSON_NUMBER = re.compile(r"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?")
+
+#: how many distinct records the JSON Lines reader keeps decoded
+CACHE_ENTRIES = 50_000
 
 
 def _is_number(v) -> bool:
@@ -97,50 +108,81 @@ class JsonLinesLog:
         self.env_names = tuple(env_names)
 
     def __iter__(self) -> Iterator[RawStep]:
-        path, names = self.path, self.env_names
-        name_set = set(names)
-        field_set = frozenset(self.FIELDS)
-        loads = json.loads
+        """The steps.  A record that repeats an earlier one but for its time
+        (robot logs hold long runs of them) is not parsed again: the text
+        after ``{"time": NUMBER,`` is the key of a bounded cache of the
+        decoded fields, and it is used only when that number is the record's
+        one ``time`` (checked when the record was first parsed)."""
+        path = self.path
+        cache: dict = {}
+        serial = 0
         last_time = None
         number = 0
+        number_re = _JSON_NUMBER
         with _open(path) as fh:
             for line_no, text in enumerate(fh, start=1):
-                if not text.strip():
-                    continue
-                text = text.rstrip("\n")
-                try:
-                    rec = loads(text)
-                except json.JSONDecodeError as exc:
-                    raise located(path, line_no, text, exc.colno, f"not a JSON record: {exc.msg}",
-                                  "one JSON object per line: time, percepts, actions (optional), env, env_after") from None
-                if type(rec) is not dict:
-                    raise located(path, line_no, text, 1, "a log record is a JSON object", "{\"time\": 0.0, \"percepts\": [...], \"env\": {...}, \"env_after\": {...}}")
                 number += 1
-                step = RawStep(number, line_no, text, None, None, None, None, None)
-                time = rec.get("time")
-                if not _is_number(time):
-                    raise step.error(path, "the record has no number `time` (seconds)" if time is None else "`time` is not a number", '"time"')
-                if last_time is not None and time < last_time:
-                    raise step.error(path, f"time goes backwards: {time} after {last_time}", '"time"')
-                last_time = time
-                step.time = time
-                percepts = rec.get("percepts")
-                if type(percepts) is not list or not all(type(p) is str for p in percepts):
-                    raise step.error(path, "`percepts` is not a list of percept facts written as strings" if percepts is not None
-                                     else "the record has no `percepts`", '"percepts"', 'write ["see(bottle, near, centre)"], or [] for none')
-                step.percepts = tuple(percepts)
-                actions = rec.get("actions")
-                if actions is not None:
-                    if type(actions) is not list or not all(type(a) is str for a in actions):
-                        raise step.error(path, "`actions` is not a list of actions written as strings", '"actions"',
-                                         'write ["turn(right, 0.5)"], [] for none, or leave it out')
-                    step.actions = tuple(actions)
-                if not field_set.issuperset(rec):
-                    extra = next(k for k in rec if k not in field_set)
-                    raise step.error(path, f"unknown field `{extra}`", f'"{extra}"', "the fields are " + ", ".join(self.FIELDS))
-                step.env = self._readings(rec, "env", step, names, name_set)
-                step.post = self._readings(rec, "env_after", step, names, name_set)
+                comma = text.find(",", 9)
+                if text.startswith('{"time": ') and comma > 0:
+                    hit = cache.get(text[comma:])
+                    if hit is not None and number_re.fullmatch(text, 9, comma):
+                        time = float(text[9:comma])
+                        if last_time is not None and time < last_time:
+                            step = RawStep(number, line_no, text.rstrip("\n"), time, *hit)
+                            raise step.error(path, f"time goes backwards: {text[9:comma]} after {last_time}", text[9:comma])
+                        last_time = time
+                        yield RawStep(number, line_no, text, time, *hit)
+                        continue
+                if not text.strip():
+                    number -= 1
+                    continue
+                step = self._parse(text.rstrip("\n"), number, line_no)
+                if last_time is not None and step.time < last_time:
+                    raise step.error(path, f"time goes backwards: {step.time} after {last_time}", '"time"')
+                last_time = step.time
+                if text.startswith('{"time": ') and comma > 0 and number_re.fullmatch(text, 9, comma) \
+                        and float(text[9:comma]) == step.time:
+                    serial += 1
+                    if len(cache) >= CACHE_ENTRIES:
+                        cache.clear()
+                    step.key = serial
+                    cache[text[comma:]] = (step.percepts, step.actions, step.env, step.post, serial)
                 yield step
+
+    def _parse(self, text: str, number: int, line_no: int) -> RawStep:
+        path, names = self.path, self.env_names
+        try:
+            rec = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise located(path, line_no, text, exc.colno, f"not a JSON record: {exc.msg}",
+                          "one JSON object per line: time, percepts, actions (optional), env, env_after") from None
+        if type(rec) is not dict:
+            raise located(path, line_no, text, 1, "a log record is a JSON object", "{\"time\": 0.0, \"percepts\": [...], \"env\": {...}, \"env_after\": {...}}")
+        step = RawStep(number, line_no, text, None, None, None, None, None)
+        time = rec.get("time")
+        if not _is_number(time):
+            raise step.error(path, "the record has no number `time` (seconds)" if time is None else "`time` is not a number", '"time"')
+        step.time = time
+        percepts = rec.get("percepts")
+        if type(percepts) is not list or not all(type(p) is str for p in percepts):
+            raise step.error(path, "`percepts` is not a list of percept facts written as strings" if percepts is not None
+                             else "the record has no `percepts`", '"percepts"', 'write ["see(bottle, near, centre)"], or [] for none')
+        step.percepts = tuple(percepts)
+        actions = rec.get("actions")
+        if actions is not None:
+            if type(actions) is not list or not all(type(a) is str for a in actions):
+                raise step.error(path, "`actions` is not a list of actions written as strings", '"actions"',
+                                 'write ["turn(right, 0.5)"], [] for none, or leave it out')
+            step.actions = tuple(actions)
+        extra = [k for k in rec if k not in self.FIELDS]
+        if extra:
+            raise step.error(path, f"unknown field `{extra[0]}`", f'"{extra[0]}"', "the fields are " + ", ".join(self.FIELDS))
+        name_set = set(names)
+        step.env = self._readings(rec, "env", step, names, name_set)
+        step.post = self._readings(rec, "env_after", step, names, name_set)
+        # JSON's true is 1 to Python: the types are part of the key
+        step.key = (step.percepts, step.actions, step.env, tuple(map(type, step.env)), step.post, tuple(map(type, step.post)))
+        return step
 
     def _readings(self, rec: dict, key: str, step: RawStep, names, name_set) -> tuple:
         table = rec.get(key)
@@ -219,6 +261,7 @@ class CsvLog:
                     step.actions = row[a_col]
                 step.env = tuple([row[k] for k in env_cols])
                 step.post = tuple([row[k] for k in post_cols])
+                step.key = (step.percepts, step.actions, step.env, step.post)
                 yield step
 
 

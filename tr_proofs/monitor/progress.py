@@ -27,11 +27,11 @@ trace costs a dictionary look-up per position once they are all seen.
 >>> atoms = [print_atom(a) for a in m.atoms]; atoms
 ['p', 'q']
 >>> m.read(0b01, (0, 1, 0.0)), m.read(0b00, (1, 2, 1.0))   # p, then neither
-([], [])
+((), ())
 >>> [(text, origin) for text, origin in m.pending()]
 [('F q', (0, 1, 0.0))]
 >>> m.read(0b10, (2, 3, 2.0)), m.pending()                  # q comes
-([], [])
+((), [])
 """
 
 from __future__ import annotations
@@ -181,24 +181,40 @@ def has_eventuality(f: tuple) -> bool:
 class Progression:
     """One formula monitored over a finite trace.  Origins are whatever the
     caller passes with each position, compared by their first item (the
-    position); :meth:`read` returns the origins of the obligations that fail
-    at that position."""
+    position); None is "from the start", earlier than any.  :meth:`read`
+    returns the origins of the obligations that fail at that position.
+    Residuals are numbered as they are first met, so a transition is one
+    look-up of two small integers."""
 
     def __init__(self, formula: tuple, atoms: list[L.Formula]):
         self.atoms = atoms
-        self.residual: tuple = (formula,)
+        self._ids: dict = {}
+        self._residuals: list = []
+        self.rid = self._id((formula,))
         self.origins: list = [None]
         self._prog: dict = {}
         self._steps = BoundedCache(100_000)
+
+    @property
+    def residual(self) -> tuple:
+        return self._residuals[self.rid]
 
     @staticmethod
     def of(f: L.Formula) -> "Progression":
         atoms = _Atoms()
         return Progression(nnf(f, atoms), atoms.items)
 
+    def _id(self, residual: tuple) -> int:
+        k = self._ids.get(residual)
+        if k is None:
+            k = self._ids[residual] = len(self._residuals)
+            self._residuals.append(residual)
+        return k
+
     def _transition(self, residual: tuple, val: int):
-        """(new residual, each new conjunct's sources, the failed sources);
-        a source is an index into ``residual``, or -1 for "starts now"."""
+        """(new residual's number, each new conjunct's sources, the failed
+        sources, whether the origins stay as they are); a source is an index
+        into ``residual``, or -1 for "starts now"."""
         merged: dict = {}
         failed = []
         for k, c in enumerate(residual):
@@ -213,25 +229,37 @@ class Progression:
             for d in _conjuncts(produced):
                 merged.setdefault(d, []).append(source)
         new = tuple(merged)
-        return new, tuple(tuple(merged[d]) for d in new), tuple(failed)
+        sources = tuple(tuple(merged[d]) for d in new)
+        # the same conjuncts, each from itself and perhaps from "now" (never
+        # earlier than what it had): the origins do not change
+        same = new == residual and all(k in src and all(x in (k, -1) for x in src) for k, src in enumerate(sources))
+        if len(self._residuals) > 100_000:
+            raise UnsupportedError("a temporal assumption whose residuals keep growing (more than 100,000) in the monitor", None)
+        return self._id(new), sources, tuple(failed), same
 
-    def read(self, val: int, origin) -> list:
-        key = (self.residual, val)
+    def read(self, val: int, origin) -> tuple:
+        key = (self.rid, val)
         t = self._steps.get(key)
         if t is None:
-            t = self._steps.put(key, self._transition(self.residual, val))
-        new, sources, failed = t
+            t = self._steps.put(key, self._transition(self._residuals[self.rid], val))
+        new, sources, failed, same = t
         old = self.origins
-        out = [old[k] if old[k] is not None else origin for k in failed]
+        out = [old[k] if old[k] is not None else origin for k in failed] if failed else failed
+        self.rid = new
+        if same:
+            return out
         origins = []
         for src in sources:
-            best = None
+            best = origin
             for s in src:
-                o = origin if s == -1 else old[s]
-                if o is not None and (best is None or o[0] < best[0]):
-                    best = o
+                if s != -1:
+                    o = old[s]
+                    if o is None or o[0] < best[0]:
+                        best = o
+                        if o is None:
+                            break
             origins.append(best)
-        self.residual, self.origins = new, origins
+        self.origins = origins
         return out
 
     def pending(self) -> list:

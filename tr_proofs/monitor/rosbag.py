@@ -167,6 +167,7 @@ class BagLog:
             if topic == m.percepts[0]:
                 if pending is not None:
                     pending.post = post if post is not None else self._readings(latest, pending)
+                    pending.key = _key(pending)
                     yield pending
                 post, step_ns = None, stamp
                 if first_ns is None:
@@ -178,6 +179,7 @@ class BagLog:
                 pending.env = self._readings(latest, pending)
         if pending is not None:
             pending.post = post if post is not None else self._readings(latest, pending)
+            pending.key = _key(pending)
             yield pending
 
     def _readings(self, latest: list, step: RawStep) -> tuple:
@@ -206,3 +208,8 @@ class BagLog:
             raise _located_in(self.mapping.source, ".".join(field), f"the {what} field {'.'.join(field)} on {topic} is not a string",
                               "it holds a QuLog list, like [see(bottle, near, centre)]")
         return value
+
+
+def _key(step: RawStep) -> tuple:
+    # a bag's true is 1 to Python: the types are part of the key
+    return (step.percepts, step.actions, step.env, tuple(map(type, step.env)), step.post, tuple(map(type, step.post)))
