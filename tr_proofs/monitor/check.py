@@ -169,57 +169,76 @@ def _prime(f: L.Formula) -> L.Formula:
     return replace(f, **changes) if changes else f
 
 
-class _Assertion:
-    """A sensor or action assertion ``∀x̄. E ⊢ P`` as ``∀x̄. E ⇒ P`` with P
-    primed for an action, and the ``do`` patterns that bind x̄, if any."""
+def _reads(f: L.Formula) -> tuple:
+    """The environment variables ``f`` reads in ε and in ε′ (sorted), and
+    whether it reads β (``bel``, ``do``, ``active``)."""
+    pre, post = set(), set()
+    beliefs = False
 
-    def __init__(self, program, formula: L.Formula, kind: str):
-        vs: list[L.QVar] = []
-        f = formula
-        while isinstance(f, L.Forall):
-            vs.extend(f.vars)
-            f = f.body
-        if not isinstance(f, L.Entails):
-            raise UnsupportedError(f"a {kind} assumption that is not E |- P", formula.span)
-        right = _prime(f.right) if kind == "action" else f.right
+    def term(t):
+        if isinstance(t, L.EnvRef):
+            (post if t.primed else pre).add(t.name)
+        elif isinstance(t, A.BinOp):
+            term(t.left)
+            term(t.right)
+        elif isinstance(t, A.UnOp):
+            term(t.arg)
+
+    for g in L.subformulas(f):
+        if isinstance(g, L.Prop):
+            (post if g.primed else pre).add(g.name)
+        elif isinstance(g, L.Compare):
+            term(g.left)
+            term(g.right)
+        elif isinstance(g, (L.Bel, L.Do, L.Active, L.Raises)):
+            beliefs = True
+    return tuple(sorted(pre)), tuple(sorted(post)), beliefs
+
+
+def _conjuncts(g: L.Formula):
+    if isinstance(g, L.And):
+        yield from _conjuncts(g.left)
+        yield from _conjuncts(g.right)
+    else:
+        yield g
+
+
+class _Binders:
+    """The one-point rule for ``∀x̄. A ⇒ B``: the conjuncts of A that bind
+    the x̄ (``do P`` with P mentioning them, bound against the do facts;
+    ``X = e`` or ``e = X`` with e an environment variable, bound to its
+    reading).  For any other values A is false and the implication true, so
+    checking the instances they give is checking the ∀ (each instance is
+    still evaluated whole, A included, by the reference semantics).
+    ``usable`` is False when some variable is bound by none of them."""
+
+    def __init__(self, program, vs: tuple, antecedent: L.Formula):
         self.program = program
-        self.vars = tuple(vs)
-        self.body = L.Implies(f.left, right)
-        self.whole = L.Forall(self.vars, self.body) if vs else self.body
-        self.patterns = self._patterns(f.left)
-
-    def _patterns(self, left: L.Formula) -> Optional[list]:
-        names = {v.name for v in self.vars}
-        if not names:
-            return None
-        found: list[A.Term] = []
-
-        def conjuncts(g):
-            if isinstance(g, L.And):
-                yield from conjuncts(g.left)
-                yield from conjuncts(g.right)
-            else:
-                yield g
-
-        for g in conjuncts(left):
+        self.vars = vs
+        names = {v.name for v in vs}
+        self.equalities: list = []
+        self.patterns: list = []
+        for g in _conjuncts(antecedent):
             if isinstance(g, L.Do) and set(A.term_vars(g.action)) & names:
-                found.append(g.action)
-        covered = set().union(*(set(A.term_vars(p)) for p in found)) if found else set()
-        return found if names <= covered else None
+                self.patterns.append(g.action)
+            elif isinstance(g, L.Compare) and g.op == "=":
+                for var, ref in ((g.left, g.right), (g.right, g.left)):
+                    if isinstance(var, A.Var) and var.name in names and isinstance(ref, L.EnvRef):
+                        self.equalities.append((var.name, ref))
+        covered = {n for n, _ in self.equalities} | {n for p in self.patterns for n in A.term_vars(p)}
+        self.usable = bool(names) and names <= covered
 
-    def holds(self, sem: TraceSemantics, evaluation: Evaluation) -> bool:
-        if self.patterns is None:
-            return sem.state_holds(self.whole, 0)
-        for env in self._instances(evaluation):
-            if not sem.state_holds(self.body, 0, env):
-                return False
-        return True
-
-    def _instances(self, evaluation: Evaluation):
-        """Each assignment of x̄ under which every ``do`` pattern matches a do
-        fact and every value has its variable's type."""
+    def instances(self, evaluation: Evaluation, pre: dict, post: dict):
+        """Each assignment of x̄ that the binding conjuncts allow, with every
+        value of its variable's type."""
+        first: dict = {}
+        for name, ref in self.equalities:
+            value = (post if ref.primed else pre)[ref.name]
+            if name in first and not same_value(first[name], value):
+                return  # two readings that differ: no value makes A true
+            first[name] = value
+        envs = [first]
         names = {v.name for v in self.vars}
-        envs = [{}]
         for pattern in self.patterns:
             extended = []
             for env in envs:
@@ -232,8 +251,81 @@ class _Assertion:
                         extended.append(new)
             envs = extended
         for env in envs:
-            if all(n in env and value_has_type(self.program, env[n], v.type) is None for n, v in ((v.name, v) for v in self.vars)):
+            if all(v.name in env and value_has_type(self.program, env[v.name], v.type) is None for v in self.vars):
                 yield env
+
+
+class _Assertion:
+    """A sensor or action assertion ``∀x̄. E ⊢ P`` as ``∀x̄. E ⇒ P`` with P
+    primed for an action (read in ε′), checked by the one-point rule where
+    it applies (:class:`_Binders`)."""
+
+    def __init__(self, program, formula: L.Formula, kind: str):
+        vs: list[L.QVar] = []
+        f = formula
+        while isinstance(f, L.Forall):
+            vs.extend(f.vars)
+            f = f.body
+        if not isinstance(f, L.Entails):
+            raise UnsupportedError(f"a {kind} assumption that is not E |- P", formula.span)
+        right = _prime(f.right) if kind == "action" else f.right
+        self.body = L.Implies(f.left, right)
+        self.whole = L.Forall(tuple(vs), self.body) if vs else self.body
+        self.binders = _Binders(program, tuple(vs), f.left)
+        self.pre, self.post, self.beliefs = _reads(self.whole)
+        self.cache = BoundedCache()
+
+    def key(self, percepts, st: TraceState) -> tuple:
+        """What the assertion's truth at a state depends on: the readings it
+        reads, and the percepts when it reads β."""
+        return (percepts if self.beliefs else None, tuple([st.env[n] for n in self.pre]), tuple([st.post[n] for n in self.post]))
+
+    def holds(self, sem: TraceSemantics, evaluation: Evaluation, st: TraceState) -> bool:
+        if not self.binders.usable:
+            return sem.state_holds(self.whole, 0)
+        return all(sem.state_holds(self.body, 0, env) for env in self.binders.instances(evaluation, st.env, st.post))
+
+
+class _Window:
+    """A window assumption ``∀x̄. G φ``, checked as ``∀x̄. φ`` at a position
+    whose next one is known; with φ = A ⇒ B and A without temporal
+    operators, by the one-point rule where it applies."""
+
+    def __init__(self, program, vs: tuple, body: L.Formula):
+        self.body = body
+        self.whole = L.Forall(vs, body) if vs else body
+        usable = vs and isinstance(body, L.Implies) and not L.is_temporal(body.left)
+        self.binders = _Binders(program, vs, body.left) if usable else None
+        if self.binders is not None and not self.binders.usable:
+            self.binders = None
+
+    def holds(self, sem: TraceSemantics, evaluation: Evaluation, pre: dict, post: dict, over: str) -> bool:
+        if self.binders is None:
+            return sem.holds(self.whole, over=over)
+        return all(_at_window(sem, self.body, env, over) for env in self.binders.instances(evaluation, pre, post))
+
+
+def _at_window(sem: TraceSemantics, f: L.Formula, env: dict, over: str) -> bool:
+    """A window formula at position 0 of a two-position trace: state
+    formulas read at 0, ``X g`` reads g at 1 (the LTL meaning, position by
+    position, through the reference semantics)."""
+    if isinstance(f, L.Next):
+        return sem.env_holds(f.arg, 1, env) if over == "env" else sem.state_holds(f.arg, 1, env)
+    if not L.is_temporal(f):
+        return sem.env_holds(f, 0, env) if over == "env" else sem.state_holds(f, 0, env)
+    if isinstance(f, L.Not):
+        return not _at_window(sem, f.arg, env, over)
+    if isinstance(f, (L.And, L.Or, L.Implies, L.Iff)):
+        a = _at_window(sem, f.left, env, over)
+        if isinstance(f, L.And) and not a:
+            return False
+        if isinstance(f, L.Or) and a:
+            return True
+        if isinstance(f, L.Implies) and not a:
+            return True
+        b = _at_window(sem, f.right, env, over)
+        return (a == b) if isinstance(f, L.Iff) else b
+    return sem.holds(f, env, over=over)
 
 
 def _bound(b: Bindings, name: str) -> A.Term:
@@ -291,7 +383,7 @@ class Monitor:
             vs, body = window
             how = "every position and the next of the environment sequence" if over_env else "every step and the next"
             target = self.env_windows if over_env else self.state_windows
-            target.append((self._report(a.tag, a.kind, text, how), L.Forall(vs, body) if vs else body))
+            target.append((self._report(a.tag, a.kind, text, how), _Window(self.program, tuple(vs), body)))
             return
         how = "progression over the environment sequence" if over_env else "progression over the states"
         try:
@@ -331,7 +423,18 @@ class Monitor:
         st = TraceState(decoder.env(raw, False), facts, decoder.env(raw, True))
         state = _State(st, ev, problem)
         sem = _GivenStates(self.theory, self.task, (st,), (ev,), self.solver)
-        failed = tuple(r for r, asr in self.assertions if not asr.holds(sem, ev))
+        failed = []
+        for r, asr in self.assertions:
+            if self.history:
+                ok = asr.holds(sem, ev, st)
+            else:
+                key = asr.key(raw.percepts, st)
+                ok = asr.cache.get(key)
+                if ok is None:
+                    ok = asr.cache.put(key, asr.holds(sem, ev, st))
+            if not ok:
+                failed.append(r)
+        failed = tuple(failed)
         frame = self.frame is not None and any(not same_value(st.env[n], st.post[n])
                                                for n in self.theory.env if n not in self.theory.actuated)
         state_vals = tuple(_valuation(m, lambda atom: sem.state_holds(atom, 0)) for _, m in self.state_progressions)
@@ -442,7 +545,8 @@ class Monitor:
         bad_states: tuple = ()
         if self.state_windows:
             sem = _GivenStates(self.theory, self.task, (before.trace, after.trace), (before.evaluation, after.evaluation), self.solver)
-            bad_states = tuple(r for r, f in self.state_windows if not sem.holds(f))
+            first = before.trace
+            bad_states = tuple(r for r, w in self.state_windows if not w.holds(sem, before.evaluation, first.env, first.post, "states"))
         bad_env = tuple(r for r, f in self.env_windows if not _window(self, before.trace.post, after.trace.env, f))
         return bad_states, bad_env
 
@@ -498,13 +602,13 @@ def _valuation(m: Progression, truth) -> int:
     return val
 
 
-def _window(monitor: Monitor, first: dict, second: dict, f: L.Formula) -> bool:
-    """A window formula of the environment sequence at a position (``first``)
-    whose next position is ``second``."""
+def _window(monitor: Monitor, first: dict, second: dict, w: _Window) -> bool:
+    """A window assumption of the environment sequence at a position
+    (``first``) whose next position is ``second``."""
     st = TraceState(first, (), second)
     ev = Evaluation((), (), True, None, frozenset())
     sem = _GivenStates(monitor.theory, monitor.task, (st,), (ev,), monitor.solver)
-    return sem.holds(f, over="env")
+    return w.holds(sem, ev, first, first, "env")
 
 
 def implied_rule(program, task: A.Term, store: BeliefStore, solver: Solver, logged: tuple, limit: int = 8) -> Optional[str]:
