@@ -161,3 +161,19 @@ def test_a_csv_without_a_primed_column_is_located(capsys, tmp_path):
     text[0] = text[0].replace(",rot_spd'", ",rot_spd_after")
     err = bad(capsys, tmp_path, text, "bad.csv")
     assert ":1:1: error: the header has no `rot_spd'` column" in err
+
+
+def test_a_speed_that_changes_between_steps_names_7_at_the_step_before(capsys, tmp_path):
+    records = list(robot_run(120))
+    records[80]["env"]["rot_spd"] = 0.3  # ε of step 81 is not ε′ of step 80
+    code, _, table = report(capsys, write(tmp_path, records))
+    assert code == 1 and "(7)" in violated(table)
+    first = table["(7)"]["first_violation"]
+    assert first["step"] == 80 and first["next_step"]["step"] == 81 and first["next_step"]["env"]["rot_spd"] == "0.3"
+
+
+def test_a_bottle_that_moves_within_a_step_breaks_the_frame(capsys, tmp_path):
+    records = list(robot_run(120))
+    records[9]["env_after"]["bot_in_front"] = True
+    code, _, table = report(capsys, write(tmp_path, records))
+    assert code == 1 and table["(frame)"]["first_violation"]["step"] == 10
