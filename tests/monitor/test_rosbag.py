@@ -80,8 +80,7 @@ def monitor(capsys, *args):
 def test_a_ros2_bag_is_read_through_a_mapping_file(capsys, tmp_path):
     bag = tmp_path / "run"
     write_bag(bag, robot_run(70, slip_at=64))
-    mapping = tmp_path / "map.toml"
-    mapping.write_text(MAPPING, encoding="utf-8")
+    mapping = REPO / "docs" / "monitor" / "bottle_robot_bag.toml"  # the documented example
     code, out, err = monitor(capsys, BOTTLE, "--log", bag, "--mapping", mapping, "--json")
     assert err == ""
     doc = json.loads(out)

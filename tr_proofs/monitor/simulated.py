@@ -49,13 +49,14 @@ def _speeds(actions: tuple) -> tuple:
 
 
 def robot_run(steps: int, *, slip_at: Optional[int] = None, slip_speed: float = 0.4, unseen_at: Optional[int] = None,
-              with_actions: bool = True, spin_at_end: int = 0) -> Iterator[dict]:
-    """``steps`` records (steps numbered from 1) of the cycle, then
+              with_actions: bool = True, spin_at_end: int = 0, cycle=CYCLE) -> Iterator[dict]:
+    """``steps`` records (steps numbered from 1) of the cycle (``cycle``:
+    another one, as (percepts, steps) pairs), then
     ``spin_at_end`` more of the robot spinning with no bottle in front."""
-    phases = [p for p, n in CYCLE for _ in range(n)]
+    phases = [p for p, n in cycle for _ in range(n)]
     rot, fwd = 0.0, 0.0
     for number in range(1, steps + spin_at_end + 1):
-        percepts = phases[(number - 1) % CYCLE_LENGTH] if number <= steps else ()
+        percepts = phases[(number - 1) % len(phases)] if number <= steps else ()
         in_front = bool(percepts)
         if number == unseen_at:
             in_front, percepts = True, ()
@@ -87,3 +88,8 @@ def csv_text(records) -> str:
         w.writerow((repr(r["time"]), "[" + ", ".join(r["percepts"]) + "]", "[" + ", ".join(r["actions"]) + "]")
                    + tuple(cell(r["env"][n]) for n in names) + tuple(cell(r["env_after"][n]) for n in names))
     return out.getvalue()
+
+
+#: a short cycle, for the examples in docs/monitor/
+SHORT_CYCLE = ((), 3), (("see(bottle, far, right)",), 2), (("see(bottle, far, centre)",), 2), \
+    (("see(bottle, near, centre)",), 2), (("see(bottle, close, centre)",), 1)
