@@ -53,7 +53,7 @@ import itertools, json, resource, sys, time
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.monitor.check import Monitor
 from tr_proofs.monitor.decode import Decoder
-from tr_proofs.monitor.log import open_log
+from tr_proofs.monitor.formats import open_log
 theory_path, path, limit = sys.argv[1], sys.argv[2], int(sys.argv[3])
 theory = load_theory(theory_path)
 steps = open_log(path, list(theory.env))

@@ -44,7 +44,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"encode"}),  # the Z3 meaning of states and formulas (trusted)
     frozenset({"kernel"}),  # the only code that decides "proved"
     frozenset({"search"}),  # lasso search and decoding (untrusted)
-    frozenset({"report"}),  # derivations and counterexamples, as text, JSON, files
+    frozenset({"report", "monitor"}),  # derivations and counterexamples; logged runs checked (untrusted)
     frozenset({"strategies", "verify", "obligations", "proof"}),  # using the kernel
     frozenset({"commands", "cli"}),  # the command line
 )

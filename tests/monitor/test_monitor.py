@@ -177,3 +177,14 @@ def test_a_bottle_that_moves_within_a_step_breaks_the_frame(capsys, tmp_path):
     records[9]["env_after"]["bot_in_front"] = True
     code, _, table = report(capsys, write(tmp_path, records))
     assert code == 1 and table["(frame)"]["first_violation"]["step"] == 10
+
+
+def test_an_empty_log_is_bad_input(capsys, tmp_path):
+    err = bad(capsys, tmp_path, [])
+    assert "holds no step" in err
+
+
+def test_a_mapping_for_a_json_lines_log_is_a_usage_error(capsys, tmp_path):
+    path = write(tmp_path, robot_run(2))
+    code, out, err = monitor(capsys, BOTTLE, "--log", path, "--mapping", tmp_path / "m.toml")
+    assert code == 2 and "--mapping is for ROS bags" in err

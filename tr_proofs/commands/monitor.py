@@ -29,7 +29,7 @@ def run(args, out) -> int:
     from ..logic.theory import load_theory
     from ..monitor.check import Monitor
     from ..monitor.decode import Decoder
-    from ..monitor.log import open_log
+    from ..monitor.formats import open_log
     from ..monitor.report import format_report
     from ..runtime.evaluate import check_task
     from ..runtime.solve import Solver
@@ -45,6 +45,8 @@ def run(args, out) -> int:
     task = check_task(theory.program, task, Solver(theory.program))
     log = open_log(args.log, list(theory.env), args.format, args.mapping)
     result = Monitor(theory, task, Decoder(theory, args.log)).run(log)
+    if result.steps == 0:
+        raise InputError.at(None, f"{args.log} holds no step: there is nothing to check")
     if out.json_mode:
         out.json(result.to_json())
     else:

@@ -49,7 +49,7 @@ from ..logic.theory import FRAME, Theory
 from ..runtime.evaluate import Evaluation, call_bindings, evaluate_call
 from ..runtime.solve import Solver
 from ..runtime.store import BeliefStore
-from ..runtime.terms import Bindings, same_value, term_key, unify
+from ..runtime.terms import Bindings, resolve, same_value, term_key, unify
 from ..runtime.types import value_has_type
 from .decode import BoundedCache, Decoder
 from .log import RawStep
@@ -329,8 +329,6 @@ def _at_window(sem: TraceSemantics, f: L.Formula, env: dict, over: str) -> bool:
 
 
 def _bound(b: Bindings, name: str) -> A.Term:
-    from ..runtime.terms import resolve
-
     return resolve(A.Var(name), b)
 
 
