@@ -188,3 +188,36 @@ def test_a_mapping_for_a_json_lines_log_is_a_usage_error(capsys, tmp_path):
     path = write(tmp_path, robot_run(2))
     code, out, err = monitor(capsys, BOTTLE, "--log", path, "--mapping", tmp_path / "m.toml")
     assert code == 2 and "--mapping is for ROS bags" in err
+
+
+HISTORY = """\
+percept seen(int), stop()
+durative go(int)
+tel seek()
+seek() {
+    stop ~> ()
+    seen(N) commit_while true ~> go(N)
+    true ~> ()
+}
+env moving : bool
+actuated moving
+assume (a) action: (exists N: int. do go(N)) |- moving
+task seek()
+"""
+
+
+def test_a_rule_kept_by_commit_while_is_replayed_step_after_step(capsys, tmp_path):
+    theory = tmp_path / "seek.tr"
+    theory.write_text(HISTORY, encoding="utf-8")
+
+    def step(t, percepts, actions):
+        return {"time": t, "percepts": percepts, "actions": actions, "env": {"moving": t > 0}, "env_after": {"moving": True}}
+
+    # go(1) stays committed though stop, an earlier guard, comes at step 2
+    log = write(tmp_path, [step(0, ["seen(1)"], ["go(1)"]), step(1, ["seen(2)", "stop"], ["go(1)"]),
+                           step(2, ["seen(2)", "stop"], ["go(1)"])])
+    code, doc, _ = report(capsys, log, theory)
+    assert code == 0 and doc["conformance"]["differences"] == 0
+    log = write(tmp_path, [step(0, ["seen(2)", "stop"], ["go(2)"])], "fresh.jsonl")
+    code, doc, _ = report(capsys, log, theory)
+    assert code == 1 and doc["conformance"]["first_difference"]["program_rule"] == "seek()#1"
