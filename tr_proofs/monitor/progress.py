@@ -45,40 +45,32 @@ TRUE = ("t",)
 FALSE = ("f",)
 
 
-def _and(items) -> tuple:
+def _junction(tag: str, unit: tuple, zero: tuple, items) -> tuple:
+    """``and`` (unit true, zero false) or ``or`` (unit false, zero true) of
+    ``items``, flattened, without duplicates or units; the zero absorbs."""
     out = set()
     for x in items:
-        if x is FALSE or x == FALSE:
-            return FALSE
-        if x == TRUE:
+        if x == zero:
+            return zero
+        if x == unit:
             continue
-        if x[0] == "and":
+        if x[0] == tag:
             out.update(x[1])
         else:
             out.add(x)
     if not out:
-        return TRUE
+        return unit
     if len(out) == 1:
         return next(iter(out))
-    return ("and", frozenset(out))
+    return (tag, frozenset(out))
+
+
+def _and(items) -> tuple:
+    return _junction("and", TRUE, FALSE, items)
 
 
 def _or(items) -> tuple:
-    out = set()
-    for x in items:
-        if x == TRUE:
-            return TRUE
-        if x == FALSE:
-            continue
-        if x[0] == "or":
-            out.update(x[1])
-        else:
-            out.add(x)
-    if not out:
-        return FALSE
-    if len(out) == 1:
-        return next(iter(out))
-    return ("or", frozenset(out))
+    return _junction("or", FALSE, TRUE, items)
 
 
 class _Atoms:
