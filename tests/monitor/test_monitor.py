@@ -221,3 +221,8 @@ def test_a_rule_kept_by_commit_while_is_replayed_step_after_step(capsys, tmp_pat
     log = write(tmp_path, [step(0, ["seen(2)", "stop"], ["go(2)"])], "fresh.jsonl")
     code, doc, _ = report(capsys, log, theory)
     assert code == 1 and doc["conformance"]["first_difference"]["program_rule"] == "seek()#1"
+
+
+def test_a_time_that_is_not_a_finite_number_is_located(capsys, tmp_path):
+    err = bad(capsys, tmp_path, [GOOD[0].replace('"time": 0.0', '"time": NaN', 1)])
+    assert ":1:" in err and "`time` is not a finite number" in err

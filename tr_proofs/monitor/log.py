@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import re
 from dataclasses import dataclass
 from typing import Iterator, Optional, Sequence
@@ -160,8 +161,8 @@ class JsonLinesLog:
             raise located(path, line_no, text, 1, "a log record is a JSON object", "{\"time\": 0.0, \"percepts\": [...], \"env\": {...}, \"env_after\": {...}}")
         step = RawStep(number, line_no, text, None, None, None, None, None)
         time = rec.get("time")
-        if not _is_number(time):
-            raise step.error(path, "the record has no number `time` (seconds)" if time is None else "`time` is not a number", '"time"')
+        if not _is_number(time) or not math.isfinite(time):
+            raise step.error(path, "the record has no number `time` (seconds)" if time is None else "`time` is not a finite number", '"time"')
         step.time = time
         percepts = rec.get("percepts")
         if type(percepts) is not list or not all(type(p) is str for p in percepts):
@@ -251,7 +252,9 @@ class CsvLog:
                 try:
                     time = float(row[t_col])
                 except ValueError:
-                    raise step.error(path, f"time {row[t_col]!r} is not a number", row[t_col] or None) from None
+                    time = math.nan
+                if not math.isfinite(time):
+                    raise step.error(path, f"time {row[t_col]!r} is not a finite number", row[t_col] or None)
                 if last_time is not None and time < last_time:
                     raise step.error(path, f"time goes backwards: {row[t_col]} after {last_time}", row[t_col])
                 last_time = time
