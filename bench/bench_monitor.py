@@ -11,7 +11,9 @@ every assumption), then, each in a fresh process:
 * the monitor: the theory loaded (not timed), then the whole check (actions
   against the program, every assumption), as ``tr-prove monitor`` runs it;
 * the monitor on the first tenth of the log, to show that memory does not
-  grow with the log.
+  grow with the log;
+* both again under tracemalloc (slower, not timed): the peak of the Python
+  heap the run allocated.
 
 It prints steps per second (wall clock and CPU time of that process; the
 machine may be shared, so CPU is the steadier figure), the peak resident
@@ -54,18 +56,22 @@ from tr_proofs.logic.theory import load_theory
 from tr_proofs.monitor.check import Monitor
 from tr_proofs.monitor.decode import Decoder
 from tr_proofs.monitor.formats import open_log
-theory_path, path, limit = sys.argv[1], sys.argv[2], int(sys.argv[3])
+theory_path, path, limit, traced = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
 theory = load_theory(theory_path)
 steps = open_log(path, list(theory.env))
 if limit:
     steps = itertools.islice(steps, limit)
 monitor = Monitor(theory, theory.task, Decoder(theory, path))
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+if traced:
+    import tracemalloc
+    tracemalloc.start()
 t0, c0 = time.perf_counter(), time.process_time()
 result = monitor.run(steps)
 t1, c1 = time.perf_counter(), time.process_time()
+heap = tracemalloc.get_traced_memory()[1] if traced else None
 print(json.dumps({"steps": result.steps, "wall": t1 - t0, "cpu": c1 - c0, "base_kib": base,
-                  "peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                  "peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "heap_peak": heap,
                   "status": "violated" if result.violated else "holds"}))
 """
 
@@ -85,6 +91,7 @@ def line(name: str, m: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1_000_000, help="steps in the generated log (default 10^6)")
+    parser.add_argument("--no-heap", action="store_true", help="skip the two runs under tracemalloc (slower) that measure the heap")
     parser.add_argument("--keep", metavar="DIR", help="write the log there and keep it (default: a temporary directory)")
     args = parser.parse_args(argv)
 
@@ -102,15 +109,19 @@ def main(argv=None) -> int:
         print(f"log: {log.name}, {args.steps:,} steps ({args.steps // CYCLE_LENGTH:,} cycles of the robot's world), "
               f"{size / 2**20:.1f} MiB; theory {THEORY.relative_to(REPO)}")
         floor = measure(FLOOR, log)
-        tenth = measure(MONITOR, THEORY, log, max(args.steps // 10, 1))
-        full = measure(MONITOR, THEORY, log, 0)
+        tenth = measure(MONITOR, THEORY, log, max(args.steps // 10, 1), 0)
+        full = measure(MONITOR, THEORY, log, 0, 0)
         print(line("floor: json.loads per line", floor))
         print(line("monitor, first tenth of the log", tenth))
         print(line("monitor, the whole log", full))
         print(f"monitor verdict: {full['status']}")
         print(f"ratio monitor / floor: {floor['wall'] / full['wall']:.2f} (wall), {floor['cpu'] / full['cpu']:.2f} (cpu)")
         grown = (full["peak_kib"] - full["base_kib"]) - (tenth["peak_kib"] - tenth["base_kib"])
-        print(f"memory the run added for 10x the steps: {grown / 1024:+.1f} MiB")
+        print(f"peak resident memory, 10x the steps: {grown / 1024:+.1f} MiB")
+        if not args.no_heap:
+            heaps = [measure(MONITOR, THEORY, log, limit, 1)["heap_peak"] for limit in (max(args.steps // 10, 1), 0)]
+            print(f"peak Python heap allocated during the run (tracemalloc, separate runs): "
+                  f"{heaps[0] / 2**20:.2f} MiB for the first tenth, {heaps[1] / 2**20:.2f} MiB for the whole log")
     return 0
 
 
