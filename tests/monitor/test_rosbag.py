@@ -5,14 +5,11 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 from conftest import REPO
 from tr_proofs.cli import main
 from tr_proofs.monitor.simulated import robot_run
 
-import rosbags  # noqa: F401,E402 - the test extra installs it; CI must run this file, not skip it
-
+# rosbags comes with the test extra: this file runs in CI, it is never skipped
 BOTTLE = REPO / "theories" / "bottle_robot.tr"
 
 MAPPING = """\

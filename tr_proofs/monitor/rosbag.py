@@ -118,8 +118,12 @@ class BagLog:
         self.mapping = Mapping(mapping_path, env_names)
 
     def __iter__(self) -> Iterator[RawStep]:
-        from rosbags.highlevel import AnyReader  # the optional dependency, only for bags
-        from rosbags.typesys import Stores, get_typestore
+        try:  # the optional dependency, loaded only for a bag
+            from rosbags.highlevel import AnyReader
+            from rosbags.typesys import Stores, get_typestore
+        except ModuleNotFoundError:
+            raise InputError(Diagnostic("error", f"reading the bag {self.path} needs the rosbags library, which is not installed",
+                                        None, "pip install 'tr-proofs[monitor]'")) from None
 
         m = self.mapping
         paths = [Path(self.path)]
