@@ -36,11 +36,13 @@ field = "data"
 """
 
 
-def write_bag(path, records):
-    from rosbags.rosbag2 import Writer
+def write_bag(path, records, ros1=False):
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.rosbag2 import Writer as Writer2
     from rosbags.typesys import Stores, get_typestore
 
-    store = get_typestore(Stores.ROS2_HUMBLE)
+    store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+    serialize = store.serialize_ros1 if ros1 else store.serialize_cdr
     String, Bool = store.types["std_msgs/msg/String"], store.types["std_msgs/msg/Bool"]
     Twist, Vector3 = store.types["geometry_msgs/msg/Twist"], store.types["geometry_msgs/msg/Vector3"]
 
@@ -48,13 +50,13 @@ def write_bag(path, records):
         return Twist(linear=Vector3(x=float(readings["fwd_spd"]), y=0.0, z=0.0),
                      angular=Vector3(x=0.0, y=0.0, z=float(readings["rot_spd"])))
 
-    with Writer(path, version=8) as w:
+    with (Writer1(path) if ros1 else Writer2(path, version=8)) as w:
         conns = {topic: w.add_connection(topic, msgtype, typestore=store) for topic, msgtype in (
             ("/percepts", String.__msgtype__), ("/actions", String.__msgtype__),
             ("/cmd_vel_measured", Twist.__msgtype__), ("/bottle_in_front", Bool.__msgtype__))}
 
         def put(topic, msg, ns):
-            w.write(conns[topic], ns, store.serialize_cdr(msg, msg.__msgtype__))
+            w.write(conns[topic], ns, serialize(msg, msg.__msgtype__))
 
         for r in records:
             ns = 1_000_000_000 + round(r["time"] * 1e9)
@@ -102,3 +104,15 @@ def test_a_bag_without_a_mapping_is_a_usage_error(capsys, tmp_path):
     write_bag(bag, robot_run(3))
     code, out, err = monitor(capsys, BOTTLE, "--log", bag)
     assert code == 2 and "needs a mapping file" in err
+
+
+def test_a_ros1_bag_is_read_through_the_same_mapping(capsys, tmp_path):
+    bag = tmp_path / "run.bag"
+    write_bag(bag, robot_run(70, unseen_at=20), ros1=True)
+    mapping = REPO / "docs" / "monitor" / "bottle_robot_bag.toml"
+    code, out, err = monitor(capsys, BOTTLE, "--log", bag, "--mapping", mapping, "--json")
+    doc = json.loads(out)
+    table = {a["label"]: a for a in doc["assumptions"]}
+    assert code == 1 and doc["steps"] == 70
+    assert [label for label, a in table.items() if a["violations"]] == ["(5)"]
+    assert table["(5)"]["first_violation"]["step"] == 20
