@@ -12,7 +12,10 @@ every assumption), then, each in a fresh process:
   against the program, every assumption), as ``tr-prove monitor`` runs it;
 * the monitor on the first tenth of the log, to show that memory does not
   grow with the log;
-* both again under tracemalloc (slower, not timed): the peak of the Python
+* the monitor on a fiftieth as many steps whose measured rotation is noisy
+  (within the paper's tolerance, which the theory then states in (1)): no
+  reading repeats, so no cache helps;
+* the first two again under tracemalloc (slower, not timed): the peak of the Python
   heap the run allocated.
 
 It prints steps per second (wall clock and CPU time of that process; the
@@ -115,7 +118,19 @@ def main(argv=None) -> int:
         print(line("monitor, first tenth of the log", tenth))
         print(line("monitor, the whole log", full))
         print(f"monitor verdict: {full['status']}")
-        print(f"ratio monitor / floor: {floor['wall'] / full['wall']:.2f} (wall), {floor['cpu'] / full['cpu']:.2f} (cpu)")
+        # readings that never repeat: every state is new to the caches
+        noisy = folder / "noisy.jsonl"
+        n_noisy = max(args.steps // 50, 1)
+        with open(noisy, "w", encoding="utf-8") as fh:
+            for record in robot_run(n_noisy, noise=0.08, seed=1):
+                fh.write(json.dumps(record) + "\n")
+        tolerant = folder / "bottle_robot_tolerant.tr"
+        tolerant.write_text(THEORY.read_text(encoding="utf-8").replace("|- rot_spd = S\n", "|- rot_spd = S ± S * 0.1\n"), encoding="utf-8")
+        slow = measure(MONITOR, tolerant, noisy, 0, 0)
+        print(line("monitor, noisy readings (±8%)", slow))
+        print(f"  (the paper's tolerance rot_spd = S ± S * 0.1 in (1); verdict: {slow['status']}; every reading new, "
+              "so every step is evaluated by the reference semantics)")
+        print(f"ratio monitor (the whole log) / floor: {floor['wall'] / full['wall']:.2f} (wall), {floor['cpu'] / full['cpu']:.2f} (cpu)")
         grown = (full["peak_kib"] - full["base_kib"]) - (tenth["peak_kib"] - tenth["base_kib"])
         print(f"peak resident memory, 10x the steps: {grown / 1024:+.1f} MiB")
         if not args.no_heap:

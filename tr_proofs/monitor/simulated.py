@@ -11,6 +11,9 @@ assumptions (1), (2), (4)-(7) and the frame, unless a fault is asked for:
 * ``slip_at=k``: at step k the robot, turning right at 0.5, rotates at 0.4
   (violates (1) there, and nothing else: (7) carries 0.4 to the next step);
 * ``unseen_at=k``: at step k a bottle is in front but not seen (violates (5));
+* ``noise=x``: the rotation measured is off by up to x times the speed
+  asked for, at random (``seed``), so no two readings repeat: within
+  the paper's tolerance ``rot_spd = S ± S * 0.1`` for x < 0.1;
 * ``spin_at_end=k``: the log ends with k steps of spinning and no bottle
   (leaves (4) pending).
 
@@ -22,6 +25,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import random
 from typing import Iterator, Optional
 
 DT = 0.1
@@ -49,10 +53,12 @@ def _speeds(actions: tuple) -> tuple:
 
 
 def robot_run(steps: int, *, slip_at: Optional[int] = None, slip_speed: float = 0.4, unseen_at: Optional[int] = None,
-              with_actions: bool = True, spin_at_end: int = 0, cycle=CYCLE) -> Iterator[dict]:
+              with_actions: bool = True, spin_at_end: int = 0, cycle=CYCLE, noise: float = 0.0,
+              seed: int = 0) -> Iterator[dict]:
     """``steps`` records (steps numbered from 1) of the cycle (``cycle``:
     another one, as (percepts, steps) pairs), then
     ``spin_at_end`` more of the robot spinning with no bottle in front."""
+    rng = random.Random(seed)
     phases = [p for p, n in cycle for _ in range(n)]
     rot, fwd = 0.0, 0.0
     for number in range(1, steps + spin_at_end + 1):
@@ -62,6 +68,8 @@ def robot_run(steps: int, *, slip_at: Optional[int] = None, slip_speed: float = 
             in_front, percepts = True, ()
         actions = ACTIONS[percepts]
         rot_after, fwd_after = _speeds(actions)
+        if noise and rot_after:
+            rot_after = round(rot_after * (1 + rng.uniform(-noise, noise)), 6)
         if number == slip_at:
             rot_after = slip_speed
         record = {"time": round((number - 1) * DT, 6), "percepts": list(percepts)}
