@@ -226,3 +226,13 @@ def test_a_rule_kept_by_commit_while_is_replayed_step_after_step(capsys, tmp_pat
 def test_a_time_that_is_not_a_finite_number_is_located(capsys, tmp_path):
     err = bad(capsys, tmp_path, [GOOD[0].replace('"time": 0.0', '"time": NaN', 1)])
     assert ":1:" in err and "`time` is not a finite number" in err
+
+
+def test_a_quantifier_over_an_eventuality_is_refused_at_its_assumption(capsys, tmp_path):
+    text = BOTTLE.read_text(encoding="utf-8").replace(
+        "task get_close_to(bottle)", "assume (8) physics: forall K. G(rot_spd = K => F rot_spd = K)\ntask get_close_to(bottle)")
+    theory = tmp_path / "quantified.tr"
+    theory.write_text(text, encoding="utf-8")
+    code, out, err = monitor(capsys, theory, "--log", write(tmp_path, robot_run(3)))
+    line = text.splitlines().index("assume (8) physics: forall K. G(rot_spd = K => F rot_spd = K)") + 1
+    assert code == 2 and err.startswith(f"{theory}:{line}:1: error: not supported yet: monitoring (8): forall over a temporal formula")

@@ -116,7 +116,8 @@ def nnf(f: L.Formula, atoms: _Atoms, negated: bool = False) -> tuple:
         # ¬(φ U ψ) = ¬ψ W (¬φ ∧ ¬ψ);  ¬(φ W ψ) = ¬ψ U (¬φ ∧ ¬ψ)
         not_left, not_right = nnf(f.left, atoms, True), nnf(f.right, atoms, True)
         return ("W" if isinstance(f, L.Until) else "U", not_right, _and((not_left, not_right)))
-    raise UnsupportedError(f"{type(f).__name__} around a temporal formula in the monitor", f.span,
+    word = {L.Forall: "forall", L.Exists: "exists"}.get(type(f), type(f).__name__)
+    raise UnsupportedError(f"{word} over a temporal formula in the monitor", f.span,
                            "a quantifier over a temporal formula is monitored only as a window assumption (forall x. G phi, phi reading one step and the next)")
 
 
