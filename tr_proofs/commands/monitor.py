@@ -36,11 +36,8 @@ def run(args, out) -> int:
     from ..syntax.parser import parse_term
 
     theory = load_theory(args.theory)
-    if args.task is not None:
-        task = parse_term(args.task, "--task")
-    elif theory.task is not None:
-        task = theory.task
-    else:
+    task = parse_term(args.task, "--task") if args.task is not None else theory.task
+    if task is None:
         raise InputError.at(None, f"{args.theory} has no task", "add a `task CALL` line to the theory, or give --task CALL")
     task = check_task(theory.program, task, Solver(theory.program))
     log = open_log(args.log, list(theory.env), args.format, args.mapping)
