@@ -43,7 +43,7 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"encode"}),  # the Z3 meaning of states and formulas (trusted)
     frozenset({"kernel"}),  # the only code that decides "proved"
     frozenset({"search"}),  # lasso search and decoding (untrusted)
-    frozenset({"report"}),  # derivations and counterexamples, as text, JSON, files
+    frozenset({"report", "monitor"}),  # derivations and counterexamples, as text, JSON, files; logged runs checked (untrusted)
     frozenset({"strategies"}),  # which kernel rules to try; the vacuity check
     frozenset({"verify", "obligations", "proof"}),  # using the kernel
     frozenset({"commands", "cli"}),  # the command line
