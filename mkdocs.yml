@@ -38,11 +38,13 @@ nav:
       - One property (verify): verify.md
       - Obligations per rule: obligations.md
       - Pictures and pages: reports.md
+      - Logged runs (monitor): monitor.md
   - References:
       - The language: language.md
       - Proof scripts (tactics): tactics.md
   - Tutorial:
       - The paper, replayed: tutorial.md
       - The Section 4.3 derivation: turn-regression-derivation.md
+      - The tower builder: tutorial-towers.md
   - Contributors:
       - A tour of the code: code-tour.md
