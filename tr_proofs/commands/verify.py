@@ -99,6 +99,7 @@ def run(args, out) -> int:
     from ..logic.theory import load_theory
     from ..obligations.discharge import vacuity_json
     from ..report.trace import counterexample_json, format_counterexample
+    from ..report.violation import violation_point
     from ..syntax.parser import parse_formula
     from ..verify import verify_property
 
@@ -110,6 +111,7 @@ def run(args, out) -> int:
     prop = resolve_property(theory, parse_formula(args.ltl, "--ltl"))
     result = verify_property(theory, prop, task=task, bound=args.bound, settings=settings, progress=not args.no_physics)
     cex = result.counterexample
+    violation = violation_point(theory, task, cex.trace, cex.rigid, prop) if cex else None
     if out.json_mode:
         out.json({
             "theory": theory.path,
@@ -122,7 +124,7 @@ def run(args, out) -> int:
             "assumptions_used": list(result.labels),
             "notes": result.notes,
             "z3_version": result.z3_version,
-            "counterexample": counterexample_json(theory, task, cex.trace, cex.rigid) if cex else None,
+            "counterexample": counterexample_json(theory, task, cex.trace, cex.rigid, violation) if cex else None,
             "vacuous_theory": result.vacuous,
             "vacuity": vacuity_json(result.vacuity),
         })
@@ -143,7 +145,7 @@ def run(args, out) -> int:
         if cex is not None:
             out.print("")
             out.print("counterexample:")
-            out.print(format_counterexample(theory, task, cex.trace, cex.rigid))
+            out.print(format_counterexample(theory, task, cex.trace, cex.rigid, violation))
     # a theory without a trace proves everything: that is no pass
     return EXIT_OK if result.status == "proved" and not result.vacuous else EXIT_FAILED
 

@@ -16,6 +16,10 @@ from ..lang.printer import print_term
 from ..logic.semantics import LassoTrace
 
 
+#: the end of the row of the step that violates the property
+VIOLATION_MARK = "<- violated here"
+
+
 def replay(theory, task: A.Term, trace: LassoTrace):
     from ..runtime.simulate import simulate
 
@@ -37,7 +41,12 @@ def _env_text(env: dict) -> list[str]:
     return [f"{k} = {print_term(v)}" for k, v in env.items()] or ["-"]
 
 
-def counterexample_json(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None) -> dict:
+def counterexample_json(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None,
+                        violation=None) -> dict:
+    """The lasso as JSON; with ``violation`` (a
+    :class:`~tr_proofs.report.violation.ViolationPoint`) also ``violation_step``
+    (the 1-based step that violates the property, or null) and ``violation``
+    (the sentence saying so)."""
     steps = []
     replayed, stop = replay_until_stop(theory, task, trace)
     for st, step in zip(trace.states, replayed):
@@ -51,12 +60,18 @@ def counterexample_json(theory, task: A.Term, trace: LassoTrace, rigid: Optional
         out["stops"] = {"step": stop.step, "percepts": [print_term(t) for t in st.percepts], "error": str(stop.cause)}
     if rigid:
         out["rigid"] = {k: print_term(v) for k, v in rigid.items()}
+    if violation is not None:
+        out["violation_step"] = violation.step
+        out["violation"] = violation.text
     return out
 
 
-def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None) -> str:
+def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Optional[dict] = None,
+                          violation=None) -> str:
     """A table: step, ε, percepts, the firing chain, the actions, control, ε′;
-    the loop start is marked with ↺ and the last step says where it goes back."""
+    the loop start is marked with ↺ and the last step says where it goes back.
+    With ``violation`` (a :class:`~tr_proofs.report.violation.ViolationPoint`)
+    its step's row ends with ``<- violated here`` and its sentence follows the table."""
     headers = ("step", "env (ε)", "percepts", "firings", "actions", "control", "env after (ε′)")
     rows = [[[h] for h in headers]]
     steps, stop = replay_until_stop(theory, task, trace)
@@ -78,7 +93,10 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
         height = max(len(cell) for cell in row)
         for k in range(height):
             parts = [(cell[k] if k < len(cell) else "").ljust(widths[c]) for c, cell in enumerate(row)]
-            lines.append("  ".join(parts).rstrip())
+            line = "  ".join(parts).rstrip()
+            if k == 0 and violation is not None and violation.step == r:
+                line += "  " + VIOLATION_MARK
+            lines.append(line)
         if r == 0:
             lines.append("  ".join("-" * w for w in widths))
     if stop is not None:
@@ -88,6 +106,8 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
         lines.append(f"after step {n} the trace goes back to step {trace.loop_start + 1} (marked ↺) and repeats forever")
     if rigid:
         lines.append("with " + ", ".join(f"{k} = {print_term(v)}" for k, v in rigid.items()))
+    if violation is not None and violation.text:
+        lines.append(("violated here: " if violation.step is not None else "") + violation.text)
     return "\n".join(lines)
 
 
