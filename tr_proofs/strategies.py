@@ -69,20 +69,24 @@ def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings
         return None, "", []
     if not progress_assumptions(kt.theory):
         return None, "", ["physics progress: no physics assumption of the form G((A W B) => F B) or G(A => F B)"]
+    # verify's notes: the kernel's reasons said in the theory's terms (report/progress_notes.py)
+    from .report.progress_notes import physics_attempt_note, stronger_antecedent_note
+
     tried = []
     for r in dict.fromkeys([antecedent, negate(target)]):
         if r is None:
             continue
         for a, thm in physics_attempts(kt, r, settings):
             if not isinstance(thm, Theorem):
-                tried.append(f"physics progress through {a.tag} for {_show(r)}: {thm.reason}")
+                cond, goal, _ = progress_shape(a.formula)
+                tried.append(physics_attempt_note(a, r, thm, cond, goal))
                 continue
             if antecedent is None:
                 thm = eventually_from_progress(thm)
             elif r != antecedent:
                 weaker = weaken_antecedent(kt, thm, antecedent, settings)
                 if not isinstance(weaker, Theorem):
-                    tried.append(f"physics progress through {a.tag}, then a stronger antecedent: {weaker.reason}")
+                    tried.append(stronger_antecedent_note(a, r, antecedent, thm.formula, weaker))
                     continue
                 thm = weaker
             if thm.formula == prop:
