@@ -67,7 +67,7 @@ def physics_attempt_note(assumption, r: L.Formula, failure, cond: L.Formula, goa
 def stronger_antecedent_note(assumption, r: L.Formula, antecedent: L.Formula, proved: L.Formula, failure) -> str:
     """One sentence for a failed *stronger antecedent* after physics progress
     through ``assumption`` proved ``proved`` = G(R ⇒ F ¬R)."""
-    head = f"tried physics assumption {assumption.tag} {_show(assumption.formula)}: it gives {_show(proved)}"
+    head = f"tried physics assumption {assumption.tag} {_show(assumption.formula)}: it proves {_show(proved)}"
     if failure.bounded:
         return f"{head}, and {_show(antecedent)} implies {_show(r)} only on the bounded encoding ({failure.reason})"
     undecided = _undecided(failure)
