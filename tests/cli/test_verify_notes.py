@@ -13,7 +13,6 @@ from tr_proofs.lang import ast as A
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.semantics import LassoTrace, TraceState
 from tr_proofs.logic.theory import load_theory
-from tr_proofs.report.violation import violation_point
 from tr_proofs.syntax.parser import parse_formula
 
 BOTTLE = REPO / "theories" / "bottle_robot.tr"
@@ -72,6 +71,8 @@ def test_g_p_violation_marks_the_first_failing_step(capsys):
 
 
 def _point(prop: str, batteries, loop_start: int):
+    from tr_proofs.report.violation import violation_point
+
     theory = load_theory(str(BATTERY))
     f = resolve_property(theory, parse_formula(prop, "--ltl"))
     env = lambda b: {"battery": A.Num.of(b), "docked": A.Atom("false"), "drive": A.Atom("false"),  # noqa: E731
