@@ -32,6 +32,7 @@ from .lang import ast as A
 from .lang import formula as L
 from .lang.printer import print_formula
 from .logic.theory import Theory
+from .report.progress_notes import physics_attempt_note, stronger_antecedent_note  # the kernel's reasons in the theory's terms
 from .search.decode import decode_lasso
 from .solver import SolverSettings, decide
 
@@ -69,9 +70,6 @@ def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings
         return None, "", []
     if not progress_assumptions(kt.theory):
         return None, "", ["physics progress: no physics assumption of the form G((A W B) => F B) or G(A => F B)"]
-    # verify's notes: the kernel's reasons said in the theory's terms (report/progress_notes.py)
-    from .report.progress_notes import physics_attempt_note, stronger_antecedent_note
-
     tried = []
     for r in dict.fromkeys([antecedent, negate(target)]):
         if r is None:
@@ -115,7 +113,8 @@ def physics_regression(kt: KernelTheory, r: L.Formula, settings: SolverSettings,
     for a, thm in physics_attempts(kt, r, settings):
         if isinstance(thm, Theorem):
             return thm, shaped
-        tried.append(f"physics progress through {a.tag}: {thm.reason}")
+        cond, goal, _ = progress_shape(a.formula)
+        tried.append(physics_attempt_note(a, r, thm, cond, goal))
     if not shaped:
         tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
     return None, shaped
@@ -161,7 +160,8 @@ def auto_closed(kt: KernelTheory, f: L.Formula, settings: SolverSettings, *, max
         for a, th in physics_attempts(kt, f.arg.left, settings):
             if isinstance(th, Theorem):
                 return th, tried
-            tried.append(f"progress through {a.tag}: {th.reason}")
+            cond, goal, _ = progress_shape(a.formula)
+            tried.append(physics_attempt_note(a, f.arg.left, th, cond, goal))
     if inductive_body(f) is not None:
         for k in range(1, max_k + 1):
             th = k_induction(kt, f, k, settings)

@@ -143,7 +143,9 @@ def test_an_unknown_regression_says_what_was_tried(tmp_path):
     text = "\n".join(o.notes)
     assert o.notes[0].startswith("no counterexample up to bound 4 and no proof")
     assert "not vacuous: the rule is active on a consistent lasso" in text
-    assert "physics progress through (4): (a) active(get_close_to(bottle), 4) gives A in ε′ is falsifiable" in text
+    # the attempt said in the theory's terms, as verify says it (report/progress_notes.py)
+    assert "tried physics assumption (4)" in text and "R = active(get_close_to(bottle), 4)" in text
+    assert "gives A in ε′" not in text
     assert "bounded model checking: no counterexample up to bound 4" in text
 
 
