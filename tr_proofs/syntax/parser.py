@@ -22,6 +22,7 @@ from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
 from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from ..logic import formula as L
+from .tables import lalr_parser
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
 
@@ -39,19 +40,19 @@ def _parser(extra: str = "", starts: tuple[str, ...] = START_SYMBOLS) -> Lark:
     text = grammar_text()
     if extra:
         text = text + "\n" + grammar_text(extra)
-    return Lark(
+    # tables.py keeps the built tables on disk, keyed by the grammar's hash
+    return lalr_parser(
         text,
-        parser="lalr",
         lexer="contextual",
         start=list(starts),
         propagate_positions=True,
         maybe_placeholders=False,
-        cache=False,
     )
 
 
 def lark_parser(extra: str = "", starts: tuple[str, ...] = START_SYMBOLS) -> Lark:
-    """The shared LALR parser (built once per process)."""
+    """The shared LALR parser (made once per process, its tables read from
+    the user's cache when a valid copy is there: :mod:`.tables`)."""
     return _parser(extra, starts)
 
 
