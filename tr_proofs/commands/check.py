@@ -19,7 +19,6 @@ or its theory does not parse).
 from __future__ import annotations
 
 from ..diagnostics import InputError
-from ..obligations.discharge import vacuity_json
 from .verify import add_solver_arguments, inconsistency_sentence, settings_from
 
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -34,6 +33,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args, out) -> int:
+    # here, not at the top: `tr-prove --help` imports every command module
+    from ..obligations.discharge import vacuity_json
     from ..proof.checker import check_script
 
     if not args.script.endswith(".trp"):
