@@ -257,6 +257,7 @@ def test_one_unknown_is_enough_for_exit_1(capsys, tmp_path):
 # --------------------------------------------------------------------- the corpus
 
 
+@pytest.mark.slow
 def test_the_bottle_collector_gets_a_verdict_or_a_named_unknown(capsys, corpus_dir, tmp_path):
     # no environment assumptions: its see_at distances are compared only with
     # constants (exact), its commit_while and timed sequence over-approximated;

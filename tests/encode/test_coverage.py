@@ -7,6 +7,8 @@ handle and the generator never draws fails this test, named."""
 
 from __future__ import annotations
 
+import pytest
+
 from encoder_coverage import NOT_DRAWN, NOT_ENCODED, case_trees, drawn_constructs, encoder_constructs, sample_cases
 
 BATCH = 100
@@ -16,6 +18,7 @@ BATCH = 100
 SEEDS = tuple(range(12))
 
 
+@pytest.mark.slow
 def test_the_generator_draws_every_node_kind_and_built_in_the_encoder_handles():
     kinds, names = encoder_constructs()
     drawn_kinds: set[str] = set()

@@ -119,6 +119,7 @@ def sat(solver: z3.Solver, *extra) -> bool:
 # ----------------------------------------------------------------------- (a)
 
 
+@pytest.mark.slow
 @FAST
 @given(st.data())
 def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_value(data):
@@ -200,6 +201,7 @@ def test_on_pinned_lassos_every_assumption_and_the_property_have_the_reference_v
 # ------------------------------------------------------------- (b) (c) (d)
 
 
+@pytest.mark.slow
 @FAST
 @given(st.data())
 def test_bounded_verdicts_and_proofs_agree_with_brute_force(data):
@@ -266,6 +268,7 @@ task main(a)
 """
 
 
+@pytest.mark.slow
 def test_every_small_lasso_pinned_gets_the_reference_verdict_for_each_assumption():
     """Exhaustive, for the window assumption from the last state back to the
     loop target (the LoopTarget view of the incremental search) and an LTL
@@ -312,6 +315,7 @@ def assert_one_step_agrees(theory):
     return report
 
 
+@pytest.mark.slow
 @STORES
 @given(theory_specs(without=frozenset(KNOWN_BUGS)))
 def test_one_step_on_every_store_the_encoding_is_the_runtime(spec):

@@ -127,6 +127,7 @@ def _sat(s: z3.Solver, *cs) -> bool:
     return r == z3.sat
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text", FORMULAS)
 def test_a_comparison_with_a_division_has_the_reference_value_on_explicit_lassos(text):
     theory = _load(PROGRAM + "\n".join(ASSUMED) + "\n")

@@ -67,6 +67,7 @@ def assert_reads_or_points(name: str, text: str):
             assert "__ANON" not in rendered and "Token(" not in rendered, rendered
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not corpus_files(), reason="the QuLog example corpus is not on this machine")
 @given(mutations())
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -75,6 +76,7 @@ def test_mutated_corpus_text_reads_or_is_pointed_at(sample):
     assert_reads_or_points(name, text)
 
 
+@pytest.mark.slow
 @given(st.sampled_from(sorted(TEXTS)), st.integers(0, 10**6))
 @settings(max_examples=40, deadline=None)
 def test_truncated_files_are_pointed_at(name, cut):
@@ -82,6 +84,7 @@ def test_truncated_files_are_pointed_at(name, cut):
     assert_reads_or_points(name, text[: cut % (len(text) + 1)])
 
 
+@pytest.mark.slow
 @given(st.text(alphabet="abXG(){}[]|&~>-:;,.=' \"\n%0123456789∼⊢", max_size=60))
 @settings(max_examples=150, deadline=None)
 def test_random_text_reads_or_is_pointed_at(text):
