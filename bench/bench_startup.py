@@ -1,0 +1,86 @@
+"""Start-up: whole `tr-prove` processes against the import floor, in one run.
+
+    python bench/bench_startup.py [--repeat N] [--checkout DIR]
+
+Runs, as separate processes of this Python with this checkout first on the
+path, the floor ``python -c "import z3, lark"`` and three commands:
+``tr-prove proofs/turn_regression.trp`` (the paper's proof), ``tr-prove lint
+theories/bottle_robot.tr`` and ``tr-prove --help``.  Each is run once to warm
+up (that also fills the parser-table cache), then N times (default 5), the
+commands taken in turn within each round, so that a machine whose load
+changes slows them alike.  Prints each median wall time, its ratio to the
+floor's median and the target ratio.  ``--checkout DIR`` times another
+checkout of tr-proofs (an older commit, for a before/after figure) instead.  Absolute times on a shared machine are
+noise; the ratios are the figures.
+
+The processes may write bytecode (``PYTHONDONTWRITEBYTECODE`` is removed), into
+a private ``PYTHONPYCACHEPREFIX`` under the temporary directory: an installed
+package has its ``.pyc`` files, as z3 and lark (the floor) have theirs, and
+without them every run would be timing Python compiling tr_proofs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+#: (label, arguments after the interpreter, target ratio to the floor or None)
+CASES = [
+    ("floor: import z3, lark", ["-c", "import z3, lark"], None),
+    ("tr-prove proofs/turn_regression.trp", ["-m", "tr_proofs.cli", "proofs/turn_regression.trp"], 3.0),
+    ("tr-prove lint theories/bottle_robot.tr", ["-m", "tr_proofs.cli", "lint", "theories/bottle_robot.tr"], 1.5),
+    ("tr-prove --help", ["-m", "tr_proofs.cli", "--help"], 1.2),
+]
+
+
+def run_once(args: list[str], env: dict, repo: Path) -> float:
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, *args], cwd=repo, env=env,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    elapsed = time.perf_counter() - start
+    if done.returncode not in (0,):
+        raise SystemExit(f"{' '.join(args)}: exit {done.returncode}\n{done.stderr.decode(errors='replace')}")
+    return elapsed
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="timed runs of each process (default 5)")
+    parser.add_argument("--checkout", type=Path, default=REPO, help="the tr-proofs checkout to time (default: this one)")
+    args = parser.parse_args(argv)
+    repo = args.checkout.resolve()
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(repo), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep),
+               PYTHONPYCACHEPREFIX=os.path.join(tempfile.gettempdir(), f"tr-proofs-bench-pycache-{os.getuid()}"))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+
+    for _, cmd, _ in CASES:  # warm-up: disk caches, the parser-table cache
+        run_once(cmd, env, repo)
+    times: dict[str, list[float]] = {label: [] for label, _, _ in CASES}
+    for _ in range(args.repeat):
+        for label, cmd, _ in CASES:
+            times[label].append(run_once(cmd, env, repo))
+
+    floor = statistics.median(times[CASES[0][0]])
+    print(f"{repo}: medians of {args.repeat} whole processes after a warm-up, {sys.executable}")
+    print(f"{'process':<42} {'median s':>9} {'x floor':>8} {'target':>7}  verdict")
+    for label, _, target in CASES:
+        median = statistics.median(times[label])
+        ratio = median / floor
+        if target is None:
+            print(f"{label:<42} {median:9.3f} {ratio:8.2f} {'':>7}")
+        else:
+            verdict = "meets" if ratio <= target else "MISSES"
+            print(f"{label:<42} {median:9.3f} {ratio:8.2f} {target:6.1f}x  {verdict}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
