@@ -2,6 +2,7 @@
 the bound, on the paper's rule-4 regression property.
 
     .venv/bin/python bench/bench_verify.py [--bounds 5,10,20,40,80] [--one-shot-max 40]
+    .venv/bin/python bench/bench_verify.py --bounds 20,80 --one-shot-max 0   # the ratios only
 
 Property: G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))
 on theories/bottle_robot.tr.  It holds (Section 4.3), so every bound is unsat
@@ -19,6 +20,13 @@ shared subterms counted once), their growth per state since the previous
 bound (constant = linear in the bound), the time of the check at K alone and
 of the whole search 1 … K, and the time of verify_property at bound K.  An
 answer other than unsat is printed as such, never counted as one.
+
+Last, side by side at each bound K, in the same run: the bound-K question
+alone (a fresh search, states 0 … K-1 encoded, one check at K: encoding and
+solving) against the floor, bench/lasso_floor.py, a hand-written linear lasso
+encoding of the same question (build and solve); then the ratios
+verify(K_max)/verify(K_min), alone(K_max)/alone(K_min), floor(K_max)/floor(K_min)
+and alone/floor at K_max (targets: verify 80/20 <= 5, alone/floor at 80 <= 3).
 """
 
 from __future__ import annotations
@@ -38,6 +46,8 @@ from tr_proofs.logic.theory import load_theory
 from tr_proofs.search.lasso import IncrementalLasso
 from tr_proofs.syntax.parser import parse_formula
 from tr_proofs.verify import verify_property
+
+import lasso_floor
 
 REPO = Path(__file__).resolve().parent.parent
 THEORY = REPO / "theories" / "bottle_robot.tr"
@@ -83,6 +93,16 @@ def one_shot(theory, prop, bounds, settings, limit):
     return rows
 
 
+def alone(theory, prop, k, settings):
+    """(answer, seconds): the bound-k question by itself, encoding included."""
+    start = time.perf_counter()
+    search = IncrementalLasso(TraceEncoder(TheoryEncoding(theory, formulas=[prop])), prop, settings)
+    for _ in range(k):
+        search.extend()
+    v = search.check()
+    return v.status, time.perf_counter() - start
+
+
 def table(title, rows):
     print(title)
     print(f"{'bound':>6} {'assertions':>11} {'per state':>10} {'terms':>9} {'per state':>10} {'check at K':>11} {'search 1..K':>12}  answer")
@@ -119,10 +139,28 @@ def main() -> None:
     table(f"one-shot (a fresh query per k, as before), up to bound {args.one_shot_max}: the bound-K query alone",
           one_shot(theory, prop, bounds, settings, args.one_shot_max))
     print("verify_property at bound K (what `tr-prove verify --no-physics --bound K` runs):")
+    verify_s = {}
     for k in bounds:
         t = time.perf_counter()
         r = verify_property(theory, prop, bound=k, settings=settings, progress=False)
-        print(f"{k:>6}  {time.perf_counter() - t:8.3f}s  {r.status}: {r.notes[0] if r.notes else r.method}")
+        verify_s[k] = time.perf_counter() - t
+        print(f"{k:>6}  {verify_s[k]:8.3f}s  {r.status}: {r.notes[0] if r.notes else r.method}")
+    print()
+    print("the bound-K question alone (encode and solve), tr-proofs against the hand-written floor (bench/lasso_floor.py):")
+    print(f"{'bound':>6} {'tr-proofs':>10} {'answer':>7} {'floor':>9} {'answer':>7} {'ratio':>6}")
+    alone_s, floor_s = {}, {}
+    for k in bounds:
+        a, alone_s[k] = alone(theory, prop, k, settings)
+        f, floor_s[k] = lasso_floor.check_at(k)
+        print(f"{k:>6} {alone_s[k]:9.3f}s {a:>7} {floor_s[k]:8.3f}s {f:>7} {alone_s[k] / floor_s[k]:6.2f}")
+    lo, hi = min(bounds), max(bounds)
+    if lo != hi:
+        print()
+        print(f"ratios, bound {hi} against bound {lo}:")
+        print(f"  verify_property   {verify_s[hi] / verify_s[lo]:6.2f}  (target <= {hi / lo * 1.25:.1f}: linear, 5 for 80/20)")
+        print(f"  question alone    {alone_s[hi] / alone_s[lo]:6.2f}")
+        print(f"  floor             {floor_s[hi] / floor_s[lo]:6.2f}")
+    print(f"  alone / floor at bound {hi}: {alone_s[hi] / floor_s[hi]:.2f}  (target <= 3)")
 
 
 if __name__ == "__main__":
