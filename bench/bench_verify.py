@@ -2,7 +2,7 @@
 the bound, on the paper's rule-4 regression property.
 
     .venv/bin/python bench/bench_verify.py [--bounds 5,10,20,40,80] [--one-shot-max 40]
-    .venv/bin/python bench/bench_verify.py --bounds 20,80 --one-shot-max 0   # the ratios only
+    .venv/bin/python bench/bench_verify.py --bounds 20,80 --ratios-only   # verify, alone and floor only
 
 Property: G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))
 on theories/bottle_robot.tr.  It holds (Section 4.3), so every bound is unsat
@@ -124,6 +124,7 @@ def main() -> None:
     ap.add_argument("--bounds", default="5,10,20,40,80")
     ap.add_argument("--one-shot-max", type=int, default=40, help="largest bound for the one-shot search (it is slow)")
     ap.add_argument("--timeout", type=float, default=600.0)
+    ap.add_argument("--ratios-only", action="store_true", help="skip the incremental and one-shot tables")
     args = ap.parse_args()
     bounds = sorted({int(b) for b in args.bounds.split(",")})
     settings = SolverSettings(timeout=args.timeout)
@@ -132,12 +133,13 @@ def main() -> None:
     print(f"property {PROPERTY}")
     print(f"z3       {z3.get_version_string()}")
     print()
-    rows, verdicts = incremental(theory, prop, bounds, settings)
-    table("incremental (one solver, each state asserted once): everything asserted after bound K", rows)
-    print("every bound of the incremental search answered: " + ", ".join(sorted(verdicts)))
-    print()
-    table(f"one-shot (a fresh query per k, as before), up to bound {args.one_shot_max}: the bound-K query alone",
-          one_shot(theory, prop, bounds, settings, args.one_shot_max))
+    if not args.ratios_only:
+        rows, verdicts = incremental(theory, prop, bounds, settings)
+        table("incremental (one solver, each state asserted once): everything asserted after bound K", rows)
+        print("every bound of the incremental search answered: " + ", ".join(sorted(verdicts)))
+        print()
+        table(f"one-shot (a fresh query per k, as before), up to bound {args.one_shot_max}: the bound-K query alone",
+              one_shot(theory, prop, bounds, settings, args.one_shot_max))
     print("verify_property at bound K (what `tr-prove verify --no-physics --bound K` runs):")
     verify_s = {}
     for k in bounds:
@@ -146,13 +148,16 @@ def main() -> None:
         verify_s[k] = time.perf_counter() - t
         print(f"{k:>6}  {verify_s[k]:8.3f}s  {r.status}: {r.notes[0] if r.notes else r.method}")
     print()
-    print("the bound-K question alone (encode and solve), tr-proofs against the hand-written floor (bench/lasso_floor.py):")
-    print(f"{'bound':>6} {'tr-proofs':>10} {'answer':>7} {'floor':>9} {'answer':>7} {'ratio':>6}")
-    alone_s, floor_s = {}, {}
+    print("the bound-K question alone (encode and solve), tr-proofs against the hand-written floor (bench/lasso_floor.py),")
+    print("in a general solver as tr-proofs uses, and in Z3's QF_LRA solver (preprocessing, one-shot only):")
+    print(f"{'bound':>6} {'tr-proofs':>10} {'answer':>7} {'floor':>9} {'answer':>7} {'ratio':>6} {'QF_LRA':>9} {'ratio':>6}")
+    alone_s, floor_s, lra_s = {}, {}, {}
     for k in bounds:
         a, alone_s[k] = alone(theory, prop, k, settings)
         f, floor_s[k] = lasso_floor.check_at(k)
-        print(f"{k:>6} {alone_s[k]:9.3f}s {a:>7} {floor_s[k]:8.3f}s {f:>7} {alone_s[k] / floor_s[k]:6.2f}")
+        g, lra_s[k] = lasso_floor.check_at(k, "QF_LRA")
+        print(f"{k:>6} {alone_s[k]:9.3f}s {a:>7} {floor_s[k]:8.3f}s {f:>7} {alone_s[k] / floor_s[k]:6.2f}"
+              f" {lra_s[k]:8.3f}s {alone_s[k] / lra_s[k]:6.2f}  {g}")
     lo, hi = min(bounds), max(bounds)
     if lo != hi:
         print()
@@ -160,7 +165,9 @@ def main() -> None:
         print(f"  verify_property   {verify_s[hi] / verify_s[lo]:6.2f}  (target <= {hi / lo * 1.25:.1f}: linear, 5 for 80/20)")
         print(f"  question alone    {alone_s[hi] / alone_s[lo]:6.2f}")
         print(f"  floor             {floor_s[hi] / floor_s[lo]:6.2f}")
-    print(f"  alone / floor at bound {hi}: {alone_s[hi] / floor_s[hi]:.2f}  (target <= 3)")
+        print(f"  floor (QF_LRA)    {lra_s[hi] / lra_s[lo]:6.2f}")
+    print(f"  alone / floor at bound {hi}: {alone_s[hi] / floor_s[hi]:.2f}  (target <= 3); "
+          f"against the QF_LRA floor: {alone_s[hi] / lra_s[hi]:.2f}")
 
 
 if __name__ == "__main__":

@@ -68,8 +68,11 @@ class Lasso:
         return [self.define(z3.Or(u, g)) for u, g in zip(self.until(p, q, sel), self.always(p, sel))]
 
 
-def query(k: int) -> z3.Solver:
-    s = z3.Solver()
+def query(k: int, logic: str = "") -> z3.Solver:
+    """The bound-k question in a general solver (``z3.Solver()``, the kind
+    tr-proofs uses), or in Z3's solver for ``logic`` (e.g. "QF_LRA"), whose
+    preprocessing a one-shot query can use."""
+    s = z3.SolverFor(logic) if logic else z3.Solver()
     ltl = Lasso(s)
     loop = [z3.Bool(f"l{j}") for j in range(k)]
     s.add(z3.PbEq([(x, 1) for x in loop], 1))
@@ -99,14 +102,15 @@ def query(k: int) -> z3.Solver:
     return s
 
 
-def check_at(k: int) -> tuple[str, float]:
+def check_at(k: int, logic: str = "") -> tuple[str, float]:
     """(answer, seconds to build and solve the bound-k query)."""
     start = time.perf_counter()
-    answer = str(query(k).check())
+    answer = str(query(k, logic).check())
     return answer, time.perf_counter() - start
 
 
 if __name__ == "__main__":
+    print(f"{'bound':>5} {'z3.Solver()':>12}        {'SolverFor(QF_LRA)':>18}")
     for k in (5, 10, 20, 40, 80):
-        answer, seconds = check_at(k)
-        print(f"{k:>4} {seconds:8.3f}s {answer}")
+        (a, s), (b, t) = check_at(k), check_at(k, "QF_LRA")
+        print(f"{k:>5} {s:11.3f}s {a:<6} {t:17.3f}s {b}")
