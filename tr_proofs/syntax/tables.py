@@ -76,7 +76,8 @@ def lalr_parser(grammar: str, **options) -> Lark:
 def _read(path: str, key: str) -> Optional[Lark]:
     try:
         with open(path, "rb") as fh:
-            if os.fstat(fh.fileno()).st_uid != os.getuid():
+            getuid = getattr(os, "getuid", None)  # POSIX only
+            if getuid is not None and os.fstat(fh.fileno()).st_uid != getuid():
                 return None
             data = fh.read()
     except OSError:
