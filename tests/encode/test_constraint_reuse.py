@@ -53,32 +53,3 @@ def test_two_searches_on_one_encoding_answer_alike(bottle_theory_path):
             row.append(search.check().status)
         answers.append(row)
     assert answers[0] == answers[1] == ["sat", "sat", "sat"]
-
-
-QUANTIFIED = """\
-percept dist(num)
-durative move(num)
-env speed : num
-actuated speed
-tel go()
-go() {
-    dist(D) ~> move(D)
-    true ~> ()
-}
-assume (q) sensor: forall Y: num. speed > Y |- not bel dist(Y)
-task go()
-"""
-
-
-def test_an_assertion_with_a_quantifier_over_numbers_is_built_anew_each_time():
-    """Its Z3 quantifier names a fresh variable: reading the old term back
-    would change the names of every later one, and so Z3's models."""
-    from tr_proofs.logic.theory import theory_from_modules
-    from tr_proofs.syntax.parser import parse_theory_text
-
-    theory = theory_from_modules("<q>", [parse_theory_text(QUANTIFIED, "<q>")])
-    te = TraceEncoder(TheoryEncoding(theory))
-    (a,) = [a for a in te.per_state if a.tag == "(q)"]
-    first = te.enc.assertion_constraint(a, 0)
-    again = te.enc.assertion_constraint(a, 0)
-    assert "Y!" in str(first) and not again.eq(first)

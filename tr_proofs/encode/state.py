@@ -108,9 +108,9 @@ class TheoryEncoding:
         self.weakenings = self._weakenings()
         self.states: dict[int, SymState] = {}
         # assertion and window constraints by (formula, state indices), built
-        # once (see _once): every search and local step of a script or an
-        # obligations run asks for the same ones (the formula is kept beside
-        # its constraint, so an id is never read for another formula)
+        # once: every search and local step of a script or an obligations run
+        # asks for the same ones (the formula is kept beside its constraint,
+        # so an id is never read for another formula)
         self._constraints: dict[tuple, tuple[L.Formula, z3.BoolRef]] = {}
         self.raise_sites: dict[str, dict] = {}  # call -> where its evaluation may stop with an error
         self._stated: Optional[dict[str, str]] = None
@@ -861,18 +861,11 @@ class TheoryEncoding:
                           lambda: self._assertion(a.formula, i, {}, a.kind))
 
     def _once(self, key: tuple, f: L.Formula, build) -> z3.BoolRef:
-        """``build()``, kept under ``key`` when it named no fresh variable (a
-        Z3 quantifier over an infinite type): then building again gives the
-        same term, so reading it back changes no query.  One that did is built
-        anew each time, as before, so that its bound variables' names and the
-        fresh names after it, and with them Z3's models, stay the same."""
         hit = self._constraints.get(key)
         if hit is not None and hit[0] is f:
             return hit[1]
-        fresh_before = self._fresh
         c = build()
-        if self._fresh == fresh_before:
-            self._constraints[key] = (f, c)
+        self._constraints[key] = (f, c)
         return c
 
     def _assertion(self, f: L.Formula, i: int, env: Env, kind: str) -> z3.BoolRef:
