@@ -107,11 +107,6 @@ class TheoryEncoding:
         self._complete_reachability(survey)
         self.weakenings = self._weakenings()
         self.states: dict[int, SymState] = {}
-        # assertion and window constraints by (formula, state indices), built
-        # once: every search and local step of a script or an obligations run
-        # asks for the same ones (the formula is kept beside its constraint,
-        # so an id is never read for another formula)
-        self._constraints: dict[tuple, tuple[L.Formula, z3.BoolRef]] = {}
         self.raise_sites: dict[str, dict] = {}  # call -> where its evaluation may stop with an error
         self._stated: Optional[dict[str, str]] = None
         self._fresh = 0
@@ -855,18 +850,8 @@ class TheoryEncoding:
 
     # ---------------------------------------------------------- assumptions
     def assertion_constraint(self, a: Assumption, i: int) -> z3.BoolRef:
-        """A sensor or action assertion at state i (built once per encoding:
-        the same Z3 term each time)."""
-        return self._once(("assertion", id(a.formula), a.kind, i), a.formula,
-                          lambda: self._assertion(a.formula, i, {}, a.kind))
-
-    def _once(self, key: tuple, f: L.Formula, build) -> z3.BoolRef:
-        hit = self._constraints.get(key)
-        if hit is not None and hit[0] is f:
-            return hit[1]
-        c = build()
-        self._constraints[key] = (f, c)
-        return c
+        """A sensor or action assertion at state i."""
+        return self._assertion(a.formula, i, {}, a.kind)
 
     def _assertion(self, f: L.Formula, i: int, env: Env, kind: str) -> z3.BoolRef:
         if isinstance(f, L.Forall):
@@ -886,12 +871,8 @@ class TheoryEncoding:
         return conj(*[st.env[v] == st.post[v] for v in self.theory.env if v not in self.theory.actuated])
 
     def window(self, vars_: tuple[L.QVar, ...], f: L.Formula, i: int, j: int, env: Env) -> z3.BoolRef:
-        """A window formula with state i now and state j next (built once per
-        encoding when ``env`` is empty, as for every assumption)."""
-        if env:
-            return self.window_on(vars_, f, self.state(i), self.state(j), env)
-        return self._once(("window", id(f), vars_, i, j), f,
-                          lambda: self.window_on(vars_, f, self.state(i), self.state(j), {}))
+        """A window formula with state i now and state j next."""
+        return self.window_on(vars_, f, self.state(i), self.state(j), env)
 
     def window_on(self, vars_: tuple[L.QVar, ...], f: L.Formula, now: SymState, nxt: SymState, env: Env) -> z3.BoolRef:
         """A window formula with ``now`` and ``nxt`` the two states (``nxt`` may
