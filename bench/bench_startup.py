@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -41,14 +42,21 @@ CASES = [
 ]
 
 
-def run_once(args: list[str], env: dict, repo: Path) -> float:
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def run_once(args: list[str], env: dict, repo: Path) -> tuple[float, float]:
+    """(wall seconds, CPU seconds) of one process."""
+    cpu = _children_cpu()
     start = time.perf_counter()
     done = subprocess.run([sys.executable, *args], cwd=repo, env=env,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     elapsed = time.perf_counter() - start
     if done.returncode not in (0,):
         raise SystemExit(f"{' '.join(args)}: exit {done.returncode}\n{done.stderr.decode(errors='replace')}")
-    return elapsed
+    return elapsed, _children_cpu() - cpu
 
 
 def main(argv=None) -> int:
@@ -63,22 +71,26 @@ def main(argv=None) -> int:
 
     for _, cmd, _ in CASES:  # warm-up: disk caches, the parser-table cache
         run_once(cmd, env, repo)
-    times: dict[str, list[float]] = {label: [] for label, _, _ in CASES}
+    times: dict[str, list[tuple[float, float]]] = {label: [] for label, _, _ in CASES}
     for _ in range(args.repeat):
         for label, cmd, _ in CASES:
             times[label].append(run_once(cmd, env, repo))
 
-    floor = statistics.median(times[CASES[0][0]])
+    def medians(label: str) -> tuple[float, float]:
+        return (statistics.median(w for w, _ in times[label]), statistics.median(c for _, c in times[label]))
+
+    floor, floor_cpu = medians(CASES[0][0])
     print(f"{repo}: medians of {args.repeat} whole processes after a warm-up, {sys.executable}")
-    print(f"{'process':<42} {'median s':>9} {'x floor':>8} {'target':>7}  verdict")
+    print("(wall time is the figure; CPU time, user + system, is printed beside it: it wanders less on a loaded machine)")
+    print(f"{'process':<42} {'wall s':>8} {'x floor':>8} {'cpu s':>7} {'x floor':>8} {'target':>7}  verdict (wall)")
     for label, _, target in CASES:
-        median = statistics.median(times[label])
-        ratio = median / floor
+        wall, cpu = medians(label)
+        ratio = wall / floor
+        head = f"{label:<42} {wall:8.3f} {ratio:8.2f} {cpu:7.3f} {cpu / floor_cpu:8.2f}"
         if target is None:
-            print(f"{label:<42} {median:9.3f} {ratio:8.2f} {'':>7}")
+            print(head)
         else:
-            verdict = "meets" if ratio <= target else "MISSES"
-            print(f"{label:<42} {median:9.3f} {ratio:8.2f} {target:6.1f}x  {verdict}")
+            print(f"{head} {target:6.1f}x  {'meets' if ratio <= target else 'MISSES'}")
     return 0
 
 
