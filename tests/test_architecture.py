@@ -45,8 +45,8 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"kernel"}),  # the only code that decides "proved"
     frozenset({"search"}),  # lasso search and decoding (untrusted)
     frozenset({"report"}),  # derivations and counterexamples, as text, JSON, files
-    frozenset({"strategies", "verify", "obligations", "proof"}),  # using the kernel
-    frozenset({"commands", "cli"}),  # the command line
+    frozenset({"strategies", "verify", "obligations", "proof", "cache"}),  # using the kernel; the proof cache
+    frozenset({"commands", "cli", "editor"}),  # the command line; the lexers and the language server
 )
 
 #: What kernel modules may import directly, besides the kernel itself.
