@@ -11,6 +11,11 @@ REPO = Path(__file__).resolve().parent.parent
 THEORIES = REPO / "theories"
 PROOFS = REPO / "proofs"
 
+# the proof cache (tr_proofs/cache.py) stays off in tests, theirs and their
+# subprocesses' (a test that patches the checker must see its own verdicts);
+# tests/test_cache.py turns it on, in a directory of its own
+os.environ["TR_PROOFS_NO_CACHE"] = "1"
+
 
 def _corpus_dir() -> Path | None:
     candidates = []

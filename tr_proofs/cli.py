@@ -337,6 +337,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if sys.stderr is not None:
             sys.stderr.write("tr-prove: error: standard output is closed; there is nowhere to write the result\n")
         return EXIT_USAGE
+    from .cache import replay_command  # an unchanged `check` run, before anything heavy is loaded
+
+    replayed = replay_command(argv, Output("--json" in argv))
+    if replayed is not None:
+        return replayed
     parser = build_parser()
     wants_json = "--json" in argv
     try:

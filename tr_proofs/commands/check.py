@@ -30,7 +30,51 @@ _MARK = {"ok": "ok", "failed": "FAILED", "sorry": "SORRY", "skipped": "--"}
 def add_arguments(parser) -> None:
     parser.add_argument("script", metavar="FILE.trp", help="a proof script")
     parser.add_argument("--allow-sorry", action="store_true", help="do not fail the check because of `sorry` steps (they are still counted)")
+    add_no_cache_argument(parser)
     add_solver_arguments(parser)
+
+
+def add_no_cache_argument(parser) -> None:
+    parser.add_argument("--no-cache", action="store_true",
+                        help="neither read nor write the proof cache (~/.cache/tr-proofs): re-check everything")
+
+
+def use_cache(args, settings) -> bool:
+    """The proof cache is on unless --no-cache, TR_PROOFS_NO_CACHE is set, or
+    --smt2 asks for the queries to be written."""
+    import os
+
+    from ..cache import cacheable
+
+    return not getattr(args, "no_cache", False) and not os.environ.get("TR_PROOFS_NO_CACHE") and cacheable(settings)
+
+
+def replay_or_record(out, command: str, options: dict, first_files: list, compute) -> int:
+    """A run through the proof cache's run level: the recorded output when
+    every file the run read is unchanged, else ``compute(capture)`` (which
+    writes to the capture and returns the status and the files read)."""
+    import io
+
+    from .. import cache as C
+    from ..cli import Output
+
+    store = C.ProofCache()
+    hit = C.replay(store, command, options, first_files)
+    if hit is not None:
+        out.stdout.write(hit["stdout"])
+        out.stderr.write(hit["stderr"])
+        if not out.json_mode:
+            out.stderr.write(C.REPLAYED)
+        return hit["status"]
+    capture = Output(out.json_mode, io.StringIO(), io.StringIO())
+    capture.stdout.encoding = out.stdout.encoding
+    status, files = compute(capture, store)
+    stdout, stderr = capture.stdout.stream.getvalue(), capture.stderr.stream.getvalue()
+    if status in (EXIT_OK, EXIT_FAILED):
+        C.record(store, command, options, first_files, files, stdout, stderr, status)
+    out.stdout.write(stdout)
+    out.stderr.write(stderr)
+    return status
 
 
 def run(args, out) -> int:
@@ -38,7 +82,21 @@ def run(args, out) -> int:
 
     if not args.script.endswith(".trp"):
         raise InputError.at(None, f"{args.script}: a proof script ends in .trp")
-    result = check_script(args.script, settings_from(args))
+    settings = settings_from(args)
+    if not use_cache(args, settings):
+        return report(check_script(args.script, settings), args, out)
+    from ..cache import check_run_options, settings_part
+    from ..cache.checking import check_script_cached
+
+    def compute(capture, store):
+        result, files = check_script_cached(args.script, settings, store)
+        return report(result, args, capture), files
+
+    options = check_run_options(args.allow_sorry, out.json_mode, args.script, settings_part(settings))
+    return replay_or_record(out, "check", options, [args.script], compute)
+
+
+def report(result, args, out) -> int:
     ok = result.ok(allow_sorry=args.allow_sorry)
     if out.json_mode:
         out.json({

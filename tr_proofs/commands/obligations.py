@@ -30,10 +30,33 @@ def add_arguments(parser) -> None:
     parser.add_argument("--save-counterexamples", metavar="DIR",
                         help="write a .percepts file per refuted obligation (its loop marked) that tr-prove simulate replays")
     parser.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="neither read nor write the proof cache (~/.cache/tr-proofs): discharge everything again")
     add_solver_arguments(parser)
 
 
 def run(args, out) -> int:
+    """Through the proof cache's run level (an unchanged theory, task and
+    settings print the recorded run), unless --no-cache, --smt2,
+    --save-counterexamples or --proofs (whose inputs are more files)."""
+    from .check import replay_or_record, use_cache
+
+    settings = settings_from(args)
+    if not use_cache(args, settings) or args.save_counterexamples or args.proofs:
+        return _run(args, out)
+    from ..cache import settings_part
+    from ..cache.checking import theory_files
+
+    def compute(capture, store):
+        status = _run(args, capture)
+        return status, theory_files(args.theory)
+
+    options = {"task": args.task, "bound": args.bound, "progress": args.progress, "settings": settings_part(settings),
+               "json": out.json_mode, "theory": os.path.realpath(args.theory)}
+    return replay_or_record(out, "obligations", options, [args.theory], compute)
+
+
+def _run(args, out) -> int:
     from ..logic.theory import load_theory
     from ..obligations.run import default_jobs, run_obligations
     from ..files import prepare_output_dir, write_atomic

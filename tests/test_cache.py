@@ -1,0 +1,226 @@
+"""The proof cache (tr_proofs/cache.py): an unchanged theorem is taken from
+the cache, every input of a verdict is in its key (an edited assumption, a
+deleted label, a changed define, another encoding version each force a
+re-check, and a claim made false is reported false), entries that do not read
+are ignored, and the command line's run level replays only unchanged runs."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from tr_proofs import cache as C
+from tr_proofs.cache import checking as CC
+from tr_proofs.cache.checking import check_script_cached
+from tr_proofs.solver import SolverSettings
+
+REPO = Path(__file__).resolve().parent.parent
+
+THEORY = """\
+percept p()
+durative a(), b()
+
+tel t()
+t() {
+    p() ~> a()
+    true ~> b()
+}
+
+env x : num
+actuated x
+
+assume (seen) sensor: x > 5 |- bel p()
+assume (ax) action: do a() |- x = 1
+assume (bx) action: do b() |- x = 1
+
+task t()
+"""
+
+SCRIPT = """\
+theory "t.tr"
+
+define one = x' = 1
+
+theorem first_acts: G(active(t(), 1) => do a())
+proof
+  fix i
+  assume h: active(t(), 1) at i
+  show do a() at i by (Action)
+qed
+
+theorem always_one: G one
+proof
+  fix i
+  have acts: (do a() or do b()) at i by (Action)
+  show one at i by (ax), (bx)
+qed
+"""
+
+
+@pytest.fixture
+def work(tmp_path):
+    (tmp_path / "t.tr").write_text(THEORY, encoding="utf-8")
+    (tmp_path / "s.trp").write_text(SCRIPT, encoding="utf-8")
+    return tmp_path
+
+
+def check(work, store):
+    result, files = check_script_cached(str(work / "s.trp"), SolverSettings(timeout=30), store)
+    return {t.name: t.status for t in result.theorems}, set(result.reused), result
+
+
+def edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text(encoding="utf-8")
+    assert old in text
+    path.write_text(text.replace(old, new), encoding="utf-8")
+
+
+def test_an_unchanged_script_is_not_re_proved(work, tmp_path, monkeypatch):
+    store = C.ProofCache(tmp_path / "cache")
+    assert check(work, store)[:2] == ({"first_acts": "proved", "always_one": "proved"}, set())
+    proved = []
+    real = CC.Checker.check_theorem
+    monkeypatch.setattr(CC.Checker, "check_theorem", lambda self, spec: proved.append(spec.name) or real(self, spec))
+    statuses, reused, result = check(work, store)
+    assert statuses == {"first_acts": "proved", "always_one": "proved"}
+    assert reused == {"first_acts", "always_one"} and proved == []
+    # what the step table prints is what the kernel's run recorded
+    rec = {t.name: t for t in result.theorems}["always_one"]
+    assert list(rec.theorem.labels) == ["(Action)", "(ax)", "(bx)"]
+    assert [s.line for s in rec.steps] == [14, 15, 16]
+
+
+def test_editing_one_theorem_re_proves_only_that_one(work, tmp_path):
+    store = C.ProofCache(tmp_path / "cache")
+    check(work, store)
+    edit(work / "s.trp", "  show one at i by (ax), (bx)", "  % a comment\n  show one at i by (ax), (bx)")
+    statuses, reused, result = check(work, store)
+    assert reused == {"first_acts"} and statuses["always_one"] == "proved"
+    # a line added in the theorem above a cached one moves its records with it
+    edit(work / "s.trp", "  fix i\n  assume h", "  % a comment\n  fix i\n  assume h")
+    statuses, reused, result = check(work, store)
+    assert reused == {"always_one"}
+    rec = {t.name: t for t in result.theorems}["always_one"]
+    assert rec.line == 13 and [s.line for s in rec.steps] == [15, 16, 18]
+
+
+@pytest.mark.parametrize("where,old,new", [
+    ("t.tr", "do a() |- x = 1", "do a() |- x = 2"),  # an assumption's text
+    ("t.tr", "assume (bx) action: do b() |- x = 1\n", ""),  # a label deleted
+    ("s.trp", "define one = x' = 1", "define one = x' = 2"),  # a define
+], ids=["assumption", "label", "define"])
+def test_a_changed_input_forces_a_re_check_and_a_false_claim_stays_false(work, tmp_path, where, old, new):
+    store = C.ProofCache(tmp_path / "cache")
+    assert check(work, store)[0]["always_one"] == "proved"
+    edit(work / where, old, new)
+    statuses, reused, _ = check(work, store)
+    assert "always_one" not in reused
+    assert statuses["always_one"] == "failed"
+
+
+def test_another_encoding_version_forces_a_re_check(work, tmp_path, monkeypatch):
+    from tr_proofs.encode.state import TheoryEncoding
+
+    store = C.ProofCache(tmp_path / "cache")
+    check(work, store)
+    monkeypatch.setattr(TheoryEncoding, "VERSION", TheoryEncoding.VERSION + "-next")
+    C.code_fingerprint.cache_clear()
+    try:
+        assert check(work, store)[1] == set()
+    finally:
+        monkeypatch.undo()
+        C.code_fingerprint.cache_clear()
+    assert check(work, store)[1] == {"first_acts", "always_one"}
+
+
+def test_other_settings_are_another_key(work, tmp_path):
+    store = C.ProofCache(tmp_path / "cache")
+    check(work, store)
+    result, _ = check_script_cached(str(work / "s.trp"), SolverSettings(timeout=31), store)
+    assert result.reused == []
+
+
+def test_corrupt_or_misfiled_entries_are_ignored(work, tmp_path):
+    store = C.ProofCache(tmp_path / "cache")
+    check(work, store)
+    entries = sorted((tmp_path / "cache" / "theorem").rglob("*.json"))
+    assert len(entries) == 2
+    entries[0].write_text("{not json", encoding="utf-8")
+    data = json.loads(entries[1].read_text(encoding="utf-8"))
+    data["key"] = "0" * 64  # an entry stored under another key
+    entries[1].write_text(json.dumps(data), encoding="utf-8")
+    statuses, reused, _ = check(work, store)
+    assert reused == set() and set(statuses.values()) == {"proved"}
+
+
+def test_concurrent_writers_never_leave_half_an_entry(tmp_path):
+    store = C.ProofCache(tmp_path / "cache")
+    big = {"blob": "x" * 200_000}
+    seen_bad = []
+
+    def writer():
+        for _ in range(20):
+            store.put("theorem", "ab" * 32, big)
+
+    def reader():
+        for _ in range(200):
+            value = C.ProofCache(tmp_path / "cache").get("theorem", "ab" * 32)
+            if value is not None and value != big:
+                seen_bad.append(value)
+
+    threads = [threading.Thread(target=writer) for _ in range(2)] + [threading.Thread(target=reader)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert seen_bad == [] and store.get("theorem", "ab" * 32) == big
+    assert not [p for p in (tmp_path / "cache").rglob(".tmp-*")]
+
+
+def test_the_cache_directory_follows_xdg(monkeypatch, tmp_path):
+    monkeypatch.delenv("TR_PROOFS_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert C.cache_dir() == tmp_path / "tr-proofs"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert C.cache_dir() == tmp_path / "home" / ".cache" / "tr-proofs"
+
+
+def tr_prove(args, cache_dir):
+    env = dict(os.environ, PYTHONPATH=str(REPO), TR_PROOFS_CACHE_DIR=str(cache_dir))
+    env.pop("TR_PROOFS_NO_CACHE", None)
+    return subprocess.run([sys.executable, "-m", "tr_proofs.cli", *args], env=env, capture_output=True, text=True, timeout=300)
+
+
+def test_the_command_replays_an_unchanged_run_and_no_cache_bypasses_it(work, tmp_path):
+    cache_dir = tmp_path / "cache"
+    script = str(work / "s.trp")
+    none = tr_prove(["check", "--no-cache", script], cache_dir)
+    assert none.returncode == 0 and not cache_dir.exists()
+    cold = tr_prove(["check", script], cache_dir)
+    warm = tr_prove(["check", script], cache_dir)
+    assert cold.returncode == warm.returncode == 0
+    assert warm.stdout == cold.stdout and "from the proof cache" in warm.stderr
+    edit(work / "t.tr", "do a() |- x = 1", "do a() |- x = 2")
+    changed = tr_prove(["check", script], cache_dir)
+    assert changed.returncode == 1 and "from the proof cache" not in changed.stderr
+    assert "always_one (line 12): failed" in changed.stdout
+
+
+def test_obligations_replays_an_unchanged_theory_only(work, tmp_path):
+    cache_dir = tmp_path / "cache"
+    theory = str(work / "t.tr")
+    cold = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
+    warm = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
+    assert warm.returncode == cold.returncode and warm.stdout == cold.stdout and "from the proof cache" in warm.stderr
+    other = tr_prove(["obligations", "--jobs", "1", "--bound", "5", theory], cache_dir)
+    assert "from the proof cache" not in other.stderr
+    edit(work / "t.tr", "assume (seen) sensor: x > 5 |- bel p()\n", "")
+    changed = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
+    assert "from the proof cache" not in changed.stderr and changed.stdout != cold.stdout
