@@ -224,3 +224,33 @@ def test_obligations_replays_an_unchanged_theory_only(work, tmp_path):
     edit(work / "t.tr", "assume (seen) sensor: x > 5 |- bel p()\n", "")
     changed = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
     assert "from the proof cache" not in changed.stderr and changed.stdout != cold.stdout
+
+
+CITING = """
+theorem uses_first: G(active(t(), 1) => do a())
+proof
+  fix i
+  assume h: active(t(), 1) at i
+  have l: (active(t(), 1) => do a()) at i from first_acts
+  show do a() at i from l, h
+qed
+"""
+
+
+def test_a_theorem_that_names_a_cached_one_checks_it_again_or_takes_it_from_the_session(work, tmp_path):
+    (work / "s.trp").write_text(SCRIPT + CITING, encoding="utf-8")
+    store = C.ProofCache(tmp_path / "cache")
+    assert check(work, store)[0] == {"first_acts": "proved", "always_one": "proved", "uses_first": "proved"}
+    edit(work / "s.trp", "  show do a() at i from l, h", "  % again\n  show do a() at i from l, h")
+    # without a session: first_acts is checked again, to be a kernel theorem uses_first can cite
+    statuses, reused, _ = check(work, store)
+    assert reused == {"always_one"} and statuses["uses_first"] == "proved"
+    session: dict = {}
+    run = lambda: check_script_cached(str(work / "s.trp"), SolverSettings(timeout=30), store, session=session)[0]
+    run()  # everything from the cache: no kernel theorem in the session yet
+    edit(work / "s.trp", "  % again\n", "  % and again\n")
+    assert set(run().reused) == {"always_one"}  # first_acts checked again, its theorem kept in the session
+    edit(work / "s.trp", "  % and again\n", "  % and once more\n")
+    result = run()
+    assert set(result.reused) == {"first_acts", "always_one"}
+    assert {t.name: t.status for t in result.theorems}["uses_first"] == "proved"

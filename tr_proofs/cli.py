@@ -28,6 +28,7 @@ COMMANDS = {
     "check": ("replay a proof script, with a status per step", "check"),
     "explain": ("render a checked proof as a derivation a student can follow", "explain"),
     "goals": ("show the open goal and the hypotheses at a line of a proof script", "goals"),
+    "lsp": ("the language server for editors (stdio): diagnostics, hover, go to definition", "lsp"),
     "lint": ("parse, type and mode check a program or theory and summarise it", "lint"),
     "simulate": ("run a program on a sequence of percept batches", "simulate"),
     "verify": ("prove or refute one LTL property of a theory", "verify"),

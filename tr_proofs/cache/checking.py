@@ -13,15 +13,19 @@ from ..lang.printer import print_term
 from ..logic.theory import load_modules, load_theory
 from ..obligations.discharge import Outcome, theory_vacuity
 from ..proof.checker import CheckResult, Checker, Imports, StepRecord, TheoremRecord
-from ..proof.script import TheoremSpec, parse_script_file
+from ..proof.script import TheoremSpec, parse_script_file, parse_script_text
 from . import ProofCache, file_state, fingerprint, settings_part
 
 # ------------------------------------------------------------ per theorem
 
 _WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
-_STEP_FIELDS = ("column", "kind", "status", "depth", "text", "fact_text", "rule", "cited", "labels_used", "hyps_used",
+_STEP_FIELDS = ("before", "after", "column", "kind", "status", "depth", "text", "fact_text", "rule", "cited", "labels_used", "hyps_used",
                 "name", "goal_before", "goal_after", "seconds", "message", "counterexample", "warning", "hint")
+
+
+class Cancelled(Exception):
+    """The check was cancelled (the editor's document changed again)."""
 
 
 class CachedVerdict:
@@ -70,8 +74,11 @@ class CachingChecker(Checker):
     """The checker, with each theorem's record looked up before it is checked
     and stored after (see the module's docstring for the key)."""
 
-    def __init__(self, *args, cache: ProofCache, inputs: dict, **kw):
+    def __init__(self, *args, cache: ProofCache, inputs: dict, cancelled=None, theorems: Optional[dict] = None, **kw):
         super().__init__(*args, **kw)
+        self.cancelled = cancelled
+        # kernel theorems of earlier checks with this kernel theory, by key (an editor's session)
+        self.theorems = theorems if theorems is not None else {}
         self.cache = cache
         self.inputs = inputs
         self.keys: Optional[dict[str, str]] = None
@@ -113,12 +120,20 @@ class CachingChecker(Checker):
         for s in specs:
             deps = sorted(cited(s.name, set()))
             self.keys[s.name] = fingerprint("theorem", inputs, header, texts[s.name], [texts[d] for d in deps])
-        missing = {s.name for s in specs if self.cache.get("theorem", self.keys[s.name]) is None}
-        self.must_check = set(missing)
-        for name in missing:
-            self.must_check |= cited(name, set())
+        missing = [s.name for s in specs if self.cache.get("theorem", self.keys[s.name]) is None]
+        # a theorem checked again needs the theorems it names as kernel theorems:
+        # from this session, or checked again too
+        self.must_check = set()
+        while missing:
+            name = missing.pop()
+            if name in self.must_check:
+                continue
+            self.must_check.add(name)
+            missing += [d for d in names_before[name] if self.keys[d] not in self.theorems]
 
     def check_theorem(self, spec: TheoremSpec) -> TheoremRecord:
+        if self.cancelled is not None and self.cancelled():
+            raise Cancelled()
         if self.keys is None:
             self._plan()
         key = self.keys.get(spec.name)
@@ -132,8 +147,12 @@ class CachingChecker(Checker):
                     rec = None
                 if rec is not None:
                     self.reused.append(spec.name)
+                    if key in self.theorems:
+                        self.proved[spec.name] = self.theorems[key]
                     return rec
         rec = super().check_theorem(spec)
+        if key is not None and spec.name in self.proved:
+            self.theorems[key] = self.proved[spec.name]
         if key is not None and not _inconclusive(rec):
             self.cache.put("theorem", key, _dump_record(rec, base))
         return rec
@@ -150,13 +169,19 @@ def theory_files(theory_path: str) -> list[str]:
     return [m.path for m in load_modules(theory_path)]
 
 
-def check_script_cached(path: str, settings, cache: ProofCache):
+def check_script_cached(path: str, settings, cache: ProofCache, *, text: Optional[str] = None, cancelled=None,
+                        session: Optional[dict] = None):
     """:func:`tr_proofs.proof.checker.check_script` with theorem records and the
     vacuity verdict taken from ``cache`` where their keys are stored.
-    Returns the result and the files it read (for :func:`record`)."""
+    Returns the result and the files it read (for :func:`record`).  ``text``:
+    the script's text, when it is not the file's (an editor's buffer);
+    ``cancelled``: asked before each theorem, :class:`Cancelled` when true;
+    ``session``: a dict kept between checks (an editor's), where the kernel
+    theory of an unchanged theory and task and the kernel theorems proved
+    with it are kept, so that a theorem checked again can cite a cached one."""
 
     start = time.perf_counter()
-    script = parse_script_file(path)
+    script = parse_script_file(path) if text is None else parse_script_text(text, path)
     try:
         theory = load_theory(script.theory_file)
     except InputError as exc:  # as check_script: an error in the theory points at the theory line
@@ -166,15 +191,25 @@ def check_script_cached(path: str, settings, cache: ProofCache):
     task = script.task if script.task is not None else theory.task
     if task is None:
         raise InputError.at(script.theory_span, f"{script.theory_path} has no task", "add `task CALL` after the theory line")
-    files = theory_files(theory.path)
+    files = [m.path for m in theory.modules]
     imports = Imports()
     inputs = {"files": file_state(files), "task": print_term(task), "settings": settings_part(settings)}
-    checker = CachingChecker(script, theory, task, settings, cache=cache, inputs=inputs, imports=imports)
+    kernel, theorems = None, None
+    if session is not None:
+        from ..kernel.theory import KernelTheory
+
+        kernel_key = fingerprint("kernel", inputs["files"], inputs["task"])
+        if kernel_key not in session:
+            session.clear()  # one theory at a time
+            session[kernel_key] = (KernelTheory.load(theory, task), {})
+        kernel, theorems = session[kernel_key]
+    checker = CachingChecker(script, theory, task, settings, cache=cache, inputs=inputs, imports=imports,
+                             cancelled=cancelled, theorems=theorems, kernel=kernel)
     theorems, errors = checker.check()
     files += [script.path] + list(imports.done)
     vacuity = None
     if theorems:
-        vkey = fingerprint("vacuity", file_state(theory_files(theory.path)), print_term(task), settings_part(settings))
+        vkey = fingerprint("vacuity", file_state(m.path for m in theory.modules), print_term(task), settings_part(settings))
         hit = cache.get("vacuity", vkey)
         if hit is not None and hit.get("status") in ("proved", "refuted", "unknown"):
             vacuity = Outcome(hit["status"], hit["method"], labels=tuple(hit["labels"]), notes=list(hit["notes"]))
@@ -186,6 +221,7 @@ def check_script_cached(path: str, settings, cache: ProofCache):
     result = CheckResult(path, theory.path, print_term(task), theorems, errors, dict(checker.definitions),
                          time.perf_counter() - start, warnings=checker.warnings_of(theorems), vacuity=vacuity, script=script)
     result.reused = list(checker.reused)
+    result.modules = list(theory.modules)
     return result, files
 
 
