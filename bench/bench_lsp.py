@@ -35,6 +35,10 @@ async def main() -> None:
     def on_diagnostics(params: T.PublishDiagnosticsParams):
         published.put_nowait((time.perf_counter(), params))
 
+    @client.feature(T.PROGRESS)
+    def on_progress(params):  # the server's work-done progress: not timed here
+        pass
+
     env = dict(os.environ, PYTHONPATH=str(REPO))
     await client.start_io(sys.executable, "-m", "tr_proofs.cli", "lsp", "--no-cache", env=env)
     await client.initialize_async(T.InitializeParams(capabilities=T.ClientCapabilities(), root_uri=REPO.as_uri()))

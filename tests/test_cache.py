@@ -254,3 +254,16 @@ def test_a_theorem_that_names_a_cached_one_checks_it_again_or_takes_it_from_the_
     result = run()
     assert set(result.reused) == {"first_acts", "always_one"}
     assert {t.name: t.status for t in result.theorems}["uses_first"] == "proved"
+
+
+def test_a_cancelled_check_stops_before_its_next_theorem(work, tmp_path):
+    asked = []
+
+    def cancelled():
+        asked.append(1)
+        return len(asked) > 1  # the document changed after the first theorem
+
+    with pytest.raises(CC.Cancelled):
+        check_script_cached(str(work / "s.trp"), SolverSettings(timeout=30), C.ProofCache(tmp_path / "cache"),
+                            cancelled=cancelled)
+    assert len(asked) == 2

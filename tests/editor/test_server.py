@@ -104,6 +104,10 @@ async def test_the_paper_proof_edited_broken_and_fixed(client: LanguageClient, t
 async def test_definitions_hover_on_names_and_symbols(client: LanguageClient):
     text = SCRIPT.read_text(encoding="utf-8")
     uri = open_doc(client, SCRIPT, "trp")
+    # the check runs off the protocol's loop: a request is answered before its diagnostics come
+    await client.text_document_hover_async(T.HoverParams(
+        text_document=T.TextDocumentIdentifier(uri=uri), position=T.Position(0, 0)))
+    assert uri not in client.diagnostics
     await diagnostics_for(client, uri)
     lines = text.split("\n")
 

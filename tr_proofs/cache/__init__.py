@@ -200,12 +200,12 @@ def replay(cache: ProofCache, command: str, options: dict, first_files: Iterable
 
 
 def record(cache: ProofCache, command: str, options: dict, first_files: Iterable[str], files: Iterable[str],
-           stdout: str, stderr: str, status: int) -> None:
-    """Keep a run's output, with the files it read and their hashes."""
+           stdout: str, stderr: str, status: int, extra: Optional[dict] = None) -> None:
+    """Keep a run's output, with the files it read and their hashes (and ``extra``)."""
     key = run_key(command, options, first_files)
     if key is None:
         return
-    cache.put("run", key, {"files": file_state(files), "stdout": stdout, "stderr": stderr, "status": status})
+    cache.put("run", key, dict(extra or {}, files=file_state(files), stdout=stdout, stderr=stderr, status=status))
 
 
 #: the settings of ``check`` and ``obligations`` when no option gives others
@@ -245,3 +245,16 @@ def replay_command(argv: list[str], out) -> Optional[int]:
         out.stderr.write(REPLAYED)
     out.stdout.flush()
     return hit["status"]
+
+
+def obligation_verdicts(cache: ProofCache, theory: str) -> Optional[list[dict]]:
+    """The per-rule verdicts of the newest recorded ``tr-prove obligations
+    THEORY`` run with the default task, bound and settings (text or JSON
+    output), when every file it read is unchanged."""
+    for json_mode in (False, True):
+        options = {"task": None, "bound": 20, "progress": False, "settings": DEFAULT_SETTINGS,
+                   "json": json_mode, "theory": os.path.realpath(theory)}
+        hit = replay(cache, "obligations", options, [theory])
+        if hit is not None and isinstance(hit.get("verdicts"), list):
+            return hit["verdicts"]
+    return None

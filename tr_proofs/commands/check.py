@@ -49,7 +49,7 @@ def use_cache(args, settings) -> bool:
     return not getattr(args, "no_cache", False) and not os.environ.get("TR_PROOFS_NO_CACHE") and cacheable(settings)
 
 
-def replay_or_record(out, command: str, options: dict, first_files: list, compute) -> int:
+def replay_or_record(out, command: str, options: dict, first_files: list, compute, extra=None) -> int:
     """A run through the proof cache's run level: the recorded output when
     every file the run read is unchanged, else ``compute(capture)`` (which
     writes to the capture and returns the status and the files read)."""
@@ -71,7 +71,7 @@ def replay_or_record(out, command: str, options: dict, first_files: list, comput
     status, files = compute(capture, store)
     stdout, stderr = capture.stdout.stream.getvalue(), capture.stderr.stream.getvalue()
     if status in (EXIT_OK, EXIT_FAILED):
-        C.record(store, command, options, first_files, files, stdout, stderr, status)
+        C.record(store, command, options, first_files, files, stdout, stderr, status, extra() if extra else None)
     out.stdout.write(stdout)
     out.stderr.write(stderr)
     return status

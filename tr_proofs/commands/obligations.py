@@ -47,16 +47,18 @@ def run(args, out) -> int:
     from ..cache import settings_part
     from ..cache.checking import theory_files
 
+    verdicts: list[dict] = []
+
     def compute(capture, store):
-        status = _run(args, capture)
+        status = _run(args, capture, verdicts)
         return status, theory_files(args.theory)
 
     options = {"task": args.task, "bound": args.bound, "progress": args.progress, "settings": settings_part(settings),
                "json": out.json_mode, "theory": os.path.realpath(args.theory)}
-    return replay_or_record(out, "obligations", options, [args.theory], compute)
+    return replay_or_record(out, "obligations", options, [args.theory], compute, extra=lambda: {"verdicts": verdicts})
 
 
-def _run(args, out) -> int:
+def _run(args, out, verdicts=None) -> int:
     from ..logic.theory import load_theory
     from ..obligations.run import default_jobs, run_obligations
     from ..files import prepare_output_dir, write_atomic
@@ -90,6 +92,8 @@ def _run(args, out) -> int:
                 path = os.path.join(args.save_counterexamples, _file_name(r.id) + ".percepts")
                 write_atomic(path, r.percepts_text)
                 saved[r.id] = path
+    if verdicts is not None:  # for the editor's code lenses (tr_proofs/editor/server.py)
+        verdicts.extend({"call": r.call, "rule": r.rule, "kind": r.kind, "status": r.status} for r in run_.results)
     for r in run_.results:
         if r.warning:
             out.diagnostic(Diagnostic("warning", r.warning))

@@ -34,7 +34,7 @@ from lsprotocol import types as T
 from pygls.lsp.server import LanguageServer
 
 from .. import __version__
-from ..cache import ProofCache
+from ..cache import ProofCache, obligation_verdicts
 from ..cache.checking import Cancelled, check_script_cached
 from ..diagnostics import Diagnostic, InputError, Source, Span, UnsupportedError
 from ..lang import ast as A
@@ -202,6 +202,7 @@ class TrServer(LanguageServer):
             cache_dir = self.private_cache
         self.cache = ProofCache(cache_dir)
         self.settings = SolverSettings()
+        self.progress_tokens: set[str] = set()
         self.session: dict = {}  # per script: kernel theory and theorems (tr_proofs.cache.checking)
 
     def state(self, uri: str) -> DocState:
@@ -269,10 +270,14 @@ class TrServer(LanguageServer):
         caps = self.client_capabilities.window
         if caps is None or not caps.work_done_progress:
             return
+        self.progress_tokens.add(token)
         self.work_done_progress.create(token)
         self.work_done_progress.begin(token, T.WorkDoneProgressBegin(title=f"tr-prove: checking {name}", cancellable=False))
 
     def _progress_end(self, token: str) -> None:
+        if token not in self.progress_tokens:
+            return
+        self.progress_tokens.discard(token)
         try:
             self.work_done_progress.end(token, T.WorkDoneProgressEnd(message="done"))
         except Exception:  # the token was never created (no client support)
@@ -400,6 +405,30 @@ def build_server(cache_dir: Optional[str] = None) -> TrServer:
             return T.DocumentSymbol(name=d.name, kind=kind, range=lsp_range(d.span), selection_range=lsp_range(d.span),
                                     detail=d.kind, children=[sym(c) for c in d.children])
         return [sym(d) for d in ls.state(params.text_document.uri).symbols]
+
+    @server.feature(T.TEXT_DOCUMENT_CODE_LENS)
+    def code_lens(ls: TrServer, params: T.CodeLensParams) -> list[T.CodeLens]:
+        """On a theory, per rule, the verdicts of its obligations, when a
+        ``tr-prove obligations`` run of this theory (default task, bound and
+        settings) is in the proof cache with every file it read unchanged."""
+        uri = params.text_document.uri
+        path = path_of(uri)
+        if path.endswith(".trp"):
+            return []
+        verdicts = obligation_verdicts(ls.cache, path)
+        if not verdicts:
+            return []
+        lenses = []
+        for proc in ls.state(uri).symbols:
+            if proc.kind != "procedure":
+                continue
+            for number, rule in enumerate(proc.children, 1):
+                mine = [v for v in verdicts if isinstance(v, dict) and v.get("rule") == number
+                        and str(v.get("call") or "").split("(")[0] == proc.name]
+                if mine:
+                    title = "; ".join(f"{v['kind']}: {v['status']}" for v in mine)
+                    lenses.append(T.CodeLens(range=lsp_range(rule.span), command=T.Command(title=title, command="")))
+        return lenses
 
     @server.feature(T.SHUTDOWN)
     def shutdown(ls: TrServer, params=None):
