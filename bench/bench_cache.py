@@ -4,8 +4,8 @@ Runs ``tr-prove proofs/turn_regression.trp`` three ways, each a fresh process
 with an empty or a filled cache directory of its own: cold (empty cache),
 warm (the same inputs again: the run's recorded output, checked against the
 hash of every file it read) and warm after one theorem's proof is edited
-(only that theorem re-proved).  The floor is ``tr-prove --version`` (the
-interpreter and the package's start-up).  Prints each time, the floor, and
+(that theorem and the ones that name it re-proved).  The floor is the
+interpreter starting and importing ``tr_proofs.cli``.  Prints each time, the floor, and
 the cold/warm ratio (the issue's target: at least 10).
 
     python bench/bench_cache.py [--repeat N]
@@ -29,10 +29,11 @@ SCRIPT = REPO / "proofs" / "turn_regression.trp"
 def run(args: list[str], cache: str) -> float:
     env = dict(os.environ, PYTHONPATH=str(REPO), TR_PROOFS_CACHE_DIR=cache)
     env.pop("TR_PROOFS_NO_CACHE", None)
+    command = [sys.executable, "-c", "import tr_proofs.cli"] if args == ["--floor"] else [sys.executable, "-m", "tr_proofs.cli", *args]
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "tr_proofs.cli", *args], env=env, capture_output=True, text=True)
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
     took = time.perf_counter() - start
-    if done.returncode != 0 and args[0] != "--version":
+    if done.returncode != 0:
         raise SystemExit(f"tr-prove {' '.join(args)} exited {done.returncode}:\n{done.stderr}")
     return took
 
@@ -43,7 +44,7 @@ def main() -> None:
     opts = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         cache = os.path.join(tmp, "cache")
-        floor = min(run(["--version"], cache) for _ in range(opts.repeat))
+        floor = min(run(["--floor"], cache) for _ in range(opts.repeat))
         cold = run([str(SCRIPT)], cache)
         warm = min(run([str(SCRIPT)], cache) for _ in range(opts.repeat))
         # one step's comment edited in the last theorem: the first is taken from the cache
@@ -58,10 +59,10 @@ def main() -> None:
         edited.write_text(text[:at] + "  % edited again\n" + text[at:], encoding="utf-8")
         partial = run([str(edited)], cache)
     print(f"tr-prove {SCRIPT.relative_to(REPO)}, whole process:")
-    print(f"  floor (tr-prove --version)        {floor:7.2f} s")
+    print(f"  floor (python -c 'import tr_proofs.cli') {floor:5.2f} s")
     print(f"  cold (empty cache)                {cold:7.2f} s")
     print(f"  warm (unchanged, best of {opts.repeat})        {warm:7.2f} s")
-    print(f"  last theorem edited (one re-proved) {partial:5.2f} s")
+    print(f"  last theorem edited (it and what it names re-proved) {partial:5.2f} s")
     print(f"  cold / warm = {cold / warm:.1f}x (target >= 10x); warm - floor = {warm - floor:.2f} s")
 
 
