@@ -267,3 +267,16 @@ def test_a_cancelled_check_stops_before_its_next_theorem(work, tmp_path):
         check_script_cached(str(work / "s.trp"), SolverSettings(timeout=30), C.ProofCache(tmp_path / "cache"),
                             cancelled=cancelled)
     assert len(asked) == 2
+
+
+def test_a_run_key_changes_with_z3_and_with_the_sources(work, monkeypatch):
+    files = [str(work / "s.trp")]
+    key = C.run_key("check", {}, files)
+    assert key is not None and key == C.run_key("check", {}, files)
+    monkeypatch.setattr(C, "installed_z3", lambda: "z3_solver-9.9.dist-info")
+    assert C.run_key("check", {}, files) not in (None, key)
+    monkeypatch.setattr(C, "installed_z3", lambda: None)
+    assert C.run_key("check", {}, files) is None  # Z3 not identified: no run is replayed
+    monkeypatch.undo()
+    monkeypatch.setattr(C, "source_fingerprint", lambda: "another program")
+    assert C.run_key("check", {}, files) != key

@@ -80,15 +80,28 @@ def code_fingerprint() -> str:
     return h.hexdigest()
 
 
-def distribution_z3_version() -> Optional[str]:
-    """Z3's version as its installed distribution states it, without loading
-    Z3 (None when it is not installed as a distribution)."""
-    import importlib.metadata
+def installed_z3() -> Optional[str]:
+    """The installed Z3, identified without loading it: its distribution's
+    name and version (the ``dist-info`` folder beside it) and the name, size
+    and modification time of each of its native libraries.  None when Z3 is
+    not installed as a package folder (then no run is replayed)."""
+    import importlib.util
 
     try:
-        return importlib.metadata.version("z3-solver")
-    except importlib.metadata.PackageNotFoundError:
+        spec = importlib.util.find_spec("z3")
+    except (ImportError, ValueError):
         return None
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    folder = Path(list(spec.submodule_search_locations)[0])
+    parts = sorted(p.name for p in folder.parent.glob("z3_solver-*.dist-info"))
+    lib = folder / "lib"
+    if not parts or not lib.is_dir():
+        return None
+    for f in sorted(lib.iterdir()):
+        st = f.stat()
+        parts.append(f"{f.name}:{st.st_size}:{st.st_mtime_ns}")
+    return "\n".join(parts)
 
 
 def encoding_version(encoding_class) -> str:
@@ -176,7 +189,7 @@ def run_key(command: str, options: dict, first_files: Iterable[str]) -> Optional
     """A run's key, computed without loading Z3 or the parser: the package's
     sources, Z3's distribution version, the options and the files named on
     the command line (the files they led to are checked by their hashes)."""
-    z3 = distribution_z3_version()
+    z3 = installed_z3()
     if z3 is None:
         return None
     h = hashlib.sha256(source_fingerprint().encode() + b"\0" + z3.encode())
