@@ -29,7 +29,8 @@ WAIT = 600  # seconds: the first check of the paper's proof on a loaded machine
 ENV = dict(os.environ, PYTHONPATH=str(REPO))
 
 
-@pytest_lsp.fixture(config=ClientServerConfig(server_command=[sys.executable, "-m", "tr_proofs.cli", "lsp"], server_env=ENV))
+# one server for the module: the paper's proof is checked cold once
+@pytest_lsp.fixture(scope="module", config=ClientServerConfig(server_command=[sys.executable, "-m", "tr_proofs.cli", "lsp"], server_env=ENV))
 async def client(lsp_client: LanguageClient):
     await lsp_client.initialize_session(T.InitializeParams(
         capabilities=T.ClientCapabilities(window=T.WindowClientCapabilities(work_done_progress=True)),
@@ -71,11 +72,15 @@ def command_line_errors(tmp_path: Path, text: str) -> list[dict]:
     return json.loads(done.stdout)["errors"]
 
 
-@pytest.mark.asyncio
+@pytest.mark.asyncio(loop_scope="module")
 async def test_the_paper_proof_edited_broken_and_fixed(client: LanguageClient, tmp_path):
     text = SCRIPT.read_text(encoding="utf-8")
     assert STEP in text
     uri = open_doc(client, SCRIPT, "trp")
+    # the check runs off the protocol's loop: a request is answered before its diagnostics come
+    await client.text_document_hover_async(T.HoverParams(
+        text_document=T.TextDocumentIdentifier(uri=uri), position=T.Position(0, 0)))
+    assert uri not in client.diagnostics
     assert await diagnostics_for(client, uri) == []
     # progress was reported for the check
     assert client.progress_reports
@@ -100,14 +105,10 @@ async def test_the_paper_proof_edited_broken_and_fixed(client: LanguageClient, t
     assert await diagnostics_for(client, uri, lambda ds: len(ds) == 0) == []
 
 
-@pytest.mark.asyncio
+@pytest.mark.asyncio(loop_scope="module")
 async def test_definitions_hover_on_names_and_symbols(client: LanguageClient):
     text = SCRIPT.read_text(encoding="utf-8")
     uri = open_doc(client, SCRIPT, "trp")
-    # the check runs off the protocol's loop: a request is answered before its diagnostics come
-    await client.text_document_hover_async(T.HoverParams(
-        text_document=T.TextDocumentIdentifier(uri=uri), position=T.Position(0, 0)))
-    assert uri not in client.diagnostics
     await diagnostics_for(client, uri)
     lines = text.split("\n")
 
@@ -137,7 +138,7 @@ async def test_definitions_hover_on_names_and_symbols(client: LanguageClient):
     assert [s.name for s in symbols] == ["sees_bottle", "spinning", "turn_sees_bottle", "rule4_regresses"]
 
 
-@pytest.mark.asyncio
+@pytest.mark.asyncio(loop_scope="module")
 async def test_a_theory_lint_error_comes_and_goes(client: LanguageClient):
     text = THEORY.read_text(encoding="utf-8")
     uri = open_doc(client, THEORY, "tr")
