@@ -5,7 +5,8 @@ client), opens proofs/turn_regression.trp and waits for its first
 diagnostics (the cold check: every theorem through the kernel).  Then it
 edits one step of the second theorem (``stops ... by (Action)``: a comment
 appended to the line) and times how long the new diagnostics take; then the
-same edit undone.  The floor is a round trip that checks nothing (a hover
+same edit undone; last, a step of the first theorem (which the second
+names, so both are re-proved).  The floor is a round trip that checks nothing (a hover
 on a comment line).  The issue's target: an edited step answered in under 1 s.
 
     python bench/bench_lsp.py
@@ -25,6 +26,7 @@ from pygls.lsp.client import LanguageClient
 REPO = Path(__file__).resolve().parent.parent
 SCRIPT = REPO / "proofs" / "turn_regression.trp"
 STEP = "  have stops: not active(get_close_to(bottle), 4) at j by (Action)"
+FIRST = "  have spins: spinning at e'(i) by (1), (2)"  # a step of the first theorem, which the second names
 
 
 async def main() -> None:
@@ -61,6 +63,7 @@ async def main() -> None:
     edited, n_edited = await edit(2, text.replace(STEP, STEP + "  % edited"))
     broken, n_broken = await edit(3, text.replace(STEP, STEP.replace("by (Action)", "by (1)")))
     undone, n_undone = await edit(4, text)
+    first_edited, n_first = await edit(5, text.replace(FIRST, FIRST + "  % edited"))
     sent = time.perf_counter()
     await client.text_document_hover_async(T.HoverParams(T.TextDocumentIdentifier(uri), T.Position(0, 0)))
     floor = time.perf_counter() - sent
@@ -73,7 +76,9 @@ async def main() -> None:
     print(f"  one step edited (comment), diagnostics     {edited:6.3f} s ({n_edited} diagnostics)")
     print(f"  one step broken (by (1)), diagnostics      {broken:6.3f} s ({n_broken} diagnostics)")
     print(f"  the edit undone, diagnostics               {undone:6.3f} s ({n_undone} diagnostics)")
-    print(f"  edited / cold = {edited / cold:.3f}; target: an edited step under 1 s ({'met' if max(edited, broken, undone) < 1 else 'not met'})")
+    print(f"  a step of the first theorem edited         {first_edited:6.3f} s ({n_first} diagnostics; "
+          "both theorems re-proved: the second names the first)")
+    print(f"  edited / cold = {edited / cold:.3f}; target: an edited step under 1 s ({'met' if max(edited, broken, undone, first_edited) < 1 else 'not met'})")
 
 
 if __name__ == "__main__":
