@@ -45,8 +45,8 @@ LAYERS: tuple[frozenset[str], ...] = (
     frozenset({"search"}),  # lasso search and decoding (untrusted)
     frozenset({"report", "monitor"}),  # derivations and counterexamples, as text, JSON, files; logged runs checked (untrusted)
     frozenset({"strategies"}),  # which kernel rules to try; the vacuity check
-    frozenset({"verify", "obligations", "proof"}),  # using the kernel
-    frozenset({"commands", "cli"}),  # the command line
+    frozenset({"verify", "obligations", "proof", "cache"}),  # using the kernel; the proof cache
+    frozenset({"commands", "cli", "editor"}),  # the command line; the lexers and the language server
 )
 
 #: What kernel modules may import directly, besides the kernel itself.

@@ -28,6 +28,7 @@ COMMANDS = {
     "check": ("replay a proof script, with a status per step", "check"),
     "explain": ("render a checked proof as a derivation a student can follow", "explain"),
     "goals": ("show the open goal and the hypotheses at a line of a proof script", "goals"),
+    "lsp": ("the language server for editors (stdio): diagnostics, hover, go to definition", "lsp"),
     "lint": ("parse, type and mode check a program or theory and summarise it", "lint"),
     "simulate": ("run a program on a sequence of percept batches", "simulate"),
     "verify": ("prove or refute one LTL property of a theory", "verify"),
@@ -338,6 +339,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if sys.stderr is not None:
             sys.stderr.write("tr-prove: error: standard output is closed; there is nowhere to write the result\n")
         return EXIT_USAGE
+    from .cache import replay_command  # an unchanged `check` run, before anything heavy is loaded
+
+    replayed = replay_command(argv, Output("--json" in argv))
+    if replayed is not None:
+        return replayed
     parser = build_parser()
     wants_json = "--json" in argv
     try:

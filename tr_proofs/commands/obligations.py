@@ -35,10 +35,35 @@ def add_arguments(parser) -> None:
                              "(SVG needs Graphviz's dot; without it the .dot file is written)")
     parser.add_argument("--html", metavar="DIR",
                         help="write DIR/index.html, a self-contained report: summary, picture, obligations, counterexample timelines")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="neither read nor write the proof cache (~/.cache/tr-proofs): discharge everything again")
     add_solver_arguments(parser)
 
 
 def run(args, out) -> int:
+    """Through the proof cache's run level (an unchanged theory, task and
+    settings print the recorded run), unless --no-cache, --smt2,
+    --save-counterexamples or --proofs (whose inputs are more files)."""
+    from .check import replay_or_record, use_cache
+
+    settings = settings_from(args)
+    if not use_cache(args, settings) or args.save_counterexamples or args.proofs or args.graph or args.html:
+        return _run(args, out)
+    from ..cache import settings_part
+    from ..cache.checking import theory_files
+
+    verdicts: list[dict] = []
+
+    def compute(capture, store):
+        status = _run(args, capture, verdicts)
+        return status, theory_files(args.theory)
+
+    options = {"task": args.task, "bound": args.bound, "progress": args.progress, "settings": settings_part(settings),
+               "json": out.json_mode, "theory": os.path.realpath(args.theory)}
+    return replay_or_record(out, "obligations", options, [args.theory], compute, extra=lambda: {"verdicts": verdicts})
+
+
+def _run(args, out, verdicts=None) -> int:
     from ..logic.theory import load_theory
     from ..obligations.run import default_jobs, run_obligations
     from ..files import prepare_output_dir, write_atomic
@@ -73,6 +98,8 @@ def run(args, out) -> int:
                 path = os.path.join(args.save_counterexamples, _file_name(r.id) + ".percepts")
                 write_atomic(path, r.percepts_text)
                 saved[r.id] = path
+    if verdicts is not None:  # for the editor's code lenses (tr_proofs/editor/server.py)
+        verdicts.extend({"call": r.call, "rule": r.rule, "kind": r.kind, "status": r.status} for r in run_.results)
     for r in run_.results:
         if r.warning:
             out.diagnostic(Diagnostic("warning", r.warning))
