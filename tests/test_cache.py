@@ -226,6 +226,20 @@ def test_obligations_replays_an_unchanged_theory_only(work, tmp_path):
     assert "from the proof cache" not in changed.stderr and changed.stdout != cold.stdout
 
 
+
+def test_obligations_with_a_picture_or_a_page_is_run_not_replayed(work, tmp_path):
+    # a replay prints the recorded run and writes no files: --graph and --html
+    # must not be answered from the cache, or the second run writes nothing
+    cache_dir = tmp_path / "cache"
+    theory = str(work / "t.tr")
+    assert tr_prove(["obligations", "--jobs", "1", theory], cache_dir).returncode in (0, 1)
+    page = tmp_path / "page"
+    again = tr_prove(["obligations", "--jobs", "1", "--html", str(page), theory], cache_dir)
+    assert "from the proof cache" not in again.stderr and (page / "index.html").is_file()
+    dot = tmp_path / "rules.dot"
+    again = tr_prove(["obligations", "--jobs", "1", "--graph", str(dot), theory], cache_dir)
+    assert "from the proof cache" not in again.stderr and dot.is_file()
+
 CITING = """
 theorem uses_first: G(active(t(), 1) => do a())
 proof
