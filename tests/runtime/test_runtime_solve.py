@@ -4,7 +4,6 @@ arithmetic, lists, functions, recursion and its limits."""
 
 from __future__ import annotations
 
-import time
 
 import pytest
 from rt_support import condition, first, program, solutions, store
@@ -275,10 +274,9 @@ def test_runaway_recursion_ends_at_the_step_limit():
     prog = program("rel loop(?int)\nloop(X) <= loop(X)\nrel count(!int)\ncount(N) <= count(N + 1)")
     solver = Solver(prog, step_limit=20_000)
     for query in ("loop(1)", "count(0)"):
-        started = time.perf_counter()
+        # the limit ends the search (how fast is bench/'s concern, not a timed assert)
         with pytest.raises(RuntimeEvalError, match="did not finish within 20000 steps"):
             first(prog, query, solver=solver)
-        assert time.perf_counter() - started < 5
 
 
 def test_runaway_recursion_through_negation_and_functions_is_a_clear_error():
