@@ -193,3 +193,54 @@ def decide(query: Query, settings: SolverSettings = SolverSettings()) -> Verdict
         core = tracked.minimise(core)
     ordered = tuple(label for label in query.labels() if label in core)
     return Verdict("unsat", time.perf_counter() - start, labels_used=ordered, smt2_path=path)
+
+
+def horn_invariant(init: Sequence[z3.BoolRef], step: Sequence[z3.BoolRef], bad: z3.BoolRef,
+                   first: Sequence[z3.ExprRef], current: Sequence[z3.ExprRef], after: Sequence[z3.ExprRef],
+                   settings: SolverSettings) -> tuple[Optional[z3.BoolRef], str]:
+    """Ask Spacer, Z3's engine for constrained Horn clauses (IC3/PDR), for an
+    inductive invariant over ``current`` of the transition system ``init``
+    (over ``first``) and ``step`` (from ``current`` to ``after``) that
+    excludes ``bad``: the invariant, or None and why not ("reachable",
+    Z3's reason for unknown).  Every other constant of a constraint is chosen
+    afresh at each step.  An answer proves nothing: the kernel checks the
+    invariant itself (kernel/liveness.py)."""
+    reach = z3.Function("reach", *[v.sort() for v in current], z3.BoolSort())
+
+    def clause(body: Sequence[z3.BoolRef], head: z3.BoolRef) -> z3.BoolRef:
+        e = z3.Implies(z3.And(*body), head)
+        consts = _free_constants(e)
+        return z3.ForAll(consts, e) if consts else e
+
+    s = z3.SolverFor("HORN")
+    s.set("timeout", max(1, int(settings.timeout * 1000)))
+    s.set("random_seed", settings.seed)
+    s.add(clause(list(init), reach(*first)))
+    s.add(clause([reach(*current)] + list(step), reach(*after)))
+    s.add(clause([reach(*current), bad], z3.BoolVal(False)))
+    r = s.check()
+    if r == z3.sat:
+        # without model completion: the constants of ``current`` stay
+        # symbolic (the model interprets the relation only)
+        return s.model().eval(reach(*current), model_completion=False), ""
+    if r == z3.unsat:
+        return None, "a bad state is reachable"
+    return None, s.reason_unknown() or "unknown"
+
+
+def _free_constants(e: z3.ExprRef) -> list[z3.ExprRef]:
+    out: dict[str, z3.ExprRef] = {}
+    seen: set[int] = set()
+    todo = [e]
+    while todo:
+        x = todo.pop()
+        if x.get_id() in seen:
+            continue
+        seen.add(x.get_id())
+        if z3.is_const(x) and x.decl().kind() == z3.Z3_OP_UNINTERPRETED:
+            out[x.decl().name()] = x
+        elif z3.is_quantifier(x):
+            todo.append(x.body())
+        elif z3.is_app(x):
+            todo.extend(x.children())
+    return list(out.values())

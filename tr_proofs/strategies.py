@@ -21,6 +21,7 @@ from typing import Iterator, Optional
 from .logic.shapes import inductive_body, negate
 from .kernel.rules import (Failure, eventually_from_progress, k_induction, physics_progress, progress_shape,
                            weaken_antecedent)
+from .kernel.liveness import fair_cycle_freedom
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
 from .logic import formula as L
@@ -81,6 +82,18 @@ def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings
                 return thm, ", then ".join(steps), tried
             tried.append(f"physics progress through {a.tag} proves {_show(thm.formula)}, not the property")
     return None, "", tried
+
+
+def liveness_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings) -> tuple[Optional[Theorem], str]:
+    """A kernel theorem of exactly ``prop`` by kernel rule *fair-cycle
+    freedom* (liveness to safety, the invariant found by Spacer and checked
+    by the kernel), or None, with what was tried.  It applies to any LTL
+    property of a theory with a finite state space; the assumptions'
+    eventualities (physics F and W ⇒ F, system F) are its fairness."""
+    thm = fair_cycle_freedom(kt, prop, settings)
+    if isinstance(thm, Theorem):
+        return thm, ""
+    return None, f"fair-cycle freedom (liveness to safety, Spacer): {thm.reason}"
 
 
 def _chain(thm: Theorem) -> list[Theorem]:

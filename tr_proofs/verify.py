@@ -31,7 +31,11 @@ from .logic.theory import Theory
 from .obligations.discharge import Outcome, theory_vacuity
 from .search.decode import DecodedLasso, confirm, decode_lasso
 from .search.lasso import incremental
-from .strategies import progress_theorem
+from .strategies import liveness_theorem, progress_theorem
+
+#: the lasso search runs to this bound before the liveness-to-safety proof is
+#: tried (short counterexamples are found first; a proof ends the search)
+LIVENESS_AFTER = 3
 
 def _decode_rational(enc, search, model, k: int, notes: list[str]) -> Optional[DecodedLasso]:
     """The lasso of ``model``, or None (with a note) when Z3 chose an
@@ -129,7 +133,21 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
     induction = body is not None
     induction_note = ""
     search = incremental(te, prop, settings, description="lasso violating the property")
+    liveness_tried = False
+
+    def try_liveness() -> Optional[VerifyResult]:
+        thm, why = liveness_theorem(kt, prop, settings)
+        if thm is not None:
+            return VerifyResult("proved", thm.rule, elapsed(), bound, thm.labels, theorem=thm, notes=notes)
+        notes.append(why)
+        return None
+
     for k in range(1, bound + 1):
+        if k == LIVENESS_AFTER + 1:
+            liveness_tried = True
+            proved = try_liveness()
+            if proved is not None:
+                return proved
         search.extend()
         plain = enc.plain(k)
         if plain:
@@ -177,6 +195,10 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
                 induction = False
             else:
                 induction_note = r.reason
+    if not liveness_tried:
+        proved = try_liveness()
+        if proved is not None:
+            return proved
     tried = f"no counterexample up to bound {bound}"
     if body is not None:
         if induction:

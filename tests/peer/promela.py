@@ -255,7 +255,7 @@ def check(t: PropTheory, prop: Formula, *, timeout: float = 30.0, workdir: str |
         with open(os.path.join(d, "model.pml"), "w") as fh:
             fh.write(model(t, prop))
         steps = [["spin", "-a", "model.pml"],
-                 ["gcc", "-O1", "-w", "-DNOREDUCE", "-DVECTORSZ=2048", "-o", "pan", "pan.c"],
+                 ["gcc", "-O0", "-w", "-DNOREDUCE", "-DVECTORSZ=2048", "-o", "pan", "pan.c"],
                  ["./pan", "-a", "-n", "-m1000000"]]
         out = ""
         for cmd in steps:
