@@ -88,48 +88,103 @@ def expr(f: Formula, where: str = "state") -> str:
     raise ValueError(f"not a state formula: {f!r}")
 
 
+class Unfit(Exception):
+    """The formula has no translation without marks (see Claim.plain)."""
+
+
 class Claim:
-    """The LTL claim over marked positions (module docstring), with every
-    maximal temporal-free subformula computed by the model into a Boolean
-    ``q<n>`` (SPIN's translation of LTL to a never claim is slow on long
-    propositional labels; single variables keep it fast)."""
+    """The LTL claim.  Each leaf occurrence (a maximal temporal-free
+    subformula) is a Boolean ``q<n>`` that the model computes at each visible
+    position (SPIN's LTL translation is slow on long propositional labels),
+    with an initial value of its own for position 0, before the first state
+    (see :meth:`plain`)."""
 
     def __init__(self):
-        self.leaves: dict[tuple[Formula, str], str] = {}
+        self.leaves: list[tuple[Formula, str, int]] = []  # (formula, where, value at position 0)
 
-    def leaf(self, f: Formula, where: str) -> str:
-        key = (f, where)
-        if key not in self.leaves:
-            self.leaves[key] = f"q{len(self.leaves)}"
-        return self.leaves[key]
+    def leaf(self, f: Formula, where: str, junk: bool | None = None) -> str:
+        self.leaves.append((f, where, 1 if junk else 0))
+        return f"q{len(self.leaves) - 1}"
 
-    def ltl(self, f: Formula, where: str) -> str:
+    def formula(self, f: Formula, where: str) -> str:
+        """``f`` read from position 0: the plain translation when it has one,
+        else the marked one from the first m1 position."""
+        if not has_next(f):
+            mark = len(self.leaves)
+            try:
+                return self.plain(_gw(f), where, "keep")
+            except Unfit:
+                del self.leaves[mark:]
+        return f"(!m1 U (m1 && ({self.marked(f, where)})))"
+
+    def plain(self, f: Formula, where: str, mode) -> str:
+        """An X-free formula on every visible position.  Its leaves change only
+        at the positions of its kind (a state formula at m1, an environment
+        formula at m1 and m2), so from position 1 on the sequence of their
+        values is the state (or environment) sequence with stuttering, on
+        which an X-free formula means the same.  Position 0 comes before the
+        first state: each leaf occurrence's value there is chosen so that the
+        formula's value at 0 is its value at 1 (``mode`` "keep"), or is forced
+        true or false (True, False), or does not matter (None):
+
+            keep G a: a true     keep F a: a false    keep a U b, a W b: a true, b false
+            a & b, a or b: as the children (forced through the connective)
+
+        A leaf that must keep its value, or a G forced true (or an F forced
+        false), has no such choice: Unfit."""
+        tag = f[0]
+        flip = {True: False, False: True, None: None, "keep": "keep"}
+        if not temporal(f):
+            if mode == "keep":
+                raise Unfit
+            return self.leaf(f, where, mode)
+        if tag == "not":
+            return f"!({self.plain(f[1], where, flip[mode])})"
+        if tag == "imp":
+            return self.plain(("or", ("not", f[1]), f[2]), where, mode)
+        if tag in ("and", "or"):
+            first = {"keep": "keep", None: None}.get(mode, mode)
+            if tag == "and":
+                second = {"keep": "keep", True: True, False: None, None: None}[mode]
+            else:
+                second = {"keep": "keep", True: None, False: False, None: None}[mode]
+            op = "&&" if tag == "and" else "||"
+            return f"(({self.plain(f[1], where, first)}) {op} ({self.plain(f[2], where, second)}))"
+        if tag == "G":
+            if mode is True:
+                raise Unfit
+            return f"[]({self.plain(f[1], where, {'keep': True, False: False, None: None}[mode])})"
+        if tag == "F":
+            if mode is False:
+                raise Unfit
+            return f"<>({self.plain(f[1], where, {'keep': False, True: True, None: None}[mode])})"
+        left = {"keep": True, True: None, False: False, None: None}[mode]
+        right = {"keep": False, True: True, False: False, None: None}[mode]
+        a, b = self.plain(f[1], where, left), self.plain(f[2], where, right)
+        if tag == "U":
+            return f"(({a}) U ({b}))"
+        if tag == "W":
+            return f"(({b}) V (({a}) || ({b})))"
+        raise ValueError(f"not a formula: {f!r}")
+
+    def marked(self, f: Formula, where: str) -> str:
+        """Over marked positions (module docstring), for a formula with X."""
         m = "m1" if where == "state" else "mp"
         tag = f[0]
         if not temporal(f):
             return self.leaf(f, where)
         if tag == "not":
-            return f"!({self.ltl(f[1], where)})"
+            return f"!({self.marked(f[1], where)})"
         if tag == "X":
-            g = self.ltl(f[1], where)
+            g = self.marked(f[1], where)
             if where == "state":
-                # pos 1 lasts one position, then the next pos 1 is the next state
                 return f"(m1 U (!m1 && (!m1 U (m1 && ({g})))))"
-            # from ε_i (pos 1) to ε′_i (pos 2), from ε′_i to ε_i+1
             return f"((m1 && (m1 U (m2 && ({g})))) || (m2 && (m2 U (!mp && (!mp U (m1 && ({g})))))))"
-        if tag == "G" and f[1][0] == "imp" and f[1][1][0] == "W" and f[1][2] == ("F", f[1][1][2]) \
-                and not temporal(f[1][1][1]) and not temporal(f[1][1][2]):
-            # G((A W B) => F B) is G F(B or not A): where B never comes, A W B is G A
-            a, b = f[1][1][1], f[1][1][2]
-            return self.ltl(("G", ("F", ("or", b, ("not", a)))), where)
-        if tag == "G" and f[1][0] == "F":
-            # G(!m || F(m && f)) with infinitely many marked positions
-            return f"[]<>({m} && ({self.ltl(f[1][1], where)}))"
         if tag == "G":
-            return f"[](!{m} || ({self.ltl(f[1], where)}))"
+            return f"[](!{m} || ({self.marked(f[1], where)}))"
         if tag == "F":
-            return f"<>({m} && ({self.ltl(f[1], where)}))"
-        a, b = self.ltl(f[1], where), self.ltl(f[2], where)
+            return f"<>({m} && ({self.marked(f[1], where)}))"
+        a, b = self.marked(f[1], where), self.marked(f[2], where)
         if tag == "and":
             return f"(({a}) && ({b}))"
         if tag == "or":
@@ -141,6 +196,20 @@ class Claim:
         if tag == "W":
             return f"((!{m} || ({a})) W ({m} && ({b})))"
         raise ValueError(f"not a formula: {f!r}")
+
+
+def _gw(f: Formula) -> Formula:
+    """G((A W B) => F B) is G F(B or not A) (where B never comes, A W B is
+    G A), which SPIN translates much faster; elsewhere ``f`` itself."""
+    if f[0] == "G" and f[1][0] == "imp" and f[1][1][0] == "W" and f[1][2] == ("F", f[1][1][2]) \
+            and not temporal(f[1][1][1]) and not temporal(f[1][1][2]):
+        a, b = f[1][1][1], f[1][1][2]
+        return ("G", ("F", ("or", b, ("not", a))))
+    return f
+
+
+def has_next(f: Formula) -> bool:
+    return f[0] == "X" or any(isinstance(g, tuple) and has_next(g) for g in f[1:])
 
 
 def _window(f: Formula) -> bool:
@@ -164,15 +233,15 @@ def model(t: PropTheory, prop: Formula) -> str:
     # a system assumption G(A => X B) (A, B temporal-free) is checked by the
     # model: A's value at the state before is kept in w<n>
     windows = [f for _, f in t.system if _window(f)]
-    antecedent = [claim.ltl(f, "state") for _, f in t.system if not _window(f)]
-    antecedent += [claim.ltl(f, "physics") for _, f in t.physics]
-    goal = claim.ltl(prop, "state")
-    out.append("bool m1, m2, mp" + "".join(f", {q}" for q in claim.leaves.values()) + ";")
+    antecedent = [claim.formula(f, "state") for _, f in t.system if not _window(f)]
+    antecedent += [claim.formula(f, "physics") for _, f in t.physics]
+    goal = claim.formula(prop, "state")
+    out.append("bool m1, m2, mp" + "".join(f", q{n} = {junk}" for n, (_, _, junk) in enumerate(claim.leaves)) + ";")
     out.append("bool bad, first = 1" + "".join(f", w{n}" for n in range(len(windows))) + ";")
     out.append("")
     out.append("active proctype robot() {")
     out.append("  do")
-    out.append("  :: d_step { m1 = 0; m2 = 0; mp = 0 };")
+    out.append("  :: atomic {")
     for v in chosen:
         out.append(f"     if :: t_{v} = 0 :: t_{v} = 1 fi;")
     out.append("     d_step {")
@@ -223,18 +292,18 @@ def model(t: PropTheory, prop: Formula) -> str:
     out.append("       first = 0;")
     for n, f in enumerate(windows):
         out.append(f"       w{n} = {expr(f[1][1])};")
-    for (f, where), q in claim.leaves.items():
-        out.append(f"       {q} = {expr(f, 'pre' if where == 'physics' else 'state')};")
+    for n, (f, where, _) in enumerate(claim.leaves):
+        out.append(f"       q{n} = {expr(f, 'pre' if where == 'physics' else 'state')};")
     out.append("       m1 = 1; m2 = 0; mp = 1")
+    out.append("     }")
     out.append("     };")
-    post = [f"{q} = {expr(f, 'post')}; " for (f, where), q in claim.leaves.items() if where == "physics"]
+    post = [f"q{n} = {expr(f, 'post')}; " for n, (f, where, _) in enumerate(claim.leaves) if where == "physics"]
     out.append(f"     d_step {{ {''.join(post)}m1 = 0; m2 = 1 }}")
     out.append("  od")
     out.append("}")
     out.append("")
-    parts = ["[](!bad)"] + [system for system in antecedent]
-    # the claim starts at the first position marked 1 (state 0, reading ε_0)
-    out.append(f"ltl property {{ (!m1 U (m1 && ({' && '.join(parts)}))) -> (!m1 U (m1 && ({goal}))) }}")
+    parts = ["[](!bad)"] + antecedent
+    out.append(f"ltl property {{ ({' && '.join(parts)}) -> ({goal}) }}")
     return "\n".join(out) + "\n"
 
 
@@ -245,7 +314,7 @@ class SpinResult:
     detail: str = ""
 
 
-def check(t: PropTheory, prop: Formula, *, timeout: float = 30.0, workdir: str | None = None) -> SpinResult:
+def check(t: PropTheory, prop: Formula, *, timeout: float = 20.0, workdir: str | None = None) -> SpinResult:
     """SPIN's verdict on ``prop``: an exhaustive acceptance-cycle search of
     the model; "failed" (with the reason) when a step fails or the search is
     not exhaustive."""

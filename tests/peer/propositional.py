@@ -192,7 +192,7 @@ def generate(rng: random.Random) -> PropTheory:
             f = ("G", ("imp", do_lit(), ("X", bel_lit())))
         t.system.append((f"y{n}", f))
         n += 1
-    for _ in range(rng.randint(0, 3)):
+    for _ in range(rng.choice([0, 1, 1, 2, 2, 3])):
         a, b = env_lit(), env_lit()
         shape = rng.choice(["wf", "wf", "if", "gf"])
         if shape == "wf":
@@ -238,7 +238,8 @@ def _state(rng: random.Random, t: PropTheory) -> Formula:
 def _ltl(rng: random.Random, t: PropTheory, depth: int) -> Formula:
     if depth == 0 or rng.random() < 0.25:
         return _lit(rng, t)
-    op = rng.choice(["not", "and", "or", "imp", "X", "G", "F", "U", "W", "G", "F"])
+    # no X: SPIN's LTL has none, and its translation over marked positions is slow
+    op = rng.choice(["not", "and", "or", "imp", "G", "F", "U", "W", "G", "F"])
     if op in ("not", "X", "G", "F"):
         return (op, _ltl(rng, t, depth - 1))
     return (op, _ltl(rng, t, depth - 1), _ltl(rng, t, depth - 1))
