@@ -157,9 +157,10 @@ CASES = [
          "refuted", states=1, why="the counterexample's store must deliver p(b) before p(a), and replays so"),
     Case("chooser: it goes where it sees something", "chooser.tr", "G(forall V. do go(V) => bel p(V))", "proved",
          using=("(Action)",)),
-    Case("contradiction: no trace at all, and still G false is not proved", "contradiction.tr", "G(false)", "unknown",
-         bound=3, note="no counterexample up to bound 3",
-         why="the assumptions admit no trace (the vacuity obligation says so); k-induction's base case uses no physics"),
+    Case("contradiction: no trace at all, so G false holds", "contradiction.tr", "G(false)", "proved",
+         bound=3, using=("(yes)", "(no)", "(always)"), method="fair-cycle freedom",
+         why="the assumptions admit no trace: the fair product has no run (k-induction alone, whose base case uses "
+             "no physics, left it unknown before issue 11)"),
     Case("ranger: a true invariant on a bounded encoding is unknown", "ranger.tr", "G(not do steer(starboard))", "unknown",
          bound=2, note="fact slots", why="range(side, num) is represented with 2 fact slots per state: the bound is named"),
     Case("ranger: a refutation on a bounded encoding is still real", "ranger.tr", "G(not do steer(port))", "refuted",

@@ -54,7 +54,7 @@ import z3
 
 from ..diagnostics import InternalError, SoundnessError, UnsupportedError
 from ..solver import Query, SolverSettings, decide, new_solver
-from ..strategies import PROGRESS_SHAPES, physics_goal, physics_progress_obligation, physics_regression
+from ..strategies import PROGRESS_SHAPES, liveness_theorem, physics_goal, physics_progress_obligation, physics_regression
 from ..kernel.rules import dead_rule_regression, inconsistent_prefix, witness
 from ..kernel.theorem import Theorem
 from ..kernel.theory import KernelTheory
@@ -392,9 +392,16 @@ def _vacuity(ws: Workspace) -> Outcome:
             return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {_states(k)}, but only in a bounded encoding: {r.reason}"])
         if r.verdict.status == "unknown":
             notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
+    # no fair run of the product at all (an inconsistency only infinite
+    # traces show, such as G(true => F false)): the kernel theorem G false
+    never, why = liveness_theorem(ws.kernel, L.Always(L.BoolConst(False)), ws.settings)
+    if never is not None:
+        return Outcome("refuted", "inconsistent assumptions (no consistent infinite trace: fair-cycle freedom)",
+                       labels=never.labels, notes=[f"{', '.join(never.labels)} admit no consistent infinite trace"],
+                       theorem=never)
     _, left_out = te.prefix_query(1)
     return Outcome("unknown", "lasso search",
-                   notes=[f"no consistent lasso of up to {ws.bound} states, and no prefix of up to {ws.bound} states shown impossible"]
+                   notes=[f"no consistent lasso of up to {ws.bound} states, and no prefix of up to {ws.bound} states shown impossible", why]
                    + notes + left_out)
 
 
