@@ -209,7 +209,7 @@ def horn_invariant(init: Sequence[z3.BoolRef], step: Sequence[z3.BoolRef], bad: 
 
     def clause(body: Sequence[z3.BoolRef], head: z3.BoolRef) -> z3.BoolRef:
         e = z3.Implies(z3.And(*body), head)
-        consts = _free_constants(e)
+        consts = free_constants([e])
         return z3.ForAll(consts, e) if consts else e
 
     s = z3.SolverFor("HORN")
@@ -228,10 +228,11 @@ def horn_invariant(init: Sequence[z3.BoolRef], step: Sequence[z3.BoolRef], bad: 
     return None, s.reason_unknown() or "unknown"
 
 
-def _free_constants(e: z3.ExprRef) -> list[z3.ExprRef]:
+def free_constants(exprs: Sequence[z3.ExprRef]) -> list[z3.ExprRef]:
+    """The uninterpreted constants of ``exprs`` (bound variables excluded), once each."""
     out: dict[str, z3.ExprRef] = {}
     seen: set[int] = set()
-    todo = [e]
+    todo = list(exprs)
     while todo:
         x = todo.pop()
         if x.get_id() in seen:

@@ -66,7 +66,7 @@ import z3
 
 from ..diagnostics import InternalError
 from ..logic import formula as L
-from ..solver import Query
+from ..solver import Query, free_constants
 from .bmc import TraceEncoder
 from .state import TheoryEncoding
 from .symbolic import conj, disj, neg
@@ -207,24 +207,6 @@ def _finite(s: z3.SortRef) -> bool:
     return False
 
 
-def _constants(exprs: list[z3.ExprRef]) -> dict[str, z3.ExprRef]:
-    out: dict[str, z3.ExprRef] = {}
-    seen: set[int] = set()
-    todo = list(exprs)
-    while todo:
-        e = todo.pop()
-        if e.get_id() in seen:
-            continue
-        seen.add(e.get_id())
-        if z3.is_const(e) and e.decl().kind() == z3.Z3_OP_UNINTERPRETED:
-            out[e.decl().name()] = e
-        elif z3.is_quantifier(e):
-            todo.append(e.body())
-        else:
-            todo.extend(e.children())
-    return out
-
-
 def _query_exprs(q: Query) -> list[z3.ExprRef]:
     return list(q.background) + list(q.goal) + [c for _, c in q.labelled]
 
@@ -270,7 +252,8 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
     # the state vector: the indexed constants of one state and its successor
     names: dict[tuple[str, str], z3.SortRef] = {}
     for q, wanted in ((init, ("0",)), (step, ("1", "2"))):
-        for name, c in _constants(_query_exprs(q)).items():
+        for c in free_constants(_query_exprs(q)):
+            name = c.decl().name()
             m = _INDEXED.match(name)
             if m and m.group(3) in wanted:
                 names.setdefault((m.group(1), m.group(2)), c.sort())
