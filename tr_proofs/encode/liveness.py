@@ -222,6 +222,12 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
     te.add_init(init)
     te.add_transition(step, 1, 2)
     te.add_state(step, 2)
+    # an infinite sort in the state (tableau variables are Boolean) keeps the
+    # reduction from applying: say so before building the rest
+    infinite = sorted({f"{m.group(1)}@{m.group(2)}i" for c in free_constants(_query_exprs(step))
+                       for m in [_INDEXED.match(c.decl().name())] if m and not _finite(c.sort())})
+    if infinite:
+        return Reduction(init, step, z3.BoolVal(False), [], [], [], 0, infinite)
     tableaux: list[Tableau] = []
     fair: list[Callable[[int], list[z3.BoolRef]]] = []
 
