@@ -33,7 +33,7 @@ def tr_prove(t: PropTheory, prop) -> str:
 
 def held_against_spin(t: PropTheory, prop) -> str:
     ours = tr_prove(t, prop)
-    theirs = promela.check(t, prop)
+    theirs = promela.check(t, prop, timeout=10)
     if theirs.verdict == "failed":
         pytest.skip(f"SPIN failed on {show(prop)}: {theirs.detail}")
     assert (ours, theirs.verdict) not in (("proved", "violated"), ("refuted", "holds")), \
