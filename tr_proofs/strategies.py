@@ -26,6 +26,7 @@ from .encode.bmc import TraceEncoder
 from .logic.shapes import inductive_body, negate
 from .kernel.rules import (Failure, eventually_from_progress, inconsistent_prefix, k_induction, physics_progress,
                            progress_shape, weaken_antecedent, witness)
+from .kernel.liveness import fair_cycle_freedom
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
 from .lang import ast as A
@@ -92,6 +93,18 @@ def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings
                 return thm, ", then ".join(steps), tried
             tried.append(f"physics progress through {a.tag} proves {_show(thm.formula)}, not the property")
     return None, "", tried
+
+
+def liveness_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings) -> tuple[Optional[Theorem], str]:
+    """A kernel theorem of exactly ``prop`` by kernel rule *fair-cycle
+    freedom* (liveness to safety, the invariant found by Spacer and checked
+    by the kernel), or None, with what was tried.  It applies to any LTL
+    property of a theory with a finite state space; the assumptions'
+    eventualities (physics F and W ⇒ F, system F) are its fairness."""
+    thm = fair_cycle_freedom(kt, prop, settings)
+    if isinstance(thm, Theorem):
+        return thm, ""
+    return None, f"fair-cycle freedom (liveness to safety, Spacer): {thm.reason}"
 
 
 def _chain(thm: Theorem) -> list[Theorem]:
@@ -240,9 +253,16 @@ def vacuity(kt: KernelTheory, *, bound: int, settings: SolverSettings) -> Outcom
             return Outcome("unknown", "lasso search", notes=[f"no consistent prefix of {n_states(k)}, but only in a bounded encoding: {r.reason}"])
         if r.verdict.status == "unknown":
             notes.append(f"whether a prefix of {k} states is consistent: {r.reason}")
+    # no fair run of the product at all (an inconsistency only infinite
+    # traces show, such as G(true => F false)): the kernel theorem G false
+    never, why = liveness_theorem(kt, L.Always(L.BoolConst(False)), settings)
+    if never is not None:
+        return Outcome("refuted", "inconsistent assumptions (no consistent infinite trace: fair-cycle freedom)",
+                       labels=never.labels, notes=[f"{', '.join(never.labels)} admit no consistent infinite trace"],
+                       theorem=never)
     _, left_out = te.prefix_query(1)
     return Outcome("unknown", "lasso search",
-                   notes=[f"no consistent lasso of up to {bound} states, and no prefix of up to {bound} states shown impossible"]
+                   notes=[f"no consistent lasso of up to {bound} states, and no prefix of up to {bound} states shown impossible", why]
                    + notes + left_out)
 
 

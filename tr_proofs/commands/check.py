@@ -78,7 +78,6 @@ def replay_or_record(out, command: str, options: dict, first_files: list, comput
 
 def run(args, out) -> int:
     # here, not at the top: `tr-prove --help` imports every command module
-    from ..obligations.discharge import vacuity_json
     from ..proof.checker import check_script
 
     if not args.script.endswith(".trp"):
@@ -98,6 +97,8 @@ def run(args, out) -> int:
 
 
 def report(result, args, out) -> int:
+    from ..obligations.discharge import vacuity_json  # not at the top: see run
+
     ok = result.ok(allow_sorry=args.allow_sorry)
     if out.json_mode:
         out.json({
