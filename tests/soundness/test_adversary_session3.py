@@ -13,6 +13,7 @@ import pytest
 
 from tr_proofs.cli import main
 from tr_proofs.diagnostics import InputError
+from tr_proofs.logic.theory import load_theory
 from tr_proofs.proof.checker import check_script
 
 from conftest import PROOFS, THEORIES
@@ -98,3 +99,16 @@ def test_an_imported_theorem_keeps_its_own_definitions(tmp_path):
     result = check_script(str(path))
     assert not result.ok()
     assert "does not follow structurally" in result.errors[0].message
+
+
+def test_an_assumption_may_not_be_labelled_init(tmp_path):
+    # before: `assume (init) system: G(not docked)` loaded, and `verify --ltl
+    # 'not docked'` on a theory with no init said "proved (initial state
+    # (init ...)), assumptions used: (init)": the label named two things
+    text = BATTERY.read_text(encoding="utf-8").replace("init battery = 100 & not docked", "assume (init) system: G(not docked)")
+    theory = tmp_path / "labelled.tr"
+    theory.write_text(text, encoding="utf-8")
+    with pytest.raises(InputError) as exc:
+        load_theory(str(theory))
+    d = exc.value.diagnostics[0]
+    assert d.message == "(init) is reserved" and d.span.line == text.splitlines().index("assume (init) system: G(not docked)") + 1

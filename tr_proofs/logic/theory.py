@@ -184,8 +184,9 @@ def _collect_theory_items(theory: Theory, modules: list[A.Module], sink: Diagnos
                 theory.init.append(item.formula)
             elif isinstance(item, A.Assume):
                 label_span = word_span(item.span, f"({item.label})")
-                if item.label in A.RESERVED_LABELS:
-                    sink.error(label_span, f"({item.label}) is reserved", "(frame) and (Action) name the frame and the Action formula; choose another label")
+                if item.label in A.RESERVED_LABELS or item.label == "init":
+                    sink.error(label_span, f"({item.label}) is reserved",
+                               "(frame), (Action) and (init) name the frame, the Action formula and the init lines; choose another label")
                     continue
                 if item.label in labels:
                     sink.error(label_span, f"duplicate label ({item.label}) (first at {labels[item.label]})")
