@@ -112,3 +112,43 @@ def test_an_assumption_may_not_be_labelled_init(tmp_path):
         load_theory(str(theory))
     d = exc.value.diagnostics[0]
     assert d.message == "(init) is reserved" and d.span.line == text.splitlines().index("assume (init) system: G(not docked)") + 1
+
+
+def test_the_first_halfs_facts_at_e_prime_j_do_not_reach_e_j_plus_1_without_the_carry(tmp_path):
+    # spinning at e'(j) (shared from the first half and restated) holds; at
+    # e(j+1) only the system assumption (7) carries it there
+    text = (PROOFS / "turn_regression.trp").read_text(encoding="utf-8").replace(
+        '"../theories/bottle_robot.tr"', f'"{THEORIES / "bottle_robot.tr"}"')
+    old = ("      have blind_before: not sees_bottle at j from blind\n"
+           "      have spins_before: spinning at e'(j) by (Action), (1), (2)\n"
+           "      show spinning at e(j+1) by (7)\n")
+    assert old in text
+    path = tmp_path / "s.trp"
+    path.write_text(text.replace(old, "      have spins_before: spinning at e'(j) by (Action), (1), (2)\n"
+                                      "      show spinning at e(j+1) by (Action), (1), (2), (frame)\n"), encoding="utf-8")
+    result = check_script(str(path))
+    assert not result.ok()
+    assert "spinning at e(j+1) does not follow" in result.errors[0].message
+
+
+def test_an_invariant_is_not_citable_in_its_own_proof(tmp_path):
+    path = script(tmp_path / "s.trp", "theorem t: G(battery =< 100)\nproof\n  fix j\n"
+                  "  show battery =< 100 at j by (in_range)\nqed\n")
+    result = check_script(str(path))
+    assert not result.ok() and "the theory has no assumption (in_range)" in result.errors[0].message
+
+
+def test_a_false_goal_and_invariant_are_refuted_not_proved_from_themselves(tmp_path):
+    from tr_proofs.obligations import discharge as D
+    from tr_proofs.obligations.generate import obligations
+
+    text = BATTERY.read_text(encoding="utf-8")
+    text = text.replace("goal G F do work()", "goal G(battery = 100)")
+    text = text.replace("invariant (in_range) G(battery =< 100)", "invariant (in_range) G(battery = 100)")
+    theory_path = tmp_path / "false_goal.tr"
+    theory_path.write_text(text, encoding="utf-8")
+    theory = load_theory(str(theory_path))
+    ws = D.Workspace(theory, theory.task, bound=3)
+    verdicts = {ob.kind: D.discharge_obligation(ob, ws).status for ob in obligations(theory, theory.task)
+                if ob.kind in ("goal", "invariant")}
+    assert verdicts == {"goal": "refuted", "invariant": "refuted"}
