@@ -149,3 +149,39 @@ def test_a_procedure_of_330_rules_is_handled(capsys, tmp_path):
     assert in_process(capsys, "lint", theory).code == 0
     ran = in_process(capsys, "verify", theory, "--ltl", "G(bel see(bottle, close, centre) => not (exists S. do move(S)))")
     assert ran.code == 0 and "proved" in ran.out, ran
+
+
+def _many_rules(tmp_path, n: int, guard: str):
+    theory = tmp_path / f"rules{n}.tr"
+    rules = "\n".join(f"    {guard} & {i} > 0 ~> turn(right, 0.5)" for i in range(n))
+    theory.write_text(THEORY_TEXT.replace("    true ~> turn(right, 0.5)", rules + "\n    true ~> turn(right, 0.5)", 1),
+                      encoding="utf-8")
+    return theory
+
+
+def test_the_completeness_obligation_of_many_rules_nests_as_a_balanced_tree(tmp_path):
+    # its disjunction of guards, g1 or ... or gn, was nested n deep: the
+    # encoder's walk over it recursed past Python's limit (a RecursionError
+    # at encode/state.py for a procedure of some 330 rules and more)
+    from tr_proofs.logic.theory import load_theory
+    from tr_proofs.obligations.generate import obligations
+
+    theory = load_theory(str(_many_rules(tmp_path, 400, "see(Th, close, left)")))
+    (ob,) = [o for o in obligations(theory, theory.task) if o.id == "completeness:get_close_to(bottle)"]
+    assert depth(ob.formula) < 20
+    # the shape the parser gives the same disjunction written out, so that a
+    # script stating the obligation proves exactly it
+    assert parse_formula(" or ".join(["p"] * 40)) == L.disj([L.Prop("p")] * 40)
+
+
+@pytest.mark.parametrize("guard", ["see(Th, close, left)", "see(Th, close, left) & see(Th, far, right)"],
+                         ids=["one-percept", "two-percepts"])
+def test_the_completeness_of_a_procedure_of_600_rules_is_discharged(tmp_path, guard):
+    from tr_proofs.logic.theory import load_theory
+    from tr_proofs.obligations.discharge import Workspace, discharge_obligation
+    from tr_proofs.obligations.generate import obligations
+
+    theory = load_theory(str(_many_rules(tmp_path, 600, guard)))
+    (ob,) = [o for o in obligations(theory, theory.task) if o.id == "completeness:get_close_to(bottle)"]
+    out = discharge_obligation(ob, Workspace(theory, theory.task))
+    assert out.status == "proved", out

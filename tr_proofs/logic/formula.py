@@ -214,21 +214,35 @@ def is_temporal(f: Formula) -> bool:
 
 
 def conj(items: list[Formula]) -> Formula:
-    if not items:
-        return BoolConst(True)
-    out = items[0]
-    for item in items[1:]:
-        out = And(out, item)
-    return out
+    return _chain(And, list(items), BoolConst(True))
 
 
 def disj(items: list[Formula]) -> Formula:
+    return _chain(Or, list(items), BoolConst(False))
+
+
+#: up to this many items a chain is left-nested, as written; a longer one is a
+#: balanced tree, the shape the parser gives the same chain written out, so
+#: that a generated chain of any length nests about log2(n) deep
+SHORT_CHAIN = 16
+
+
+def _chain(op, items: list[Formula], empty: Formula) -> Formula:
     if not items:
-        return BoolConst(False)
-    out = items[0]
-    for item in items[1:]:
-        out = Or(out, item)
-    return out
+        return empty
+    if len(items) <= SHORT_CHAIN:
+        out = items[0]
+        for item in items[1:]:
+            out = op(out, item)
+        return out
+
+    def build(lo: int, hi: int) -> Formula:  # recursion depth log2(n)
+        if hi - lo == 1:
+            return items[lo]
+        mid = (lo + hi) // 2
+        return op(build(lo, mid), build(mid, hi))
+
+    return build(0, len(items))
 
 
 def abbreviate(f: Formula, definitions: dict[str, Formula]) -> Formula:
