@@ -19,9 +19,9 @@ THEORY_TEXT = BOTTLE.read_text(encoding="utf-8")
 
 
 def assert_located_script_error(ran, *words):
-    """A definition in error fails the theorems that use it (exit 1, as for
-    any definition in error) with a located message, never an internal error."""
-    assert ran.code in (1, 2) and "proved" not in ran.out.split("theorems proved")[0], ran
+    """A definition in error is bad input (exit 2) with a located message,
+    never an internal error; nothing is proved."""
+    assert ran.code == 2 and "proved" not in ran.out, ran
     assert "internal error" not in ran.text
     for w in words:
         assert w in ran.err, (w, ran.err)
@@ -104,7 +104,7 @@ def test_3000_chained_definitions_are_one_error_at_the_definition_past_the_limit
     script.write_text(text + "theorem t: G d3000\nproof\nsorry\nqed\n", encoding="utf-8")
     ran = in_process(capsys, "check", script)
     assert_located_script_error(ran, "defs.trp:103:", "definitions nested more than")
-    assert ran.err.count("error:") == 2, ran.err  # the definition past the limit, and the theorem's use
+    assert ran.err.count("error:") == 1, ran.err  # the definition past the limit, not again at the theorem's use
 
 
 def test_definitions_that_nest_a_formula_past_the_limit_are_an_error(capsys, tmp_path):

@@ -70,6 +70,24 @@ Bindings = dict[str, SVal]
 
 TRUE = z3.BoolVal(True)
 FALSE = z3.BoolVal(False)
+# Z3 shares equal terms, so the constant true (false) of a context is the one
+# term at its address: no call into Z3, where z3.is_true makes five (most of
+# the time spent building the guards of a procedure of hundreds of rules)
+_TRUE_AT, _FALSE_AT = TRUE.as_ast().value, FALSE.as_ast().value
+
+
+def is_true(c) -> bool:
+    """``c`` is the constant true (as ``z3.is_true``)."""
+    if isinstance(c, z3.ExprRef) and c.ctx is TRUE.ctx:
+        return c.as_ast().value == _TRUE_AT
+    return z3.is_true(c)
+
+
+def is_false(c) -> bool:
+    """``c`` is the constant false (as ``z3.is_false``)."""
+    if isinstance(c, z3.ExprRef) and c.ctx is FALSE.ctx:
+        return c.as_ast().value == _FALSE_AT
+    return z3.is_false(c)
 
 
 @dataclass
@@ -84,8 +102,8 @@ class Sol:
 
 
 def conj(*cs: z3.BoolRef) -> z3.BoolRef:
-    items = [c for c in cs if not z3.is_true(c)]
-    if any(z3.is_false(c) for c in items):
+    items = [c for c in cs if not is_true(c)]
+    if any(is_false(c) for c in items):
         return FALSE
     if not items:
         return TRUE
@@ -95,8 +113,8 @@ def conj(*cs: z3.BoolRef) -> z3.BoolRef:
 
 
 def disj(cs: Iterable[z3.BoolRef]) -> z3.BoolRef:
-    items = [c for c in cs if not z3.is_false(c)]
-    if any(z3.is_true(c) for c in items):
+    items = [c for c in cs if not is_false(c)]
+    if any(is_true(c) for c in items):
         return TRUE
     if not items:
         return FALSE
@@ -106,9 +124,9 @@ def disj(cs: Iterable[z3.BoolRef]) -> z3.BoolRef:
 
 
 def neg(c: z3.BoolRef) -> z3.BoolRef:
-    if z3.is_true(c):
+    if is_true(c):
         return FALSE
-    if z3.is_false(c):
+    if is_false(c):
         return TRUE
     return z3.Not(c)
 
@@ -155,7 +173,7 @@ class Evaluator:
             self._raises = saved
 
     def _raise(self, constraint: z3.BoolRef, what: str, span: Optional[Span]) -> None:
-        if self._raises is not None and not z3.is_false(constraint):
+        if self._raises is not None and not is_false(constraint):
             self._raises.append(Raise(constraint, what, span))
 
     def _mark(self) -> int:
@@ -163,7 +181,7 @@ class Evaluator:
 
     def _under(self, path: z3.BoolRef, mark: int) -> None:
         """The raises recorded since ``mark`` are reached only along ``path``."""
-        if self._raises is None or z3.is_true(path):
+        if self._raises is None or is_true(path):
             return
         for k in range(mark, len(self._raises)):
             r = self._raises[k]
@@ -201,7 +219,7 @@ class Evaluator:
                 return []
             inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
             c = neg(disj(s.constraint for s in inner))
-            return [] if z3.is_false(c) else [Sol(c, b)]
+            return [] if is_false(c) else [Sol(c, b)]
         if isinstance(cond, A.ExistsCond):
             local = self._localise(cond.vars, b)
             inner = self._solve(cond.body, ps, local, keep, depth)
@@ -221,7 +239,7 @@ class Evaluator:
                 self._under(a.constraint, mark)
                 counter.append(conj(a.constraint, neg(disj(s.constraint for s in inner))))
             c = neg(disj(counter))
-            return [] if z3.is_false(c) else [Sol(c, b)]
+            return [] if is_false(c) else [Sol(c, b)]
         if isinstance(cond, A.Once):
             inner = self._solve(cond.body, ps, dict(b), frozenset(), depth)
             newly = {v for s in inner for v in s.bindings if v not in b}
@@ -229,7 +247,7 @@ class Evaluator:
                 # the bindings of the first solution are used later
                 return self._first_solution(inner, newly & keep, "once", cond.span)
             c = disj(s.constraint for s in inner)
-            return [] if z3.is_false(c) else [Sol(c, b)]
+            return [] if is_false(c) else [Sol(c, b)]
         if isinstance(cond, A.TypeTest):
             raise UnsupportedError("type(...) tests in guards", cond.span)
         if isinstance(cond, A.NOf):
@@ -254,7 +272,7 @@ class Evaluator:
                 mark = self._mark()
                 for t in self._solve(item, ps, dict(s.bindings), later, depth):
                     c = conj(s.constraint, t.constraint)
-                    if not z3.is_false(c):
+                    if not is_false(c):
                         out.append(Sol(c, t.bindings, s.support + t.support))
                 self._under(s.constraint, mark)
             sols = out
@@ -316,7 +334,7 @@ class Evaluator:
             for c1, fact_vals in ps.query(name, tuple(vals), span):
                 for c2, b2 in self._unify_all(args, fact_vals, b1):
                     c = conj(c0, c1, c2)
-                    if not z3.is_false(c):
+                    if not is_false(c):
                         out.append(Sol(c, b2, ((name, tuple(fact_vals)),)))
         return out
 
@@ -365,19 +383,19 @@ class Evaluator:
                     starts = self._first_solution(sols, used, f"the relation {name}: a :: guard", rule.guard.span)
                 for st in starts:
                     path = conj(c0, neg(committed), st.constraint)
-                    if z3.is_false(path):
+                    if is_false(path):
                         continue
                     mark = self._mark()
                     for s in (self._solve(body, ps, st.bindings, frozenset(), depth + 1) if body is not None else [Sol(TRUE, st.bindings)]):
                         # pass the head's values back to the call's unbound arguments
                         for c3, ob2 in self._return(args, vals, head_args, s.bindings, b1, ps, depth):
                             cc = conj(path, s.constraint, c3)
-                            if not z3.is_false(cc):
+                            if not is_false(cc):
                                 out.append(Sol(cc, ob2, st.support + s.support))
                     self._under(path, mark)
                 if rule.guard is not None:
                     committed = disj([committed, disj(st.constraint for st in starts)])
-                    if z3.is_true(committed):
+                    if is_true(committed):
                         break
         return out
 
@@ -398,7 +416,7 @@ class Evaluator:
             out, earlier = [], FALSE
             for s in sols:
                 c = conj(s.constraint, neg(earlier))
-                if not z3.is_false(c):
+                if not is_false(c):
                     out.append(Sol(c, s.bindings, s.support))
                 earlier = disj([earlier, s.constraint])
             return out
@@ -469,7 +487,7 @@ class Evaluator:
                         pairs = [(c, b2) for c in [self._equal(lv, rv)]]
                     for c3, b3 in pairs:
                         c = conj(c1, c2, c3)
-                        if not z3.is_false(c):
+                        if not is_false(c):
                             out.append(Sol(c, b3))
                     continue
                 if lv is None or rv is None:
@@ -478,7 +496,7 @@ class Evaluator:
                 c3 = self._relop(op, lv, rv, cmp.span)
                 self._under(conj(c1, c2), mark)
                 c = conj(c1, c2, c3)
-                if not z3.is_false(c):
+                if not is_false(c):
                     out.append(Sol(c, b2))
         return out
 
@@ -494,7 +512,7 @@ class Evaluator:
                     pairs = self._unify(self._pattern(cmp.left), item, b2) if lv is None else [(self._equal(lv, item), b2)]
                     for c3, b3 in pairs:
                         c = conj(c1, c2, c3)
-                        if not z3.is_false(c):
+                        if not is_false(c):
                             out.append(Sol(c, b3))
         return out
 
@@ -791,11 +809,11 @@ class Evaluator:
                     mark = self._mark()
                     for c5, value, _ in self._eval(rename(rule.result, renaming), ps, lb, depth + 1, allow_unbound=False):
                         cc = conj(c0, neg(earlier), c, c5)
-                        if not z3.is_false(cc):
+                        if not is_false(cc):
                             out.append((cc, value, b1))
                     self._under(conj(c0, neg(earlier), c), mark)
                 earlier = disj([earlier, this])
-                if z3.is_true(earlier):
+                if is_true(earlier):
                     break
             # no rule applies: the runtime stops with an error
             self._raise(conj(c0, neg(earlier)), f"no rule of the function {t.functor} applies", t.span)
@@ -815,14 +833,14 @@ class Evaluator:
                 return [(TRUE, b)]
             if pattern.name in b:
                 c = self._equal(b[pattern.name], value)
-                return [] if z3.is_false(c) else [(c, b)]
+                return [] if is_false(c) else [(c, b)]
             nb = dict(b)
             nb[pattern.name] = value
             return [(TRUE, nb)]
         if isinstance(value, ZVal):
             if isinstance(pattern, (A.Atom, A.Num, A.Str)) or (isinstance(pattern, A.Compound) and not pattern.args):
                 c = self._zequal(value, pattern)
-                return [] if z3.is_false(c) else [(c, b)]
+                return [] if is_false(c) else [(c, b)]
             raise UnsupportedError("matching a structured pattern against a percept value", pattern.span)
         if isinstance(pattern, (A.Atom, A.Num, A.Str)) or (isinstance(pattern, A.Compound) and not pattern.args):
             return [(TRUE, b)] if terms_equal(pattern, value) else []

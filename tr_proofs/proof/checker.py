@@ -333,6 +333,29 @@ class Checker:
             else:
                 check_size(item.formula, item.formula.span or item.span)
                 above[item.name] = item.formula
+        return errors or self._unresolved()
+
+    def _unresolved(self) -> list[Diagnostic]:
+        """The definitions and theorem statements that do not resolve against
+        the theory (an undefined percept, a variable of no type): bad input,
+        each reported once at its place; what uses a definition in error is
+        not reported again."""
+        errors: list[Diagnostic] = []
+        above: dict[str, L.Formula] = {}
+        failed: set[str] = set()
+        for item in self.script.items:
+            f = item.formula if isinstance(item, Definition) else item.statement
+            bad = bool(L.definitions_used(f, failed))
+            if not bad:
+                try:
+                    self.prepare(f, item.span, dict(above))
+                except InputError as exc:
+                    errors.extend(exc.diagnostics)
+                    bad = True
+            if isinstance(item, Definition):
+                above[item.name] = item.formula
+                if bad:
+                    failed.add(item.name)
         return errors
 
     @staticmethod
