@@ -158,7 +158,7 @@ def _report_interrupt(out: "Output", signum: int) -> None:
     name = signal.Signals(signum).name
     try:
         out.stderr.write(f"tr-prove: interrupted by {name}\n")
-        if out.json_mode:
+        if out.json_mode and not out.json_done:
             out.json({"error": "interrupted", "signal": name, "diagnostics": []})
         out.stdout.flush()
         out.stderr.flush()
@@ -256,6 +256,7 @@ class Output:
 
     def __init__(self, json_mode: bool, stdout=None, stderr=None):
         self.json_mode = json_mode
+        self.json_done = False  # the one JSON document is written (an interrupt adds none)
         self.stdout = _Stream(stdout or sys.stdout)
         self.stderr = _Stream(stderr or sys.stderr or _Discard())
 
@@ -268,6 +269,7 @@ class Output:
         if not _can_encode(self.stdout.stream, text):
             text = json.dumps(data, indent=2, ensure_ascii=True)  # the same document in \\u escapes
         self.stdout.write(text + "\n")
+        self.json_done = True
 
     def write_json_text(self, text: str) -> None:
         """A piece of a JSON document written as it is made (``simulate --json``);

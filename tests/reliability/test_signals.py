@@ -20,7 +20,7 @@ import time
 
 import pytest
 
-from reliability.support import FACTORING, TURN_PROOF, child_env
+from reliability.support import BOTTLE, FACTORING, TURN_PROOF, child_env
 
 SEMIPRIME = "999999999989 * 1000000000039"
 
@@ -140,6 +140,41 @@ def test_a_signal_stops_obligations_and_its_workers(tmp_path, signum, status):
     assert took < 2.0, took
     assert left == [], [open(f"/proc/{p}/cmdline", "rb").read() for p in left if os.path.exists(f"/proc/{p}")]
     assert "interrupted" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_in_the_middle_of_simulate_json_still_leaves_one_json_document(tmp_path, signum, status):
+    # simulate --json writes its document a step at a time; interrupted
+    # midway it printed a second document (the interrupt's) after half of
+    # the first: no JSON reader could take it
+    batches = ["[]", "[see(bottle, far, left)]", "[see(bottle, close, centre)]"]
+    run = tmp_path / "long.percepts"
+    run.write_text("".join(batches[k % 3] + "\n" for k in range(2000)), encoding="utf-8")
+    proc = subprocess.Popen([sys.executable, "-m", "tr_proofs.cli", "simulate", str(BOTTLE), "--percepts", str(run), "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=child_env(), start_new_session=True)
+    try:
+        out = b""
+        deadline = time.monotonic() + 240
+        while out.count(b'"step"') < 20 and time.monotonic() < deadline:  # some steps are out
+            chunk = os.read(proc.stdout.fileno(), 65536)
+            if not chunk:
+                break
+            out += chunk
+        assert proc.poll() is None, "simulate ended before the signal"
+        proc.send_signal(signum)
+        rest, err = proc.communicate(timeout=60)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait(10)
+    assert proc.returncode == status, (proc.returncode, err)
+    doc = json.loads((out + rest).decode("utf-8"))  # one document, closed
+    assert doc["status"] == "interrupted" and doc["error"] == "interrupted", {k: v for k, v in doc.items() if k != "steps"}
+    assert doc["signal"] == signal.Signals(signum).name
+    assert 0 < len(doc["steps"]) < 2000
+    assert b"Traceback" not in err and b"interrupted by" in err
 
 
 def _explain_on_a_terminal(keys: bytes, signum=None):

@@ -14,6 +14,7 @@ simulator does not support.
 from __future__ import annotations
 
 import json
+import signal
 
 from ..diagnostics import Diagnostic, InputError, InternalError, UnsupportedError
 from ..lang.printer import print_term
@@ -99,21 +100,33 @@ def _stream_json(out, theory, task, trace, run_steps) -> int:
         return "  " + json.dumps(key) + ": " + _indented(value, "  ") + ("" if last else ",")
 
     head = {"theory": theory.path, "task": print_term(task), "percepts_file": trace.path, "loop_start": trace.loop_start}
-    out.write_json_text("{\n" + "\n".join(field(k, v) for k, v in head.items()) + "\n  \"steps\": [")
-    failure = None
+    failure = interrupt = None
     count = 0
     try:
+        out.write_json_text("{\n" + "\n".join(field(k, v) for k, v in head.items()) + "\n  \"steps\": [")
         for step in run_steps():
-            out.write_json_text(("," if count else "") + "\n    " + _indented(step.to_json(), "    "))
+            text = ("," if count else "") + "\n    " + _indented(step.to_json(), "    ")
+            out.write_json_text(text)
             count += 1
     except SimulationError as exc:
         failure = exc
-    tail = {"status": "failed" if failure else "ok"}
+    except KeyboardInterrupt as exc:
+        # SIGINT or SIGTERM midway: the document is closed, still one
+        # document, with the steps printed so far and what stopped it
+        interrupt = exc
+    if interrupt is not None:
+        signum = getattr(interrupt, "signum", signal.SIGINT)
+        tail = {"status": "interrupted", "error": "interrupted", "signal": signal.Signals(signum).name}
+    else:
+        tail = {"status": "failed" if failure else "ok"}
     if failure is not None:
         tail["error"] = {"step": failure.step, **failure.diagnostic().to_json()}
     items = list(tail.items())
     out.write_json_text(("\n  ]," if count else "],") + "\n" + "\n".join(field(k, v, last=n == len(items) - 1)
                                                                         for n, (k, v) in enumerate(items)) + "\n}\n")
+    out.json_done = True
+    if interrupt is not None:
+        raise interrupt
     if failure is not None:
         _report_failure(out, failure)
         return EXIT_FAILED
