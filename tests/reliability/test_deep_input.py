@@ -59,8 +59,7 @@ def test_a_flat_chain_of_5000_is_a_balanced_tree(op, word):
 
 
 def test_a_system_assumption_of_400_conjuncts_that_lint_accepts_the_encoder_reads(capsys, tmp_path):
-    # verify crashed in the encoder's window check (a RecursionError at encode/state.py);
-    # verifying with it is slow for other reasons (issue 17's resource blow-ups)
+    # verify crashed in the encoder's window check (a RecursionError at encode/state.py)
     from tr_proofs.logic.shapes import window_assumption
     from tr_proofs.logic.theory import load_theory
 
@@ -71,6 +70,12 @@ def test_a_system_assumption_of_400_conjuncts_that_lint_accepts_the_encoder_read
     (assumption,) = [a for a in load_theory(str(theory)).assumptions if a.label == "99"]
     assert window_assumption(assumption.formula) is not None
     assert depth(assumption.formula) < 20
+    # and verify uses it: a property that only the assumption gives is proved
+    # from it, one that it does not give is refuted
+    ran = in_process(capsys, "verify", theory, "--ltl", "G(rot_spd < 1000)")
+    assert ran.code == 0 and "proved" in ran.out and "(99)" in ran.out, ran
+    ran = in_process(capsys, "verify", theory, "--ltl", "G(rot_spd < 999)", "--bound", "2")
+    assert ran.code == 1 and "counterexample" in ran.text, ran
 
 
 def test_a_property_of_400_conjuncts_is_verified(capsys):
