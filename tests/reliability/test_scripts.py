@@ -41,3 +41,12 @@ def test_a_good_definition_beside_them_still_checks(capsys, tmp_path):
     path = script(tmp_path, "define d = rot_spd = 0\ntheorem t: G(d => rot_spd = 0)\n")
     ran = in_process(capsys, "check", path, "--allow-sorry")
     assert ran.code == 0, ran
+
+
+def test_a_theorem_name_given_twice_is_one_error_at_the_second(capsys, tmp_path):
+    path = tmp_path / "twice.trp"
+    path.write_text(f'theory "{BOTTLE}"\ntheorem t: G true\nproof\n  sorry\nqed\ntheorem t: G true\nproof\n  sorry\nqed\n',
+                    encoding="utf-8")
+    ran = in_process(capsys, "check", path)
+    assert_input_error(ran, "twice.trp:6:9:", "a theorem named t is already stated at line 2")
+    assert ran.err.count("error:") == 1, ran.err
