@@ -225,6 +225,7 @@ def test_the_size_of_an_expansion_is_counted_without_expanding_it():
 def test_the_user_guide_states_the_resource_limits():
     from conftest import REPO
     from tr_proofs.encode.percepts import MAX_PERCEPT_INSTANCES
+    from tr_proofs.encode.sorts import MAX_ENUM_VALUES
     from tr_proofs.logic.formula import MAX_EXPANDED_SUBFORMULAS
     from tr_proofs.runtime.solve import MAX_SHIFT
 
@@ -232,6 +233,7 @@ def test_the_user_guide_states_the_resource_limits():
     assert f"N at most {MAX_SHIFT:,} bits" in guide
     assert f"| {MAX_EXPANDED_SUBFORMULAS:,} subformulas" in guide
     assert f"| {MAX_PERCEPT_INSTANCES:,} instances" in guide
+    assert f"| {MAX_ENUM_VALUES:,} values" in guide
 
 
 # ------------------------------------------------- large enumerations
@@ -258,6 +260,18 @@ def test_a_percept_over_a_huge_enumeration_is_refused_before_it_is_encoded(capsy
     ran = in_process(capsys, "verify", theory, "--ltl", "G true", "--bound", "1")
     assert_input_error(ran, "big.tr:2:9:", f"p/1 with {MAX_PERCEPT_INSTANCES + 1:,} instances")
     # lint and simulate do not encode: they accept it
+    assert in_process(capsys, "lint", theory).code == 0
+
+
+def test_an_enumeration_too_large_for_a_z3_sort_is_refused_before_it_is_declared(capsys, tmp_path):
+    # the percept's refusal came after Z3 had declared the sort of 100,000
+    # values: verify peaked at 0.46 GB; now refused at the definition, before
+    from tr_proofs.encode.sorts import MAX_ENUM_VALUES
+
+    values = " | ".join(f"v{k}" for k in range(MAX_ENUM_VALUES + 1))
+    theory = write(tmp_path, "huge.tr", ENUM.replace("VALUES", values).replace("percept p(big)", "env e : big\npercept p(big)"))
+    ran = in_process(capsys, "verify", theory, "--ltl", "G true", "--bound", "1")
+    assert_input_error(ran, "huge.tr:1:1:", f"the enumeration big with {MAX_ENUM_VALUES + 1:,} values (more than {MAX_ENUM_VALUES:,})")
     assert in_process(capsys, "lint", theory).code == 0
 
 

@@ -51,6 +51,11 @@ class TypeInfo:
         return self.kind in ("enum", "range", "bool")
 
 
+#: the most values an enumeration sort of the encoding may have (a
+#: 100,000-value enumeration took more than 2 GB in verify)
+MAX_ENUM_VALUES = 20_000
+
+
 class Sorts:
     """``sources``: the formulas and terms besides the program whose constants
     join the open enumerations (assumptions, init, properties, the task)."""
@@ -110,6 +115,9 @@ class Sorts:
                 declared += tuple(a for a in self.open_constants.get(name, ()) if a not in declared)
             names = [v.name for v in declared]
             extras = [f"{name}#{i}" for i in range(1, self.extra_open + 1)] if body.open else []
+            if len(names) + len(extras) > MAX_ENUM_VALUES:
+                raise UnsupportedError(f"the enumeration {name} with {len(names) + len(extras):,} values (more than {MAX_ENUM_VALUES:,})",
+                                       td.span, "Z3 declares every value of an enumeration sort: past this it takes gigabytes")
             sort = enum_sort(name, tuple(names + extras))
             values = declared + tuple(A.Atom(e) for e in extras)
             return TypeInfo(name, "enum", sort, values, len(names), open=body.open)
