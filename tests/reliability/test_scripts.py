@@ -1,5 +1,5 @@
-"""Issue 17, proof scripts as input: a definition or a theorem statement that
-does not resolve against the theory (an undefined percept, a variable of no
+"""Issue 17, proof scripts as input: a definition, a theorem statement or the
+formula of a step that does not resolve against the theory (an undefined percept, a variable of no
 type) is bad input, exit 2, reported once at its place; before, the theorems
 using it failed and the run exited 1, as if a proof had gone wrong."""
 
@@ -15,6 +15,8 @@ BAD = {
     "an undefined percept": ("define d = bel nosuch(X)\ntheorem t: G d\n", "s.trp:2:16:", "undefined percept or relation nosuch/1"),
     "a variable of no type": ("define d = bel see(bottle, D, R)\ntheorem t: G(true | exists D, R. d)\n", "s.trp:3:28:",
                               "cannot infer the type of D"),
+    "a step's formula": ("theorem t: G true\nproof\n  have h: bel nosuch(X) at 0\n  proof\n    sorry\n  qed\n  sorry\nqed\n"
+                         "theorem u: G true\n", "s.trp:4:15:", "undefined percept or relation nosuch/1"),
     "an undefined name": ("define d = rot_spd > 0 & nowhere\ndefine d2 = d | d\ntheorem t: G d2\n", "s.trp:2:", "nowhere"),
 }
 

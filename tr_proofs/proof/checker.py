@@ -336,26 +336,40 @@ class Checker:
         return errors or self._unresolved()
 
     def _unresolved(self) -> list[Diagnostic]:
-        """The definitions and theorem statements that do not resolve against
-        the theory (an undefined percept, a variable of no type): bad input,
-        each reported once at its place; what uses a definition in error is
-        not reported again."""
+        """The formulas of the script (definitions, theorem statements, the
+        formulas of steps) that do not resolve against the theory (an
+        undefined percept, a variable of no type): bad input, each reported
+        once at its place; what uses a definition in error is not reported
+        again, nor the steps of a statement in error."""
         errors: list[Diagnostic] = []
         above: dict[str, L.Formula] = {}
         failed: set[str] = set()
+
+        def resolves(f: L.Formula, span) -> bool:
+            if L.definitions_used(f, failed):
+                return False
+            try:
+                self.prepare(f, span, dict(above))
+            except InputError as exc:
+                errors.extend(exc.diagnostics)
+                return False
+            return True
+
+        def walk(steps) -> None:  # the formulas of the steps, as the steps read them
+            for st in steps or ():
+                for f in (st.fact.formula if st.fact else None, st.formula):
+                    if f is not None:
+                        resolves(f, st.span)
+                walk(st.block)
+
         for item in self.script.items:
-            f = item.formula if isinstance(item, Definition) else item.statement
-            bad = bool(L.definitions_used(f, failed))
-            if not bad:
-                try:
-                    self.prepare(f, item.span, dict(above))
-                except InputError as exc:
-                    errors.extend(exc.diagnostics)
-                    bad = True
             if isinstance(item, Definition):
+                ok = resolves(item.formula, item.span)
                 above[item.name] = item.formula
-                if bad:
+                if not ok:
                     failed.add(item.name)
+            elif resolves(item.statement, item.span):
+                walk(item.steps)
         return errors
 
     @staticmethod
