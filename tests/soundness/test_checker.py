@@ -307,5 +307,5 @@ qed
 define spinning = rot_spd = 0.5 & fwd_spd = 0
 """)
     code, doc = check_json(capsys, script)
-    assert code == 1 and statuses(doc)["t"] == "failed"
-    assert doc["errors"][0]["line"] == 3 and "spinning is defined further down (line 8)" in doc["errors"][0]["message"]
+    assert code == 2 and doc["error"] == "input"  # bad input, before any proof is tried (issue 17)
+    assert doc["diagnostics"][0]["line"] == 3 and "spinning is defined further down (line 8)" in doc["diagnostics"][0]["message"]
