@@ -19,9 +19,9 @@ THEORY_TEXT = BOTTLE.read_text(encoding="utf-8")
 
 
 def assert_located_script_error(ran, *words):
-    """A definition in error fails the theorems that use it (exit 1, as for
-    any definition in error) with a located message, never an internal error."""
-    assert ran.code in (1, 2) and "proved" not in ran.out.split("theorems proved")[0], ran
+    """A definition in error is bad input (exit 2) with a located message,
+    never an internal error; nothing is proved."""
+    assert ran.code == 2 and "proved" not in ran.out, ran
     assert "internal error" not in ran.text
     for w in words:
         assert w in ran.err, (w, ran.err)
@@ -59,8 +59,7 @@ def test_a_flat_chain_of_5000_is_a_balanced_tree(op, word):
 
 
 def test_a_system_assumption_of_400_conjuncts_that_lint_accepts_the_encoder_reads(capsys, tmp_path):
-    # verify crashed in the encoder's window check (a RecursionError at encode/state.py);
-    # verifying with it is slow for other reasons (issue 17's resource blow-ups)
+    # verify crashed in the encoder's window check (a RecursionError at encode/state.py)
     from tr_proofs.logic.shapes import window_assumption
     from tr_proofs.logic.theory import load_theory
 
@@ -71,6 +70,12 @@ def test_a_system_assumption_of_400_conjuncts_that_lint_accepts_the_encoder_read
     (assumption,) = [a for a in load_theory(str(theory)).assumptions if a.label == "99"]
     assert window_assumption(assumption.formula) is not None
     assert depth(assumption.formula) < 20
+    # and verify uses it: a property that only the assumption gives is proved
+    # from it, one that it does not give is refuted
+    ran = in_process(capsys, "verify", theory, "--ltl", "G(rot_spd < 1000)")
+    assert ran.code == 0 and "proved" in ran.out and "(99)" in ran.out, ran
+    ran = in_process(capsys, "verify", theory, "--ltl", "G(rot_spd < 999)", "--bound", "2")
+    assert ran.code == 1 and "counterexample" in ran.text, ran
 
 
 def test_a_property_of_400_conjuncts_is_verified(capsys):
@@ -104,7 +109,7 @@ def test_3000_chained_definitions_are_one_error_at_the_definition_past_the_limit
     script.write_text(text + "theorem t: G d3000\nproof\nsorry\nqed\n", encoding="utf-8")
     ran = in_process(capsys, "check", script)
     assert_located_script_error(ran, "defs.trp:103:", "definitions nested more than")
-    assert ran.err.count("error:") == 2, ran.err  # the definition past the limit, and the theorem's use
+    assert ran.err.count("error:") == 1, ran.err  # the definition past the limit, not again at the theorem's use
 
 
 def test_definitions_that_nest_a_formula_past_the_limit_are_an_error(capsys, tmp_path):
@@ -149,3 +154,39 @@ def test_a_procedure_of_330_rules_is_handled(capsys, tmp_path):
     assert in_process(capsys, "lint", theory).code == 0
     ran = in_process(capsys, "verify", theory, "--ltl", "G(bel see(bottle, close, centre) => not (exists S. do move(S)))")
     assert ran.code == 0 and "proved" in ran.out, ran
+
+
+def _many_rules(tmp_path, n: int, guard: str):
+    theory = tmp_path / f"rules{n}.tr"
+    rules = "\n".join(f"    {guard} & {i} > 0 ~> turn(right, 0.5)" for i in range(n))
+    theory.write_text(THEORY_TEXT.replace("    true ~> turn(right, 0.5)", rules + "\n    true ~> turn(right, 0.5)", 1),
+                      encoding="utf-8")
+    return theory
+
+
+def test_the_completeness_obligation_of_many_rules_nests_as_a_balanced_tree(tmp_path):
+    # its disjunction of guards, g1 or ... or gn, was nested n deep: the
+    # encoder's walk over it recursed past Python's limit (a RecursionError
+    # at encode/state.py for a procedure of some 330 rules and more)
+    from tr_proofs.logic.theory import load_theory
+    from tr_proofs.obligations.generate import obligations
+
+    theory = load_theory(str(_many_rules(tmp_path, 400, "see(Th, close, left)")))
+    (ob,) = [o for o in obligations(theory, theory.task) if o.id == "completeness:get_close_to(bottle)"]
+    assert depth(ob.formula) < 20
+    # the shape the parser gives the same disjunction written out, so that a
+    # script stating the obligation proves exactly it
+    assert parse_formula(" or ".join(["p"] * 40)) == L.disj([L.Prop("p")] * 40)
+
+
+@pytest.mark.parametrize("guard", ["see(Th, close, left)", "see(Th, close, left) & see(Th, far, right)"],
+                         ids=["one-percept", "two-percepts"])
+def test_the_completeness_of_a_procedure_of_600_rules_is_discharged(tmp_path, guard):
+    from tr_proofs.logic.theory import load_theory
+    from tr_proofs.obligations.discharge import Workspace, discharge_obligation
+    from tr_proofs.obligations.generate import obligations
+
+    theory = load_theory(str(_many_rules(tmp_path, 600, guard)))
+    (ob,) = [o for o in obligations(theory, theory.task) if o.id == "completeness:get_close_to(bottle)"]
+    out = discharge_obligation(ob, Workspace(theory, theory.task))
+    assert out.status == "proved", out
