@@ -70,24 +70,6 @@ Bindings = dict[str, SVal]
 
 TRUE = z3.BoolVal(True)
 FALSE = z3.BoolVal(False)
-# Z3 shares equal terms, so the constant true (false) of a context is the one
-# term at its address: no call into Z3, where z3.is_true makes five (most of
-# the time spent building the guards of a procedure of hundreds of rules)
-_TRUE_AT, _FALSE_AT = TRUE.as_ast().value, FALSE.as_ast().value
-
-
-def is_true(c) -> bool:
-    """``c`` is the constant true (as ``z3.is_true``)."""
-    if isinstance(c, z3.ExprRef) and c.ctx is TRUE.ctx:
-        return c.as_ast().value == _TRUE_AT
-    return z3.is_true(c)
-
-
-def is_false(c) -> bool:
-    """``c`` is the constant false (as ``z3.is_false``)."""
-    if isinstance(c, z3.ExprRef) and c.ctx is FALSE.ctx:
-        return c.as_ast().value == _FALSE_AT
-    return z3.is_false(c)
 
 
 @dataclass
