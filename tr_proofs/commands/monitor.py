@@ -1,4 +1,4 @@
-"""``tr-prove monitor THEORY --log FILE [--format jsonl|csv|rosbag] [--mapping FILE.toml] [--task CALL] [--json]``.
+"""``tr-prove monitor THEORY --log FILE [--format jsonl|csv|rosbag] [--mapping FILE.toml] [--task CALL] [--json] [--html DIR]``.
 
 Checks a logged run against the theory: the program's actions against the
 logged ones, and every assumption on the finite trace (docs/monitor.md).
@@ -23,6 +23,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--mapping", metavar="FILE.toml",
                         help="for a bag: which topic and field give the percepts, the actions and each environment variable")
     parser.add_argument("--task", metavar="CALL", help="the task call (default: the theory's task)")
+    parser.add_argument("--html", metavar="DIR",
+                        help="write DIR/index.html, a self-contained page: the table per assumption, the conformance, "
+                             "and the run as a timeline (the steps around each violation and pending eventuality) with plots")
 
 
 def run(args, out) -> int:
@@ -35,15 +38,38 @@ def run(args, out) -> int:
     from ..runtime.solve import Solver
     from ..syntax.parser import parse_term
 
+    index = None
+    if args.html:
+        import os
+
+        from ..files import check_output, prepare_output_dir
+
+        prepare_output_dir(args.html, "--html")
+        index = os.path.join(args.html, "index.html")
+        check_output(index, [args.theory, args.log] + ([args.mapping] if args.mapping else []), "--html")
     theory = load_theory(args.theory)
     task = parse_term(args.task, "--task") if args.task is not None else theory.task
     if task is None:
         raise InputError.at(None, f"{args.theory} has no task", "add a `task CALL` line to the theory, or give --task CALL")
     task = check_task(theory.program, task, Solver(theory.program))
     log = open_log(args.log, list(theory.env), args.format, args.mapping)
-    result = Monitor(theory, task, Decoder(theory, args.log)).run(log)
+    timeline = None
+    if index is not None:
+        from ..monitor.timeline import Timeline
+
+        timeline = Timeline()
+    monitor = Monitor(theory, task, Decoder(theory, args.log), timeline)
+    result = monitor.run(log)
     if result.steps == 0:
         raise InputError.at(None, f"{args.log} holds no step: there is nothing to check")
+    if index is not None:
+        from ..files import write_atomic
+        from ..report.monitor_html import monitor_page
+
+        rows = {k: monitor.describe(*item) for k, item in timeline.kept.items()}
+        write_atomic(index, monitor_page(result.to_json(), rows, timeline))
+        if not out.json_mode:
+            out.print(f"wrote {index}")
     if out.json_mode:
         out.json(result.to_json())
     else:

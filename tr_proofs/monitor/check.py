@@ -53,7 +53,7 @@ from ..runtime.terms import Bindings, resolve, same_value, term_key, unify
 from ..runtime.types import value_has_type
 from .decode import BoundedCache, Decoder
 from .log import RawStep
-from .progress import Progression
+from .progress import Progression, has_eventuality
 
 
 # ------------------------------------------------------------------ reports
@@ -338,8 +338,9 @@ def _bound(b: Bindings, name: str) -> A.Term:
 class Monitor:
     """Checks one theory's assumptions on one log: :meth:`run` streams it."""
 
-    def __init__(self, theory: Theory, task: A.Term, decoder: Decoder):
+    def __init__(self, theory: Theory, task: A.Term, decoder: Decoder, timeline=None):
         self.theory = theory
+        self.timeline = timeline  # a timeline.Timeline that keeps what --html shows, or None
         self.program = theory.program
         self.task = task
         self.decoder = decoder
@@ -451,6 +452,7 @@ class Monitor:
         conf = self.conformance
         across = bool(self.state_windows or self.env_windows)
         state_progressions, env_progressions = self.state_progressions, self.env_progressions
+        timeline = self.timeline
         prev_key = prev_state = prev_raw = None
         first_time = last_time = None
         count = 0
@@ -465,11 +467,15 @@ class Monitor:
                     entry = state_cache.put(key, self._state(raw, None))
             state, failed, frame, state_vals, env_vals, env_windows = entry
             n, t = raw.number, raw.time
+            if timeline is not None:
+                timeline.step(n, t, (raw, state))
             if count == 1:
                 first_time = t
                 self._check_init(raw, state)
             if state.problem is not None:
                 conf.stuck += 1
+                if timeline is not None:
+                    timeline.mark("the program stops", n)
                 if conf.first is None:
                     conf.first = self._finding(raw, state, message=state.problem)
             if raw.actions is not None:
@@ -481,6 +487,8 @@ class Monitor:
                         action_cache.put(key, diff)
                 if diff is not None:
                     conf.differences += 1
+                    if timeline is not None:
+                        timeline.mark("the actions differ", n)
                     if conf.first is None:
                         conf.first = self._finding(raw, state, **diff)
             if failed:
@@ -512,6 +520,9 @@ class Monitor:
                         self._progression_violation(r, raw, state, origin, "ε")
                     for origin in m.read(v1, (2 * n + 1, n, t)):
                         self._progression_violation(r, raw, state, origin, "ε′")
+            if timeline is not None:
+                for r, m in state_progressions + env_progressions:
+                    timeline.open(r.label, _open_starts(m))
             prev_key, prev_state, prev_raw = key, state, raw
             last_time = t
         for r, _ in self.assertions:
@@ -527,6 +538,8 @@ class Monitor:
             r.pending = [{"open": text, "awaiting": awaited, "since_step": o[1], "since_time": o[2],
                           "seconds": round(last_time - o[2], 9) if last_time is not None else 0.0}
                          for (text, o), awaited in zip(m.pending(), m.awaited())]
+        if timeline is not None:
+            timeline.finish(self.reports)
         duration = (last_time - first_time) if first_time is not None else 0.0
         return MonitorResult(self.theory.path, self.decoder.path, print_term(self.task), count, duration, conf, self.reports)
 
@@ -550,10 +563,16 @@ class Monitor:
 
     def _violation(self, r: AssumptionReport, raw: RawStep, state: _State, **extra) -> None:
         r.violations += 1
+        if self.timeline is not None:
+            self.timeline.mark(r.label, raw.number)
         if r.first is None:
             r.first = self._finding(raw, state, **extra)
 
     # ---------------------------------------------------------- findings
+    def describe(self, raw: RawStep, state: _State) -> dict:
+        """A step as the findings show it (what ``--html`` prints a kept step from)."""
+        return self._finding(raw, state)
+
     def _finding(self, raw: RawStep, state: _State, **extra) -> dict:
         st, ev = state.trace, state.evaluation
         out = {"step": raw.number, "time": raw.time, "line": raw.line,
@@ -567,6 +586,8 @@ class Monitor:
 
     def _progression_violation(self, r: AssumptionReport, raw, state, origin, position: Optional[str] = None) -> None:
         r.violations += 1
+        if self.timeline is not None:
+            self.timeline.mark(r.label, raw.number)
         if r.first is None:
             extra = {"since_step": origin[1], "since_time": origin[2]}
             if position:
@@ -590,6 +611,12 @@ _MISSING = object()
 
 def _same_tuple(a: tuple, b: tuple) -> bool:
     return len(a) == len(b) and sorted(term_key(x) for x in a) == sorted(term_key(x) for x in b)
+
+
+def _open_starts(m: Progression) -> set:
+    """The start steps of the eventualities ``m`` has open (what
+    :meth:`Progression.pending` would report if the log ended here)."""
+    return {o[1] for c, o in zip(m.residual, m.origins) if o is not None and c[0] != "G" and has_eventuality(c)}
 
 
 def _valuation(m: Progression, truth) -> int:

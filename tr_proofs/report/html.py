@@ -53,6 +53,10 @@ tr.obligation.status-refuted td { background: #fdf0ef; } tr.obligation.status-un
 .badge.proved { background: #b7e4b0; } .badge.refuted { background: #f4a7a3; } .badge.unknown { background: #f8d98b; }
 tr.loop-start td:first-child { border-left: 4px solid #3366cc; }
 tr.violation td { background: #fde2e1; }
+tr.pending td:last-child { border-right: 4px solid #a15c00; }
+tr.elided td { color: #555; font-style: italic; background: #f7f7f7; }
+.violation-label { color: #b42318; font-weight: bold; }
+.pending-label { color: #a15c00; }
 .glance li { margin: 0.15em 0; }
 .picture { overflow: auto; border: 1px solid #ddd; padding: 0.5em; max-height: 80vh; }
 .plots svg { margin: 0.3em 1em 0.3em 0; border: 1px solid #eee; }
@@ -68,7 +72,7 @@ def esc(text) -> str:
     return html.escape(str(text), quote=True)
 
 
-def _page(title: str, body: list[str]) -> str:
+def page(title: str, body: list[str]) -> str:
     return "\n".join([
         "<!DOCTYPE html>",
         '<html lang="en">',
@@ -159,7 +163,7 @@ def report_page(doc: dict, svg: Optional[str], dot_text: str, dot_note: str = ""
         body.append('<h2 id="counterexamples">Counterexamples</h2>')
         for n, o in cexs:
             body.extend(_timeline(n, o))
-    return _page(title, body)
+    return page(title, body)
 
 
 def _table(doc: dict) -> list[str]:
@@ -251,6 +255,25 @@ def _env(env: dict) -> str:
     return _cell([f"{k} = {v}" for k, v in env.items()])
 
 
+def timeline_head(control: bool = True, extra: tuple = ()) -> str:
+    """The timeline table's opening and head row: a row per step, its
+    environment before and after, percepts, rule firings, actions (and the
+    control actions when ``control``), then the ``extra`` columns."""
+    heads = ["step", "env before (ε)", "percepts", "rule firings", "actions"] + (["control actions"] if control else [])
+    heads += ["env after (ε′)", *extra]
+    return '<table class="timeline"><thead><tr>' + "".join(f"<th>{esc(h)}</th>" for h in heads) + "</tr></thead>"
+
+
+def step_cells(s: dict, firings: list, control: bool = True) -> str:
+    """A timeline row's cells after the step's own: ``s`` a step as a
+    counterexample (or a monitored log) has it, ``firings`` as text."""
+    return (f"<td>{_env(s.get('env', {}))}</td>"
+            f"<td>{_cell(s.get('percepts', [])) if s.get('percepts') else '[]'}</td><td>{_cell(firings)}</td>"
+            f"<td>{_cell(s.get('actions', [])) if s.get('actions') else '()'}</td>"
+            + (f"<td>{_cell(s.get('control', []))}</td>" if control else "")
+            + f"<td>{_env(s.get('env_after', {}))}</td>")
+
+
 def _timeline(n: int, o: dict) -> list[str]:
     cex = o["counterexample"]
     steps = cex["steps"]
@@ -259,9 +282,7 @@ def _timeline(n: int, o: dict) -> list[str]:
     out = [f'<section class="counterexample" id="{_anchor(n)}" data-id="{esc(o["id"])}">',
            f"<h3>{esc(obligation_title(o))}: refuted</h3>",
            f"<p>{esc(o['method'])}</p>",
-           '<table class="timeline">',
-           "<thead><tr><th>step</th><th>env before (ε)</th><th>percepts</th><th>rule firings</th><th>actions</th>"
-           "<th>control actions</th><th>env after (ε′)</th></tr></thead>", "<tbody>"]
+           timeline_head(), "<tbody>"]
     for k, s in enumerate(steps, start=1):
         classes = ["step"] + (["loop-start"] if k == loop and not cex.get("stops") else []) + (["violation"] if k == bad else [])
         mark = f"{k}" + (' <span class="loop-mark" title="the loop goes back to this step">↺</span>' if "loop-start" in classes else "")
@@ -270,10 +291,7 @@ def _timeline(n: int, o: dict) -> list[str]:
         firings = [f"{f['call']} rule {f['rule']}" for f in s.get("firings", [])]
         if s.get("stuck_call"):
             firings.append(f"{s['stuck_call']}: no rule can fire")
-        out.append(f'<tr class="{" ".join(classes)}" data-step="{k}"><td>{mark}</td><td>{_env(s.get("env", {}))}</td>'
-                   f"<td>{_cell(s.get('percepts', [])) if s.get('percepts') else '[]'}</td><td>{_cell(firings)}</td>"
-                   f"<td>{_cell(s.get('actions', [])) if s.get('actions') else '()'}</td><td>{_cell(s.get('control', []))}</td>"
-                   f"<td>{_env(s.get('env_after', {}))}</td></tr>")
+        out.append(f'<tr class="{" ".join(classes)}" data-step="{k}"><td>{mark}</td>{step_cells(s, firings)}</tr>')
     out += ["</tbody>", "</table>"]
     if cex.get("stops"):
         stop = cex["stops"]
@@ -323,11 +341,19 @@ def env_plots(cex: dict, width: int = 320, height: int = 110) -> list[str]:
             values.append(number(s.get("env_after", {}).get(name, "")))
         if not any(v is not None for v in values) or any(v is None for v in values):
             continue
-        out.append(_plot(name, values, cex["loop_start"], width, height))
+        labels = [("ε" if i % 2 == 0 else "ε′") + str(i // 2 + 1) for i in range(len(values))]
+        out.append(plot_svg(name, values, labels, width, height, loop_start=cex["loop_start"]))
     return out
 
 
-def _plot(name: str, values: list[Fraction], loop_start: int, width: int, height: int) -> str:
+def plot_svg(name: str, values: list[Fraction], labels: list[str], width: int, height: int,
+             loop_start: Optional[int] = None, marked: Optional[dict] = None, breaks: tuple = (),
+             what: str = "the lasso") -> str:
+    """An SVG line plot of ``values`` (position i labelled ``labels[i]``):
+    with ``loop_start``, the loop-back as a dashed arrow to that step's first
+    ε; ``marked`` maps a position to a note and draws a red line there
+    (``line.violation-mark``); ``breaks`` are the positions after which
+    positions were left out (a grey dashed line)."""
     left, right, top, bottom = 44, 12, 18, 22
     lo, hi = min(values), max(values)
     span = (hi - lo) or Fraction(1)
@@ -341,21 +367,29 @@ def _plot(name: str, values: list[Fraction], loop_start: int, width: int, height
 
     points = " ".join(f"{x(i):.1f},{y(v):.1f}" for i, v in enumerate(values))
     parts = [f'<svg class="env-plot" data-var="{esc(name)}" xmlns="http://www.w3.org/2000/svg" width="{width}" '
-             f'height="{height}" viewBox="0 0 {width} {height}" role="img" aria-label="{esc(name)} over the lasso">',
+             f'height="{height}" viewBox="0 0 {width} {height}" role="img" aria-label="{esc(name)} over {esc(what)}">',
              f'<text x="{left}" y="12" font-size="11" font-family="sans-serif">{esc(name)}</text>',
              f'<text x="4" y="{top + 4}" font-size="9" font-family="sans-serif">{esc(_num_text(hi))}</text>',
              f'<text x="4" y="{height - bottom}" font-size="9" font-family="sans-serif">{esc(_num_text(lo))}</text>',
              f'<line x1="{left}" y1="{height - bottom}" x2="{width - right}" y2="{height - bottom}" stroke="#bbb"/>',
              f'<polyline fill="none" stroke="#3366cc" stroke-width="1.5" points="{points}"/>']
+    for i in breaks:
+        mid = (x(i) + x(i + 1)) / 2
+        parts.append(f'<line class="elided" x1="{mid:.1f}" y1="{top}" x2="{mid:.1f}" y2="{height - bottom}" stroke="#999" '
+                     f'stroke-dasharray="2,3"><title>steps left out</title></line>')
+    for i, note in (marked or {}).items():
+        parts.append(f'<line class="violation-mark" x1="{x(i):.1f}" y1="{top}" x2="{x(i):.1f}" y2="{height - bottom}" '
+                     f'stroke="#b42318" stroke-width="1.5"><title>{esc(note)}</title></line>')
     for i, v in enumerate(values):
-        label = ("ε" if i % 2 == 0 else "ε′") + str(i // 2 + 1)
+        label = labels[i]
         parts.append(f'<circle cx="{x(i):.1f}" cy="{y(v):.1f}" r="2.5" fill="#3366cc"><title>{esc(label)}: {esc(_num_text(v))}</title></circle>')
         if n <= 16:
             parts.append(f'<text x="{x(i):.1f}" y="{height - 8}" font-size="8" text-anchor="middle" font-family="sans-serif">{esc(label)}</text>')
-    back = 2 * (loop_start - 1)
-    ax, bx = x(n - 1), x(back)
-    parts.append(f'<path d="M{ax:.1f},{height - bottom + 2} C{ax:.1f},{height - 2} {bx:.1f},{height - 2} {bx:.1f},{height - bottom + 2}" '
-                 f'fill="none" stroke="#999" stroke-dasharray="3,2"><title>the loop goes back to step {loop_start}</title></path>')
+    if loop_start is not None:
+        back = 2 * (loop_start - 1)
+        ax, bx = x(n - 1), x(back)
+        parts.append(f'<path d="M{ax:.1f},{height - bottom + 2} C{ax:.1f},{height - 2} {bx:.1f},{height - 2} {bx:.1f},{height - bottom + 2}" '
+                     f'fill="none" stroke="#999" stroke-dasharray="3,2"><title>the loop goes back to step {loop_start}</title></path>')
     parts.append("</svg>")
     return "".join(parts)
 
@@ -471,4 +505,4 @@ def derivation_page(derivations, result) -> str:
         used = f" Assumptions used: {esc(_label_words(d.labels))}." if d.labels else ""
         body.append("<p>" + ("∎" if d.status == "proved" else f'<span class="failed">{esc(d.status)}</span>') + used + "</p>")
         body.append("</section>")
-    return _page(title, body)
+    return page(title, body)
