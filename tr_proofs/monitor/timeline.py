@@ -13,7 +13,8 @@ whatever the log's length:
   ones are counted, not shown);
 * for each eventuality open now (a progression has finitely many residuals,
   so finitely many open at once), the steps within ``around`` of its start;
-  dropped when it is fulfilled, shown when it is still open at the end.
+  dropped when it is fulfilled, shown when it is still open at the end
+  (with the last ``around`` steps of the log, where its band ends).
 
 A kept step is a reference to what the monitor decoded (the log's step and
 its evaluated state), printed only when the page is written.
@@ -107,6 +108,9 @@ class Timeline:
                 self.pending.append({"label": r.label, "open": p["open"], "since_step": p["since_step"],
                                      "since_time": p["since_time"], "seconds": p["seconds"]})
         self.tentative.clear()
+        if self.pending:  # the band of a pending eventuality runs to the end: show where it ends
+            for k, time, item in list(self.ring)[1:]:
+                self._keep(k, time, item)
 
     def elided(self, shown: list[int]) -> list[tuple[int, int]]:
         """The ranges of steps (first, last) of the log not in ``shown``
