@@ -140,3 +140,29 @@ def test_the_explain_page_shows_the_derivation_steps_in_order(explained):
     first = opened.page.locator("section.derivation li.step math").first
     box = first.bounding_box()
     assert box is not None and box["width"] > 20
+
+
+def test_the_monitor_page_of_the_slip_log_highlights_the_violated_step(browser, tmp_path):
+    from conftest import REPO
+    from tr_proofs.cli import main
+
+    code = main(["monitor", str(REPO / "theories" / "bottle_robot.tr"), "--log",
+                 str(REPO / "docs" / "monitor" / "bottle_robot_slip.jsonl"), "--html", str(tmp_path), "--json"])
+    assert code == 1
+    opened = Opened(browser, tmp_path / "index.html")
+    try:
+        assert opened.errors == []
+        assert all(url.startswith("file:") for url in opened.requests), opened.requests
+        bad = opened.page.locator("table.timeline tr.violation")
+        assert bad.count() == 1 and bad.get_attribute("data-step") == "2"
+        assert "(1) violated" in bad.locator("td").last.inner_text()
+        # highlighted: its cells are drawn in the violation colour, unlike the next step's
+        colour = bad.locator("td").first.evaluate("td => getComputedStyle(td).backgroundColor")
+        plain = opened.page.locator('table.timeline tr[data-step="3"] td').first.evaluate(
+            "td => getComputedStyle(td).backgroundColor")
+        assert colour == "rgb(253, 226, 225)" and plain != colour
+        row = opened.page.locator('table.assumptions tr[data-label="(1)"]')
+        assert row.get_attribute("data-status") == "violated"
+        assert opened.page.locator('svg.env-plot[data-var="rot_spd"] line.violation-mark').count() == 1
+    finally:
+        opened.page.close()
