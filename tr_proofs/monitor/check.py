@@ -453,6 +453,9 @@ class Monitor:
         across = bool(self.state_windows or self.env_windows)
         state_progressions, env_progressions = self.state_progressions, self.env_progressions
         timeline = self.timeline
+        progressions = state_progressions + env_progressions
+        seen = [(None, None)] * len(progressions)
+        eventualities: dict = {}
         prev_key = prev_state = prev_raw = None
         first_time = last_time = None
         count = 0
@@ -520,9 +523,12 @@ class Monitor:
                         self._progression_violation(r, raw, state, origin, "ε")
                     for origin in m.read(v1, (2 * n + 1, n, t)):
                         self._progression_violation(r, raw, state, origin, "ε′")
-            if timeline is not None:
-                for r, m in state_progressions + env_progressions:
-                    timeline.open(r.label, _open_starts(m))
+            if timeline is not None and progressions:
+                for k, (r, m) in enumerate(progressions):
+                    now = (m.rid, m.origins)
+                    if seen[k][0] != now[0] or seen[k][1] is not now[1]:  # the residual or its origins changed
+                        seen[k] = now
+                        timeline.open(r.label, _open_starts(m, eventualities))
             prev_key, prev_state, prev_raw = key, state, raw
             last_time = t
         for r, _ in self.assertions:
@@ -613,10 +619,16 @@ def _same_tuple(a: tuple, b: tuple) -> bool:
     return len(a) == len(b) and sorted(term_key(x) for x in a) == sorted(term_key(x) for x in b)
 
 
-def _open_starts(m: Progression) -> set:
+def _open_starts(m: Progression, eventualities: dict) -> set:
     """The start steps of the eventualities ``m`` has open (what
-    :meth:`Progression.pending` would report if the log ended here)."""
-    return {o[1] for c, o in zip(m.residual, m.origins) if o is not None and c[0] != "G" and has_eventuality(c)}
+    :meth:`Progression.pending` would report if the log ended here);
+    ``eventualities`` caches which conjuncts of each residual they are."""
+    key = (id(m), m.rid)
+    which = eventualities.get(key)
+    if which is None:
+        which = eventualities[key] = tuple(k for k, c in enumerate(m.residual) if c[0] != "G" and has_eventuality(c))
+    origins = m.origins
+    return {origins[k][1] for k in which if origins[k] is not None}
 
 
 def _valuation(m: Progression, truth) -> int:

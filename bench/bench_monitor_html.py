@@ -1,0 +1,106 @@
+"""What ``tr-prove monitor --html`` costs on a long log: speed and memory.
+
+    .venv/bin/python bench/bench_monitor_html.py [--steps N]
+
+Writes a JSON Lines log of N steps (default 10^6) of the paper's robot with a
+slip (a violation of (1)) every 100,000 steps and a spin at the end (so (4)
+is pending), then, each in a fresh process, checks it:
+
+* the floor: the monitor without ``--html`` (the same pass, no timeline);
+* the monitor keeping the timeline and writing the page, on the first tenth
+  of the log and on the whole log.
+
+It prints steps per second (CPU time of that process), the peak resident
+memory each run added, the page's size and rows, and the ratio to the floor.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+THEORY = REPO / "theories" / "bottle_robot.tr"
+
+RUN = r"""
+import itertools, json, resource, sys, time
+from tr_proofs.logic.theory import load_theory
+from tr_proofs.monitor.check import Monitor
+from tr_proofs.monitor.decode import Decoder
+from tr_proofs.monitor.formats import open_log
+from tr_proofs.monitor.timeline import Timeline
+from tr_proofs.report.monitor_html import monitor_page
+theory_path, path, limit, html = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+theory = load_theory(theory_path)
+steps = open_log(path, list(theory.env))
+if limit:
+    steps = itertools.islice(steps, limit)
+timeline = Timeline() if html else None
+monitor = Monitor(theory, theory.task, Decoder(theory, path), timeline)
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+c0 = time.process_time()
+result = monitor.run(steps)
+size = rows = 0
+if html:
+    kept = {k: monitor.describe(*item) for k, item in timeline.kept.items()}
+    text = monitor_page(result.to_json(), kept, timeline)
+    size, rows = len(text.encode("utf-8")), text.count("<tr class=")
+c1 = time.process_time()
+print(json.dumps({"steps": result.steps, "cpu": c1 - c0, "base_kib": base, "size": size, "rows": rows,
+                  "peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                  "violations": sum(a.violations for a in result.assumptions)}))
+"""
+
+
+def measure(*args) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", RUN, *map(str, args)], capture_output=True, text=True, env=env, check=True)
+    return json.loads(out.stdout)
+
+
+def line(name: str, m: dict) -> str:
+    page = f", page {m['size'] / 1024:.0f} KiB, {m['rows']} rows" if m["size"] else ""
+    return (f"{name:<36} {m['steps']:>9,} steps  {m['steps'] / m['cpu']:>10,.0f} steps/s cpu  "
+            f"+{(m['peak_kib'] - m['base_kib']) / 1024:.1f} MiB resident during the run{page}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=1_000_000, help="steps in the generated log (default 10^6)")
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(REPO))
+    from tr_proofs.monitor.simulated import robot_run
+
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(tmp) / "bottle_robot.jsonl"
+        # a slip where the robot turns right at 0.5 (step 75 of the 60-step cycle, and every 60 k after),
+        # the next step reading the slipped speed
+        slips = {75 + 60 * (j * 100_000 // 60) for j in range(max(args.steps // 100_000, 1))}
+        with open(log, "w", encoding="utf-8") as fh:
+            for number, record in enumerate(robot_run(args.steps, spin_at_end=125), start=1):
+                if number in slips:
+                    record["env_after"]["rot_spd"] = 0.4
+                if number - 1 in slips:
+                    record["env"]["rot_spd"] = 0.4
+                fh.write(json.dumps(record) + "\n")
+        print(f"log: {len(slips)} slips, {args.steps + 125:,} steps (the last 125 spinning); theory {THEORY.relative_to(REPO)}")
+        floor = measure(THEORY, log, 0, 0)
+        tenth = measure(THEORY, log, max(args.steps // 10, 1), 1)
+        full = measure(THEORY, log, 0, 1)
+        print(line("floor: monitor without --html", floor))
+        print(line("--html, first tenth of the log", tenth))
+        print(line("--html, the whole log", full))
+        print(f"violations found: {full['violations']}; ratio --html / floor (cpu): {floor['cpu'] / full['cpu']:.2f}")
+        grown = (full["peak_kib"] - full["base_kib"]) - (tenth["peak_kib"] - tenth["base_kib"])
+        print(f"peak resident memory, 10x the steps: {grown / 1024:+.1f} MiB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
