@@ -10,7 +10,10 @@ log line that does not read is reported at FILE:LINE:COL).
 
 from __future__ import annotations
 
+import os
+
 from ..diagnostics import InputError
+from ..files import check_output, prepare_output_dir, write_atomic
 
 EXIT_OK, EXIT_VIOLATED = 0, 1
 
@@ -34,16 +37,14 @@ def run(args, out) -> int:
     from ..monitor.decode import Decoder
     from ..monitor.formats import open_log
     from ..monitor.report import format_report
+    from ..monitor.timeline import Timeline
+    from ..report.monitor_html import monitor_page
     from ..runtime.evaluate import check_task
     from ..runtime.solve import Solver
     from ..syntax.parser import parse_term
 
     index = None
     if args.html:
-        import os
-
-        from ..files import check_output, prepare_output_dir
-
         prepare_output_dir(args.html, "--html")
         index = os.path.join(args.html, "index.html")
         check_output(index, [args.theory, args.log] + ([args.mapping] if args.mapping else []), "--html")
@@ -53,19 +54,12 @@ def run(args, out) -> int:
         raise InputError.at(None, f"{args.theory} has no task", "add a `task CALL` line to the theory, or give --task CALL")
     task = check_task(theory.program, task, Solver(theory.program))
     log = open_log(args.log, list(theory.env), args.format, args.mapping)
-    timeline = None
-    if index is not None:
-        from ..monitor.timeline import Timeline
-
-        timeline = Timeline()
+    timeline = Timeline() if index is not None else None
     monitor = Monitor(theory, task, Decoder(theory, args.log), timeline)
     result = monitor.run(log)
     if result.steps == 0:
         raise InputError.at(None, f"{args.log} holds no step: there is nothing to check")
     if index is not None:
-        from ..files import write_atomic
-        from ..report.monitor_html import monitor_page
-
         rows = {k: monitor.describe(*item) for k, item in timeline.kept.items()}
         write_atomic(index, monitor_page(result.to_json(), rows, timeline))
         if not out.json_mode:

@@ -351,7 +351,7 @@ def plot_svg(name: str, values: list[Fraction], labels: list[str], width: int, h
              what: str = "the lasso") -> str:
     """An SVG line plot of ``values`` (position i labelled ``labels[i]``):
     with ``loop_start``, the loop-back as a dashed arrow to that step's first
-    ε; ``marked`` maps a position to a note and draws a red line there
+    ε; ``marked`` maps a position (a half one: between two) to a note and draws a red line there
     (``line.violation-mark``); ``breaks`` are the positions after which
     positions were left out (a grey dashed line)."""
     left, right, top, bottom = 44, 12, 18, 22

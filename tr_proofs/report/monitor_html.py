@@ -156,7 +156,7 @@ def _row(k: int, f: dict, labels: list, pending: list) -> str:
 def _plots(shown: list, rows: dict, marks: dict, gap_starts: set, width: int = 480, height: int = 120) -> list[str]:
     names = list(dict.fromkeys(n for k in shown for n in list(rows[k]["env"]) + list(rows[k]["env_after"])))
     breaks = tuple(2 * i + 1 for i, k in enumerate(shown[:-1]) if k + 1 in gap_starts)
-    marked = {2 * i: f"step {k}: {', '.join(marks[k])} violated" for i, k in enumerate(shown) if k in marks}
+    marked = {2 * i + 0.5: f"step {k}: {', '.join(marks[k])} violated" for i, k in enumerate(shown) if k in marks}
     out = []
     for name in names:
         values = []
