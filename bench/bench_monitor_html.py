@@ -11,7 +11,9 @@ is pending), then, each in a fresh process, checks it:
   of the log and on the whole log.
 
 It prints steps per second (CPU time of that process), the peak resident
-memory each run added, the page's size and rows, and the ratio to the floor.
+memory of each run and how much the run added, the page's size and rows, the
+ratio to the floor, and (unless ``--no-heap``) the peak of the Python heap
+allocated during the two ``--html`` runs, measured again under tracemalloc.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from tr_proofs.monitor.decode import Decoder
 from tr_proofs.monitor.formats import open_log
 from tr_proofs.monitor.timeline import Timeline
 from tr_proofs.report.monitor_html import monitor_page
-theory_path, path, limit, html = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+theory_path, path, limit, html, traced = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1", sys.argv[5] == "1"
 theory = load_theory(theory_path)
 steps = open_log(path, list(theory.env))
 if limit:
@@ -44,6 +46,9 @@ if limit:
 timeline = Timeline() if html else None
 monitor = Monitor(theory, theory.task, Decoder(theory, path), timeline)
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+if traced:
+    import tracemalloc
+    tracemalloc.start()
 c0 = time.process_time()
 result = monitor.run(steps)
 size = rows = 0
@@ -52,7 +57,8 @@ if html:
     text = monitor_page(result.to_json(), kept, timeline)
     size, rows = len(text.encode("utf-8")), text.count("<tr class=")
 c1 = time.process_time()
-print(json.dumps({"steps": result.steps, "cpu": c1 - c0, "base_kib": base, "size": size, "rows": rows,
+heap = tracemalloc.get_traced_memory()[1] if traced else None
+print(json.dumps({"steps": result.steps, "cpu": c1 - c0, "base_kib": base, "size": size, "rows": rows, "heap_peak": heap,
                   "peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
                   "violations": sum(a.violations for a in result.assumptions)}))
 """
@@ -67,12 +73,13 @@ def measure(*args) -> dict:
 def line(name: str, m: dict) -> str:
     page = f", page {m['size'] / 1024:.0f} KiB, {m['rows']} rows" if m["size"] else ""
     return (f"{name:<36} {m['steps']:>9,} steps  {m['steps'] / m['cpu']:>10,.0f} steps/s cpu  "
-            f"+{(m['peak_kib'] - m['base_kib']) / 1024:.1f} MiB resident during the run{page}")
+            f"peak {m['peak_kib'] / 1024:.1f} MiB resident (+{(m['peak_kib'] - m['base_kib']) / 1024:.1f} during the run){page}")
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1_000_000, help="steps in the generated log (default 10^6)")
+    parser.add_argument("--no-heap", action="store_true", help="skip the two runs under tracemalloc (slower) that measure the heap")
     args = parser.parse_args(argv)
     sys.path.insert(0, str(REPO))
     from tr_proofs.monitor.simulated import robot_run
@@ -90,15 +97,19 @@ def main(argv=None) -> int:
                     record["env"]["rot_spd"] = 0.4
                 fh.write(json.dumps(record) + "\n")
         print(f"log: {len(slips)} slips, {args.steps + 125:,} steps (the last 125 spinning); theory {THEORY.relative_to(REPO)}")
-        floor = measure(THEORY, log, 0, 0)
-        tenth = measure(THEORY, log, max(args.steps // 10, 1), 1)
-        full = measure(THEORY, log, 0, 1)
+        floor = measure(THEORY, log, 0, 0, 0)
+        tenth = measure(THEORY, log, max(args.steps // 10, 1), 1, 0)
+        full = measure(THEORY, log, 0, 1, 0)
         print(line("floor: monitor without --html", floor))
         print(line("--html, first tenth of the log", tenth))
         print(line("--html, the whole log", full))
         print(f"violations found: {full['violations']}; ratio --html / floor (cpu): {floor['cpu'] / full['cpu']:.2f}")
         grown = (full["peak_kib"] - full["base_kib"]) - (tenth["peak_kib"] - tenth["base_kib"])
         print(f"peak resident memory, 10x the steps: {grown / 1024:+.1f} MiB")
+        if not args.no_heap:
+            heaps = [measure(THEORY, log, limit, 1, 1)["heap_peak"] for limit in (max(args.steps // 10, 1), 0)]
+            print(f"peak Python heap allocated during the run and the page (tracemalloc, separate runs, --html): "
+                  f"{heaps[0] / 2**20:.2f} MiB for the first tenth, {heaps[1] / 2**20:.2f} MiB for the whole log")
     return 0
 
 
