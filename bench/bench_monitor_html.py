@@ -2,13 +2,14 @@
 
     .venv/bin/python bench/bench_monitor_html.py [--steps N]
 
-Writes a JSON Lines log of N steps (default 10^6) of the paper's robot with a
-slip (a violation of (1)) every 100,000 steps and a spin at the end (so (4)
-is pending), then, each in a fresh process, checks it:
+Writes two JSON Lines logs of the paper's robot, of N steps (default 10^6)
+and of N/10, each with 10 slips (violations of (1)) spread over it and a spin
+at the end (so (4) is pending), then, each in a fresh process, checks them:
 
-* the floor: the monitor without ``--html`` (the same pass, no timeline);
-* the monitor keeping the timeline and writing the page, on the first tenth
-  of the log and on the whole log.
+* the floor: the long log by the monitor without ``--html`` (the same pass,
+  no timeline);
+* the monitor keeping the timeline and writing the page, on the short log and
+  on the long one (the same page but for the step numbers).
 
 It prints steps per second (CPU time of that process), the peak resident
 memory of each run and how much the run added, the page's size and rows, the
@@ -76,6 +77,20 @@ def line(name: str, m: dict) -> str:
             f"peak {m['peak_kib'] / 1024:.1f} MiB resident (+{(m['peak_kib'] - m['base_kib']) / 1024:.1f} during the run){page}")
 
 
+def write_log(path: Path, robot_run, steps: int) -> Path:
+    """``steps`` steps of the robot with 10 slips spread over them (each where the robot turns right at 0.5:
+    step 75 of the 60-step cycle, or 60 k after; the next step reads the slipped speed), then 125 of spinning."""
+    slips = {75 + 60 * (j * (steps // 10) // 60) for j in range(10)}
+    with open(path, "w", encoding="utf-8") as fh:
+        for number, record in enumerate(robot_run(steps, spin_at_end=125), start=1):
+            if number in slips:
+                record["env_after"]["rot_spd"] = 0.4
+            if number - 1 in slips:
+                record["env"]["rot_spd"] = 0.4
+            fh.write(json.dumps(record) + "\n")
+    return path
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1_000_000, help="steps in the generated log (default 10^6)")
@@ -85,31 +100,26 @@ def main(argv=None) -> int:
     from tr_proofs.monitor.simulated import robot_run
 
     with tempfile.TemporaryDirectory() as tmp:
-        log = Path(tmp) / "bottle_robot.jsonl"
-        # a slip where the robot turns right at 0.5 (step 75 of the 60-step cycle, and every 60 k after),
-        # the next step reading the slipped speed
-        slips = {75 + 60 * (j * 100_000 // 60) for j in range(max(args.steps // 100_000, 1))}
-        with open(log, "w", encoding="utf-8") as fh:
-            for number, record in enumerate(robot_run(args.steps, spin_at_end=125), start=1):
-                if number in slips:
-                    record["env_after"]["rot_spd"] = 0.4
-                if number - 1 in slips:
-                    record["env"]["rot_spd"] = 0.4
-                fh.write(json.dumps(record) + "\n")
-        print(f"log: {len(slips)} slips, {args.steps + 125:,} steps (the last 125 spinning); theory {THEORY.relative_to(REPO)}")
+        # the same 10 slips and the same pending (4) in a log of N steps and in one of N/10: what --html keeps
+        # may grow with what it shows (bounded: 100 violations at most), not with the steps
+        log = write_log(Path(tmp) / "long.jsonl", robot_run, args.steps)
+        short = write_log(Path(tmp) / "short.jsonl", robot_run, max(args.steps // 10, 1000))
+        print(f"logs: {args.steps + 125:,} and {max(args.steps // 10, 1000) + 125:,} steps, each with 10 slips (a violation "
+              f"of (1)) and ending in 125 steps of spinning ((4) pending); theory {THEORY.relative_to(REPO)}")
         floor = measure(THEORY, log, 0, 0, 0)
-        tenth = measure(THEORY, log, max(args.steps // 10, 1), 1, 0)
+        tenth = measure(THEORY, short, 0, 1, 0)
         full = measure(THEORY, log, 0, 1, 0)
         print(line("floor: monitor without --html", floor))
-        print(line("--html, first tenth of the log", tenth))
-        print(line("--html, the whole log", full))
-        print(f"violations found: {full['violations']}; ratio --html / floor (cpu): {floor['cpu'] / full['cpu']:.2f}")
+        print(line("--html, the short log", tenth))
+        print(line("--html, the long log", full))
+        print(f"violations found: {tenth['violations']} and {full['violations']}; "
+              f"ratio --html / floor on the long log (cpu): {floor['cpu'] / full['cpu']:.2f}")
         grown = (full["peak_kib"] - full["base_kib"]) - (tenth["peak_kib"] - tenth["base_kib"])
         print(f"peak resident memory, 10x the steps: {grown / 1024:+.1f} MiB")
         if not args.no_heap:
-            heaps = [measure(THEORY, log, limit, 1, 1)["heap_peak"] for limit in (max(args.steps // 10, 1), 0)]
+            heaps = [measure(THEORY, path, 0, 1, 1)["heap_peak"] for path in (short, log)]
             print(f"peak Python heap allocated during the run and the page (tracemalloc, separate runs, --html): "
-                  f"{heaps[0] / 2**20:.2f} MiB for the first tenth, {heaps[1] / 2**20:.2f} MiB for the whole log")
+                  f"{heaps[0] / 2**20:.2f} MiB for the short log, {heaps[1] / 2**20:.2f} MiB for the long one")
     return 0
 
 
