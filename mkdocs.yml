@@ -39,6 +39,7 @@ nav:
       - Obligations per rule: obligations.md
       - Pictures and pages: reports.md
       - Logged runs (monitor): monitor.md
+      - In the editor: editors.md
   - References:
       - The language: language.md
       - Proof scripts (tactics): tactics.md

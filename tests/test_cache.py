@@ -202,7 +202,8 @@ def test_the_command_replays_an_unchanged_run_and_no_cache_bypasses_it(work, tmp
     cache_dir = tmp_path / "cache"
     script = str(work / "s.trp")
     none = tr_prove(["check", "--no-cache", script], cache_dir)
-    assert none.returncode == 0 and not cache_dir.exists()
+    # no verdict kept (the directory may hold the parser's tables, syntax/tables.py)
+    assert none.returncode == 0 and not any((cache_dir / kind).exists() for kind in ("run", "theorem", "vacuity"))
     cold = tr_prove(["check", script], cache_dir)
     warm = tr_prove(["check", script], cache_dir)
     assert cold.returncode == warm.returncode == 0
@@ -223,7 +224,10 @@ def test_obligations_replays_an_unchanged_theory_only(work, tmp_path):
     assert "from the proof cache" not in other.stderr
     edit(work / "t.tr", "assume (seen) sensor: x > 5 |- bel p()\n", "")
     changed = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
-    assert "from the proof cache" not in changed.stderr and changed.stdout != cold.stdout
+    # discharged again (the verdicts may be the same: only the times would differ)
+    assert "from the proof cache" not in changed.stderr
+    again = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
+    assert "from the proof cache" in again.stderr and again.stdout == changed.stdout
 
 
 
