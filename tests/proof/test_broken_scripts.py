@@ -10,6 +10,8 @@ import shutil
 
 import pytest
 
+from tr_proofs.diagnostics import InputError
+
 from catalogue import BROKEN_SCRIPTS, BrokenScript, THEORIES
 from tr_proofs.cli import main
 from tr_proofs.proof.checker import check_script
@@ -30,9 +32,27 @@ def checked(project):
     def check(broken: BrokenScript):
         if broken.name not in done:
             path = broken.write(project)
-            done[broken.name] = (path, check_script(str(path)))
+            try:
+                done[broken.name] = (path, check_script(str(path)))
+            except InputError as exc:  # a name that does not resolve: bad input, before any step
+                done[broken.name] = (path, Unresolved(exc.diagnostics))
         return done[broken.name]
     return check
+
+
+class Unresolved:
+    """What check_script says of a script whose formulas do not resolve: its
+    errors (it raises them as InputError, exit 2)."""
+
+    def __init__(self, errors):
+        self.errors = list(errors)
+
+    def ok(self) -> bool:
+        return False
+
+
+#: the mistakes in a formula's names: bad input (exit 2), reported before any step runs
+UNRESOLVED = ("procedure_typo", "env_typo")
 
 
 def line_of(text: str, fragment: str) -> int:
@@ -67,7 +87,7 @@ def test_the_step_table_is_never_garbled(project, broken: BrokenScript, capsys):
     path = broken.write(project)
     code = main(["check", str(path)])
     out = capsys.readouterr().out
-    assert code == 1
+    assert code == (2 if broken.name in UNRESOLVED else 1)
     for row in out.splitlines():
         if row.strip()[:1].isdigit():
             kind = row.split()[2]

@@ -47,7 +47,9 @@ def test_an_unused_definition_in_error_fails_the_check_and_the_summary_says_so(t
     path = tmp_path / "s.trp"
     path.write_text(f'theory "{THEORIES / "battery_robot.tr"}"\ndefine bad = batery = 100\n'
                     "theorem full: battery = 100\nproof\n  show battery = 100 at 0 by (init)\nqed\n")
-    assert main(["check", str(path)]) == 1
+    # a formula that does not resolve is bad input (exit 2), found before any
+    # step runs: no "1/1 theorems proved" that hides it
+    assert main(["check", str(path)]) == 2
     out = capsys.readouterr()
-    assert "1/1 theorems proved, but 1 error elsewhere in the script (failing the check)" in out.out
+    assert "theorems proved" not in out.out
     assert "did you mean battery?" in out.err and ":2:14: error:" in out.err

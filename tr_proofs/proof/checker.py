@@ -416,7 +416,9 @@ class Checker:
             try:
                 self.prepare(f, span, dict(above))
             except InputError as exc:
-                errors.extend(exc.diagnostics)
+                for d in exc.diagnostics:  # with a near name for the bad word, as a failed step has
+                    where, hint = self._bad_token(d)
+                    errors.append(Diagnostic(d.severity, d.message, where, hint))
                 return False
             return True
 
