@@ -77,8 +77,7 @@ def progress_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings
             continue
         for a, thm in physics_attempts(kt, r, settings):
             if not isinstance(thm, Theorem):
-                cond, goal, _ = progress_shape(a.formula)
-                tried.append(physics_attempt_note(a, r, thm, cond, goal))
+                tried.append(physics_attempt_note(a, r, thm))
                 continue
             if antecedent is None:
                 thm = eventually_from_progress(thm)
@@ -126,8 +125,7 @@ def physics_regression(kt: KernelTheory, r: L.Formula, settings: SolverSettings,
     for a, thm in physics_attempts(kt, r, settings):
         if isinstance(thm, Theorem):
             return thm, shaped
-        cond, goal, _ = progress_shape(a.formula)
-        tried.append(physics_attempt_note(a, r, thm, cond, goal))
+        tried.append(physics_attempt_note(a, r, thm))
     if not shaped:
         tried.append(f"physics progress: no physics assumption of the form {PROGRESS_SHAPES}")
     return None, shaped
@@ -173,8 +171,7 @@ def auto_closed(kt: KernelTheory, f: L.Formula, settings: SolverSettings, *, max
         for a, th in physics_attempts(kt, f.arg.left, settings):
             if isinstance(th, Theorem):
                 return th, tried
-            cond, goal, _ = progress_shape(a.formula)
-            tried.append(physics_attempt_note(a, f.arg.left, th, cond, goal))
+            tried.append(physics_attempt_note(a, f.arg.left, th))
     if inductive_body(f) is not None:
         for k in range(1, max_k + 1):
             th = k_induction(kt, f, k, settings)

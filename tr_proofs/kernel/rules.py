@@ -146,15 +146,8 @@ def inconsistent_prefix(kt: KernelTheory, k: int,
     if k < 1:
         raise RuleError("inconsistent prefix", f"a prefix needs at least one state, not {k}")
     q, _left_out = TraceEncoder(encoding).prefix_query(k)
-    v = discharge(q, settings)
-    checks = [_check(q, v)]
-    if not v.unsat:
-        return Failure(f"a prefix of {k} states is {'possible' if v.status == 'sat' else _word(v)}", v, checks)
-    bounded = _restricted(encoding)
-    if bounded:
-        return Failure(bounded, None, checks, bounded=True)
-    return Theorem(_KERNEL, kt, L.Always(L.BoolConst(False)), rule=f"inconsistent prefix (k = {k})",
-                   labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
+    return _closed(kt, q, settings, L.Always(L.BoolConst(False)), f"inconsistent prefix (k = {k})",
+                   lambda v: f"a prefix of {k} states is {'possible' if v.status == 'sat' else _word(v)}")
 
 
 def state_validity(kt: KernelTheory, body: L.Formula,
@@ -167,15 +160,7 @@ def state_validity(kt: KernelTheory, body: L.Formula,
     q = SolverQuery("state validity")
     te.add_state(q, 0)
     q.goal.append(z3.Not(encoding.state_formula(body, 0, {})))
-    v = discharge(q, settings)
-    checks = [_check(q, v)]
-    if not v.unsat:
-        return Failure(f"the state formula is {_word(v)}", v, checks)
-    bounded = _restricted(encoding)
-    if bounded:
-        return Failure(bounded, None, checks, bounded=True)
-    return Theorem(_KERNEL, kt, L.Always(body), rule="state validity", labels=_with_bounds(encoding, v.labels_used),
-                   checks=tuple(checks))
+    return _closed(kt, q, settings, L.Always(body), "state validity", lambda v: f"the state formula is {_word(v)}")
 
 
 def initial_state(kt: KernelTheory, body: L.Formula,
@@ -188,15 +173,24 @@ def initial_state(kt: KernelTheory, body: L.Formula,
         raise RuleError("initial state", "the initial-state rule applies to a temporal-free formula")
     q = TraceEncoder(encoding).base_query(body, 1)
     q.description = "initial state"
+    return _closed(kt, q, settings, body, "initial state", lambda v: f"the formula at state 0 is {_word(v)}")
+
+
+def _closed(kt: KernelTheory, q: SolverQuery, settings: SolverSettings, formula: L.Formula, rule: str,
+            why_not) -> Theorem | Failure:
+    """The theorem ``formula`` by ``rule`` when the query ``q`` (its negation
+    under the theory) is unsat on an unrestricted encoding; else a Failure:
+    ``why_not(verdict)`` when it is not unsat, the encoding's restrictions
+    (``bounded``) when unsat holds only because of them."""
+    encoding = kernel_theory(kt).encoding()
     v = discharge(q, settings)
     checks = [_check(q, v)]
     if not v.unsat:
-        return Failure(f"the formula at state 0 is {_word(v)}", v, checks)
+        return Failure(why_not(v), v, checks)
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded, None, checks, bounded=True)
-    return Theorem(_KERNEL, kt, body, rule="initial state", labels=_with_bounds(encoding, v.labels_used),
-                   checks=tuple(checks))
+    return Theorem(_KERNEL, kt, formula, rule=rule, labels=_with_bounds(encoding, v.labels_used), checks=tuple(checks))
 
 
 def _word(v: Verdict) -> str:

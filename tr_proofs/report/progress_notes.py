@@ -9,6 +9,7 @@ not follow, and where (after the step, before the next, at one state).
 
 from __future__ import annotations
 
+from ..kernel.rules import progress_shape
 from ..lang import formula as L
 from ..lang.printer import print_formula
 
@@ -36,10 +37,11 @@ def _undecided(failure) -> str:
     return f"Z3 answered {v.status}"
 
 
-def physics_attempt_note(assumption, r: L.Formula, failure, cond: L.Formula, goal: L.Formula) -> str:
+def physics_attempt_note(assumption, r: L.Formula, failure) -> str:
     """One sentence for a :class:`~tr_proofs.kernel.rules.Failure` of physics
     progress through ``assumption`` (of the shape G((A W B) ⇒ F B) or
-    G(A ⇒ F B), with A = ``cond`` and B = ``goal``) for the state formula ``r``."""
+    G(A ⇒ F B)) for the state formula ``r``."""
+    cond, goal, _ = progress_shape(assumption.formula)
     head = f"tried physics assumption {assumption.tag} {_show(assumption.formula)} for R = {_show(r)}"
     if failure.bounded:
         return (f"{head}: every step of the argument holds, but only on the bounded encoding, "
