@@ -22,25 +22,8 @@ from tr_proofs.solver import SolverSettings
 
 REPO = Path(__file__).resolve().parent.parent
 
-THEORY = """\
-percept p()
-durative a(), b()
-
-tel t()
-t() {
-    p() ~> a()
-    true ~> b()
-}
-
-env x : num
-actuated x
-
-assume (seen) sensor: x > 5 |- bel p()
-assume (ax) action: do a() |- x = 1
-assume (bx) action: do b() |- x = 1
-
-task t()
-"""
+# two rules, an env variable and three assumptions (also the editor tests' theory)
+THEORY = (REPO / "tests" / "data" / "two_rules.tr").read_text(encoding="utf-8")
 
 SCRIPT = """\
 theory "t.tr"

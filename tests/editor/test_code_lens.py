@@ -18,25 +18,7 @@ from pytest_lsp import ClientServerConfig, LanguageClient
 
 REPO = Path(__file__).resolve().parents[2]
 CACHE = Path(os.environ.get("TMPDIR", "/tmp")) / f"tr-proofs-lens-cache-{os.getpid()}"
-THEORY_TEXT = """\
-percept p()
-durative a(), b()
-
-tel t()
-t() {
-    p() ~> a()
-    true ~> b()
-}
-
-env x : num
-actuated x
-
-assume (seen) sensor: x > 5 |- bel p()
-assume (ax) action: do a() |- x = 1
-assume (bx) action: do b() |- x = 1
-
-task t()
-"""
+THEORY_TEXT = (REPO / "tests" / "data" / "two_rules.tr").read_text(encoding="utf-8")
 
 ENV = {k: v for k, v in os.environ.items() if k != "TR_PROOFS_NO_CACHE"}
 ENV.update(PYTHONPATH=str(REPO), TR_PROOFS_CACHE_DIR=str(CACHE))
