@@ -30,7 +30,7 @@ from .logic.shapes import inductive_body
 from .logic.theory import Theory
 from .strategies import Outcome, theory_vacuity
 from .search.decode import DecodedLasso, confirm, decode_lasso
-from .search.lasso import incremental
+from .search.lasso import incremental, leap
 from .strategies import liveness_theorem, progress_theorem
 
 #: the lasso search runs to this bound before the liveness-to-safety proof is
@@ -150,12 +150,20 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
         notes.append(why)
         return None
 
-    for k in range(1, bound + 1):
+    k = 0
+    while k < bound:
+        k += 1
         if k == LIVENESS_AFTER + 1:
             liveness_tried = True
             proved = try_liveness()
             if proved is not None:
                 return proved
+            if not induction and not over_approximate and search.monotone():
+                # sparse bounds, then every bound from the last empty one (a shortest lasso)
+                search = leap(search, bound)
+                if search.k == bound:
+                    break
+                k = search.k + 1
         search.extend()
         plain = enc.plain(k)
         if plain:

@@ -36,6 +36,50 @@ def incremental(te: TraceEncoder, prop: Optional[L.Formula], settings: SolverSet
     return IncrementalLasso(te, prop, settings, description)
 
 
+def probes(known: int, bound: int) -> list[int]:
+    """The bounds :func:`leap` checks when every bound up to ``known`` has
+    no lasso: 2·known, 4·known, … while below ``bound``, then ``bound``."""
+    out, p = [], max(1, known)
+    while 2 * p < bound:
+        p *= 2
+        out.append(p)
+    if bound > known:
+        out.append(bound)
+    return out
+
+
+def leap(search: "IncrementalLasso", bound: int) -> "IncrementalLasso":
+    """Sparse bounds: check ``search`` (at bound k0, no bound up to k0 with a
+    lasso) only at the :func:`probes` up to ``bound``, and return a search at
+    the largest bound K that leaves no lasso of at most K states: ``search``
+    itself at ``bound`` when every probe is unsat, otherwise a fresh search of
+    the same question extended (unchecked) to the last unsat probe, from
+    which the caller checks every bound in turn, so that the lasso it finds
+    is still a shortest one.
+
+    Only for a :meth:`IncrementalLasso.monotone` search: there a lasso of k
+    states whose state k−1 goes back to state j is also one of k + 1 states
+    (state j repeated as state k, which goes back to state j + 1) that the
+    encoding admits as well, so an unsat probe at K rules out every lasso of
+    at most K states.  A probe that is not unsat (sat, or unknown: a timeout
+    of the larger query) proves nothing about the bounds before it."""
+    if not search.monotone():
+        raise InternalError("sparse bounds on a search whose encoding does not only depend on the trace")
+    known = search.k
+    for p in probes(known, bound):
+        while search.k < p:
+            search.extend()
+        if search.check().status != "unsat":
+            break
+        known = p
+    else:
+        return search
+    fresh = IncrementalLasso(search.te, search.prop, search.settings, search.description)
+    while fresh.k < known:
+        fresh.extend()
+    return fresh
+
+
 @dataclass
 class BoundVerdict:
     """What one bound of an :class:`IncrementalLasso` found.  Not a proof of
@@ -187,6 +231,20 @@ class IncrementalLasso:
             core = self.tracked.minimise(core, fixed=[act], after=extra)
         labels = tuple(label for label in self.literals if label in core)
         return BoundVerdict("unsat", self.k, time.perf_counter() - start, labels=labels, smt2_path=path)
+
+    def monotone(self) -> bool:
+        """Whether the constraints at a bound depend only on the infinite
+        trace the lasso stands for (and on its states' representation), so
+        that a lasso the encoding admits at k is admitted at every larger
+        bound (:func:`leap`).  Not when a formula or construct is
+        over-approximated or a rigid value only partly fixed (a spurious
+        lasso need not unroll), nor when a rule can be kept active beyond
+        its guard (the history between two states is asserted along the
+        prefix but not across the loop back).  Known after the first
+        :meth:`extend`."""
+        if self.k == 0:
+            raise InternalError("monotone() before the first extend()")
+        return not (self.weakened or self.rigid.partial or self.enc.weakenings or self.enc.plain(1))
 
     def loop_choice(self, j: int) -> z3.BoolRef:
         """The assumption that state k−1 loops back to state j (for ``extra``)."""
