@@ -3,7 +3,8 @@
 :func:`verify_property` searches for a lasso counterexample with bounded model
 checking, k = 1, 2, … up to the bound, in one incremental solver
 (:class:`~tr_proofs.search.lasso.IncrementalLasso`: no bound's answer proves
-anything, so it need not go through the kernel), and, for ``G P`` with P a
+anything, so it need not go through the kernel; after bound 3 sparsely, by
+:func:`~tr_proofs.search.lasso.leap`), and, for ``G P`` with P a
 state or window formula, tries state validity and k-induction at each k
 through the kernel.  A counterexample is reported only after the reference
 semantics has confirmed it on the decoded trace (one it does not confirm is
