@@ -18,7 +18,7 @@ from tr_proofs.kernel.theory import KernelTheory
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory, theory_from_modules
 from tr_proofs.report.trace import replay
-from tr_proofs.search.lasso import incremental, leap, probes
+from tr_proofs.search.lasso import BoundVerdict, incremental, leap, probes
 from tr_proofs.syntax.parser import parse_formula, parse_theory_text
 from tr_proofs.verify import verify_property
 
@@ -113,3 +113,23 @@ def test_a_committed_rule_keeps_every_bound(tmp_path):
     assert not search.monotone()
     with pytest.raises(InternalError):
         leap(search, 20)
+
+
+def test_an_unknown_probe_proves_nothing_about_the_bounds_before_it():
+    theory = load_theory(str(REPO / "theories" / "bottle_robot.tr"))
+    prop = resolve_property(theory, parse_formula("G(active(get_close_to(bottle), 4) => F not active(get_close_to(bottle), 4))"))
+    search = incremental(TraceEncoder(KernelTheory.load(theory, None, formulas=[prop]).encoding()), prop)
+    for _ in range(3):
+        search.extend()
+    checked = []
+    real_check = search.check
+
+    def check(**kw):
+        checked.append(search.k)
+        v = real_check(**kw)
+        return BoundVerdict("unknown", v.k, v.seconds, reason="timeout") if search.k == 12 else v
+
+    search.check = check
+    back = leap(search, 20)
+    assert checked == [6, 12]
+    assert back is not search and back.k == 6  # every bound from 7 on is still to check
