@@ -26,6 +26,7 @@ from ..diagnostics import UnsupportedError
 from ..lang import ast as A
 from ..program.model import Program
 from ..lang.printer import print_term, print_type
+from ..runtime.terms import term_key
 from .sorts import Sorts
 from .symbolic import FALSE, TRUE, PerceptSource, SVal, ZVal, conj, terms_equal
 
@@ -56,6 +57,7 @@ class PerceptTable:
         self.open_positions: set[tuple[str, int]] = set()  # filled by surveys
         self.approximations: list[str] = []
         self.slot_notes: dict[str, str] = {}  # percept -> its fact-slot bound, as a note
+        self._positions: dict[str, dict] = {}  # percept -> instance key -> place in its layout
         # numeric arguments only ever compared with constants: exact representatives
         self.regions = numeric_regions(program, formulas)
         for name, info in program.percepts.items():
@@ -105,6 +107,13 @@ class PerceptTable:
                 self.slot_notes[layout.name] = note
                 if note not in self.approximations:
                     self.approximations.append(note)
+
+    def position(self, name: str, inst: tuple) -> Optional[int]:
+        """The place of instance ``inst`` in the layout of ``name``."""
+        index = self._positions.get(name)
+        if index is None:
+            index = self._positions[name] = {tuple(term_key(v) for v in i): k for k, i in enumerate(self.layouts[name].instances)}
+        return index.get(tuple(term_key(v) for v in inst))
 
     def all_values(self, name: str, args: tuple[Optional[SVal], ...], span) -> list[tuple[SVal, ...]]:
         """For surveys: every fact of ``name`` agreeing with the bound args."""
@@ -180,8 +189,34 @@ class StatePercepts(PerceptSource):
                         vals.append(ZVal(v, info.name))
                     rows.append((flag, tuple(vals)))
                 self.slots[name] = rows
+        self.ranks: dict[tuple[str, int], z3.ArithRef] = {}  # made on first use (encode/fact_order.py)
+        self.rank_of = None  # a view's: (name, position) -> its chain of the states' ranks
 
-    def view(self, present: dict, slots: dict) -> "StatePercepts":
+    def arrival(self, name: str, fact_vals: tuple) -> Optional[tuple[z3.ArithRef, int]]:
+        """The arrival rank and the layout position of the fact ``fact_vals``
+        of ``name`` (the values a query of this store returned), or None if it
+        is not one of this store's facts.  The facts of one percept arrive in
+        the order of (rank, position): see encode/fact_order.py."""
+        layout = self.table.layouts.get(name)
+        if layout is None:
+            return None
+        if layout.mode == "instances":
+            pos = self.table.position(name, tuple(fact_vals))
+        else:
+            pos = next((k for k, (_, vals) in enumerate(self.slots.get(name, ())) if vals is fact_vals or
+                        (len(vals) == len(fact_vals) and all(a is b for a, b in zip(vals, fact_vals)))), None)
+        return None if pos is None else (self.rank(name, pos), pos)
+
+    def rank(self, name: str, pos: int) -> z3.ArithRef:
+        """The arrival rank of fact ``pos`` of ``name`` (an unconstrained integer)."""
+        if self.rank_of is not None:
+            return self.rank_of(name, pos)
+        r = self.ranks.get((name, pos))
+        if r is None:
+            r = self.ranks[(name, pos)] = z3.Int(f"{name}#rank{pos}@{self.index}")
+        return r
+
+    def view(self, present: dict, slots: dict, rank_of=None) -> "StatePercepts":
         """The same layout over other Z3 terms (the loop-target view of
         :class:`~tr_proofs.encode.state.LoopTarget`): queries and decoding
         work on it as on a state's own facts."""
@@ -191,6 +226,8 @@ class StatePercepts(PerceptSource):
         out.present = present
         out.slots = slots
         out.side_constraints = []
+        out.ranks = {}
+        out.rank_of = rank_of
         return out
 
     def query(self, name, args, span):

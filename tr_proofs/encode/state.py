@@ -170,7 +170,8 @@ class TheoryEncoding:
         """Assumptions for states 0..n−1 that keep no rule active beyond its
         guard and let no timed sequence run: the runs the runtime can replay
         (it has no clock for a timed sequence, so a run where one is active is
-        never a counterexample it confirms)."""
+        never a counterexample it confirms); nor may the evaluation stop with
+        an error there (the runtime stops, so such a lasso is no run of it)."""
         timed = [(inst.key, sc.index) for inst in self.instances for sc in self.schemas[inst.key]
                  if sc.rule.action is not None and sc.rule.action.timed is not None]
         out = []
@@ -178,6 +179,7 @@ class TheoryEncoding:
             st = self.state(i)
             out.extend(z3.Not(h) for h in st.held.values())
             out.extend(z3.Not(st.active[key]) for key in timed)
+            out.extend(neg(r) for r in st.raises.values() if not z3.is_false(r))
         return tuple(out)
 
     def _weakenings(self) -> list[str]:
@@ -961,15 +963,25 @@ class LoopTarget:
         self.enc = enc
         self.length = 0
         self.view: Optional[SymState] = None
+        self.chain: list = []  # (a state's percepts, its selector): the arrival ranks' chain, made on use
+
+    def _rank(self, name: str, pos: int, n: int) -> z3.ArithRef:
+        expr = self.chain[0][0].rank(name, pos)
+        for percepts, selector in self.chain[1:n]:
+            expr = z3.If(selector, percepts.rank(name, pos), expr)
+        return expr
 
     def extend(self, st: SymState, selector: z3.BoolRef) -> SymState:
         """Add state ``st`` (the next one, in order) under its selector."""
         if st.index != self.length:
             raise InternalError(f"loop target extended with state {st.index}, expected {self.length}")
         self.length += 1
+        self.chain.append((st.percepts, selector))
+        rank_of = lambda name, pos, n=self.length: self._rank(name, pos, n)  # noqa: E731
         old = self.view
         if old is None:
-            self.view = SymState(-1, dict(st.env), dict(st.post), st.percepts.view(dict(st.percepts.present), dict(st.percepts.slots)),
+            self.view = SymState(-1, dict(st.env), dict(st.post),
+                                 st.percepts.view(dict(st.percepts.present), dict(st.percepts.slots), rank_of),
                                  do=dict(st.do), active=dict(st.active),
                                  templates=[Template(t.cond, t.functor, t.args) for t in st.templates])
             return self.view
@@ -998,7 +1010,7 @@ class LoopTarget:
             -1,
             {n: pick(st.env[n], v) for n, v in old.env.items()},
             {n: pick(st.post[n], v) for n, v in old.post.items()},
-            st.percepts.view({key: pick(st.percepts.present[key], v) for key, v in old.percepts.present.items()}, slots),
+            st.percepts.view({key: pick(st.percepts.present[key], v) for key, v in old.percepts.present.items()}, slots, rank_of),
             do={key: pick(st.do[key], v) for key, v in old.do.items()},
             active={key: pick(st.active[key], v) for key, v in old.active.items()},
             templates=templates,

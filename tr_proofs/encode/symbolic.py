@@ -48,6 +48,7 @@ from ..diagnostics import RuntimeEvalError, Span, UnsupportedError
 from ..lang import ast as A
 from ..program.model import Program
 from ..solver import shown_unsat
+from .fact_order import first_by_arrival
 from .sorts import Sorts, num_val
 
 
@@ -269,7 +270,7 @@ class Evaluator:
             newly = {v for s in inner for v in s.bindings if v not in b}
             if newly & keep:
                 # the bindings of the first solution are used later
-                return self._first_solution(inner, newly & keep, "once", cond.span)
+                return self._first_solution(inner, newly & keep, "once", cond.span, cond.body, ps)
             c = disj(s.constraint for s in inner)
             return [] if is_false(c) else [Sol(c, b)]
         if isinstance(cond, A.TypeTest):
@@ -404,7 +405,7 @@ class Evaluator:
                     used = set(condition_vars(body)) if body is not None else set()
                     for h in head_args:
                         used |= set(A.term_vars(h))
-                    starts = self._first_solution(sols, used, f"the relation {name}: a :: guard", rule.guard.span)
+                    starts = self._first_solution(sols, used, f"the relation {name}: a :: guard", rule.guard.span, guard, ps)
                 for st in starts:
                     path = conj(c0, neg(committed), st.constraint)
                     if is_false(path):
@@ -423,14 +424,16 @@ class Evaluator:
                         break
         return out
 
-    def _first_solution(self, sols: list[Sol], used, what: str, span) -> list[Sol]:
+    def _first_solution(self, sols: list[Sol], used, what: str, span, cond=None, ps=None) -> list[Sol]:
         """The runtime's first solution of a sub-query (a ``::`` guard, a
         ``fun``'s guard): each returned solution's constraint says that it is
         the first.  Exact when the variables ``used`` later have one value in
         all solutions, when the solutions' order is the program's (no percept
         fact is used positively: the list is in Prolog order), or when no two
-        solutions hold together; otherwise the first one depends on the order
-        of the percept facts, and the sub-query is not encoded."""
+        solutions hold together, or when the solutions follow the facts of one
+        percept query (``cond`` over ``ps``: the facts' arrival ranks decide,
+        encode/fact_order.py); otherwise the first one depends on the order
+        of the percept facts in a way not encoded, and the sub-query is refused."""
         if len(sols) <= 1:
             return sols
         first = sols[0]
@@ -446,6 +449,9 @@ class Evaluator:
             return out
         if self._exclusive(sols):
             return sols
+        ranked = first_by_arrival(sols, cond, ps, self.program)
+        if ranked is not None:
+            return ranked
         raise UnsupportedError(what + " with several solutions that depend on the order of the percept facts", span,
                                "the runtime uses the first solution in the order the facts arrived, which the encoding does not model")
 
@@ -824,7 +830,8 @@ class Evaluator:
                         self._under(conj(c0, neg(earlier), c), mark)
                     # the result is the one of the guard's first solution
                     used = set(A.term_vars(rename(rule.result, renaming)))
-                    for s in self._first_solution(sols, used, f"the function {t.functor}: a guard", rule.guard.span):
+                    for s in self._first_solution(sols, used, f"the function {t.functor}: a guard", rule.guard.span,
+                                                  rename_cond(rule.guard, renaming), ps):
                         rule_matches.append((s.constraint, s.bindings))
                 else:
                     rule_matches = list(matches)

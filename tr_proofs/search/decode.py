@@ -72,9 +72,39 @@ def decode_states(enc: TheoryEncoding, model: z3.ModelRef, n: int) -> tuple[list
                             break
                     break
         ordered = list(chosen) + [f for f in facts if not any(value_equal(f, c) for c in chosen)]
+        ordered = _by_arrival(ordered, st.percepts, model, enc)
         states.append(TraceState(env, tuple(ordered), post))
         firings.append(fired)
     return states, firings
+
+
+def _by_arrival(facts: list, percepts, model: z3.ModelRef, enc: TheoryEncoding) -> list:
+    """``facts`` with the facts of each percept that has arrival ranks
+    (encode/fact_order.py) put, among their own places, in the model's order
+    of (rank, position): the order in which the runtime then tries them."""
+    for name in dict.fromkeys(n for n, _ in percepts.ranks):
+        layout = enc.table.layouts[name]
+        keyed = []
+        if layout.mode == "instances":
+            for pos, inst in enumerate(layout.instances):
+                if z3.is_true(model.eval(percepts.present[(name, inst)], model_completion=True)):
+                    keyed.append((model.eval(percepts.rank(name, pos), model_completion=True).as_long(), pos, A.Compound(name, inst)))
+        else:
+            for pos, (flag, vals) in enumerate(percepts.slots[name]):
+                if z3.is_true(model.eval(flag, model_completion=True)):
+                    args = tuple(_support_value(model, v, enc) for v in vals)
+                    keyed.append((model.eval(percepts.rank(name, pos), model_completion=True).as_long(), pos, A.Compound(name, args)))
+        order: list = []
+        for _, _, fact in sorted(keyed, key=lambda k: (k[0], k[1])):
+            if not any(value_equal(fact, f) for f in order):
+                order.append(fact)
+        places = [k for k, f in enumerate(facts) if isinstance(f, A.Compound) and f.functor == name]
+        if len(places) != len(order):
+            raise InternalError(f"decoding the arrival order of {name}: {len(order)} facts for {len(places)} places")
+        facts = list(facts)
+        for k, fact in zip(places, order):
+            facts[k] = fact
+    return facts
 
 
 def _support_value(model, v, enc) -> A.Term:
@@ -173,7 +203,11 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
         facts = list(ts.percepts)
         for (name, inst), present in st.percepts.present.items():
             fact = A.Compound(name, inst)
-            out.append(present == z3.BoolVal(any(value_equal(fact, f) for f in facts)))
+            place = next((k for k, f in enumerate(facts) if value_equal(fact, f)), None)
+            out.append(present == z3.BoolVal(place is not None))
+            if place is not None:
+                # its arrival rank is its place in the store (encode/fact_order.py)
+                out.append(st.percepts.rank(name, enc.table.position(name, inst)) == place)
         known = {name for name, _ in st.percepts.present}
         for f in facts:
             fname = f.functor if isinstance(f, A.Compound) else getattr(f, "name", None)
@@ -186,6 +220,7 @@ def pin_trace(enc: TheoryEncoding, trace: LassoTrace) -> list[z3.BoolRef]:
             for s, (flag, vals) in enumerate(rows):
                 if s < len(mine):
                     out.append(flag)
+                    out.append(st.percepts.rank(name, s) == s)  # slot s holds the s-th to arrive
                     for v, a in zip(vals, mine[s].args):
                         out.append(v.expr == enc.sorts.const(a, v.type))
                 else:
