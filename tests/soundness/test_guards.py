@@ -277,18 +277,19 @@ task t()
 """
 
 
-def test_a_function_whose_first_solution_depends_on_the_fact_order_is_not_encoded(tmp_path, capsys):
+def test_a_function_whose_first_solution_depends_on_the_fact_order_is_refuted_in_that_order(tmp_path, capsys):
     # with p(right) then p(left) the runtime's f() is right and the robot goes
-    # right: G(bel p(left) => do stop()) is false; it was "proved"
+    # right: G(bel p(left) => do stop()) is false; it was "proved", then "not
+    # encoded"; now the facts' arrival order is encoded (encode/fact_order.py,
+    # tests/encode/test_fact_order.py) and the counterexample is in that order
     path = write(tmp_path, "percepts.tr", FIRST_OF_PERCEPTS)
     trace = LassoTrace((TraceState({}, (parse_term("p(right)"), parse_term("p(left)")), {}),), 0)
     theory = load_theory(str(path))
     assert TraceSemantics(theory, theory.task, trace).state_holds(resolve_property(theory, parse_formula("do go(right)")), 0)
     code, data = verify_status(capsys, path, "G(bel p(left) => do stop())")
-    assert code == 2 and data.get("status") != "proved"
-    assert "the function f" in json.dumps(data)
-    with pytest.raises(UnsupportedError, match="the function f"):
-        TheoryEncoding(theory)
+    assert code == 1 and data["status"] == "refuted"
+    assert data["counterexample"]["steps"][0]["percepts"] == ["p(right)", "p(left)"]
+    assert runtime_behaviours_are_encoded(theory, ["p(left)", "p(right)"], ["do go(right)", "do stop()"]) == 5
 
 
 def test_a_function_over_program_facts_returns_the_first_solution(tmp_path, capsys):

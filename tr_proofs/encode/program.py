@@ -229,6 +229,14 @@ class SurveySource(PerceptSource):
             out.append((flag, vals))
         return out
 
+    def arrival(self, name, fact_vals):
+        """An arrival rank and a place for each fact (encode/fact_order.py)."""
+        key = (name, tuple(str(v) if isinstance(v, ZVal) else value_key(v) for v in fact_vals))
+        if key not in self._present:
+            return None
+        pos = list(self._present).index(key)
+        return z3.Int(f"survey rank {name}{key[1]}"), pos
+
 
 def action_vars(rule: A.TelRule) -> frozenset[str]:
     if rule.action is None:
