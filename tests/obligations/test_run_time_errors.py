@@ -17,6 +17,7 @@ from tr_proofs.diagnostics import RuntimeEvalError, SoundnessError
 from tr_proofs.encode.state import TheoryEncoding
 from tr_proofs.lang import ast as A
 from tr_proofs.lang import formula as L
+from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.obligations import discharge as D
@@ -188,19 +189,24 @@ def test_a_script_proving_the_guards_formula_does_not_make_it_complete(tmp_path,
     assert c["status"] == "refuted" and c["proof_script"] is None
 
 
-def test_the_corpus_wall_follower_is_not_encoded_since_scan_returns_the_first_reading(tmp_path, corpus_dir):
+def test_the_corpus_wall_follower_stops_where_scan_has_no_reading(tmp_path, corpus_dir):
     # tr_follower's scan(left_front) :: left_front(D) -> D returns the first
-    # left_front reading in the order the facts arrived: with two readings it
-    # depends on that order, which the encoding does not model (issue 9 E), so
-    # completeness is unknown, naming the function, even with the readings
-    # stated to be unique (the guard evaluator does not see assumptions).  It
-    # was refuted by the empty store, on which the runtime does stop.
+    # left_front reading in the order the facts arrived.  That was not encoded
+    # (completeness unknown, naming the function); the arrival order now is
+    # (encode/fact_order.py), and completeness is refuted by a store without a
+    # left_front reading, on which scan(left_front) has no rule and the
+    # runtime stops.
     lines = [f'import "{corpus_dir / "tr_follower__follower.qlg"}"', "task wall_follower()"]
     for p in ("front", "front_left", "left_front", "front_right"):
         lines.append(f"assume ({p}) system: forall D, E. G(bel {p}(D) & bel {p}(E) => D = E)")
-    _, out = completeness(write(tmp_path, "follower.tr", "\n".join(lines) + "\n"))
-    assert out.status == "unknown"
-    assert "the function scan" in out.notes[0] and "order of the percept facts" in out.notes[0]
+    path = write(tmp_path, "follower.tr", "\n".join(lines) + "\n")
+    _, out = completeness(path)
+    assert out.status == "refuted"
+    assert "scan(left_front)" in out.notes[0]
+    trace = out.counterexample.trace
+    sem = TraceSemantics(load_theory(str(path)), parse_term("wall_follower()"), trace)
+    stop = next(i for i in range(len(trace.states)) if sem.raises(i, parse_term("wall_follower()")))
+    assert not any(print_term(f).startswith("left_front(") for f in trace.states[stop].percepts)
 
 
 def test_a_stopped_robot_does_nothing_in_the_reference_semantics(tmp_path):
