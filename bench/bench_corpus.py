@@ -76,6 +76,22 @@ def _first_line(text: str) -> str:
 _NOT_ENCODED = re.compile(r"not (?:encoded|supported)[^:]*:\s*(.*)", re.I)
 
 
+# Constructs that the runtime itself refuses (UnsupportedError: it gives them
+# no meaning, so no encoding of them can be exact and they stay "not
+# encoded"); tests/runtime/test_unmodelled_constructs.py checks each.
+RUNTIME_REFUSES = (
+    ("min_time", "the runtime has no clock (runtime/evaluate.py)"),
+    ("timed action sequence", "the runtime has no clock (runtime/evaluate.py)"),
+    ("task/2", "the runtime runs one task, with no relation of running tasks (runtime/solve.py)"),
+    ("random_int", "the runtime refuses random values, which would make runs unrepeatable (lang/arithmetic.py)"),
+)
+
+
+def runtime_refuses(reason: str):
+    """Why the runtime refuses the construct behind ``reason``, or None."""
+    return next((why for construct, why in RUNTIME_REFUSES if reason.startswith("not encoded") and construct in reason), None)
+
+
 def unknown_reason(ob: dict) -> str:
     notes = [n for n in ob.get("notes") or [] if n]
     for n in notes:
@@ -166,7 +182,12 @@ def main(argv=None) -> int:
     if reasons:
         print("\nthe unknowns, by the construct behind them:")
         for reason, n in reasons.most_common():
-            print(f"  {n:5}  {reason}")
+            why = runtime_refuses(reason)
+            print(f"  {n:5}  {reason}" + (f"  [the runtime refuses it too: {why}]" if why else ""))
+        refused = sum(n for reason, n in reasons.items() if runtime_refuses(reason))
+        if refused:
+            print(f"  ({refused} of the {sum(reasons.values())} unknowns rest on constructs the runtime gives no meaning; "
+                  "they stay refused)")
     if failures:
         print("\ntasks that could not be run (not counted above):")
         for name, task, message in failures:
