@@ -200,3 +200,30 @@ def test_guards_whose_solutions_do_not_follow_one_percept_stay_refused(tmp_path,
     theory = load_theory(str(write(tmp_path, "t.tr", text)))
     with pytest.raises(UnsupportedError, match="the function f"):
         TheoryEncoding(theory)
+
+
+LOOP_BACK = """def side ::= left | right
+percept p(side)
+durative go(side), stop()
+fun f() -> side
+f() :: p(X) -> X
+f() -> right
+tel t()
+t() {
+  f() = left ~> go(left)
+  true ~> stop()
+}
+task t()
+assume (flip) system: G(bel (f() = left) => X bel (f() = right))
+"""
+
+
+def test_the_state_a_lasso_loops_back_to_reads_its_own_order(tmp_path, capsys):
+    # (flip) read from the last state into the loop target must see that
+    # state's ranks: one state cannot loop to itself with f() = left, so the
+    # counterexample has two.  With ranks of its own the loop target took
+    # [p(left), p(right)] as f() = right and a 1-state lasso that (flip)
+    # forbids was found (the reference semantics refused it: internal error).
+    path = write(tmp_path, "loop.tr", LOOP_BACK)
+    code, data = cli_json(capsys, "verify", path, "--ltl", "G(not do go(left))", "--bound", "4")
+    assert code == 1 and data["status"] == "refuted" and len(data["counterexample"]["steps"]) == 2, data
