@@ -404,14 +404,16 @@ task main(a)
 
 def test_a_committed_relation_rule_that_fails_is_not_followed_by_the_next():
     # with p(a) the runtime commits to the first rule of ok and fails: rule 2
-    # fires; which p fact commits depends on the facts' order, so it is refused
-    assert assert_agrees_or_is_refused(COMMITTED_RELATION) == "refused"
+    # fires; which p fact commits depends on the facts' order, which was
+    # refused and is now encoded by arrival ranks (encode/fact_order.py)
+    assert assert_agrees_or_is_refused(COMMITTED_RELATION) == "agrees"
 
 
 def test_a_function_takes_the_first_solution_of_its_guard():
     # with [p(a), p(b)] pick() is a: not pick() = b holds and go(a) is done;
-    # the first solution depends on the facts' order, so it is refused
-    assert assert_agrees_or_is_refused(SEVERAL_SOLUTIONS_FUN) == "refused"
+    # the first solution depends on the facts' order, which was refused and is
+    # now encoded by arrival ranks (encode/fact_order.py)
+    assert assert_agrees_or_is_refused(SEVERAL_SOLUTIONS_FUN) == "agrees"
 
 
 def test_calc_1_and_calc_1_0_are_one_call():
