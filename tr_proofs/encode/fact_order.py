@@ -52,14 +52,11 @@ def one_percept_enumeration(cond: Optional[A.Condition], program) -> Optional[st
     >>> from tr_proofs.syntax.parser import parse_program
     >>> from tr_proofs.program.model import build_program
     >>> from tr_proofs.diagnostics import DiagnosticSink
-    >>> prog = build_program([parse_program("percept front(num), near()\\nrel r(?num)\\nr(1)")], DiagnosticSink())
-    >>> q = lambda name, *args: A.Query(A.Compound(name, tuple(A.Var(a) for a in args)))
-    >>> one_percept_enumeration(q("front", "D"), prog)
-    'front'
-    >>> one_percept_enumeration(A.Conj((q("front", "D"), A.Comparison(">", A.Var("D"), A.Num(1)))), prog)
-    'front'
-    >>> one_percept_enumeration(A.Conj((q("front", "D"), q("r", "D"))), prog) is None
-    True
+    >>> text = "percept front(num), near()\\nrel r(?num)\\nr(1)\\nf(X) :: front(D) & D > 1 -> D\\nf(X) :: front(D) & r(D) -> D"
+    >>> module = parse_program(text)
+    >>> prog = build_program([module], DiagnosticSink())
+    >>> [one_percept_enumeration(rule.guard, prog) for rule in prog.functions["f"].rules]
+    ['front', None]
     """
     items = cond.items if isinstance(cond, A.Conj) else (cond,)
     percepts: list[str] = []
