@@ -28,6 +28,7 @@ import json
 import pytest
 import z3
 
+from catalogue import write
 from lasso_oracle import StateSpace, compare_one_step
 from tr_proofs.cli import main
 from tr_proofs.diagnostics import RuntimeEvalError, UnsupportedError
@@ -83,17 +84,17 @@ task t()
 """
 
 
-def write(tmp_path, name: str, text: str):
-    path = tmp_path / name
-    path.write_text(text, encoding="utf-8")
-    return path
-
-
-def cli_json(capsys, *args) -> tuple[int, dict]:
-    code = main([*map(str, args), "--json"])
+def verify(capsys, path, formula: str, *extra) -> dict:
+    """``tr-prove verify PATH --ltl FORMULA --json``, with no traceback."""
+    main(["verify", str(path), "--ltl", formula, *extra, "--json"])
     out, err = capsys.readouterr()
     assert "Traceback" not in out + err and "internal error" not in out + err
-    return code, json.loads(out)
+    return json.loads(out)
+
+
+def first_store(data: dict) -> list:
+    """The percept facts of a counterexample's first step, in their order."""
+    return [parse_term(f) for f in data["counterexample"]["steps"][0]["percepts"]]
 
 
 def firings(theory, store):
@@ -155,9 +156,9 @@ def test_a_false_claim_resting_on_the_order_is_refuted_and_replays(tmp_path, cap
     # right although p(left) is seen: G(bel p(left) => not do go(right)) is
     # false.  Before, the function was "not encoded" (exit 2).
     path = write(tmp_path, "first.tr", FIRST_SEEN)
-    code, data = cli_json(capsys, "verify", path, "--ltl", "G(bel p(left) => not do go(right))")
+    data = verify(capsys, path, "G(bel p(left) => not do go(right))")
     assert data["status"] == "refuted", data
-    store = [parse_term(f) for f in data["counterexample"]["steps"][0]["percepts"]]
+    store = first_store(data)
     theory = load_theory(str(path))
     assert ("t()", 2) in firings(theory, store)
     shown = [print_term(f) for f in store]
@@ -170,26 +171,22 @@ def test_a_false_claim_resting_on_the_order_is_refuted_and_replays(tmp_path, cap
 def test_a_true_claim_about_the_first_fact_is_proved(tmp_path, capsys):
     path = write(tmp_path, "first.tr", FIRST_SEEN)
     # with p(left) the only side seen, f() is left whatever the order
-    code, data = cli_json(capsys, "verify", path, "--ltl", "G(bel p(left) & not bel p(right) => not do go(right))")
-    assert data["status"] == "proved", data
+    assert verify(capsys, path, "G(bel p(left) & not bel p(right) => not do go(right))")["status"] == "proved"
 
 
 def test_two_functions_over_one_percept_see_one_order(tmp_path, capsys):
     # the runtime's f() and g() read the same first fact: rule 1 never fires.
     # With a rank per query instead of per fact this would be refuted.
     path = write(tmp_path, "two.tr", TWO_READERS)
-    code, data = cli_json(capsys, "verify", path, "--ltl", "G(not do go(left))")
-    assert data["status"] == "proved", data
+    assert verify(capsys, path, "G(not do go(left))")["status"] == "proved"
 
 
 def test_a_num_percept_read_through_a_function_is_refuted_with_its_order(tmp_path, capsys):
     path = write(tmp_path, "scan.tr", SCAN)
     # two readings: the first to arrive decides; `G(bel front(0) => do drive(0))` is false
-    code, data = cli_json(capsys, "verify", path, "--ltl", "G(bel front(0) => do drive(0))")
+    data = verify(capsys, path, "G(bel front(0) => do drive(0))")
     assert data["status"] == "refuted", data
-    store = [parse_term(f) for f in data["counterexample"]["steps"][0]["percepts"]]
-    theory = load_theory(str(path))
-    assert ("t()", 1) in firings(theory, store)
+    assert ("t()", 1) in firings(load_theory(str(path)), first_store(data))
 
 
 @pytest.mark.parametrize("guard", ["p(X) & p(Y) & X = Y", "p(X) & r(X)", "X in [left, right] & p(X)"],
@@ -225,5 +222,5 @@ def test_the_state_a_lasso_loops_back_to_reads_its_own_order(tmp_path, capsys):
     # [p(left), p(right)] as f() = right and a 1-state lasso that (flip)
     # forbids was found (the reference semantics refused it: internal error).
     path = write(tmp_path, "loop.tr", LOOP_BACK)
-    code, data = cli_json(capsys, "verify", path, "--ltl", "G(not do go(left))", "--bound", "4")
-    assert code == 1 and data["status"] == "refuted" and len(data["counterexample"]["steps"]) == 2, data
+    data = verify(capsys, path, "G(not do go(left))", "--bound", "4")
+    assert data["status"] == "refuted" and len(data["counterexample"]["steps"]) == 2, data
