@@ -224,3 +224,15 @@ def test_the_state_a_lasso_loops_back_to_reads_its_own_order(tmp_path, capsys):
     path = write(tmp_path, "loop.tr", LOOP_BACK)
     data = verify(capsys, path, "G(not do go(left))", "--bound", "4")
     assert data["status"] == "refuted" and len(data["counterexample"]["steps"]) == 2, data
+
+
+def test_the_corpus_wall_follower_s_regressions_are_refuted_by_runs_that_do_not_stop(corpus_dir, capsys):
+    # rule 3 (scan(front) < 0.7) is active only where scan(left_front) has a
+    # reading; the search looks first for lassos on which no evaluation stops
+    # (TheoryEncoding.plain), so it does not keep finding the store without
+    # one, on which the runtime stops and which it cannot replay (unknown before)
+    main(["obligations", str(corpus_dir / "tr_follower__follower.qlg"), "--task", "wall_follower()",
+          "--bound", "1", "--jobs", "1", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    status = {(o["kind"], o.get("rule")): o["status"] for o in data["obligations"]}
+    assert status[("regression", 3)] == "refuted" and status[("live_rule", 3)] == "proved", status
