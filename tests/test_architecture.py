@@ -34,7 +34,7 @@ _spec.loader.exec_module(trusted_base)
 #: The data-flow order of docs/code-tour.md, first layer first.  A unit is a
 #: sub-package (``tr_proofs.encode``) or a top-level module (``tr_proofs.verify``).
 LAYERS: tuple[frozenset[str], ...] = (
-    frozenset({"diagnostics", "files", "solver"}),  # leaves: messages, output files, Z3 queries
+    frozenset({"diagnostics", "files", "solver", "diskcache"}),  # leaves: messages, output files, Z3 queries, cache files
     frozenset({"lang"}),  # the syntax trees: program and formula AST, printer
     frozenset({"syntax"}),  # text to syntax trees
     frozenset({"program"}),  # the checked program model: symbol tables, types, modes, built-ins

@@ -17,7 +17,6 @@ import os
 from typing import Optional
 
 from ..diagnostics import Diagnostic
-from ..lang import ast as A
 
 EXIT_OK, EXIT_INPUT = 0, 2
 
@@ -59,6 +58,7 @@ def summarise(theory) -> dict:
     """The lint summary of a loaded theory (or program) as plain data."""
     from ..program.builtins import system_hook
     from ..program.check import robotic_action_signatures
+    from ..lang import ast as A
     from ..lang.printer import print_formula, print_term, print_type, print_type_body
 
     p = theory.program
@@ -110,6 +110,8 @@ def summarise(theory) -> dict:
 def _assumptions(theory, print_formula) -> list[dict]:
     """Every assumption written in the theory, in order, with its resolved
     formula when it resolved (its text as parsed otherwise)."""
+    from ..lang import ast as A
+
     resolved = {a.label: a for a in theory.assumptions}
     out = []
     for module in theory.modules:

@@ -17,9 +17,16 @@ import json
 import signal
 
 from ..diagnostics import Diagnostic, InputError, InternalError, UnsupportedError
-from ..lang.printer import print_term
 
 EXIT_OK, EXIT_FAILED = 0, 1
+
+
+def print_term(term) -> str:
+    """The printer's ``print_term``, imported on first use: ``tr-prove --help``
+    imports this module for its arguments and should not load the AST."""
+    from ..lang.printer import print_term as printed
+
+    return printed(term)
 
 
 def add_arguments(parser) -> None:

@@ -17,11 +17,16 @@ Three families:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from fractions import Fraction
 from typing import Iterator, Optional, Union
 
 from ..diagnostics import Span
+from .classcode import ClassCode
+
+#: the compiled methods of this module's dataclasses (lang/classcode.py)
+_classes = ClassCode(__name__)
+dataclass = _classes.dataclass
 
 #: How deep a structure may nest (terms in terms, formulas in formulas, proof
 #: blocks in proof blocks, a right-nested chain of => or U, definitions used in
@@ -863,3 +868,6 @@ def substitute_condition(c: Condition, values: dict[str, Term]) -> Condition:
     if isinstance(c, TypeTest):
         return TypeTest(s(c.term), c.type, span=c.span)
     return c
+
+
+_classes.save()

@@ -21,12 +21,17 @@ module's terms, with :class:`EnvRef` for environment variables.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Iterator, Optional
 
 from ..diagnostics import InputError, Span
 from . import ast as A
 from .ast import MAX_NESTING, Condition, Term, TypeExpr
+from .classcode import ClassCode
+
+#: the compiled methods of this module's dataclasses (lang/classcode.py)
+_classes = ClassCode(__name__)
+dataclass = _classes.dataclass
 
 
 def _span() -> Optional[Span]:
@@ -467,3 +472,6 @@ def definitions_used(f: Formula, names) -> list[str]:
         if isinstance(g, Prop) and not g.primed and g.name in names and g.name not in out:
             out.append(g.name)
     return out
+
+
+_classes.save()

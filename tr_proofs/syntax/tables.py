@@ -1,49 +1,53 @@
 """LALR tables built once per grammar, not once per process.
 
 Building teleor.lark's tables takes lark most of a second; loading them back
-takes a few hundredths.  :func:`lalr_parser` keeps each grammar's tables in the
-user's cache directory (``$XDG_CACHE_HOME/tr-proofs``, else
-``~/.cache/tr-proofs``; ``$TR_PROOFS_CACHE_DIR`` overrides both), one file per
+takes a few hundredths.  :func:`lalr_parser` keeps each grammar's parser in the
+user's cache directory (:func:`tr_proofs.diskcache.cache_dir`), one file per
 grammar, named by its key.
 
-A cached table is used only when it is exactly what building would give:
+A cached parser is used only when it is exactly what building would give:
 
 * the key is the SHA-256 of the grammar text, the Lark options, lark's version,
   Python's version and this file's format number, so a changed grammar, a
   different lark or Python simply miss (a new key, a new file);
-* the file opens with its format, its key and the SHA-256 of its payload, all
-  re-checked before lark unpickles the payload, so a truncated, corrupt or
-  foreign file (also one renamed under another key) is rebuilt, never used;
-* the file must belong to this user (it is a pickle), else it is ignored.
+* the file's header (format, key, checksum of the payload) and owner are
+  re-checked before the payload is unpickled (:func:`~tr_proofs.diskcache.read_checked`),
+  so a truncated, corrupt or foreign file (also one renamed under another key)
+  is rebuilt, never used; so is a payload that passes the checks and still
+  does not load.
 
-A table is written to a temporary file and renamed into place, so a parallel
-process reads the old file or the new one, never half of one.  When the
-directory cannot be made or written (a read-only home, a full disk), the
-tables are built in memory as before: caching is never a reason to fail.
+The payload is the pickled state of the constructed parser (its parse table,
+rules, terminals, tree-building callbacks and the contextual lexer's per-state
+lexers, before any of them has compiled a regular expression): unpickling it
+is several times faster than ``Lark.load``, which rebuilds all of those from
+lark's own serialised form.  Two kinds of object are pickled by name, not by
+value, so that loading gives back the very objects lark compares by identity:
+modules (the lexer keeps the ``re`` module it uses) and the module-level
+instances of lark's own classes (``action is Shift`` in the LALR parser).
+
+When the directory cannot be made or written (a read-only home, a full disk),
+the parser is built in memory as before: caching is never a reason to fail.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib
 import io
 import os
+import pickle
 import sys
-import tempfile
+import types
 from typing import Optional
 
 from lark import Lark, __version__ as LARK_VERSION
 
-#: bump when the file layout below changes
-FORMAT = b"tr-proofs-lalr 1"
+from ..diskcache import cache_dir, read_checked, write_checked
 
+#: bump when the payload's layout changes
+FORMAT = b"tr-proofs-lalr 2"
 
-def cache_dir() -> str:
-    """Where the tables are kept (read from the environment at each call)."""
-    explicit = os.environ.get("TR_PROOFS_CACHE_DIR")
-    if explicit:
-        return explicit
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "tr-proofs")
+__all__ = ["FORMAT", "cache_dir", "lalr_parser", "table_key", "table_path"]
 
 
 def table_key(grammar: str, options: dict) -> str:
@@ -60,8 +64,8 @@ def table_path(grammar: str, options: dict) -> str:
 
 
 def lalr_parser(grammar: str, **options) -> Lark:
-    """``Lark(grammar, parser="lalr", **options)``, its tables read from the
-    cache when a valid file is there, else built and (if possible) saved."""
+    """``Lark(grammar, parser="lalr", **options)``, read from the cache when
+    a valid file is there, else built and (if possible) saved."""
     options = dict(options, parser="lalr")
     key = table_key(grammar, options)
     path = os.path.join(cache_dir(), f"lalr-{key}.bin")
@@ -74,49 +78,56 @@ def lalr_parser(grammar: str, **options) -> Lark:
 
 
 def _read(path: str, key: str) -> Optional[Lark]:
-    try:
-        with open(path, "rb") as fh:
-            getuid = getattr(os, "getuid", None)  # POSIX only
-            if getuid is not None and os.fstat(fh.fileno()).st_uid != getuid():
-                return None
-            data = fh.read()
-    except OSError:
-        return None
-    header, payload = _split(data)
-    if header != [FORMAT, key.encode("ascii"), hashlib.sha256(payload).hexdigest().encode("ascii")]:
+    payload = read_checked(path, FORMAT, key)
+    if payload is None:
         return None
     try:
-        return Lark.load(io.BytesIO(payload))
+        state = pickle.loads(payload)
     except Exception:  # a payload that passed its checksum yet does not load: rebuild
         return None
-
-
-def _split(data: bytes) -> tuple[list[bytes], bytes]:
-    parts = data.split(b"\n", 3)
-    if len(parts) != 4:
-        return [], b""
-    return parts[:3], parts[3]
+    if not isinstance(state, dict) or "parser" not in state or "options" not in state:
+        return None
+    parser = Lark.__new__(Lark)
+    parser.__dict__.update(state)
+    return parser
 
 
 def _save(path: str, key: str, parser: Lark) -> None:
     buffer = io.BytesIO()
-    parser.save(buffer)
-    payload = buffer.getvalue()
-    data = b"\n".join([FORMAT, key.encode("ascii"), hashlib.sha256(payload).hexdigest().encode("ascii"), payload])
-    directory = os.path.dirname(path)
-    tmp = None
     try:
-        os.makedirs(directory, mode=0o700, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-        tmp = None
-    except OSError:
-        pass  # an unwritable cache: this process keeps the tables it built
-    finally:
-        if tmp is not None and os.path.lexists(tmp):
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
+        _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(dict(vars(parser)))
+    except Exception:  # something in this lark's objects does not pickle: no cache, the built parser serves
+        return
+    write_checked(path, FORMAT, key, buffer.getvalue())
+
+
+def _lark_singletons() -> dict[int, tuple[str, str]]:
+    """id -> (module, name) of every module-level instance of a lark class
+    (and every bare ``object()`` sentinel) in the lark modules loaded now."""
+    named: dict[int, tuple[str, str]] = {}
+    for module_name, module in list(sys.modules.items()):
+        if module is None or not (module_name == "lark" or module_name.startswith("lark.")):
+            continue
+        for attr, value in list(vars(module).items()):
+            kind = type(value)
+            if kind is object or (kind.__module__.startswith("lark") and not isinstance(value, (type, types.FunctionType))):
+                named.setdefault(id(value), (module_name, attr))
+    return named
+
+
+class _Pickler(pickle.Pickler):
+    """Pickles modules and lark's module-level instances by name (as
+    ``import_module(name)`` and ``getattr(module, name)``, each written once
+    and referred to after that, so loading stays inside the C unpickler)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._named = _lark_singletons()
+
+    def reducer_override(self, obj):
+        if isinstance(obj, types.ModuleType):
+            return importlib.import_module, (obj.__name__,)
+        where = self._named.get(id(obj))
+        if where is not None:
+            return getattr, (sys.modules[where[0]], where[1])
+        return NotImplemented
