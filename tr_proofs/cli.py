@@ -304,7 +304,10 @@ class _Discard:
         return False
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: Optional[str] = None) -> argparse.ArgumentParser:
+    """The command line's parser.  With ``only``, only that command's module
+    is imported to add its arguments; every other command keeps its name and
+    help line, all that ``--help`` and a wrong command's error show."""
     parser = _Parser(
         prog="tr-prove",
         description="tr-proofs: a proof assistant for TeleoR robot programs. "
@@ -317,7 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (help_text, module) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("--json", action="store_true", help="print one JSON document on stdout and nothing else there")
-        mod = _command_module(module)
+        mod = _command_module(module) if only is None or name == only else None
         if mod is not None:
             mod.add_arguments(p)
     return parser
@@ -346,7 +349,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     replayed = replay_command(argv, Output("--json" in argv))
     if replayed is not None:
         return replayed
-    parser = build_parser()
+    # the command is the first word that is not an option (the top level has no option with a value)
+    parser = build_parser(only=next((a for a in argv if not a.startswith("-")), ""))
     wants_json = "--json" in argv
     try:
         args = parser.parse_args(argv)

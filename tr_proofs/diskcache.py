@@ -1,16 +1,18 @@
 """Files in the user's cache directory that only ever save work.
 
-Two things a process would otherwise rebuild at every start are kept there:
-the parser's LALR tables (:mod:`tr_proofs.syntax.tables`) and the code
+Three things a process would otherwise rebuild at every start are kept
+there: the parser (:mod:`tr_proofs.syntax.tables`), its lexers' compiled
+regular expressions (:mod:`tr_proofs.syntax.patterns`) and the code
 ``dataclasses`` generates for the syntax trees' classes
-(:mod:`tr_proofs.lang.classcode`).  Both use the file layout of this module:
+(:mod:`tr_proofs.lang.classcode`).  All use the file layout of this module:
 
 * the directory is ``$TR_PROOFS_CACHE_DIR``, else ``$XDG_CACHE_HOME/tr-proofs``,
   else ``~/.cache/tr-proofs`` (read from the environment at each call);
 * a file opens with three lines, its format, its key and the SHA-256 of the
-  payload after them, all re-checked before the payload is used, so a
-  truncated, corrupt or foreign file (also one renamed under another key) is
-  never used: :func:`read_checked` gives ``None`` and the caller rebuilds;
+  payload after them (:func:`checksum`), all re-checked before the payload
+  is used, so a truncated, corrupt or foreign file (also one renamed under
+  another key) is never used: :func:`read_checked` gives ``None`` and the
+  caller rebuilds;
 * a file must belong to this user (its payload is a pickle or marshalled
   code), else it is ignored;
 * a file is written to a temporary file and renamed into place, so a parallel
@@ -35,6 +37,11 @@ def cache_dir() -> str:
     return os.path.join(base, "tr-proofs")
 
 
+def checksum(payload: bytes) -> bytes:
+    """The checksum line of a file whose payload is ``payload``."""
+    return hashlib.sha256(payload).hexdigest().encode("ascii")
+
+
 def read_checked(path: str, fmt: bytes, key: str) -> Optional[bytes]:
     """The payload of the file at ``path`` when its format is ``fmt``, its key
     ``key``, its checksum right and its owner this user; else ``None``."""
@@ -50,7 +57,7 @@ def read_checked(path: str, fmt: bytes, key: str) -> Optional[bytes]:
     if len(parts) != 4:
         return None
     payload = parts[3]
-    if parts[:3] != [fmt, key.encode("ascii"), hashlib.sha256(payload).hexdigest().encode("ascii")]:
+    if parts[:3] != [fmt, key.encode("ascii"), checksum(payload)]:
         return None
     return payload
 
@@ -59,7 +66,7 @@ def write_checked(path: str, fmt: bytes, key: str, payload: bytes) -> None:
     """Write ``payload`` under its header to ``path``, atomically, or not at all."""
     import tempfile  # only a process that builds something writes
 
-    data = b"\n".join([fmt, key.encode("ascii"), hashlib.sha256(payload).hexdigest().encode("ascii"), payload])
+    data = b"\n".join([fmt, key.encode("ascii"), checksum(payload), payload])
     directory = os.path.dirname(path)
     tmp = None
     try:

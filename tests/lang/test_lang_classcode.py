@@ -14,6 +14,7 @@ from typing import Optional
 
 import pytest
 
+from tr_proofs import diskcache
 from tr_proofs.lang import classcode
 
 REPO = Path(__file__).resolve().parents[2]
@@ -94,11 +95,10 @@ def test_a_corrupt_table_is_ignored(cache, damage):
     elif damage == "garbage":
         data = data[:-50] + bytes(50)
     else:
-        import hashlib
         import marshal
 
         payload = marshal.dumps(["a list, not a table"])
-        data = b"\n".join([classcode.FORMAT, table.key.encode(), hashlib.sha256(payload).hexdigest().encode(), payload])
+        data = b"\n".join([classcode.FORMAT, table.key.encode(), diskcache.checksum(payload), payload])
     with open(table.path, "wb") as fh:
         fh.write(data)
     again = classcode.ClassCode("sample")

@@ -9,6 +9,7 @@ import os
 import pytest
 from lark import Lark
 
+from tr_proofs import diskcache
 from tr_proofs.syntax import parser as P
 from tr_proofs.syntax import tables
 
@@ -90,11 +91,9 @@ def test_a_corrupt_table_is_rebuilt_never_used(cache, damage):
     elif damage == "empty":
         data = b""
     else:
-        import hashlib
-
         payload = b"\x80\x04\x95 this is not a pickle of lark's tables"
         key = tables.table_key(GRAMMAR, dict(OPTIONS, parser="lalr"))
-        data = b"\n".join([tables.FORMAT, key.encode(), hashlib.sha256(payload).hexdigest().encode(), payload])
+        data = b"\n".join([tables.FORMAT, key.encode(), diskcache.checksum(payload), payload])
     with open(path, "wb") as fh:
         fh.write(data)
     assert builds() == 1

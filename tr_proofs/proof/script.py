@@ -276,7 +276,7 @@ def parse_script_text(text: str, path: str = "<script>") -> ProofScript:
     source = Source(path, text)
     parser = P.lark_parser("proof.lark", STARTS)
     try:
-        tree = parser.parse(text, start="proof_script")
+        tree = P.run_parser(parser, text, "proof_script")
     except UnexpectedInput as exc:
         raise InputError(P._explain(exc, source, "proof_script", parser)) from None
     theory_path, theory_span, task, items, imports = P.transform(tree, source, ScriptToAst)

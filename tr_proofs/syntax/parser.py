@@ -22,7 +22,7 @@ from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
 from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from ..lang import formula as L
-from .tables import lalr_parser
+from .tables import lalr_parser, lexer_patterns
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
 
@@ -1387,12 +1387,24 @@ def _too_big(path: str) -> Diagnostic:
     return Diagnostic("error", f"{path}: larger than {MAX_SOURCE_BYTES // (1024 * 1024)} MiB, the largest source file read")
 
 
+def run_parser(parser: Lark, text: str, start: str) -> Tree:
+    """``parser.parse(text, start=start)``; then the regular expressions its
+    lexers compiled for the first time are added to their table on disk
+    (:mod:`.patterns`), so that the next process need not compile them."""
+    try:
+        return parser.parse(text, start=start)
+    finally:
+        patterns = lexer_patterns(parser)
+        if patterns is not None:
+            patterns.flush()
+
+
 def parse_source(source: Source, start: str, extra_grammar: str = "", starts: tuple[str, ...] = START_SYMBOLS):
     """Parse ``source`` from the start symbol ``start`` and build the AST; any
     syntax error is an :class:`InputError` with a line and column."""
     parser = lark_parser(extra_grammar, starts)
     try:
-        tree = parser.parse(source.text, start=start)
+        tree = run_parser(parser, source.text, start)
     except UnexpectedInput as exc:
         raise InputError(_explain(exc, source, start, parser)) from None
     return transform(tree, source)

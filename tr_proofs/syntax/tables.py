@@ -16,9 +16,10 @@ A cached parser is used only when it is exactly what building would give:
   is rebuilt, never used; so is a payload that passes the checks and still
   does not load.
 
-The payload is the pickled state of the constructed parser (its parse table,
-rules, terminals, tree-building callbacks and the contextual lexer's per-state
-lexers, before any of them has compiled a regular expression): unpickling it
+The payload is the pickled state of the constructed parser, the attributes
+``Lark.load`` would restore (its parse table, rules, terminals, tree-building
+callbacks and the contextual lexer's per-state lexers, before any of them has
+compiled a regular expression: :mod:`.patterns` compiles those): unpickling it
 is several times faster than ``Lark.load``, which rebuilds all of those from
 lark's own serialised form.  Two kinds of object are pickled by name, not by
 value, so that loading gives back the very objects lark compares by identity:
@@ -36,6 +37,7 @@ import importlib
 import io
 import os
 import pickle
+import re
 import sys
 import types
 from typing import Optional
@@ -43,11 +45,17 @@ from typing import Optional
 from lark import Lark, __version__ as LARK_VERSION
 
 from ..diskcache import cache_dir, read_checked, write_checked
+from .patterns import CompiledPatterns, patterns_for
 
 #: bump when the payload's layout changes
-FORMAT = b"tr-proofs-lalr 2"
+FORMAT = b"tr-proofs-lalr 3"
 
-__all__ = ["FORMAT", "cache_dir", "lalr_parser", "table_key", "table_path"]
+#: the attributes of a Lark instance that are kept: those ``Lark.load`` restores
+#: (not the grammar's text and trees, which only building uses)
+KEPT = frozenset({"options", "rules", "source_path", "lexer_conf", "terminals", "_callbacks", "_parse_tree_builder",
+                  "_terminals_dict", "parser"})
+
+__all__ = ["FORMAT", "cache_dir", "lalr_parser", "lexer_patterns", "table_key", "table_path"]
 
 
 def table_key(grammar: str, options: dict) -> str:
@@ -69,12 +77,31 @@ def lalr_parser(grammar: str, **options) -> Lark:
     options = dict(options, parser="lalr")
     key = table_key(grammar, options)
     path = os.path.join(cache_dir(), f"lalr-{key}.bin")
-    cached = _read(path, key)
-    if cached is not None:
-        return cached
-    parser = Lark(grammar, cache=False, **options)
-    _save(path, key, parser)
+    parser = _read(path, key)
+    if parser is None:
+        parser = Lark(grammar, cache=False, **options)
+        _save(path, key, parser)
+    _use_patterns(parser, patterns_for(key))
     return parser
+
+
+def lexer_patterns(parser: Lark) -> Optional[CompiledPatterns]:
+    """The compiled patterns of ``parser``'s lexers (patterns.py), if it has them;
+    its parse's caller flushes them after a parse."""
+    return vars(parser).get("_tr_patterns")
+
+
+def _use_patterns(parser: Lark, patterns: CompiledPatterns) -> None:
+    """Give every per-state lexer of the contextual lexer ``patterns`` for its
+    ``re`` (lark's own lexers keep the module they compile with as ``.re``)."""
+    lexer = getattr(parser.parser, "lexer", None)
+    lexers = list(getattr(lexer, "lexers", {}).values()) + [getattr(lexer, "root_lexer", None)]
+    lexers = [x for x in lexers if x is not None and getattr(x, "re", None) is re]
+    if not lexers:
+        return
+    for x in lexers:
+        x.re = patterns
+    parser._tr_patterns = patterns
 
 
 def _read(path: str, key: str) -> Optional[Lark]:
@@ -85,7 +112,7 @@ def _read(path: str, key: str) -> Optional[Lark]:
         state = pickle.loads(payload)
     except Exception:  # a payload that passed its checksum yet does not load: rebuild
         return None
-    if not isinstance(state, dict) or "parser" not in state or "options" not in state:
+    if not isinstance(state, dict) or set(state) != KEPT:
         return None
     parser = Lark.__new__(Lark)
     parser.__dict__.update(state)
@@ -93,12 +120,31 @@ def _read(path: str, key: str) -> Optional[Lark]:
 
 
 def _save(path: str, key: str, parser: Lark) -> None:
+    _share_actions(parser)
     buffer = io.BytesIO()
+    state = {name: value for name, value in vars(parser).items() if name in KEPT}
+    if len(state) != len(KEPT):
+        return  # another lark's Lark: no cache, the built parser serves
     try:
-        _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(dict(vars(parser)))
+        _Pickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(state)
     except Exception:  # something in this lark's objects does not pickle: no cache, the built parser serves
         return
     write_checked(path, FORMAT, key, buffer.getvalue())
+
+
+def _share_actions(parser: Lark) -> None:
+    """Make equal actions of the parse table one tuple: of its 24,000 entries
+    (state, token) -> (action, argument), 1,400 actions are distinct, and a
+    tuple pickled once is read back once (half the table's loading time)."""
+    table = getattr(getattr(getattr(parser, "parser", None), "parser", None), "_parse_table", None)
+    states = getattr(table, "states", None)
+    if not isinstance(states, dict):
+        return
+    shared: dict = {}
+    for actions in states.values():
+        for token, action in actions.items():
+            target = action[1] if type(action[1]) is int else id(action[1])  # a state, or the rule (by identity)
+            actions[token] = shared.setdefault((action[0], target), action)
 
 
 def _lark_singletons() -> dict[int, tuple[str, str]]:
