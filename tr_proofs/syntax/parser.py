@@ -128,10 +128,8 @@ def reserved_words(extra: str = "") -> frozenset[str]:
     There the contextual lexer reads the word as the keyword, so a declaration
     ``env true : bool`` would parse and its uses would be read as the constant;
     declaring such a name is an error."""
-    starts = START_SYMBOLS + (("proof_script",) if extra else ())
-    parser = lark_parser(extra, starts)
-    keywords = {t.name: t.pattern.value for t in parser.terminals
-                if t.pattern.type == "str" and re.fullmatch(r"[a-z][A-Za-z0-9_]*", t.pattern.value)}
+    parser = lark_parser(extra, START_SYMBOLS + (("proof_script",) if extra else ()))
+    keywords = _keywords(extra)
     table = parser.parser.parser.parser.parse_table
     reserved: set[str] = set()
     for actions in table.states.values():
@@ -143,9 +141,19 @@ def reserved_words(extra: str = "") -> frozenset[str]:
     return frozenset(reserved - {keywords[k] for k in item_start if k in keywords})
 
 
+@functools.lru_cache(maxsize=None)
+def _keywords(extra: str = "") -> dict[str, str]:
+    """terminal -> word, for every keyword spelled like a name (a superset of
+    :func:`reserved_words`, read from the terminals alone)."""
+    parser = lark_parser(extra, START_SYMBOLS + (("proof_script",) if extra else ()))
+    return {t.name: t.pattern.value for t in parser.terminals
+            if t.pattern.type == "str" and re.fullmatch(r"[a-z][A-Za-z0-9_]*", t.pattern.value)}
+
+
 def check_not_reserved(name: str, span: Optional[Span], what: str, extra: str = "") -> None:
-    """Raise the located error for a declared ``name`` that is a reserved word."""
-    if name in reserved_words(extra):
+    """Raise the located error for a declared ``name`` that is a reserved word
+    (the parse table is read only for a name that is some keyword's word)."""
+    if name in _keywords(extra).values() and name in reserved_words(extra):
         raise _Reject(span, f"'{name}' is a reserved word and cannot name {what}",
                       f"rename it, e.g. {name}_1; reserved words are the keywords of the language")
 
