@@ -24,6 +24,7 @@ regular expressions (:mod:`tr_proofs.syntax.patterns`) and the code
 from __future__ import annotations
 
 import hashlib
+import marshal
 import os
 from typing import Optional
 
@@ -60,6 +61,20 @@ def read_checked(path: str, fmt: bytes, key: str) -> Optional[bytes]:
     if parts[:3] != [fmt, key.encode("ascii"), checksum(payload)]:
         return None
     return payload
+
+
+def read_table(path: str, fmt: bytes, key: str) -> dict:
+    """The marshalled dict of the file at ``path`` (checked as by
+    :func:`read_checked`), or an empty one when there is none or the payload
+    is not a marshalled dict."""
+    payload = read_checked(path, fmt, key)
+    if payload is None:
+        return {}
+    try:
+        table = marshal.loads(payload)
+    except (ValueError, EOFError, TypeError):
+        return {}
+    return table if isinstance(table, dict) else {}
 
 
 def write_checked(path: str, fmt: bytes, key: str, payload: bytes) -> None:

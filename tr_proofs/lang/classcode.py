@@ -35,9 +35,8 @@ import marshal
 import os
 import sys
 import threading
-from typing import Optional
 
-from ..diskcache import cache_dir, read_checked, write_checked
+from ..diskcache import cache_dir, read_table, write_checked
 
 #: bump when the payload's layout changes
 FORMAT = b"tr-proofs-classcode 1"
@@ -105,15 +104,7 @@ def _key(module: str) -> str:
 
 
 def _load(path: str, key: str) -> dict:
-    payload: Optional[bytes] = read_checked(path, FORMAT, key)
-    if payload is None:
-        return {}
-    try:
-        table = marshal.loads(payload)
-    except (ValueError, EOFError, TypeError):
-        return {}
-    if not isinstance(table, dict):
-        return {}
+    table = read_table(path, FORMAT, key)
     return {k: v for k, v in table.items() if isinstance(k, str) and type(v) is _CODE}
 
 

@@ -34,7 +34,7 @@ import threading
 from array import array
 from typing import Optional
 
-from ..diskcache import cache_dir, read_checked, write_checked
+from ..diskcache import cache_dir, read_table, write_checked
 
 try:  # CPython's regular-expression engine; without it every pattern is compiled by re
     import _sre
@@ -149,15 +149,8 @@ def _from_entry(pattern: str, entry: tuple) -> Optional[re.Pattern]:
 
 
 def _load(path: str, key: str) -> dict:
-    payload = read_checked(path, FORMAT, key)
-    if payload is None or _sre is None:
+    if _sre is None:
         return {}
-    try:
-        raw = marshal.loads(payload)
-    except (ValueError, EOFError, TypeError):
-        return {}
-    if not isinstance(raw, dict):
-        return {}
-    return {key: entry for key, entry in raw.items()
+    return {key: entry for key, entry in read_table(path, FORMAT, key).items()
             if isinstance(key, tuple) and len(key) == 2 and isinstance(key[0], str) and isinstance(key[1], int)
             and isinstance(entry, tuple) and len(entry) == 5}
