@@ -103,3 +103,12 @@ def test_a_corrupt_table_is_ignored(cache, damage, bottle_theory_path):
         assert again.compile(pattern, flags) == made
     assert again.compiled == len(table._made)
     assert os.path.exists(table.path)
+
+
+def test_flags_given_as_re_flags_are_kept_too(cache):
+    table = patterns.patterns_for("a-table-key")
+    made = table.compile("(?P<A>ab+)|(?P<B>c)", re.IGNORECASE)
+    table.flush()
+    warm = patterns.patterns_for("a-table-key")
+    assert warm.compile("(?P<A>ab+)|(?P<B>c)", re.IGNORECASE) == made == re.compile("(?P<A>ab+)|(?P<B>c)", re.I)
+    assert warm.compiled == 0 and warm.match("(?P<A>ab+)|(?P<B>c)", "ABBx", re.I).group(0) == "ABB"

@@ -73,7 +73,7 @@ class CompiledPatterns:
             entry = _entry_of(pattern, flags, made) if isinstance(pattern, str) else None
             if entry is not None:
                 with self._lock:
-                    self.added[key] = entry
+                    self.added[(pattern, flags)] = entry  # flags as an int: marshal keeps no RegexFlag
         self._made[key] = made
         return made
 
