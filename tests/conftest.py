@@ -56,3 +56,28 @@ def corpus_dir() -> Path:
 @pytest.fixture
 def bottle_theory_path() -> Path:
     return THEORIES / "bottle_robot.tr"
+
+
+# ------------------------------------------------------- running on every core
+# The suite runs on pytest-xdist's workers (pyproject.toml: -n auto --dist
+# loadgroup).  Tests that share something costly built once per process run on
+# one worker, so it is built once: the module-scoped browser and language
+# server, and the obligations report of the paper's theory (tests/report_runs.py)
+# that the report, graph and browser tests read.
+ONE_WORKER = {
+    "tests/browser/test_report_in_browser.py": "paper-report",
+    "tests/report/test_html.py": "paper-report",
+    "tests/report/test_graph.py": "paper-report",
+    "tests/editor/test_server.py": "language-server",
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        path = Path(item.path)
+        group = ONE_WORKER.get(path.relative_to(REPO).as_posix()) if path.is_relative_to(REPO) else None
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+    # the longest tests first, so that no worker is left with one at the end
+    # while the other is idle (a stable sort: the order is otherwise kept)
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
