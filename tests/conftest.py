@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -15,6 +16,38 @@ PROOFS = REPO / "proofs"
 # subprocesses' (a test that patches the checker must see its own verdicts);
 # tests/test_cache.py turns it on, in a directory of its own
 os.environ["TR_PROOFS_NO_CACHE"] = "1"
+
+
+@pytest.fixture
+def cli(capsys, monkeypatch):
+    """``tr-prove ARGS`` in this process, through ``tr_proofs.cli.main``:
+    ``cli(*args, env={NAME: value or None}, cwd=DIR)`` gives a
+    ``subprocess.CompletedProcess`` (``returncode``, ``stdout``, ``stderr``),
+    with no Python start-up to pay.  ``env`` sets (None: removes) variables for
+    the run only.  Tests where the process itself matters (signals, a closed
+    standard output, the imports at start-up, limits on a child's memory) run
+    ``python -m tr_proofs.cli`` instead."""
+    from tr_proofs.cli import main
+
+    def run(*args, env: dict | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
+        argv = [str(a) for a in args]
+        with monkeypatch.context() as patch:
+            for name, value in (env or {}).items():
+                if value is None:
+                    patch.delenv(name, raising=False)
+                else:
+                    patch.setenv(name, str(value))
+            if cwd is not None:
+                patch.chdir(cwd)
+            capsys.readouterr()
+            try:
+                code = main(argv)
+            except SystemExit as exc:  # argparse's usage errors
+                code = exc.code if isinstance(exc.code, int) else 2
+            out, err = capsys.readouterr()
+        return subprocess.CompletedProcess(["tr-prove", *argv], code, out, err)
+
+    return run
 
 
 def _corpus_dir() -> Path | None:

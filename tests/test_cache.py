@@ -7,9 +7,6 @@ are ignored, and the command line's run level replays only unchanged runs."""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 import threading
 from pathlib import Path
 
@@ -175,13 +172,13 @@ def test_the_cache_directory_follows_xdg(monkeypatch, tmp_path):
     assert C.cache_dir() == tmp_path / "home" / ".cache" / "tr-proofs"
 
 
-def tr_prove(args, cache_dir):
-    env = dict(os.environ, PYTHONPATH=str(REPO), TR_PROOFS_CACHE_DIR=str(cache_dir))
-    env.pop("TR_PROOFS_NO_CACHE", None)
-    return subprocess.run([sys.executable, "-m", "tr_proofs.cli", *args], env=env, capture_output=True, text=True, timeout=300)
+@pytest.fixture
+def tr_prove(cli):
+    """``tr-prove ARGS`` (in this process) with the proof cache on, in ``cache_dir``."""
+    return lambda args, cache_dir: cli(*args, env={"TR_PROOFS_CACHE_DIR": cache_dir, "TR_PROOFS_NO_CACHE": None})
 
 
-def test_the_command_replays_an_unchanged_run_and_no_cache_bypasses_it(work, tmp_path):
+def test_the_command_replays_an_unchanged_run_and_no_cache_bypasses_it(work, tmp_path, tr_prove):
     cache_dir = tmp_path / "cache"
     script = str(work / "s.trp")
     none = tr_prove(["check", "--no-cache", script], cache_dir)
@@ -197,7 +194,7 @@ def test_the_command_replays_an_unchanged_run_and_no_cache_bypasses_it(work, tmp
     assert "always_one (line 12): failed" in changed.stdout
 
 
-def test_obligations_replays_an_unchanged_theory_only(work, tmp_path):
+def test_obligations_replays_an_unchanged_theory_only(work, tmp_path, tr_prove):
     cache_dir = tmp_path / "cache"
     theory = str(work / "t.tr")
     cold = tr_prove(["obligations", "--jobs", "1", theory], cache_dir)
@@ -214,7 +211,7 @@ def test_obligations_replays_an_unchanged_theory_only(work, tmp_path):
 
 
 
-def test_obligations_with_a_picture_or_a_page_is_run_not_replayed(work, tmp_path):
+def test_obligations_with_a_picture_or_a_page_is_run_not_replayed(work, tmp_path, tr_prove):
     # a replay prints the recorded run and writes no files: --graph and --html
     # must not be answered from the cache, or the second run writes nothing
     cache_dir = tmp_path / "cache"

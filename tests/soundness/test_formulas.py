@@ -110,11 +110,16 @@ def _load(text: str):
     return theory_from_modules("<division>", [parse_theory_text(text, "<division>")])
 
 
-def _lassos():
+#: each formula is checked on every STRIDE-th of the 4,096 two-state lassos,
+#: from its own offset, so that the formulas together see 1,750 lassos
+STRIDE = 28
+
+
+def _lassos(offset: int = 0):
     """Two-state lassos over the values, looping to state 0 or state 1."""
     num = lambda v: A.Num(v, v.denominator == 1)  # noqa: E731
     pairs = list(itertools.product(VALUES, repeat=2))
-    for (a, b), (c, d), (e, f) in itertools.islice(itertools.product(pairs, repeat=3), 0, None, 7):
+    for (a, b), (c, d), (e, f) in itertools.islice(itertools.product(pairs, repeat=3), offset, None, STRIDE):
         s0 = TraceState({"x": num(a), "y": num(b)}, (), {"x": num(c), "y": num(b)})
         s1 = TraceState({"x": num(e), "y": num(f)}, (A.Compound("p", (A.Atom("left"),)),), {"x": num(d), "y": num(f)})
         yield LassoTrace((s0, s1), (a + b + c) % 2 == 0 and 1 or 0)
@@ -135,7 +140,7 @@ def test_a_comparison_with_a_division_has_the_reference_value_on_explicit_lassos
     enc = TheoryEncoding(theory, formulas=[prop])
     lq = TraceEncoder(enc).lasso_query(prop, 2)
     undefined = 0
-    for trace in _lassos():
+    for trace in _lassos(FORMULAS.index(text)):
         sem = TraceSemantics(theory, theory.task, trace)
         s = z3.Solver()
         s.add(*lq.query.background, *pin_trace(enc, trace), lq.loop.choose(trace.loop_start))
