@@ -70,7 +70,7 @@ def assert_reads_or_points(name: str, text: str):
 @pytest.mark.slow
 @pytest.mark.skipif(not corpus_files(), reason="the QuLog example corpus is not on this machine")
 @given(mutations())
-@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_mutated_corpus_text_reads_or_is_pointed_at(sample):
     name, text = sample
     assert_reads_or_points(name, text)

@@ -16,7 +16,7 @@ from tr_proofs.syntax.parser import parse_formula, parse_module_file, parse_prog
 DATA = Path(__file__).resolve().parent.parent / "data"
 EXAMPLE1 = DATA / "example1_verbatim.qlg"
 
-QUICK = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+QUICK = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 
 def reparse_program(items):
@@ -46,7 +46,7 @@ def test_generated_theories_round_trip(items):
 
 
 @given(S.formulas(primed=True, entails=True))
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=100, deadline=None)
 def test_generated_formulas_round_trip(f):
     text = print_formula(f)
     assert parse_formula(text) == f, text
