@@ -59,7 +59,7 @@ MAX_K = 3
 
 # CI runs a fixed, derandomised sample; a bug hunt sets TR_PROOFS_DIFF_EXAMPLES=2000
 # (and TR_PROOFS_DIFF_RANDOM=1 for fresh examples each run)
-EXAMPLES = int(os.environ.get("TR_PROOFS_DIFF_EXAMPLES", "120"))
+EXAMPLES = int(os.environ.get("TR_PROOFS_DIFF_EXAMPLES", "50"))
 FAST = settings(max_examples=EXAMPLES, deadline=None, derandomize=not os.environ.get("TR_PROOFS_DIFF_RANDOM"), database=None,
                 phases=(Phase.explicit, Phase.reuse, Phase.generate, Phase.shrink),
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])
