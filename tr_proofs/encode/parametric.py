@@ -1,0 +1,318 @@
+"""Guards of a procedure whose parameters are symbolic (trusted).
+
+A call instance of the obligations has ground arguments: ``makeTower([2, 5,
+9, 6])``.  Here a procedure's parameters are *symbolic values*: a scalar of a
+finite type is one Z3 constant, and a ``list(T)`` parameter is, for each length
+k = 0 … N, the list ``[x_0, …, x_(k-1)]`` of Z3 constants of type T.  The
+list's structure (its length) is concrete and its items are symbolic, so the
+guard evaluator of :mod:`tr_proofs.encode.symbolic` applies as it stands to
+patterns (``Blocks = [B1, B2, ..Rest]`` binds B1, B2 to items and Rest to a
+shorter list of items), to percept queries (``on(B1, B2)`` is the
+disjunction of the facts whose arguments equal the items) and to relation
+calls (``stack([B2, ..Rest])`` unfolds the relation's rules).  What the base
+evaluator does not allow, and :class:`ListEvaluator` adds, is a list *value*
+built from symbolic items (``[Block2, ..Blocks]`` in a rule body); equality of
+such lists is item by item.  Where the first solution of a sub-query would
+decide a binding that holds a symbolic list, it is not encoded.
+
+Exactness: the runtime evaluates the guard against one ground list; for each
+assignment of values to the x_i (meeting their type), the constraints here are
+those the base evaluator builds for that ground list, because every step the
+base evaluator takes on a list (unify a pattern with it, pass it to a
+relation, compare it) depends only on its length and is applied item by item.
+tests/encode/test_parametric_guards.py checks the two against each other on
+random lists and belief stores.
+
+Not encoded (``UnsupportedError``): a parameter of an infinite or
+unstructured type (num, term, a list of lists), an open enumeration among the
+percepts' argument types (its unnamed values would need the surveys of a
+whole theory encoding), a percept with a num or int argument (fact slots
+bound the store), rules with ``while``, ``commit_while``, ``or_while`` or
+``min_time`` (the active rule then depends on the previous step), actions
+with expressions or timed sequences.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import z3
+
+from ..diagnostics import UnsupportedError
+from ..lang import ast as A
+from ..lang.printer import print_term, print_type
+from ..program.model import Program
+from .percepts import PerceptTable, StatePercepts
+from .sorts import Sorts
+from .symbolic import FALSE, Bindings, Evaluator, Sol, SVal, ZVal, conj, disj, terms_equal
+
+
+def _has_zval(v) -> bool:
+    if isinstance(v, ZVal):
+        return True
+    if isinstance(v, A.ListTerm):
+        return any(_has_zval(x) for x in v.items) or (v.tail is not None and _has_zval(v.tail))
+    if isinstance(v, A.Compound):
+        return any(_has_zval(x) for x in v.args)
+    if isinstance(v, A.TupleTerm):
+        return any(_has_zval(x) for x in v.items)
+    return False
+
+
+class ListEvaluator(Evaluator):
+    """The guard evaluator, with lists of symbolic items as values."""
+
+    def _eval(self, t, ps, b, depth, *, allow_unbound):
+        if isinstance(t, A.ListTerm):
+            parts = list(t.items) + ([t.tail] if t.tail is not None else [])
+            n = len(t.items)
+            out = []
+            for c, vals, b1 in self._eval_args(parts, ps, b, depth, allow_unbound=allow_unbound):
+                if any(v is None for v in vals):
+                    out.append((c, None, b1))
+                    continue
+                if t.tail is None:
+                    out.append((c, A.ListTerm(tuple(vals)), b1))
+                    continue
+                tail = vals[n]
+                if isinstance(tail, A.ListTerm):
+                    out.append((c, A.ListTerm(tuple(vals[:n]) + tail.items, tail.tail), b1))
+                elif isinstance(tail, ZVal):
+                    raise UnsupportedError("a list whose tail is a symbolic value", t.span)
+                else:
+                    out.append((c, A.ListTerm(tuple(vals[:n]), tail), b1))
+            return out
+        return super()._eval(t, ps, b, depth, allow_unbound=allow_unbound)
+
+    def _equal(self, a: SVal, b: SVal) -> z3.BoolRef:
+        if _has_zval(a) or _has_zval(b):
+            return self.value_equal(a, b)
+        return super()._equal(a, b)
+
+    def value_equal(self, a: SVal, b: SVal) -> z3.BoolRef:
+        """Z3's condition for two values (with symbolic items) to be equal by
+        the runtime's ``same_value``: structure by structure, item by item."""
+        if isinstance(a, ZVal) or isinstance(b, ZVal):
+            other = b if isinstance(a, ZVal) else a
+            if isinstance(other, (A.ListTerm, A.Compound, A.TupleTerm)) and not (isinstance(other, A.Compound) and not other.args):
+                return FALSE  # a scalar of a finite type is never a structure
+            return self._zequal(a, b)
+        if isinstance(a, A.ListTerm) and isinstance(b, A.ListTerm):
+            if a.tail is not None or b.tail is not None:
+                raise UnsupportedError("comparing partial lists", None)
+            if len(a.items) != len(b.items):
+                return FALSE
+            return conj(*[self.value_equal(x, y) for x, y in zip(a.items, b.items)])
+        if isinstance(a, A.Compound) and isinstance(b, A.Compound) and a.args and b.args:
+            if a.functor != b.functor or len(a.args) != len(b.args):
+                return FALSE
+            return conj(*[self.value_equal(x, y) for x, y in zip(a.args, b.args)])
+        if isinstance(a, A.TupleTerm) and isinstance(b, A.TupleTerm):
+            if len(a.items) != len(b.items):
+                return FALSE
+            return conj(*[self.value_equal(x, y) for x, y in zip(a.items, b.items)])
+        if _has_zval(a) or _has_zval(b):
+            return FALSE  # a structure with symbolic items against an atom or another kind
+        return z3.BoolVal(terms_equal(a, b))
+
+    def _percept(self, name, args, ps, b, depth, span):
+        for _c, vals, _b in self._eval_args(args, ps, b, depth, allow_unbound=True):
+            if any(_has_zval(v) and not isinstance(v, ZVal) for v in vals):
+                raise UnsupportedError(f"the percept {name} queried with a structure of symbolic values", span)
+        return merge(super()._percept(name, args, ps, b, depth, span))
+
+    def _relation(self, name, args, ps, b, depth, span):
+        return merge(super()._relation(name, args, ps, b, depth, span))
+
+    def _first_solution(self, sols, used, what, span):
+        for s in sols:
+            if any(_has_zval(s.bindings.get(n)) and not isinstance(s.bindings.get(n), ZVal) for n in used):
+                raise UnsupportedError(what + " whose first solution binds a list of symbolic values", span)
+        return super()._first_solution(sols, used, what, span)
+
+
+def same_syntax(x, y) -> bool:
+    """The two values are the same term (Z3 constants compared as terms): a
+    sufficient condition for equal values, never a necessary one."""
+    if isinstance(x, ZVal) or isinstance(y, ZVal):
+        return isinstance(x, ZVal) and isinstance(y, ZVal) and x == y
+    if isinstance(x, A.ListTerm) and isinstance(y, A.ListTerm):
+        return (len(x.items) == len(y.items) and all(same_syntax(a, c) for a, c in zip(x.items, y.items))
+                and ((x.tail is None and y.tail is None) or (x.tail is not None and y.tail is not None and same_syntax(x.tail, y.tail))))
+    if isinstance(x, A.Compound) and isinstance(y, A.Compound):
+        return x.functor == y.functor and len(x.args) == len(y.args) and all(same_syntax(a, c) for a, c in zip(x.args, y.args))
+    if isinstance(x, A.TupleTerm) and isinstance(y, A.TupleTerm):
+        return len(x.items) == len(y.items) and all(same_syntax(a, c) for a, c in zip(x.items, y.items))
+    if _has_zval(x) or _has_zval(y):
+        return False
+    return type(x) is type(y) and x == y
+
+
+def merge(sols: list[Sol]) -> list[Sol]:
+    """Solutions with the same bindings as one (the disjunction of their
+    constraints).  The stores where some solution exists, and what every later
+    step computes from the bindings, are unchanged; only which of them is the
+    runtime's first is forgotten, and with equal bindings it makes no
+    difference.  (Without it, ``on(B1, B2)`` with symbolic B1, B2 is one
+    solution per fact, and a relation over a list multiplies them level by
+    level.)"""
+    out: list[Sol] = []
+    for s in sols:
+        for k, o in enumerate(out):
+            if o.bindings.keys() == s.bindings.keys() and all(same_syntax(o.bindings[n], s.bindings[n]) for n in o.bindings):
+                out[k] = Sol(disj([o.constraint, s.constraint]), o.bindings, o.support)
+                break
+        else:
+            out.append(s)
+    return out
+
+
+@dataclass
+class SymbolicCall:
+    """One shape of a call with symbolic parameters: ``params`` (name →
+    value), the lengths of its list parameters, and the range constraints of
+    its Z3 constants."""
+
+    call: A.Term
+    params: Bindings
+    lengths: tuple[int, ...]
+    constraints: list[z3.BoolRef]
+    constants: list[tuple[z3.ExprRef, str]]
+
+
+def _param_type(p: A.Param):
+    t = p.type.type if isinstance(p.type, A.ModedType) else p.type
+    return t
+
+
+def symbolic_calls(program: Program, sorts: Sorts, proc_name: str, max_length: int) -> list[SymbolicCall]:
+    """Every shape of a call of ``proc_name``: its list parameters of each
+    length 0 … ``max_length`` (with fresh Z3 items of the list's item type),
+    its scalar parameters one Z3 constant each."""
+    info = program.procedures.get(proc_name)
+    if info is None or info.definition is None:
+        raise UnsupportedError(f"{proc_name}: not a procedure with rules", None)
+    proc = info.definition
+    if info.sig is None:
+        raise UnsupportedError(f"{proc_name}: a procedure without a declared signature (its parameter types)", proc.span)
+    names = []
+    for p in proc.params:
+        if not isinstance(p, A.Var) or p.anonymous or p.name in names:
+            raise UnsupportedError(f"the parameter {print_term(p)} of {proc_name}: only distinct variables are encoded", proc.span)
+        names.append(p.name)
+    kinds = []  # (name, "list"|"scalar", item type name)
+    for name, param in zip(names, info.sig.params):
+        t = _param_type(param)
+        if isinstance(t, A.TypeName) and t.name == "list" and len(t.args) == 1 and isinstance(t.args[0], A.TypeName) and not t.args[0].args:
+            item = t.args[0].name
+            kinds.append((name, "list", item))
+        elif isinstance(t, A.TypeName) and not t.args:
+            kinds.append((name, "scalar", t.name))
+        else:
+            raise UnsupportedError(f"the parameter {name} of {proc_name} (type {print_type(t)})",
+                                   info.sig.span)
+    for name, kind, tname in kinds:
+        ti = sorts.info(tname)
+        if not ti.finite or ti.open:
+            raise UnsupportedError(f"the parameter {name} of {proc_name}: values of type {tname} "
+                                   "(only closed finite types are encoded symbolically)", info.sig.span)
+    list_params = [k for k in kinds if k[1] == "list"]
+    if len(list_params) > 1:
+        raise UnsupportedError(f"{proc_name} with more than one list parameter", info.sig.span)
+    lengths = range(max_length + 1) if list_params else [None]
+    out = []
+    for n in lengths:
+        params: Bindings = {}
+        cons: list[z3.BoolRef] = []
+        consts: list[tuple[z3.ExprRef, str]] = []
+        for name, kind, tname in kinds:
+            ti = sorts.info(tname)
+
+            def fresh(label):
+                x = z3.Const(label, ti.sort)
+                rc = sorts.range_constraint(x, tname)
+                if rc is not None:
+                    cons.append(rc)
+                consts.append((x, tname))
+                return ZVal(x, ti.name)
+
+            if kind == "list":
+                params[name] = A.ListTerm(tuple(fresh(f"{name}[{i}]#{n}") for i in range(n)))
+            else:
+                params[name] = fresh(f"{name}#{n if n is not None else ''}")
+        call = A.Compound(proc_name, tuple(params[nm] for nm in names)) if names else A.Atom(proc_name)
+        out.append(SymbolicCall(call, params, (n,) if n is not None else (), cons, consts))
+    return out
+
+
+def percept_stores(program: Program, sorts: Sorts, count: int) -> list[StatePercepts]:
+    """``count`` independent symbolic belief stores (every fact of every
+    percept free).  Refused where the facts are not exact: an open
+    enumeration or a num/int argument among the percepts' types."""
+    table = PerceptTable(program, sorts)
+    for name, layout in table.layouts.items():
+        if layout.mode != "instances":
+            raise UnsupportedError(f"the percept {name}/{len(layout.types)} with a num or int argument, "
+                                   "in a guard with symbolic parameters", program.percepts[name].sig.span)
+        for t in layout.types:
+            if sorts.info(t).open:
+                raise UnsupportedError(f"the percept {name}/{len(layout.types)} over the open enumeration {t}, "
+                                       "in a guard with symbolic parameters", program.percepts[name].sig.span)
+    table.finalise()
+    return [StatePercepts(table, i) for i in range(count)]
+
+
+def instantiate(t: A.Term, b: Bindings, span) -> SVal:
+    """An action term with the guard's bindings put in (values may hold Z3
+    constants); an unbound variable or an expression is not encoded."""
+    if isinstance(t, A.Var):
+        if t.anonymous or t.name not in b:
+            raise UnsupportedError(f"the unbound variable {t.name} in an action", span)
+        return b[t.name]
+    if isinstance(t, (A.Atom, A.Num, A.Str)):
+        return t
+    if isinstance(t, A.Compound):
+        return A.Compound(t.functor, tuple(instantiate(a, b, span) for a in t.args))
+    if isinstance(t, A.ListTerm):
+        items = tuple(instantiate(a, b, span) for a in t.items)
+        if t.tail is None:
+            return A.ListTerm(items)
+        tail = instantiate(t.tail, b, span)
+        if not isinstance(tail, A.ListTerm):
+            raise UnsupportedError("an action argument whose list tail is not a list", span)
+        return A.ListTerm(items + tail.items, tail.tail)
+    raise UnsupportedError(f"the term {print_term(t)} in an action with symbolic parameters", span)
+
+
+def refuse_unmodelled(proc: A.Procedure) -> None:
+    """Rules whose choice depends on the step before, or timers: not encoded."""
+    for i, r in enumerate(proc.rules, start=1):
+        if r.while_kind is not None or r.min_time is not None:
+            raise UnsupportedError(f"rule {i} of {proc.name}: {r.while_kind or 'min_time'} with symbolic parameters",
+                                   r.span, "the active rule then depends on the step before")
+
+
+def goal_of(ev: ListEvaluator, program: Program, call: SVal, ps, span) -> tuple[z3.BoolRef, A.Condition]:
+    """``bel g1`` of the called procedure (the guard of its first rule) for
+    the call ``call`` (a procedure call with symbolic values), in store
+    ``ps``; and the guard itself."""
+    if not isinstance(call, (A.Compound, A.Atom)):
+        raise UnsupportedError("an action that is not a call", span)
+    name = call.functor if isinstance(call, A.Compound) else call.name
+    args = call.args if isinstance(call, A.Compound) else ()
+    info = program.procedures.get(name)
+    if info is None or info.definition is None or not info.definition.rules:
+        raise UnsupportedError(f"{name}: not a procedure with rules", span)
+    callee = info.definition
+    if len(callee.params) != len(args):
+        raise UnsupportedError(f"{name} called with {len(args)} arguments", span)
+    b: Bindings = {}
+    for p, a in zip(callee.params, args):
+        if not isinstance(p, A.Var) or p.anonymous or p.name in b:
+            raise UnsupportedError(f"the parameter {print_term(p)} of {name}: only distinct variables are encoded", callee.span)
+        b[p.name] = a
+    first = callee.rules[0]
+    return ev.holds(first.guard, ps, b), first.guard
+
+
+__all__ = ["ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
+           "refuse_unmodelled"]

@@ -1,0 +1,274 @@
+"""Modular regression: one rule of a procedure, for every value of its parameters.
+
+An obligation of ``tr-prove obligations`` is about one call instance
+(``makeTower([2, 5, 9, 6])``).  The rule here is about a procedure P whose
+parameters are symbolic (:mod:`tr_proofs.encode.parametric`: a ``list(T)``
+parameter stands for every list of at most N items of the finite type T), and
+about a rule j > 1 of P whose action calls a procedure.  It proves the rule's
+regression from one named premise, the *contract* of the called procedure:
+
+    D(v̄)    the call rule j makes (``move_to_block(Block1, Block2)`` with
+            Block1, Block2 taken from the list by the guard's pattern)
+    g1(D)   the guard of the first rule of D's procedure, for D's arguments
+            (its goal: ``on(Block1, Block2)``)
+    H(D)    G((do D W bel g1(D)) ⇒ F bel g1(D)): kept called, D achieves its goal
+
+The rule::
+
+      for every v̄ (list lengths ≤ N, items in their types) and all belief
+      stores S, S′ in which rule j is C = P(v̄)'s active rule:
+        (L1) every solution of guard j in S and every one in S′ give the same
+             action D(v̄)
+        (L2) g1(D(v̄)) has no solution in S
+        (L3) no evaluation of guards 1..j or of g1(D) in S, S′ may stop with
+             a run-time error
+                                    (one Z3 query, unsat, over all lengths)
+      (M)  if D calls P itself, its list argument is shorter than v̄'s list
+    ─────────────────────────────────────────────────────────────────────────
+      for every such v̄ and every consistent trace of any theory over the
+      program:   H(D(v̄)) ⇒ G(active(P(v̄), j) ⇒ F ¬active(P(v̄), j))
+
+Soundness.  Take v̄, a trace τ on which H(D(v̄)) holds, and a state i with
+active(C, j), and suppose active(C, j) held at every m ≥ i.  At each such m
+rule j is C's active rule in β_m's belief store, so (rules with ``while`` or
+``min_time`` being refused, the active rule is the first rule whose guard has a
+solution there) the runtime's action for it is the action of guard j's first
+solution, which by (L1) is D(v̄) at every m (L1 compares any two stores, so
+the action cannot change from one state to another); by the Action formula
+(it holds by construction of β) D(v̄) is executing: ``do D(v̄)`` at every
+m ≥ i.  So (do D W bel g1(D)) holds at i, and H gives some k ≥ i with
+``bel g1(D)`` at k, where rule j is still active: (L2) says g1(D) has no
+solution in β_k's store, a contradiction.  Hence F ¬active(C, j) from i.
+(L3) excludes stores where the runtime would stop while choosing the rule
+(there "rule j is active" and "g1 has a solution" are not what the encoding
+computes).  The guards are evaluated exactly (encode/symbolic.py, with lists
+of symbolic items, encode/parametric.py); a query that is unsat only because
+a recursive relation was cut at the unfolding depth is no theorem.
+
+(M) is not needed for the implication above.  It is there so that premises
+can be discharged by induction on the length of the list: the rule's own
+procedure occurs among its premises only on strictly shorter lists, so the
+premises of P's rules for lists of length n are contracts of other
+procedures and of P on lists of length < n.
+
+What the theorem does not say: it does not prove H; each H is a premise,
+named in the theorem.  With H for every call, it gives regression for every
+rule that calls a procedure, for every list up to length N; it says nothing
+about lists longer than N (the symbolic lists have lengths 0 … N) and
+nothing about rules whose action is a primitive action (physics progress
+proves those per instance).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+import z3
+
+from ..diagnostics import RuleError, SoundnessError, UnsupportedError
+from ..encode.parametric import ListEvaluator, goal_of, instantiate, percept_stores, refuse_unmodelled, symbolic_calls
+from ..encode.sorts import Sorts
+from ..encode.symbolic import FALSE, ZVal, conj, disj, neg
+from ..lang import ast as A
+from ..lang import formula as L
+from ..lang.printer import print_formula, print_term
+from .oracle import SolverQuery, SolverSettings, discharge
+from .rules import Failure
+from .theorem import Check
+
+_KERNEL_MODULAR = object()  # held by this module's rule only
+
+
+@dataclass(frozen=True)
+class Premise:
+    """A named premise of a modular theorem: the contract of a called procedure."""
+
+    name: str
+    formula: L.Formula
+
+    def show(self) -> str:
+        return f"({self.name}) {print_formula(self.formula)}"
+
+
+class ModularTheorem:
+    """``for every v̄ (lists of at most max_length items): premises ⇒ statement``
+    about every consistent trace of any theory over the program whose
+    fingerprint it carries.  Created only by :func:`callee_goal_regression`."""
+
+    __slots__ = ("program_path", "fingerprint", "procedure", "rule", "max_length", "statement", "premises",
+                 "labels", "checks", "measure", "_sealed")
+
+    def __init__(self, token, *, program_path: str, fingerprint: str, procedure: A.Term, rule: int, max_length: int,
+                 statement: L.Formula, premises: tuple[Premise, ...], labels: tuple[str, ...],
+                 checks: tuple[Check, ...], measure: str):
+        if token is not _KERNEL_MODULAR:
+            raise SoundnessError("modular theorems are created by the kernel's modular rule only")
+        if not premises:
+            raise SoundnessError("a modular regression rests on the contract of its callee: no premise given")
+        for name, value in (("program_path", program_path), ("fingerprint", fingerprint), ("procedure", procedure),
+                            ("rule", rule), ("max_length", max_length), ("statement", statement),
+                            ("premises", premises), ("labels", labels), ("checks", checks), ("measure", measure)):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "_sealed", True)
+
+    def __setattr__(self, name, value):
+        raise SoundnessError("theorems are immutable")
+
+    def render(self) -> str:
+        lines = [f"for every {self.parameters()}:",
+                 f"  {' & '.join(p.name for p in self.premises)}  =>  {print_formula(self.statement)}",
+                 "  premises:"]
+        lines += [f"    {p.show()}" for p in self.premises]
+        lines.append(f"  assumptions used: {', '.join(self.labels)}")
+        if self.measure:
+            lines.append(f"  measure: {self.measure}")
+        return "\n".join(lines)
+
+    def parameters(self) -> str:
+        return f"call {print_term(self.procedure)} whose list has at most {self.max_length} items of its type"
+
+    def to_json(self) -> dict:
+        return {"procedure": print_term(self.procedure), "rule": self.rule, "max_length": self.max_length,
+                "statement": print_formula(self.statement),
+                "premises": [{"name": p.name, "formula": print_formula(p.formula)} for p in self.premises],
+                "assumptions_used": list(self.labels), "measure": self.measure,
+                "checks": [{"description": c.description, "seconds": round(c.seconds, 3)} for c in self.checks]}
+
+
+def program_fingerprint(theory) -> str:
+    h = hashlib.sha256()
+    for module in theory.modules:
+        h.update(module.path.encode())
+        h.update(b"\0")
+        h.update((module.span.source.text if module.span is not None else "").encode())
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+def contract_formula(call: A.Term, goal: A.Condition) -> L.Formula:
+    """H(D) = G((do D W bel g) ⇒ F bel g)."""
+    bel = L.Bel(goal)
+    return L.Always(L.Implies(L.Unless(L.Do(call), bel), L.Eventually(bel)))
+
+
+def callee_goal_regression(theory, procedure: str, rule: int, max_length: int,
+                           settings: SolverSettings = SolverSettings()) -> "ModularTheorem | Failure":
+    """The modular regression of rule ``rule`` of ``procedure`` for every call
+    whose list parameter has at most ``max_length`` items (the module
+    docstring states the rule and its soundness); a Failure (with the
+    countermodel: the list and the belief stores) when the query is not unsat
+    or holds only on a cut unfolding, or when (M) fails."""
+    program = theory.program
+    info = program.procedures.get(procedure)
+    if info is None or info.definition is None:
+        raise RuleError("modular regression", f"{procedure} is not a procedure of the program")
+    proc = info.definition
+    if not 2 <= rule <= len(proc.rules):
+        raise RuleError("modular regression", f"{procedure} has rules 1 to {len(proc.rules)}; regression is for rules 2 and after")
+    if max_length < 0:
+        raise RuleError("modular regression", f"a list length bound must be at least 0, not {max_length}")
+    the_rule = proc.rules[rule - 1]
+    act = the_rule.action
+    if act is None or act.timed is not None or len(act.items) != 1 or the_rule.pp:
+        raise RuleError("modular regression", f"rule {rule} of {procedure} does not call one procedure")
+    item = act.items[0]
+    callee = A.call_key(item)[0]
+    if callee not in program.procedures:
+        raise RuleError("modular regression", f"rule {rule} of {procedure} calls the primitive action {print_term(item)}: "
+                        "physics progress, per instance, applies to it")
+    refuse_unmodelled(proc)
+    callee_def = program.procedures[callee].definition
+    if callee_def is None or not callee_def.rules:
+        raise UnsupportedError(f"{callee}: a procedure without rules", item.span if hasattr(item, "span") else None)
+
+    sorts = Sorts(program)
+    ev = ListEvaluator(program, sorts, depth_limit=4 * max_length + 8)
+    s1, s2 = percept_stores(program, sorts, 2)
+    keep = frozenset(A.term_vars(item))
+    violations = []
+    shapes = []
+    measure_problems = []
+    for sc in symbolic_calls(program, sorts, procedure, max_length):
+        with ev.recording_raises() as raises:
+            def active(ps):
+                sols_j = None
+                parts = []
+                for i, r in enumerate(proc.rules[:rule], start=1):
+                    sols = ev.solve(r.guard, ps, sc.params, keep=keep if i == rule else frozenset())
+                    held = disj(s.constraint for s in sols)
+                    if i < rule:
+                        parts.append(neg(held))
+                    else:
+                        parts.append(held)
+                        sols_j = sols
+                return conj(*parts), sols_j
+
+            act1, sols1 = active(s1)
+            act2, sols2 = active(s2)
+            calls1 = [instantiate(item, s.bindings, the_rule.span) for s in sols1]
+            calls2 = [instantiate(item, s.bindings, the_rule.span) for s in sols2]
+            goals = [goal_of(ev, program, d, s1, the_rule.span)[0] for d in calls1]
+        if callee == procedure:
+            for d in calls1:
+                n_caller = sc.lengths[0] if sc.lengths else None
+                lists = [a for a in d.args if isinstance(a, A.ListTerm)]
+                if n_caller is None or len(lists) != 1 or len(lists[0].items) >= n_caller:
+                    measure_problems.append(f"for a list of {n_caller} items rule {rule} calls {print_term(item)} "
+                                            f"with {len(lists[0].items) if lists else 'no'} list items")
+        l2 = disj(conj(s.constraint, g) for s, g in zip(sols1, goals))
+        l1 = disj(conj(s.constraint, t.constraint, neg(ev.value_equal(d, e)))
+                  for s, d in zip(sols1, calls1) for t, e in zip(sols2, calls2))
+        l3 = disj(r.constraint for r in raises)
+        v = conj(*sc.constraints, disj([conj(act1, l2), conj(act1, act2, l1), l3]))
+        violations.append(v)
+        shapes.append(sc)
+    q = SolverQuery(f"rule {rule} of {procedure}: active rule and goal of {print_term(item)} exclude each other "
+                    f"(lists of 0..{max_length} items)")
+    q.goal.append(disj(violations) if violations else FALSE)
+    verdict = discharge(q, settings)
+    checks = (Check(q.description, verdict.labels_used, verdict.seconds),)
+    if not verdict.unsat:
+        why = f"the active rule and the callee's goal do not exclude each other ({verdict.status})"
+        if verdict.model is not None:
+            why += ": " + _decode(verdict.model, sorts, shapes, violations, s1, s2)
+        return Failure(why, verdict, list(checks))
+    if ev.bounded:
+        return Failure(f"unsat only with the relations {', '.join(sorted(ev.bounded))} cut at depth {ev.depth_limit}",
+                       None, list(checks), bounded=True)
+    if measure_problems:
+        return Failure("(M) fails: the recursive call is not on a shorter list: " + "; ".join(measure_problems), None, list(checks))
+    head = A.Compound(procedure, tuple(proc.params)) if proc.params else A.Atom(procedure)
+    goal_cond = A.substitute_condition(callee_def.rules[0].guard,
+                                       {p.name: a for p, a in zip(callee_def.params, item.args if isinstance(item, A.Compound) else ())
+                                        if isinstance(p, A.Var)})
+    premise = Premise(f"contract {print_term(item)}", contract_formula(item, goal_cond))
+    active_f = L.Active(head, rule)
+    statement = L.Always(L.Implies(active_f, L.Eventually(L.Not(active_f))))
+    measure = (f"{print_term(item)} is on a shorter list than {print_term(head)}" if callee == procedure else "")
+    return ModularTheorem(_KERNEL_MODULAR, program_path=theory.path, fingerprint=program_fingerprint(theory),
+                          procedure=head, rule=rule, max_length=max_length, statement=statement, premises=(premise,),
+                          labels=("(Action)",), checks=checks, measure=measure)
+
+
+def _decode(model, sorts, shapes, violations, s1, s2) -> str:
+    """The countermodel in TeleoR words: the call and the two belief stores."""
+    for sc, v in zip(shapes, violations):
+        if z3.is_true(model.eval(v, model_completion=True)):
+            values = {}
+            for x, t in sc.constants:
+                values[str(x)] = sorts.decode(model.eval(x, model_completion=True), t)
+
+            def ground(val):
+                if isinstance(val, ZVal):
+                    return values.get(str(val.expr), A.Atom("?"))
+                if isinstance(val, A.ListTerm):
+                    return A.ListTerm(tuple(ground(i) for i in val.items))
+                if isinstance(val, A.Compound):
+                    return A.Compound(val.functor, tuple(ground(a) for a in val.args))
+                return val
+
+            call = ground(sc.call)
+            facts1 = ", ".join(print_term(f) for f in s1.decode(model)) or "no percepts"
+            facts2 = ", ".join(print_term(f) for f in s2.decode(model)) or "no percepts"
+            return f"{print_term(call)} with the percepts {facts1} (and, as the second store, {facts2})"
+    return "no shape of the call is falsified by the model"
