@@ -34,12 +34,13 @@ COMMANDS = {
     "verify": ("prove or refute one LTL property of a theory", "verify"),
     "obligations": ("generate and discharge the per-rule proof obligations", "obligations"),
     "monitor": ("check a theory's assumptions against a logged run", "monitor"),
+    "modular": ("prove a procedure's calling rules regress for every list parameter, from their callees' contracts", "modular"),
 }
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 #: the commands that run Z3 (and so need Z3's own Ctrl-C handling replaced)
-SOLVING = {"check", "explain", "goals", "verify", "obligations"}
+SOLVING = {"check", "explain", "goals", "verify", "obligations", "modular"}
 
 #: how long after a signal the run may take to stop on its own before it is ended
 STOP_WITHIN = 1.5

@@ -43,7 +43,7 @@ from ..lang.printer import print_term, print_type
 from ..program.model import Program
 from .percepts import PerceptTable, StatePercepts
 from .sorts import Sorts
-from .symbolic import FALSE, Bindings, Evaluator, Sol, SVal, ZVal, conj, disj, terms_equal
+from .symbolic import FALSE, Bindings, Evaluator, Sol, SVal, ZVal, conj, disj, is_false, terms_equal
 
 
 def _has_zval(v) -> bool:
@@ -115,9 +115,22 @@ class ListEvaluator(Evaluator):
         return z3.BoolVal(terms_equal(a, b))
 
     def _percept(self, name, args, ps, b, depth, span):
-        for _c, vals, _b in self._eval_args(args, ps, b, depth, allow_unbound=True):
+        alts = self._eval_args(args, ps, b, depth, allow_unbound=True)
+        for _c, vals, _b in alts:
             if any(_has_zval(v) and not isinstance(v, ZVal) for v in vals):
                 raise UnsupportedError(f"the percept {name} queried with a structure of symbolic values", span)
+        if all(v is not None or (isinstance(a, A.Var) and a.anonymous)
+               for _c, vals, _b in alts for a, v in zip(args, vals)):
+            # nothing to bind: the query holds where one of the facts that
+            # agree with the bound arguments is present (the percept source
+            # states that agreement in each fact's constraint, as the
+            # unification of the base evaluator would)
+            out = []
+            for c0, vals, b1 in alts:
+                c = conj(c0, disj(c1 for c1, _fact in ps.query(name, tuple(vals), span)))
+                if not is_false(c):
+                    out.append(Sol(c, b1))
+            return merge(out)
         return merge(super()._percept(name, args, ps, b, depth, span))
 
     def _relation(self, name, args, ps, b, depth, span):
