@@ -64,7 +64,7 @@ def run(args, out) -> int:
         out.json({"theory": theory.path, "procedure": args.procedure, "max_length": args.max_length,
                   "rules": [_json(j, status, r) for j, status, r in results]})
     else:
-        out.print(f"{theory.path}: modular regression of {args.procedure}, lists of 0 to {args.max_length} items")
+        out.print(f"{theory.path}: modular regression of {args.procedure}, parameters symbolic (a list parameter: 0 to {args.max_length} items)")
         for j, status, r in results:
             if status == "outside":
                 out.print(f"rule {j}: outside this rule (its action is a primitive action or a tuple)")

@@ -35,15 +35,16 @@ with expressions or timed sequences.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import itertools
+
 import z3
 
 from ..diagnostics import UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term, print_type
 from ..program.model import Program
-from .percepts import PerceptTable, StatePercepts
 from .sorts import Sorts
-from .symbolic import FALSE, Bindings, Evaluator, Sol, SVal, ZVal, conj, disj, is_false, terms_equal
+from .symbolic import FALSE, Bindings, Evaluator, PerceptSource, Sol, SVal, ZVal, conj, disj, is_false, terms_equal
 
 
 def _has_zval(v) -> bool:
@@ -179,6 +180,18 @@ def merge(sols: list[Sol]) -> list[Sol]:
     return out
 
 
+def list_item_type(program: Program, proc_name: str) -> "str | None":
+    """The item type of the procedure's list parameter, if it has one."""
+    info = program.procedures.get(proc_name)
+    if info is None or info.sig is None:
+        return None
+    for param in info.sig.params:
+        t = _param_type(param)
+        if isinstance(t, A.TypeName) and t.name == "list" and len(t.args) == 1 and isinstance(t.args[0], A.TypeName):
+            return t.args[0].name
+    return None
+
+
 @dataclass
 class SymbolicCall:
     """One shape of a call with symbolic parameters: ``params`` (name →
@@ -257,21 +270,79 @@ def symbolic_calls(program: Program, sorts: Sorts, proc_name: str, max_length: i
     return out
 
 
-def percept_stores(program: Program, sorts: Sorts, count: int) -> list[StatePercepts]:
-    """``count`` independent symbolic belief stores (every fact of every
-    percept free).  Refused where the facts are not exact: an open
-    enumeration or a num/int argument among the percepts' types."""
-    table = PerceptTable(program, sorts)
-    for name, layout in table.layouts.items():
-        if layout.mode != "instances":
-            raise UnsupportedError(f"the percept {name}/{len(layout.types)} with a num or int argument, "
-                                   "in a guard with symbolic parameters", program.percepts[name].sig.span)
-        for t in layout.types:
-            if sorts.info(t).open:
-                raise UnsupportedError(f"the percept {name}/{len(layout.types)} over the open enumeration {t}, "
-                                       "in a guard with symbolic parameters", program.percepts[name].sig.span)
-    table.finalise()
-    return [StatePercepts(table, i) for i in range(count)]
+class FunctionPercepts(PerceptSource):
+    """A symbolic belief store with one Z3 predicate per percept:
+    ``on@0(x, y)`` holds exactly when the fact ``on(x, y)`` is in the store.
+    Every percept's argument types are closed finite types and the arguments
+    are kept in them (percept arguments are values of the percept's types;
+    a query's symbolic arguments are range-constrained), so the predicates'
+    values on the types' values are exactly the sets of facts a store may
+    hold: the same store space as one Boolean per instance
+    (:class:`~tr_proofs.encode.percepts.StatePercepts`), with a query on
+    symbolic arguments one application instead of one disjunct per fact."""
+
+    def __init__(self, program: Program, sorts: Sorts, index: int):
+        self.program = program
+        self.sorts = sorts
+        self.index = index
+        self.preds: dict[str, tuple[z3.FuncDeclRef, tuple[str, ...]]] = {}
+        for name, info in program.percepts.items():
+            types = []
+            for p in info.sig.params:
+                t = _param_type(p)
+                if not (isinstance(t, A.TypeName) and not t.args):
+                    raise UnsupportedError(f"the percept {name}/{info.arity} with an argument of type {print_type(t)}, "
+                                           "in a guard with symbolic parameters", info.sig.span)
+                ti = sorts.info(t.name)
+                if not ti.finite or ti.open:
+                    raise UnsupportedError(f"the percept {name}/{info.arity} over {t.name} (not a closed finite type), "
+                                           "in a guard with symbolic parameters", info.sig.span)
+                types.append(t.name)
+            decl = z3.Function(f"{name}@{index}", *[sorts.info(t).sort for t in types], z3.BoolSort())
+            self.preds[name] = (decl, tuple(types))
+
+    def query(self, name, args, span):
+        if name not in self.preds:
+            raise UnsupportedError(f"the percept {name}", span)
+        decl, types = self.preds[name]
+        choices = []
+        for a, t in zip(args, types):
+            ti = self.sorts.info(t)
+            if a is None:
+                choices.append([(self.sorts.const(v, t), v, None) for v in ti.values])
+            elif isinstance(a, ZVal):
+                if a.expr.sort() != ti.sort:
+                    raise UnsupportedError(f"a value of type {a.type} as an argument of {name} of type {t}", span)
+                # a value outside the argument's type is in no fact
+                in_type = self.sorts.range_constraint(a.expr, t)
+                choices.append([(a.expr, a, in_type)])
+            elif any(terms_equal(a, v) for v in ti.values):
+                v = next(v for v in ti.values if terms_equal(a, v))
+                choices.append([(self.sorts.const(v, t), v, None)])
+            else:
+                self.sorts.require_value(a, t, span)
+                return []  # not a value of the type: no fact has it
+        out = []
+        for combo in itertools.product(*choices):
+            fact = decl(*[e for e, _v, _r in combo]) if combo else decl()
+            out.append((conj(*[r for _e, _v, r in combo if r is not None], fact), tuple(v for _e, v, _r in combo)))
+        return out
+
+    def decode(self, model: z3.ModelRef) -> list[A.Term]:
+        """The facts of the store in ``model`` (over the types' values)."""
+        facts = []
+        for name, (decl, types) in self.preds.items():
+            domains = [self.sorts.info(t).values for t in types]
+            for combo in itertools.product(*domains):
+                e = decl(*[self.sorts.const(v, t) for v, t in zip(combo, types)]) if combo else decl()
+                if z3.is_true(model.eval(e, model_completion=True)):
+                    facts.append(A.Compound(name, tuple(combo)))
+        return facts
+
+
+def percept_stores(program: Program, sorts: Sorts, count: int) -> list[FunctionPercepts]:
+    """``count`` independent symbolic belief stores (every fact free)."""
+    return [FunctionPercepts(program, sorts, i) for i in range(count)]
 
 
 def instantiate(t: A.Term, b: Bindings, span) -> SVal:

@@ -66,7 +66,8 @@ from dataclasses import dataclass
 import z3
 
 from ..diagnostics import RuleError, SoundnessError, UnsupportedError
-from ..encode.parametric import ListEvaluator, goal_of, instantiate, percept_stores, refuse_unmodelled, symbolic_calls
+from ..encode.parametric import (ListEvaluator, goal_of, instantiate, list_item_type, percept_stores, refuse_unmodelled,
+                                 symbolic_calls)
 from ..encode.sorts import Sorts
 from ..encode.symbolic import FALSE, ZVal, conj, disj, neg
 from ..lang import ast as A
@@ -96,18 +97,19 @@ class ModularTheorem:
     fingerprint it carries.  Created only by :func:`callee_goal_regression`."""
 
     __slots__ = ("program_path", "fingerprint", "procedure", "rule", "max_length", "statement", "premises",
-                 "labels", "checks", "measure", "_sealed")
+                 "labels", "checks", "measure", "item_type", "distinct_covered", "_sealed")
 
     def __init__(self, token, *, program_path: str, fingerprint: str, procedure: A.Term, rule: int, max_length: int,
                  statement: L.Formula, premises: tuple[Premise, ...], labels: tuple[str, ...],
-                 checks: tuple[Check, ...], measure: str):
+                 checks: tuple[Check, ...], measure: str, item_type: "str | None", distinct_covered: bool):
         if token is not _KERNEL_MODULAR:
             raise SoundnessError("modular theorems are created by the kernel's modular rule only")
         if not premises:
             raise SoundnessError("a modular regression rests on the contract of its callee: no premise given")
         for name, value in (("program_path", program_path), ("fingerprint", fingerprint), ("procedure", procedure),
                             ("rule", rule), ("max_length", max_length), ("statement", statement),
-                            ("premises", premises), ("labels", labels), ("checks", checks), ("measure", measure)):
+                            ("premises", premises), ("labels", labels), ("checks", checks), ("measure", measure),
+                            ("item_type", item_type), ("distinct_covered", distinct_covered)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_sealed", True)
 
@@ -125,13 +127,19 @@ class ModularTheorem:
         return "\n".join(lines)
 
     def parameters(self) -> str:
-        return f"call {print_term(self.procedure)} whose list has at most {self.max_length} items of its type"
+        if self.item_type is None:
+            return f"call {print_term(self.procedure)} (every value of its parameters)"
+        text = f"call {print_term(self.procedure)} whose list has at most {self.max_length} items of type {self.item_type}"
+        if self.distinct_covered:
+            text += f" (so every list of distinct {self.item_type} values)"
+        return text
 
     def to_json(self) -> dict:
         return {"procedure": print_term(self.procedure), "rule": self.rule, "max_length": self.max_length,
                 "statement": print_formula(self.statement),
                 "premises": [{"name": p.name, "formula": print_formula(p.formula)} for p in self.premises],
                 "assumptions_used": list(self.labels), "measure": self.measure,
+                "item_type": self.item_type, "every_distinct_list": self.distinct_covered,
                 "checks": [{"description": c.description, "seconds": round(c.seconds, 3)} for c in self.checks]}
 
 
@@ -244,10 +252,12 @@ def callee_goal_regression(theory, procedure: str, rule: int, max_length: int,
     premise = Premise(f"contract {print_term(item)}", contract_formula(item, goal_cond))
     active_f = L.Active(head, rule)
     statement = L.Always(L.Implies(active_f, L.Eventually(L.Not(active_f))))
+    item_type = list_item_type(program, procedure)
     measure = (f"{print_term(item)} is on a shorter list than {print_term(head)}" if callee == procedure else "")
     return ModularTheorem(_KERNEL_MODULAR, program_path=theory.path, fingerprint=program_fingerprint(theory),
                           procedure=head, rule=rule, max_length=max_length, statement=statement, premises=(premise,),
-                          labels=("(Action)",), checks=checks, measure=measure)
+                          labels=("(Action)",), checks=checks, measure=measure, item_type=item_type,
+                          distinct_covered=item_type is not None and max_length >= len(sorts.info(item_type).values))
 
 
 def _decode(model, sorts, shapes, violations, s1, s2) -> str:
@@ -268,7 +278,19 @@ def _decode(model, sorts, shapes, violations, s1, s2) -> str:
                 return val
 
             call = ground(sc.call)
-            facts1 = ", ".join(print_term(f) for f in s1.decode(model)) or "no percepts"
-            facts2 = ", ".join(print_term(f) for f in s2.decode(model)) or "no percepts"
-            return f"{print_term(call)} with the percepts {facts1} (and, as the second store, {facts2})"
+            mentioned = set()
+            for v in values.values():
+                mentioned.add(print_term(v))
+            return (f"{print_term(call)} with the belief store {_facts(s1.decode(model), mentioned)}"
+                    f" (and, as the second store, {_facts(s2.decode(model), mentioned)})")
     return "no shape of the call is falsified by the model"
+
+
+def _facts(facts, mentioned, most: int = 12) -> str:
+    """The facts of a countermodel's store that mention a value of the call
+    (a store over 16 blocks has hundreds of facts), at most ``most``."""
+    shown = [print_term(f) for f in facts if any(print_term(a) in mentioned for a in getattr(f, "args", ()))]
+    if not shown:
+        return "with no fact about the call's values"
+    more = len(shown) - most
+    return "{" + ", ".join(shown[:most]) + (f", ... ({more} more)" if more > 0 else "") + "}"
