@@ -1,0 +1,152 @@
+"""The modular regression rule (kernel/modular.py): calling rules of a
+procedure proved for every list parameter at once, from the callee's
+contract.  Each test that must not prove names the side condition that
+stops it; dropping that condition from the rule makes the test fail."""
+
+from pathlib import Path
+
+import pytest
+
+from tr_proofs.diagnostics import RuleError, SoundnessError, UnsupportedError
+from tr_proofs.kernel.modular import ModularTheorem, callee_goal_regression
+from tr_proofs.kernel.rules import Failure
+from tr_proofs.lang.printer import print_formula
+from tr_proofs.logic.theory import load_theory
+
+ROOT = Path(__file__).resolve().parents[2]
+CORPUS = ROOT.parent / "shared" / "corpus" / "qulog-examples" / "towers__towerBuilder.qlg"
+needs_corpus = pytest.mark.skipif(not CORPUS.exists(), reason="the corpus is not beside the repository")
+
+
+@pytest.fixture(scope="module")
+def towers():
+    return load_theory(str(ROOT / "theories" / "tower_builder.tr"))
+
+
+def _theory(tmp_path, program_text):
+    (tmp_path / "prog.qlg").write_text(program_text)
+    (tmp_path / "t.tr").write_text('import "prog.qlg"\n')
+    return load_theory(str(tmp_path / "t.tr"))
+
+
+def _mutated(tmp_path, old, new):
+    """The corpus tower builder with one rule changed (written in tmp_path,
+    never into the project)."""
+    text = CORPUS.read_text()
+    assert text.count(old) == 1
+    return _theory(tmp_path, text.replace(old, new))
+
+
+@needs_corpus
+@pytest.mark.parametrize("rule, callee, goal", [
+    (2, "unpile(Block)", "clear(Block)"),
+    (3, "move_to_block(Block1, Block2)", "on(Block1, Block2)"),
+    (4, "move_to_table(Block)", "on_table(Block)"),
+    (5, "makeTower(Rest)", "tower(Rest)"),
+])
+def test_every_calling_rule_of_makeTower_regresses_from_its_callees_contract(towers, rule, callee, goal):
+    th = callee_goal_regression(towers, "makeTower", rule, 4)
+    assert isinstance(th, ModularTheorem), th.reason
+    assert not th.distinct_covered and th.item_type == "block"
+    assert print_formula(th.statement) == f"G(active(makeTower(Blocks), {rule}) => F not active(makeTower(Blocks), {rule}))"
+    (premise,) = th.premises
+    assert premise.name == f"contract {callee}"
+    assert print_formula(premise.formula) == f"G(do {callee} W bel {goal} => F bel {goal})"
+    assert th.labels == ("(Action)",)
+    assert bool(th.measure) == (rule == 5)
+
+
+@needs_corpus
+def test_lists_as_long_as_the_block_type_cover_every_list_of_distinct_blocks(towers):
+    # def block ::= (1 .. 16): a list of distinct blocks has at most 16 items
+    th = callee_goal_regression(towers, "makeTower", 3, 16)
+    assert isinstance(th, ModularTheorem) and th.distinct_covered
+    assert "every list of distinct block values" in th.render()
+    assert not callee_goal_regression(towers, "makeTower", 3, 15).distinct_covered
+
+
+@needs_corpus
+def test_a_rule_that_calls_the_wrong_block_is_not_proved(tmp_path):
+    # (L2): the callee's goal on(Block2, Block1) does not end rule 3
+    theory = _mutated(tmp_path, "move_to_block(Block1,Block2) \n", "move_to_block(Block2,Block1) \n")
+    r = callee_goal_regression(theory, "makeTower", 3, 3)
+    assert isinstance(r, Failure) and r.countermodel
+    assert "makeTower([" in r.reason
+
+
+@needs_corpus
+def test_a_recursive_call_on_the_same_list_fails_the_measure(tmp_path):
+    # (M): makeTower(Blocks) in rule 5 is its own contract; (L2) holds
+    # (tower(Blocks) is rule 1's guard), so only the measure stops it
+    theory = _mutated(tmp_path, "Blocks = [_,..Rest] ~> makeTower(Rest)", "Blocks = [_,..Rest] ~> makeTower(Blocks)")
+    r = callee_goal_regression(theory, "makeTower", 5, 3)
+    assert isinstance(r, Failure) and not r.countermodel
+    assert "(M)" in r.reason
+
+
+PROGRAM = """
+def block ::= (1 .. 4)
+tel_percept on(block, block), holding(block)
+tel_action pickup(block)
+rel clear(block)
+clear(B) <= not on(_, B)
+tel unpile(block)
+unpile(B) {
+    clear(B) ~> ()
+    true ~> pickup(B)
+}
+tel peel(block)
+peel(B) {
+    clear(B) ~> ()
+    on(X, B) & on(Y, X) ~> unpile(X)
+    true ~> pickup(B)
+}
+"""
+
+
+def test_an_action_that_depends_on_the_belief_store_is_not_proved(tmp_path):
+    # (L1): unpile(X)'s goal clear(X) contradicts on(Y, X) for every solution
+    # (so L2 holds), but X is whichever block is on B: the action changes with
+    # the store, and no one contract is kept
+    theory = _theory(tmp_path, PROGRAM)
+    r = callee_goal_regression(theory, "peel", 2, 0)
+    assert isinstance(r, Failure) and r.countermodel
+
+
+def test_a_primitive_action_is_outside_the_rule(tmp_path):
+    theory = _theory(tmp_path, PROGRAM)
+    with pytest.raises(RuleError):
+        callee_goal_regression(theory, "peel", 3, 0)
+    with pytest.raises(RuleError):
+        callee_goal_regression(theory, "peel", 1, 0)
+
+
+def test_while_rules_are_not_encoded(tmp_path):
+    theory = _theory(tmp_path, PROGRAM.replace("on(X, B) & on(Y, X) ~> unpile(X)", "on(X, B) & on(Y, X) while true ~> unpile(X)"))
+    with pytest.raises(UnsupportedError):
+        callee_goal_regression(theory, "peel", 2, 0)
+
+
+def test_a_numeric_parameter_is_not_encoded(tmp_path):
+    theory = _theory(tmp_path, """
+tel_percept seen(num)
+tel_action go(num)
+tel wait_for(num)
+wait_for(D) {
+    seen(D) ~> ()
+    true ~> wait_for2(D)
+}
+tel wait_for2(num)
+wait_for2(D) {
+    seen(D) ~> ()
+    true ~> go(D)
+}
+""")
+    with pytest.raises(UnsupportedError):
+        callee_goal_regression(theory, "wait_for", 2, 0)
+
+
+def test_modular_theorems_are_made_by_the_kernel_only():
+    with pytest.raises(SoundnessError):
+        ModularTheorem(object(), program_path="", fingerprint="", procedure=None, rule=2, max_length=0, statement=None,
+                       premises=(), labels=(), checks=(), measure="", item_type=None, distinct_covered=False)
