@@ -54,7 +54,7 @@ KERNEL_MAY_IMPORT = frozenset({
     "tr_proofs.diagnostics", "tr_proofs.solver",
     "tr_proofs.lang.ast", "tr_proofs.lang.printer",
     "tr_proofs.lang.formula", "tr_proofs.logic.shapes", "tr_proofs.logic.theory", "tr_proofs.logic.semantics",
-    "tr_proofs.encode.bmc", "tr_proofs.encode.state", "tr_proofs.encode.liveness",
+    "tr_proofs.encode.bmc", "tr_proofs.encode.state", "tr_proofs.encode.liveness", "tr_proofs.encode.parametric",
 })
 
 SOLVER_MODULE = "tr_proofs.solver"

@@ -66,10 +66,8 @@ from dataclasses import dataclass
 import z3
 
 from ..diagnostics import RuleError, SoundnessError, UnsupportedError
-from ..encode.parametric import (ListEvaluator, goal_of, instantiate, list_item_type, percept_stores, refuse_unmodelled,
-                                 symbolic_calls)
-from ..encode.sorts import Sorts
-from ..encode.symbolic import FALSE, ZVal, conj, disj, neg
+from ..encode.parametric import (FALSE, ListEvaluator, Sorts, ZVal, conj, disj, goal_of, instantiate, list_item_type, neg,
+                                 percept_stores, refuse_unmodelled, symbolic_calls)
 from ..lang import ast as A
 from ..lang import formula as L
 from ..lang.printer import print_formula, print_term
