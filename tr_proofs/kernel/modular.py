@@ -39,6 +39,11 @@ the action cannot change from one state to another); by the Action formula
 m ≥ i.  So (do D W bel g1(D)) holds at i, and H gives some k ≥ i with
 ``bel g1(D)`` at k, where rule j is still active: (L2) says g1(D) has no
 solution in β_k's store, a contradiction.  Hence F ¬active(C, j) from i.
+The runtime puts D among β_m's ``do`` facts because D is the next call of
+the chain (``Evaluation.do_facts`` holds every call of the chain; when the run
+stops with an error inside D's rules the chain still ends at D).  A state
+whose evaluation raises without a chain (a call cycle, a call that does not
+type-check) has no β, and no statement here is about it.
 (L3) excludes stores where the runtime would stop while choosing the rule
 (there "rule j is active" and "g1 has a solution" are not what the encoding
 computes).  The guards are evaluated exactly (encode/symbolic.py, with lists
