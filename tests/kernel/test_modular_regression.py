@@ -71,7 +71,7 @@ def test_a_rule_that_calls_the_wrong_block_is_not_proved(tmp_path):
     theory = _mutated(tmp_path, "move_to_block(Block1,Block2) \n", "move_to_block(Block2,Block1) \n")
     r = callee_goal_regression(theory, "makeTower", 3, 3)
     assert isinstance(r, Failure) and r.countermodel
-    assert "makeTower([" in r.reason
+    assert r.reason.startswith("(L2)") and "makeTower([" in r.reason
 
 
 @needs_corpus
@@ -111,6 +111,32 @@ def test_an_action_that_depends_on_the_belief_store_is_not_proved(tmp_path):
     theory = _theory(tmp_path, PROGRAM)
     r = callee_goal_regression(theory, "peel", 2, 0)
     assert isinstance(r, Failure) and r.countermodel
+    assert r.reason.startswith("(L1)")
+
+
+def test_a_guard_that_may_stop_the_run_is_not_proved(tmp_path):
+    # (L3): f has no rule for blocks other than 1, so the runtime stops
+    # evaluating rule 2's guard for p(2); rule 1 and (L1), (L2) hold
+    theory = _theory(tmp_path, """
+def block ::= (1 .. 4)
+tel_percept done(block)
+tel_action work(block)
+fun f(block) -> block
+f(1) -> 2
+tel p(block)
+p(B) {
+    done(B) ~> ()
+    f(B) = 2 ~> q(B)
+}
+tel q(block)
+q(B) {
+    done(B) ~> ()
+    true ~> work(B)
+}
+""")
+    r = callee_goal_regression(theory, "p", 2, 0)
+    assert isinstance(r, Failure) and r.countermodel
+    assert r.reason.startswith("(L3)")
 
 
 def test_a_primitive_action_is_outside_the_rule(tmp_path):

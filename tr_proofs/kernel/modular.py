@@ -230,18 +230,21 @@ def callee_goal_regression(theory, procedure: str, rule: int, max_length: int,
         l1 = disj(conj(s.constraint, t.constraint, neg(ev.value_equal(d, e)))
                   for s, d in zip(sols1, calls1) for t, e in zip(sols2, calls2))
         l3 = disj(r.constraint for r in raises)
-        v = conj(*sc.constraints, disj([conj(act1, l2), conj(act1, act2, l1), l3]))
+        parts = (("(L2) the callee's goal holds where the rule is active", conj(act1, l2)),
+                 ("(L1) the call differs between two stores where the rule is active", conj(act1, act2, l1)),
+                 ("(L3) a guard may stop with a run-time error", l3))
+        v = conj(*sc.constraints, disj([c for _w, c in parts]))
         violations.append(v)
-        shapes.append(sc)
+        shapes.append((sc, parts))
     q = SolverQuery(f"rule {rule} of {procedure}: active rule and goal of {print_term(item)} exclude each other "
                     f"(lists of 0..{max_length} items)")
     q.goal.append(disj(violations) if violations else FALSE)
     verdict = discharge(q, settings)
     checks = (Check(q.description, verdict.labels_used, verdict.seconds),)
     if not verdict.unsat:
-        why = f"the active rule and the callee's goal do not exclude each other ({verdict.status})"
+        why = f"the query is {verdict.status}"
         if verdict.model is not None:
-            why += ": " + _decode(verdict.model, sorts, shapes, violations, s1, s2)
+            why = _decode(verdict.model, sorts, shapes, violations, s1, s2)
         return Failure(why, verdict, list(checks))
     if ev.bounded:
         return Failure(f"unsat only with the relations {', '.join(sorted(ev.bounded))} cut at depth {ev.depth_limit}",
@@ -265,8 +268,9 @@ def callee_goal_regression(theory, procedure: str, rule: int, max_length: int,
 
 def _decode(model, sorts, shapes, violations, s1, s2) -> str:
     """The countermodel in TeleoR words: the call and the two belief stores."""
-    for sc, v in zip(shapes, violations):
+    for (sc, parts), v in zip(shapes, violations):
         if z3.is_true(model.eval(v, model_completion=True)):
+            failed = "; ".join(w for w, c in parts if z3.is_true(model.eval(c, model_completion=True)))
             values = {}
             for x, t in sc.constants:
                 values[str(x)] = sorts.decode(model.eval(x, model_completion=True), t)
@@ -284,7 +288,7 @@ def _decode(model, sorts, shapes, violations, s1, s2) -> str:
             mentioned = set()
             for v in values.values():
                 mentioned.add(print_term(v))
-            return (f"{print_term(call)} with the belief store {_facts(s1.decode(model), mentioned)}"
+            return (f"{failed}: {print_term(call)} with the belief store {_facts(s1.decode(model), mentioned)}"
                     f" (and, as the second store, {_facts(s2.decode(model), mentioned)})")
     return "no shape of the call is falsified by the model"
 
@@ -294,6 +298,6 @@ def _facts(facts, mentioned, most: int = 12) -> str:
     (a store over 16 blocks has hundreds of facts), at most ``most``."""
     shown = [print_term(f) for f in facts if any(print_term(a) in mentioned for a in getattr(f, "args", ()))]
     if not shown:
-        return "with no fact about the call's values"
+        return "{} (no fact about the call's values)"
     more = len(shown) - most
     return "{" + ", ".join(shown[:most]) + (f", ... ({more} more)" if more > 0 else "") + "}"
