@@ -398,5 +398,5 @@ def goal_of(ev: ListEvaluator, program: Program, call: SVal, ps, span) -> tuple[
     return ev.holds(first.guard, ps, b), first.guard
 
 
-__all__ = ["FALSE", "Sorts", "ZVal", "conj", "disj", "neg", "list_item_type", "ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
+__all__ = ["FALSE", "Sorts", "terms_equal", "ZVal", "conj", "disj", "neg", "list_item_type", "ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
            "refuse_unmodelled"]

@@ -72,13 +72,14 @@ import z3
 
 from ..diagnostics import RuleError, SoundnessError, UnsupportedError
 from ..encode.parametric import (FALSE, ListEvaluator, Sorts, ZVal, conj, disj, goal_of, instantiate, list_item_type, neg,
-                                 percept_stores, refuse_unmodelled, symbolic_calls)
+                                 percept_stores, refuse_unmodelled, symbolic_calls, terms_equal)
 from ..lang import ast as A
 from ..lang import formula as L
 from ..lang.printer import print_formula, print_term
 from .oracle import SolverQuery, SolverSettings, discharge
 from .rules import Failure
-from .theorem import Check
+from .theorem import _KERNEL, Check, Theorem
+from .theory import kernel_theory
 
 _KERNEL_MODULAR = object()  # held by this module's rule only
 
@@ -301,3 +302,86 @@ def _facts(facts, mentioned, most: int = 12) -> str:
         return "{} (no fact about the call's values)"
     more = len(shown) - most
     return "{" + ", ".join(shown[:most]) + (f", ... ({more} more)" if more > 0 else "") + "}"
+
+
+# ------------------------------------------------------------ one instance
+
+def instance_regression(mt: ModularTheorem, kt, call: A.Term, contract) -> Theorem:
+    """A modular theorem, for one ground call of the kernel theory's program,
+    with its premise proved::
+
+          for every v̄:  H(D(v̄)) ⇒ G(active(P(v̄), j) ⇒ F ¬active(P(v̄), j))      (modular)
+          T, C ⊢ H(D(a)) (closed, about every trace)
+        ─────────────────────────────────────────────────────────────────────  instance
+          T, C ⊢ G(active(P(a), j) ⇒ F ¬active(P(a), j))
+
+    Side conditions, each raised as a RuleError when it fails: the modular
+    theorem is about this program (the same source files: the fingerprint);
+    ``a`` is in its range (a list of at most ``max_length`` values of its
+    type); ``contract`` is a closed theorem of this kernel theory that states
+    H(D(a)) exactly, with D(a) the call rule j makes for ``a`` (computed here,
+    by the same evaluation as the modular rule, not taken from the caller).
+    Soundness: every trace of T running C is a trace of the program, on which
+    the modular theorem's implication holds for v̄ = a (its statement is about
+    any trace of any theory over the program); the premise gives its
+    antecedent."""
+    if not isinstance(mt, ModularTheorem):
+        raise SoundnessError("the modular premise is not a modular theorem")
+    kt = kernel_theory(kt)
+    if not isinstance(contract, Theorem) or contract.origin is not kt or not contract.closed or contract.exists:
+        raise RuleError("instance", "the contract must be a closed theorem about every trace of this kernel theory")
+    if program_fingerprint(kt.theory) != mt.fingerprint:
+        raise RuleError("instance", "the modular theorem is about another program (its source files differ)")
+    program = kt.theory.program
+    name, arity = A.call_key(call)
+    if name != A.call_key(mt.procedure)[0] or arity != len(A.head_args(mt.procedure)):
+        raise RuleError("instance", f"{print_term(call)} is not a call of {print_term(mt.procedure)}")
+    proc = program.procedures[name].definition
+    sorts = Sorts(program)
+    params = {}
+    info = program.procedures[name]
+    for p, sp, a in zip(proc.params, info.sig.params, A.head_args(call)):
+        t = sp.type.type if isinstance(sp.type, A.ModedType) else sp.type
+        if isinstance(t, A.TypeName) and t.name == "list" and len(t.args) == 1:
+            if not isinstance(a, A.ListTerm) or a.tail is not None or len(a.items) > mt.max_length:
+                raise RuleError("instance", f"{print_term(a)} is not a list of at most {mt.max_length} items")
+            items, tname = a.items, t.args[0].name
+        else:
+            items, tname = (a,), t.name
+        if not all(A.is_ground(x) and any(terms_equal(x, v) for v in sorts.info(tname).values) for x in items):
+            raise RuleError("instance", f"{print_term(a)}: a value outside the type {tname}")
+        params[p.name] = a
+    rule = proc.rules[mt.rule - 1]
+    item = rule.action.items[0]
+    ev = ListEvaluator(program, sorts, depth_limit=4 * mt.max_length + 8)
+    (ps,) = percept_stores(program, sorts, 1)
+    calls = []
+    for s in ev.solve(rule.guard, ps, params, keep=frozenset(A.term_vars(item))):
+        d = instantiate(item, s.bindings, rule.span)
+        if not A.is_ground(d) or _has_symbolic(d):
+            raise RuleError("instance", f"rule {mt.rule}'s call for {print_term(call)} is not determined by the call")
+        if not any(print_term(d) == print_term(c) for c in calls):
+            calls.append(d)
+    if len(calls) != 1:
+        raise RuleError("instance", f"rule {mt.rule} of {print_term(call)} makes {len(calls)} different calls, not one")
+    (d,) = calls
+    callee = program.procedures[A.call_key(d)[0]].definition
+    goal = A.substitute_condition(callee.rules[0].guard, {p.name: a for p, a in zip(callee.params, A.head_args(d))})
+    if contract.formula != contract_formula(d, goal):
+        raise RuleError("instance", f"the contract states {print_formula(contract.formula)}, not "
+                        f"{print_formula(contract_formula(d, goal))}")
+    active = L.Active(call, mt.rule)
+    statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
+    return Theorem(_KERNEL, kt, statement, rule=f"modular regression of rule {mt.rule} of {print_term(mt.procedure)} (instance)",
+                   premises=(contract,), labels=mt.labels)
+
+
+def _has_symbolic(v) -> bool:
+    if isinstance(v, ZVal):
+        return True
+    if isinstance(v, A.ListTerm):
+        return any(_has_symbolic(x) for x in v.items)
+    if isinstance(v, A.Compound):
+        return any(_has_symbolic(x) for x in v.args)
+    return False
+
