@@ -56,3 +56,11 @@ def test_json_and_a_rule_that_is_not_proved(capsys):
 def test_bad_options(capsys, args, message):
     code, out, err = run(capsys, *args)
     assert code == 2 and message in err
+
+
+def test_a_guard_the_symbolic_encoding_cannot_take_is_not_encoded(capsys):
+    # see(thing, dist, dir): thing is an open enumeration
+    code = main(["modular", str(REPO / "theories" / "bottle_robot.tr"), "--procedure", "get_close_to"])
+    out, err = capsys.readouterr()
+    assert code == 2 and "Traceback" not in out + err
+    assert "not supported yet: the percept see/3 over thing" in err

@@ -47,15 +47,16 @@ from .sorts import Sorts
 from .symbolic import FALSE, Bindings, Evaluator, PerceptSource, Sol, SVal, ZVal, conj, disj, is_false, neg, terms_equal
 
 
-def _has_zval(v) -> bool:
+def has_symbolic(v) -> bool:
+    """The value holds a Z3 constant somewhere (a symbolic value or item)."""
     if isinstance(v, ZVal):
         return True
     if isinstance(v, A.ListTerm):
-        return any(_has_zval(x) for x in v.items) or (v.tail is not None and _has_zval(v.tail))
+        return any(has_symbolic(x) for x in v.items) or (v.tail is not None and has_symbolic(v.tail))
     if isinstance(v, A.Compound):
-        return any(_has_zval(x) for x in v.args)
+        return any(has_symbolic(x) for x in v.args)
     if isinstance(v, A.TupleTerm):
-        return any(_has_zval(x) for x in v.items)
+        return any(has_symbolic(x) for x in v.items)
     return False
 
 
@@ -85,7 +86,7 @@ class ListEvaluator(Evaluator):
         return super()._eval(t, ps, b, depth, allow_unbound=allow_unbound)
 
     def _equal(self, a: SVal, b: SVal) -> z3.BoolRef:
-        if _has_zval(a) or _has_zval(b):
+        if has_symbolic(a) or has_symbolic(b):
             return self.value_equal(a, b)
         return super()._equal(a, b)
 
@@ -111,14 +112,14 @@ class ListEvaluator(Evaluator):
             if len(a.items) != len(b.items):
                 return FALSE
             return conj(*[self.value_equal(x, y) for x, y in zip(a.items, b.items)])
-        if _has_zval(a) or _has_zval(b):
+        if has_symbolic(a) or has_symbolic(b):
             return FALSE  # a structure with symbolic items against an atom or another kind
         return z3.BoolVal(terms_equal(a, b))
 
     def _percept(self, name, args, ps, b, depth, span):
         alts = self._eval_args(args, ps, b, depth, allow_unbound=True)
         for _c, vals, _b in alts:
-            if any(_has_zval(v) and not isinstance(v, ZVal) for v in vals):
+            if any(has_symbolic(v) and not isinstance(v, ZVal) for v in vals):
                 raise UnsupportedError(f"the percept {name} queried with a structure of symbolic values", span)
         if all(v is not None or (isinstance(a, A.Var) and a.anonymous)
                for _c, vals, _b in alts for a, v in zip(args, vals)):
@@ -139,7 +140,7 @@ class ListEvaluator(Evaluator):
 
     def _first_solution(self, sols, used, what, span):
         for s in sols:
-            if any(_has_zval(s.bindings.get(n)) and not isinstance(s.bindings.get(n), ZVal) for n in used):
+            if any(has_symbolic(s.bindings.get(n)) and not isinstance(s.bindings.get(n), ZVal) for n in used):
                 raise UnsupportedError(what + " whose first solution binds a list of symbolic values", span)
         return super()._first_solution(sols, used, what, span)
 
@@ -156,7 +157,7 @@ def same_syntax(x, y) -> bool:
         return x.functor == y.functor and len(x.args) == len(y.args) and all(same_syntax(a, c) for a, c in zip(x.args, y.args))
     if isinstance(x, A.TupleTerm) and isinstance(y, A.TupleTerm):
         return len(x.items) == len(y.items) and all(same_syntax(a, c) for a, c in zip(x.items, y.items))
-    if _has_zval(x) or _has_zval(y):
+    if has_symbolic(x) or has_symbolic(y):
         return False
     return type(x) is type(y) and x == y
 
@@ -398,5 +399,5 @@ def goal_of(ev: ListEvaluator, program: Program, call: SVal, ps, span) -> tuple[
     return ev.holds(first.guard, ps, b), first.guard
 
 
-__all__ = ["FALSE", "Sorts", "terms_equal", "ZVal", "conj", "disj", "neg", "list_item_type", "ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
+__all__ = ["FALSE", "Sorts", "terms_equal", "has_symbolic", "ZVal", "conj", "disj", "neg", "list_item_type", "ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
            "refuse_unmodelled"]

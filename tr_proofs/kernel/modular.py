@@ -72,7 +72,7 @@ import z3
 
 from ..diagnostics import RuleError, SoundnessError, UnsupportedError
 from ..encode.parametric import (FALSE, ListEvaluator, Sorts, ZVal, conj, disj, goal_of, instantiate, list_item_type, neg,
-                                 percept_stores, refuse_unmodelled, symbolic_calls, terms_equal)
+                                 has_symbolic, percept_stores, refuse_unmodelled, symbolic_calls, terms_equal)
 from ..lang import ast as A
 from ..lang import formula as L
 from ..lang.printer import print_formula, print_term
@@ -358,7 +358,7 @@ def instance_regression(mt: ModularTheorem, kt, call: A.Term, contract) -> Theor
     calls = []
     for s in ev.solve(rule.guard, ps, params, keep=frozenset(A.term_vars(item))):
         d = instantiate(item, s.bindings, rule.span)
-        if not A.is_ground(d) or _has_symbolic(d):
+        if not A.is_ground(d) or has_symbolic(d):
             raise RuleError("instance", f"rule {mt.rule}'s call for {print_term(call)} is not determined by the call")
         if not any(print_term(d) == print_term(c) for c in calls):
             calls.append(d)
@@ -374,14 +374,4 @@ def instance_regression(mt: ModularTheorem, kt, call: A.Term, contract) -> Theor
     statement = L.Always(L.Implies(active, L.Eventually(L.Not(active))))
     return Theorem(_KERNEL, kt, statement, rule=f"modular regression of rule {mt.rule} of {print_term(mt.procedure)} (instance)",
                    premises=(contract,), labels=mt.labels)
-
-
-def _has_symbolic(v) -> bool:
-    if isinstance(v, ZVal):
-        return True
-    if isinstance(v, A.ListTerm):
-        return any(_has_symbolic(x) for x in v.items)
-    if isinstance(v, A.Compound):
-        return any(_has_symbolic(x) for x in v.args)
-    return False
 
