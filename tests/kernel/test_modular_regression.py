@@ -176,3 +176,25 @@ def test_modular_theorems_are_made_by_the_kernel_only():
     with pytest.raises(SoundnessError):
         ModularTheorem(object(), program_path="", fingerprint="", procedure=None, rule=2, max_length=0, statement=None,
                        premises=(), labels=(), checks=(), measure="", item_type=None, distinct_covered=False)
+
+
+def test_the_premise_renames_the_callee_s_own_variables(tmp_path):
+    # q's goal on(Y, X) has its own Y; the call q(Y) must not capture it
+    theory = _theory(tmp_path, """
+def block ::= (1 .. 3)
+tel_percept on(block, block)
+tel_action work(block)
+tel p(block)
+p(Y) {
+    on(_, Y) ~> ()
+    true ~> q(Y)
+}
+tel q(block)
+q(X) {
+    on(Y, X) ~> ()
+    true ~> work(X)
+}
+""")
+    th = callee_goal_regression(theory, "p", 2, 0)
+    assert isinstance(th, ModularTheorem), th.reason
+    assert print_formula(th.premises[0].formula) == "G(do q(Y) W bel on(Y_1, Y) => F bel on(Y_1, Y))"

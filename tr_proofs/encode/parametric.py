@@ -44,7 +44,8 @@ from ..lang import ast as A
 from ..lang.printer import print_term, print_type
 from ..program.model import Program
 from .sorts import Sorts
-from .symbolic import FALSE, Bindings, Evaluator, PerceptSource, Sol, SVal, ZVal, conj, disj, is_false, neg, terms_equal
+from .symbolic import (FALSE, Bindings, Evaluator, PerceptSource, Sol, SVal, ZVal, condition_vars, conj, disj, is_false, neg,
+                       terms_equal)
 
 
 def has_symbolic(v) -> bool:
@@ -399,5 +400,5 @@ def goal_of(ev: ListEvaluator, program: Program, call: SVal, ps, span) -> tuple[
     return ev.holds(first.guard, ps, b), first.guard
 
 
-__all__ = ["FALSE", "Sorts", "terms_equal", "has_symbolic", "ZVal", "conj", "disj", "neg", "list_item_type", "ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
+__all__ = ["FALSE", "Sorts", "terms_equal", "has_symbolic", "condition_vars", "ZVal", "conj", "disj", "neg", "list_item_type", "ListEvaluator", "SymbolicCall", "symbolic_calls", "percept_stores", "instantiate", "goal_of",
            "refuse_unmodelled"]

@@ -72,7 +72,8 @@ import z3
 
 from ..diagnostics import RuleError, SoundnessError, UnsupportedError
 from ..encode.parametric import (FALSE, ListEvaluator, Sorts, ZVal, conj, disj, goal_of, instantiate, list_item_type, neg,
-                                 has_symbolic, percept_stores, refuse_unmodelled, symbolic_calls, terms_equal)
+                                 condition_vars, has_symbolic, percept_stores, refuse_unmodelled, symbolic_calls,
+                                 terms_equal)
 from ..lang import ast as A
 from ..lang import formula as L
 from ..lang.printer import print_formula, print_term
@@ -157,6 +158,29 @@ def program_fingerprint(theory) -> str:
     return h.hexdigest()[:16]
 
 
+def callee_goal(program, call: A.Term) -> A.Condition:
+    """g1 of the call: the guard of the first rule of the called procedure
+    with its parameters replaced by the call's arguments; the guard's own
+    variables that the arguments also use are renamed first, so that none is
+    captured."""
+    callee = program.procedures[A.call_key(call)[0]].definition
+    guard = callee.rules[0].guard
+    params = {p.name for p in callee.params if isinstance(p, A.Var)}
+    used = {n for a in A.head_args(call) for n in A.term_vars(a)}
+    taken = used | set(condition_vars(guard)) | params
+    renaming = {}
+    for n in dict.fromkeys(condition_vars(guard)):
+        if n not in params and n in used:
+            k = 1
+            while f"{n}_{k}" in taken:
+                k += 1
+            renaming[n] = A.Var(f"{n}_{k}")
+            taken.add(f"{n}_{k}")
+    if renaming:
+        guard = A.substitute_condition(guard, renaming)
+    return A.substitute_condition(guard, {p.name: a for p, a in zip(callee.params, A.head_args(call)) if isinstance(p, A.Var)})
+
+
 def contract_formula(call: A.Term, goal: A.Condition) -> L.Formula:
     """H(D) = G((do D W bel g) ⇒ F bel g)."""
     bel = L.Bel(goal)
@@ -223,7 +247,7 @@ def callee_goal_regression(theory, procedure: str, rule: int, max_length: int,
         if callee == procedure:
             for d in calls1:
                 n_caller = sc.lengths[0] if sc.lengths else None
-                lists = [a for a in d.args if isinstance(a, A.ListTerm)]
+                lists = [a for a in getattr(d, "args", ()) if isinstance(a, A.ListTerm)]
                 if n_caller is None or len(lists) != 1 or len(lists[0].items) >= n_caller:
                     measure_problems.append(f"for a list of {n_caller} items rule {rule} calls {print_term(item)} "
                                             f"with {len(lists[0].items) if lists else 'no'} list items")
@@ -253,9 +277,7 @@ def callee_goal_regression(theory, procedure: str, rule: int, max_length: int,
     if measure_problems:
         return Failure("(M) fails: the recursive call is not on a shorter list: " + "; ".join(measure_problems), None, list(checks))
     head = A.Compound(procedure, tuple(proc.params)) if proc.params else A.Atom(procedure)
-    goal_cond = A.substitute_condition(callee_def.rules[0].guard,
-                                       {p.name: a for p, a in zip(callee_def.params, item.args if isinstance(item, A.Compound) else ())
-                                        if isinstance(p, A.Var)})
+    goal_cond = callee_goal(program, item)
     premise = Premise(f"contract {print_term(item)}", contract_formula(item, goal_cond))
     active_f = L.Active(head, rule)
     statement = L.Always(L.Implies(active_f, L.Eventually(L.Not(active_f))))
@@ -365,8 +387,7 @@ def instance_regression(mt: ModularTheorem, kt, call: A.Term, contract) -> Theor
     if len(calls) != 1:
         raise RuleError("instance", f"rule {mt.rule} of {print_term(call)} makes {len(calls)} different calls, not one")
     (d,) = calls
-    callee = program.procedures[A.call_key(d)[0]].definition
-    goal = A.substitute_condition(callee.rules[0].guard, {p.name: a for p, a in zip(callee.params, A.head_args(d))})
+    goal = callee_goal(program, d)
     if contract.formula != contract_formula(d, goal):
         raise RuleError("instance", f"the contract states {print_formula(contract.formula)}, not "
                         f"{print_formula(contract_formula(d, goal))}")
