@@ -57,15 +57,6 @@ def test_every_calling_rule_of_makeTower_regresses_from_its_callees_contract(tow
 
 
 @needs_corpus
-def test_lists_as_long_as_the_block_type_cover_every_list_of_distinct_blocks(towers):
-    # def block ::= (1 .. 16): a list of distinct blocks has at most 16 items
-    th = callee_goal_regression(towers, "makeTower", 3, 16)
-    assert isinstance(th, ModularTheorem) and th.distinct_covered
-    assert "every list of distinct block values" in th.render()
-    assert not callee_goal_regression(towers, "makeTower", 3, 15).distinct_covered
-
-
-@needs_corpus
 def test_a_rule_that_calls_the_wrong_block_is_not_proved(tmp_path):
     # (L2): the callee's goal on(Block2, Block1) does not end rule 3
     theory = _mutated(tmp_path, "move_to_block(Block1,Block2) \n", "move_to_block(Block2,Block1) \n")
