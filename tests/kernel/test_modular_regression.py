@@ -189,3 +189,24 @@ q(X) {
     th = callee_goal_regression(theory, "p", 2, 0)
     assert isinstance(th, ModularTheorem), th.reason
     assert print_formula(th.premises[0].formula) == "G(do q(Y) W bel on(Y_1, Y) => F bel on(Y_1, Y))"
+
+
+def test_a_comparison_of_the_symbolic_list_is_not_encoded(tmp_path):
+    # the runtime orders ground terms; a list of Z3 constants is none
+    theory = _theory(tmp_path, """
+def block ::= (1 .. 3)
+tel_percept done(block)
+tel_action work(block)
+tel t(list(block))
+t(L) {
+    L @< [2] ~> ()
+    true ~> u(L)
+}
+tel u(list(block))
+u(L) {
+    L @< [2] ~> ()
+    true ~> work(1)
+}
+""")
+    with pytest.raises(UnsupportedError, match="comparison @< on a list or structure of symbolic values"):
+        callee_goal_regression(theory, "t", 2, 2)

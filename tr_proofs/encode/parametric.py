@@ -139,6 +139,21 @@ class ListEvaluator(Evaluator):
     def _relation(self, name, args, ps, b, depth, span):
         return merge(super()._relation(name, args, ps, b, depth, span))
 
+    # values computed statically (comparisons, operators, built-in functions)
+    # are the runtime's own functions on ground terms: a structure holding a
+    # symbolic item is not one of them
+    def _relop(self, op, lv, rv, span):
+        _refuse_structures((lv, rv), f"the comparison {op}", span)
+        return super()._relop(op, lv, rv, span)
+
+    def _apply_op(self, t, lv, rv):
+        _refuse_structures((lv, rv), f"the operator {t.op}", t.span)
+        return super()._apply_op(t, lv, rv)
+
+    def _by_the_runtime(self, compute, values, where):
+        _refuse_structures(values, "a function", getattr(where, "span", None))
+        return super()._by_the_runtime(compute, values, where)
+
     def _first_solution(self, sols, used, what, span):
         for s in sols:
             if any(has_symbolic(s.bindings.get(n)) and not isinstance(s.bindings.get(n), ZVal) for n in used):
@@ -192,6 +207,12 @@ def list_item_type(program: Program, proc_name: str) -> "str | None":
         if isinstance(t, A.TypeName) and t.name == "list" and len(t.args) == 1 and isinstance(t.args[0], A.TypeName):
             return t.args[0].name
     return None
+
+
+def _refuse_structures(values, what: str, span) -> None:
+    if any(has_symbolic(v) and not isinstance(v, ZVal) for v in values):
+        raise UnsupportedError(f"{what} on a list or structure of symbolic values", span,
+                               "the runtime computes it on ground terms; with a symbolic list parameter it is not encoded")
 
 
 @dataclass
