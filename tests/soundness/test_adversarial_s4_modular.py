@@ -39,3 +39,18 @@ def test_modular_once_over_a_relation_keeps_the_prolog_order_of_its_solutions():
     assert chains == ["p([b2])#2 > q([b2])#1"] * 3
     result = callee_goal_regression(theory, "p", 2, 2)
     assert not hasattr(result, "premises"), "a false modular regression was proved:\n" + result.render()
+
+
+def test_modular_fun_guard_over_a_relation_keeps_the_prolog_order_of_its_solutions():
+    """h-pm: the same reordering through a ``fun`` whose ``::`` guard's first
+    solution is its value: f([b2]) is tb in the runtime (rule 2 of r comes
+    before rule 3), so rule 2 of p is active for ever at q's goal, yet the
+    encoding evaluates f([b2]) to ta and the modular rule proved regression."""
+    pytest.importorskip("tr_proofs.kernel.modular")
+    from tr_proofs.kernel.modular import callee_goal_regression
+
+    path = os.path.join(DATA, "adv_s4_fun_order.tr")
+    theory, chains = _runtime_chain(path, [[], [], []])
+    assert chains == ["p([b2])#2 > q([b2])#1"] * 3
+    result = callee_goal_regression(theory, "p", 2, 2)
+    assert not hasattr(result, "premises"), "a false modular regression was proved:\n" + result.render()
