@@ -54,3 +54,39 @@ def test_modular_fun_guard_over_a_relation_keeps_the_prolog_order_of_its_solutio
     assert chains == ["p([b2])#2 > q([b2])#1"] * 3
     result = callee_goal_regression(theory, "p", 2, 2)
     assert not hasattr(result, "premises"), "a false modular regression was proved:\n" + result.render()
+
+
+def test_modular_premise_names_the_callees_goal_without_capturing_the_callers_variable():
+    """h-pm: the contract premise is the callee's first guard with its
+    parameter replaced by the caller's argument (A.substitute_condition),
+    which captures: q(X)'s goal ``forall W (on(W, X) => W = b2)`` for the
+    call q(W) becomes ``forall W (on(W, W) => W = b2)``, true in every store
+    where no block is on itself.  On the constant run with on(b1, b3) and
+    L = [b3], rule 2 of p is active for ever and q(b3) never reaches its goal
+    (the runtime), yet the premise as stated holds: the theorem
+    "premise => G(active(p(L), 2) => F not active(p(L), 2))" is false.  The
+    premise's goal must mean the callee's goal for the caller's binding."""
+    pytest.importorskip("tr_proofs.kernel.modular")
+    from tr_proofs.kernel.modular import callee_goal_regression
+    from tr_proofs.lang import formula as L
+    from tr_proofs.runtime.solve import Solver
+    from tr_proofs.runtime.store import BeliefStore
+    from tr_proofs.syntax.parser import parse_term
+
+    path = os.path.join(DATA, "adv_s4_premise_capture.tr")
+    store = [parse_term("on(b1, b3)")]
+    theory, chains = _runtime_chain(path, [store, store])
+    # the oracle: p([b3]) stays at rule 2 and q(b3) is not at its goal
+    assert chains == ["p([b3])#2 > q(b3)#2"] * 2
+    result = callee_goal_regression(theory, "p", 2, 2)
+    if not hasattr(result, "premises"):
+        return  # not proved: nothing false is claimed
+    (premise,) = result.premises
+    goals = [g for g in L.subformulas(premise.formula) if isinstance(g, L.Bel)]
+    assert goals
+    program = theory.program
+    solver = Solver(program)
+    for g in goals:
+        held = solver.first(g.query, BeliefStore(program, store), {"W": parse_term("b3")}) is not None
+        assert not held, (f"the premise's goal {premise.show()} holds for W = b3 in the store on(b1, b3), "
+                          "where q(b3) is not at its goal:\n" + result.render())
