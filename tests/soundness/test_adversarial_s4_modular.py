@@ -90,3 +90,41 @@ def test_modular_premise_names_the_callees_goal_without_capturing_the_callers_va
         held = solver.first(g.query, BeliefStore(program, store), {"W": parse_term("b3")}) is not None
         assert not held, (f"the premise's goal {premise.show()} holds for W = b3 in the store on(b1, b3), "
                           "where q(b3) is not at its goal:\n" + result.render())
+
+
+def test_modular_instance_rule_does_not_prove_a_regression_that_verify_refutes():
+    """h-pm: end to end through the kernel.  The modular theorem of rule 2 of
+    p (falsely proved, see the first test), the contract of q([b2]) proved by
+    fair-cycle freedom (r([b2], ta) holds in every store), and the instance
+    rule give a closed Theorem of G(active(p([b2]), 2) => F not
+    active(p([b2]), 2)) in the very kernel theory where verify_property
+    refutes it with a lasso of one state that the reference semantics
+    confirms (the runtime keeps rule 2 active for ever)."""
+    pytest.importorskip("tr_proofs.kernel.modular")
+    from tr_proofs.diagnostics import RuleError
+    from tr_proofs.kernel.liveness import fair_cycle_freedom
+    from tr_proofs.kernel.modular import callee_goal_regression, instance_regression
+    from tr_proofs.kernel.theorem import Theorem
+    from tr_proofs.kernel.theory import KernelTheory
+    from tr_proofs.logic.resolve import resolve_property
+    from tr_proofs.syntax.parser import parse_formula, parse_term
+    from tr_proofs.verify import verify_property
+
+    path = os.path.join(DATA, "adv_s4_once_order.tr")
+    theory, _chains = _runtime_chain(path, [[]])
+    contract = resolve_property(theory, parse_formula("G((do q([b2]) W bel r([b2], ta)) => F bel r([b2], ta))", "adv"))
+    claim = resolve_property(theory, parse_formula("G(active(p([b2]), 2) => F not active(p([b2]), 2))", "adv"))
+    kt = KernelTheory.load(theory, formulas=[contract, claim])
+    oracle = verify_property(theory, claim, kernel=kt, progress=False, vacuity=False)
+    assert oracle.status == "refuted"  # confirmed by the reference semantics before it is reported
+    mt = callee_goal_regression(theory, "p", 2, 2)
+    if not hasattr(mt, "premises"):
+        return
+    h = fair_cycle_freedom(kt, contract)
+    if not isinstance(h, Theorem):
+        return
+    try:
+        th = instance_regression(mt, kt, parse_term("p([b2])"), h)
+    except RuleError:
+        return
+    assert not isinstance(th, Theorem), "the kernel proved a refuted property: " + str(th.formula)
