@@ -127,4 +127,6 @@ def test_modular_instance_rule_does_not_prove_a_regression_that_verify_refutes()
         th = instance_regression(mt, kt, parse_term("p([b2])"), h)
     except RuleError:
         return
-    assert not isinstance(th, Theorem), "the kernel proved a refuted property: " + str(th.formula)
+    from tr_proofs.lang.printer import print_formula
+
+    assert not isinstance(th, Theorem), "the kernel proved a refuted property: " + print_formula(th.formula)
