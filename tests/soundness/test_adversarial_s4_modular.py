@@ -130,3 +130,23 @@ def test_modular_instance_rule_does_not_prove_a_regression_that_verify_refutes()
     from tr_proofs.lang.printer import print_formula
 
     assert not isinstance(th, Theorem), "the kernel proved a refuted property: " + print_formula(th.formula)
+
+
+def test_modular_command_on_a_once_guard_is_a_verdict_not_an_internal_error(capsys):
+    """h-pm with h-co merged (a clean textual merge): encode/symbolic.py calls
+    ``self._first_solution(sols, used, what, span, cond, ps)`` and
+    ListEvaluator (encode/parametric.py) overrides it with four parameters,
+    so ``tr-prove modular`` on any guard with once, a fun or a :: guard stops
+    with "internal error: TypeError" (exit 1, as if not proved).  On h-pm
+    alone the same command wrongly says "proved" (exit 0).  The answer must
+    be "not proved" (exit 1) or "not encoded" (exit 2), never an internal
+    error."""
+    pytest.importorskip("tr_proofs.kernel.modular")
+    from tr_proofs.cli import main
+
+    code = main(["modular", os.path.join(DATA, "adv_s4_once_order.tr"), "--procedure", "p", "--max-length", "2"])
+    out, err = capsys.readouterr()
+    assert "internal error" not in out + err, err
+    assert code in (1, 2), out + err
+    if code == 1:
+        assert "rule 2: not proved" in out, out
