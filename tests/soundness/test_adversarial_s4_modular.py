@@ -10,13 +10,31 @@ import os
 
 import pytest
 
+# the modular rule is on branch h-pm: without it there is nothing to test
+modular = pytest.importorskip("tr_proofs.kernel.modular")
+
+from tr_proofs.cli import main  # noqa: E402
+from tr_proofs.diagnostics import RuleError  # noqa: E402
+from tr_proofs.kernel.liveness import fair_cycle_freedom  # noqa: E402
+from tr_proofs.kernel.theorem import Theorem  # noqa: E402
+from tr_proofs.kernel.theory import KernelTheory  # noqa: E402
+from tr_proofs.lang import formula as L  # noqa: E402
+from tr_proofs.lang.printer import print_formula  # noqa: E402
+from tr_proofs.logic.resolve import resolve_property  # noqa: E402
+from tr_proofs.logic.theory import load_theory  # noqa: E402
+from tr_proofs.runtime.simulate import simulate  # noqa: E402
+from tr_proofs.runtime.solve import Solver  # noqa: E402
+from tr_proofs.runtime.store import BeliefStore  # noqa: E402
+from tr_proofs.syntax.parser import parse_formula, parse_term  # noqa: E402
+from tr_proofs.verify import verify_property  # noqa: E402
+
+callee_goal_regression = modular.callee_goal_regression
+instance_regression = getattr(modular, "instance_regression", None)
+
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
 
 def _runtime_chain(path, batches):
-    from tr_proofs.logic.theory import load_theory
-    from tr_proofs.runtime.simulate import simulate
-
     theory = load_theory(path)
     return theory, [s.evaluation.chain for s in simulate(theory, None, batches)]
 
@@ -29,9 +47,6 @@ def test_modular_once_over_a_relation_keeps_the_prolog_order_of_its_solutions():
     ever while q's goal r(L, ta) holds: the contract of q holds and
     G(active(p(L), 2) => F not active(p(L), 2)) is false, yet the modular
     rule proved it."""
-    pytest.importorskip("tr_proofs.kernel.modular")
-    from tr_proofs.kernel.modular import callee_goal_regression
-
     path = os.path.join(DATA, "adv_s4_once_order.tr")
     theory, chains = _runtime_chain(path, [[], [], []])
     # the oracle: rule 2 of p([b2]) is active at every step, and q([b2]) is
@@ -46,9 +61,6 @@ def test_modular_fun_guard_over_a_relation_keeps_the_prolog_order_of_its_solutio
     solution is its value: f([b2]) is tb in the runtime (rule 2 of r comes
     before rule 3), so rule 2 of p is active for ever at q's goal, yet the
     encoding evaluates f([b2]) to ta and the modular rule proved regression."""
-    pytest.importorskip("tr_proofs.kernel.modular")
-    from tr_proofs.kernel.modular import callee_goal_regression
-
     path = os.path.join(DATA, "adv_s4_fun_order.tr")
     theory, chains = _runtime_chain(path, [[], [], []])
     assert chains == ["p([b2])#2 > q([b2])#1"] * 3
@@ -66,13 +78,6 @@ def test_modular_premise_names_the_callees_goal_without_capturing_the_callers_va
     (the runtime), yet the premise as stated holds: the theorem
     "premise => G(active(p(L), 2) => F not active(p(L), 2))" is false.  The
     premise's goal must mean the callee's goal for the caller's binding."""
-    pytest.importorskip("tr_proofs.kernel.modular")
-    from tr_proofs.kernel.modular import callee_goal_regression
-    from tr_proofs.lang import formula as L
-    from tr_proofs.runtime.solve import Solver
-    from tr_proofs.runtime.store import BeliefStore
-    from tr_proofs.syntax.parser import parse_term
-
     path = os.path.join(DATA, "adv_s4_premise_capture.tr")
     store = [parse_term("on(b1, b3)")]
     theory, chains = _runtime_chain(path, [store, store])
@@ -100,16 +105,8 @@ def test_modular_instance_rule_does_not_prove_a_regression_that_verify_refutes()
     active(p([b2]), 2)) in the very kernel theory where verify_property
     refutes it with a lasso of one state that the reference semantics
     confirms (the runtime keeps rule 2 active for ever)."""
-    pytest.importorskip("tr_proofs.kernel.modular")
-    from tr_proofs.diagnostics import RuleError
-    from tr_proofs.kernel.liveness import fair_cycle_freedom
-    from tr_proofs.kernel.modular import callee_goal_regression, instance_regression
-    from tr_proofs.kernel.theorem import Theorem
-    from tr_proofs.kernel.theory import KernelTheory
-    from tr_proofs.logic.resolve import resolve_property
-    from tr_proofs.syntax.parser import parse_formula, parse_term
-    from tr_proofs.verify import verify_property
-
+    if instance_regression is None:
+        pytest.skip("no instance rule on this branch")
     path = os.path.join(DATA, "adv_s4_once_order.tr")
     theory, _chains = _runtime_chain(path, [[]])
     contract = resolve_property(theory, parse_formula("G((do q([b2]) W bel r([b2], ta)) => F bel r([b2], ta))", "adv"))
@@ -127,8 +124,6 @@ def test_modular_instance_rule_does_not_prove_a_regression_that_verify_refutes()
         th = instance_regression(mt, kt, parse_term("p([b2])"), h)
     except RuleError:
         return
-    from tr_proofs.lang.printer import print_formula
-
     assert not isinstance(th, Theorem), "the kernel proved a refuted property: " + print_formula(th.formula)
 
 
@@ -141,9 +136,6 @@ def test_modular_command_on_a_once_guard_is_a_verdict_not_an_internal_error(caps
     alone the same command wrongly says "proved" (exit 0).  The answer must
     be "not proved" (exit 1) or "not encoded" (exit 2), never an internal
     error."""
-    pytest.importorskip("tr_proofs.kernel.modular")
-    from tr_proofs.cli import main
-
     code = main(["modular", os.path.join(DATA, "adv_s4_once_order.tr"), "--procedure", "p", "--max-length", "2"])
     out, err = capsys.readouterr()
     assert "internal error" not in out + err, err
