@@ -1,8 +1,12 @@
 """Adversarial review, session 4: modular regression (branch h-pm,
 tr_proofs/kernel/modular.py, tr_proofs/encode/parametric.py).
 
-Each test states a claim the kernel must not make, with the runtime as the
-oracle that the claim is false."""
+Each test states a claim the kernel must not make, with the runtime (or
+verify's confirmed counterexample) as the oracle that the claim is false.
+All five fail on the head of h-pm (8436fdc) and on main with every branch
+merged (h-tw, h-co, h-pm, h-lg, h-ob, h-st, h-su: there the first, second,
+fourth and fifth stop with a TypeError, see the last test); the file is
+skipped where tr_proofs/kernel/modular.py does not exist."""
 
 from __future__ import annotations
 
