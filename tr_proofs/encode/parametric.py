@@ -154,11 +154,11 @@ class ListEvaluator(Evaluator):
         _refuse_structures(values, "a function", getattr(where, "span", None))
         return super()._by_the_runtime(compute, values, where)
 
-    def _first_solution(self, sols, used, what, span):
+    def _first_solution(self, sols, used, what, span, cond=None, ps=None):
         for s in sols:
             if any(has_symbolic(s.bindings.get(n)) and not isinstance(s.bindings.get(n), ZVal) for n in used):
                 raise UnsupportedError(what + " whose first solution binds a list of symbolic values", span)
-        return super()._first_solution(sols, used, what, span)
+        return super()._first_solution(sols, used, what, span, cond, ps)
 
 
 def same_syntax(x, y) -> bool:
