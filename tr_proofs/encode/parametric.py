@@ -180,21 +180,42 @@ def same_syntax(x, y) -> bool:
 
 def merge(sols: list[Sol]) -> list[Sol]:
     """Solutions with the same bindings as one (the disjunction of their
-    constraints).  The stores where some solution exists, and what every later
-    step computes from the bindings, are unchanged; only which of them is the
-    runtime's first is forgotten, and with equal bindings it makes no
-    difference.  (Without it, ``on(B1, B2)`` with symbolic B1, B2 is one
-    solution per fact, and a relation over a list multiplies them level by
-    level.)"""
+    constraints), where that keeps the runtime's first solution: the stores
+    where some solution exists, and what every later step computes from the
+    bindings, are unchanged.  (Without it, ``on(B1, B2)`` with symbolic B1, B2
+    is one solution per fact, and a relation over a list multiplies them level
+    by level.)
+
+    Order.  A solution merged into an earlier one takes its place, so the
+    solutions between the two would come after it.  ``_first_solution`` reads
+    the list's order only where no solution uses a percept fact (Prolog order;
+    ``once r(L, X)`` over rules giving ta, tb, ta has tb first where the first
+    rule fails and the second holds).  So a solution is merged into the one
+    just before it (adjacent: their places are one stretch, which has the same
+    first solution whichever of the two comes first), or into an earlier one
+    when both use percept facts: a list holding a solution with facts is never
+    read in Prolog order (every solution built from it keeps its facts), and
+    its first solution is decided by other means (equal bindings, pairwise
+    exclusive constraints, both exact for a merged list) or not encoded.  The
+    merged solution keeps the facts of both (a merged solution is then never
+    taken for a one-fact solution ranked by arrival)."""
     out: list[Sol] = []
     for s in sols:
-        for k, o in enumerate(out):
-            if o.bindings.keys() == s.bindings.keys() and all(same_syntax(o.bindings[n], s.bindings[n]) for n in o.bindings):
-                out[k] = Sol(disj([o.constraint, s.constraint]), o.bindings, o.support)
-                break
-        else:
+        k = None
+        if out and _same_bindings(out[-1], s):
+            k = len(out) - 1
+        elif s.support:
+            k = next((i for i, o in enumerate(out) if o.support and _same_bindings(o, s)), None)
+        if k is None:
             out.append(s)
+        else:
+            o = out[k]
+            out[k] = Sol(disj([o.constraint, s.constraint]), o.bindings, o.support + s.support)
     return out
+
+
+def _same_bindings(o: Sol, s: Sol) -> bool:
+    return o.bindings.keys() == s.bindings.keys() and all(same_syntax(o.bindings[n], s.bindings[n]) for n in o.bindings)
 
 
 def list_item_type(program: Program, proc_name: str) -> "str | None":
