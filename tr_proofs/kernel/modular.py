@@ -160,25 +160,29 @@ def program_fingerprint(theory) -> str:
 
 def callee_goal(program, call: A.Term) -> A.Condition:
     """g1 of the call: the guard of the first rule of the called procedure
-    with its parameters replaced by the call's arguments; the guard's own
-    variables that the arguments also use are renamed first, so that none is
-    captured."""
+    with its parameters replaced by the call's arguments, capture-avoiding.
+    The guard's free variables that are not parameters (local to the guard,
+    read existentially) and that the arguments also use are renamed first;
+    its ``forall``/``exists`` variables that the arguments use are renamed by
+    the substitution itself (:func:`~tr_proofs.lang.formula.substitute_condition_capture_free`),
+    so that no variable of the call is captured: q(X)'s goal
+    ``forall W (on(W, X) => W = b2)`` for the call q(W) is
+    ``forall W1 (on(W1, W) => W1 = b2)``."""
     callee = program.procedures[A.call_key(call)[0]].definition
     guard = callee.rules[0].guard
     params = {p.name for p in callee.params if isinstance(p, A.Var)}
     used = {n for a in A.head_args(call) for n in A.term_vars(a)}
-    taken = used | set(condition_vars(guard)) | params
+    taken = used | L.variable_names(guard) | params
     renaming = {}
     for n in dict.fromkeys(condition_vars(guard)):
         if n not in params and n in used:
-            k = 1
-            while f"{n}_{k}" in taken:
-                k += 1
-            renaming[n] = A.Var(f"{n}_{k}")
-            taken.add(f"{n}_{k}")
+            new = L.fresh_name(n + "_", taken)
+            renaming[n] = A.Var(new)
+            taken.add(new)
     if renaming:
-        guard = A.substitute_condition(guard, renaming)
-    return A.substitute_condition(guard, {p.name: a for p, a in zip(callee.params, A.head_args(call)) if isinstance(p, A.Var)})
+        guard = L.substitute_condition_capture_free(guard, renaming)
+    return L.substitute_condition_capture_free(guard, {p.name: a for p, a in zip(callee.params, A.head_args(call))
+                                                       if isinstance(p, A.Var)})
 
 
 def contract_formula(call: A.Term, goal: A.Condition) -> L.Formula:

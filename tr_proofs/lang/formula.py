@@ -341,6 +341,73 @@ def fresh_name(base: str, taken: set[str]) -> str:
     return f"{stem}{n}"
 
 
+def substitute_condition_capture_free(c: Condition, values: dict[str, Term]) -> Condition:
+    """``c`` with the free variables named in ``values`` replaced by their
+    terms, capture-avoiding: where a ``forall``/``exists`` of ``c`` binds a name
+    that occurs in a replacement term, that binder (and what it binds) is first
+    renamed to a fresh name, so the replacement keeps referring to what it
+    referred to outside ``c``.  (:func:`~tr_proofs.lang.ast.substitute_condition`
+    skips the bound names but does not rename: ``forall W (on(W, X) => W = b2)``
+    with X := W would become ``forall W (on(W, W) => W = b2)``.)  A condition
+    it cannot substitute into exactly (``N of``, an opaque condition, a term
+    whose variables the term substitution does not reach) is refused.
+
+    >>> from ..syntax.parser import parse_formula
+    >>> from ..lang.printer import print_condition
+    >>> g = parse_formula("bel (forall W (on(W, X) => W = b2))").query
+    >>> print_condition(substitute_condition_capture_free(g, {"X": A.Var("W")}))
+    'forall W1 (on(W1, W) => W1 = b2)'
+    """
+    taken = variable_names(c) | set(values) | {n for v in values.values() for n in A.term_vars(v)}
+    return _substitute(c, values, taken)
+
+
+def _substitute(c: Condition, values: dict[str, Term], taken: set[str]) -> Condition:
+    from dataclasses import replace
+
+    from ..diagnostics import UnsupportedError
+
+    present = variable_names(c)
+    values = {k: v for k, v in values.items() if k in present}
+    if not values:
+        return c
+
+    def term(t: Term) -> Term:
+        out = A.substitute_term(t, values)
+        left = set(A.term_vars(out)) & {k for k, v in values.items() if not (isinstance(v, A.Var) and v.name == k)}
+        if left:
+            raise UnsupportedError(f"substituting for {', '.join(sorted(left))} inside {type(t).__name__}", getattr(t, "span", None))
+        return out
+
+    if isinstance(c, A.Query):
+        return A.Query(term(c.term), span=c.span)
+    if isinstance(c, A.Comparison):
+        return A.Comparison(c.op, term(c.left), term(c.right), span=c.span)
+    if isinstance(c, A.TypeTest):
+        return A.TypeTest(term(c.term), c.type, span=c.span)
+    if isinstance(c, A.Conj):
+        return A.Conj(tuple(_substitute(i, values, taken) for i in c.items), span=c.span)
+    if isinstance(c, (A.Negation, A.Once)):
+        return replace(c, body=_substitute(c.body, values, taken))
+    if isinstance(c, (A.ExistsCond, A.ForallCond)):
+        inner = {k: v for k, v in values.items() if k not in c.vars}
+        incoming = {n for v in inner.values() for n in A.term_vars(v)}
+        clash = [v for v in c.vars if v in incoming]
+        if clash:
+            mapping = {}
+            for name in clash:
+                mapping[name] = fresh_name(name, taken)
+                taken.add(mapping[name])
+            c = rename_variables(c, mapping)
+        if isinstance(c, A.ExistsCond):
+            return A.ExistsCond(c.vars, _substitute(c.body, inner, taken), span=c.span)
+        return A.ForallCond(c.vars, _substitute(c.antecedent, inner, taken), _substitute(c.consequent, inner, taken),
+                            span=c.span)
+    if isinstance(c, A.Truth):
+        return c
+    raise UnsupportedError(f"substitution into {type(c).__name__}", getattr(c, "span", None))
+
+
 class DefinitionCycle(Exception):
     """A definition that refers to itself, directly or through others."""
 
