@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Iterator, Optional
 
-from ..diagnostics import InputError, Span
+from ..diagnostics import InputError, Span, UnsupportedError
 from . import ast as A
 from .ast import MAX_NESTING, Condition, Term, TypeExpr
 
@@ -364,8 +364,6 @@ def substitute_condition_capture_free(c: Condition, values: dict[str, Term]) -> 
 
 def _substitute(c: Condition, values: dict[str, Term], taken: set[str]) -> Condition:
     from dataclasses import replace
-
-    from ..diagnostics import UnsupportedError
 
     present = variable_names(c)
     values = {k: v for k, v in values.items() if k in present}
