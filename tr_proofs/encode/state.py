@@ -110,6 +110,7 @@ class TheoryEncoding:
         self.raise_sites: dict[str, dict] = {}  # call -> where its evaluation may stop with an error
         self._stated: Optional[dict[str, str]] = None
         self._fresh = 0
+        self._memo: dict[tuple, tuple] = {}  # see _memoised
         self._open_uses = self._open_enumeration_uses(list(theory.assumptions), list(theory.init) + list(formulas))
 
     @property
@@ -508,8 +509,31 @@ class TheoryEncoding:
     def state_formula(self, f: L.Formula, i: int, env: Env, *, post_env: bool = False) -> z3.BoolRef:
         """A temporal-free formula at state i.  ``post_env``: unprimed environment
         variables are read in ε′_i (the consequent of an action assertion)."""
+        if not env:
+            return self._memoised(("state", i, post_env), (f,), lambda: self._sf(f, self.state(i), {}, post_env))
         st = self.state(i)
         return self._sf(f, st, env, post_env)
+
+    def _memoised(self, key: tuple, parts: tuple, build: Callable[[], z3.BoolRef]) -> z3.BoolRef:
+        """The constraint ``build()`` made for ``key`` and the objects ``parts``
+        (an assumption, a formula: by identity, held so that no id is reused),
+        made once per encoding: every search and kernel query of an obligations
+        run asks for the same sensor and action assertions, windows and
+        ``init`` at the same states.  The encoding of a formula at real states
+        (never a loop-target view) with no rigid variables bound depends on
+        nothing else, so the constraint is the one ``build()`` would make again
+        (up to the names of fresh bound variables).  Not while the evaluator
+        records run-time errors: a recording caller must see every raise site
+        that building records."""
+        if self.evaluator._raises is not None:
+            return build()
+        full = key + tuple(id(x) for x in parts)
+        hit = self._memo.get(full)
+        if hit is not None and all(a is b for a, b in zip(hit[0], parts)):
+            return hit[1]
+        c = build()
+        self._memo[full] = (parts, c)
+        return c
 
     def _sf(self, f: L.Formula, st: SymState, env: Env, post_env: bool) -> z3.BoolRef:
         sf = lambda g, e=env: self._sf(g, st, e, post_env)  # noqa: E731
@@ -851,7 +875,7 @@ class TheoryEncoding:
     # ---------------------------------------------------------- assumptions
     def assertion_constraint(self, a: Assumption, i: int) -> z3.BoolRef:
         """A sensor or action assertion at state i."""
-        return self._assertion(a.formula, i, {}, a.kind)
+        return self._memoised(("assertion", i), (a, a.formula), lambda: self._assertion(a.formula, i, {}, a.kind))
 
     def _assertion(self, f: L.Formula, i: int, env: Env, kind: str) -> z3.BoolRef:
         if isinstance(f, L.Forall):
@@ -872,6 +896,9 @@ class TheoryEncoding:
 
     def window(self, vars_: tuple[L.QVar, ...], f: L.Formula, i: int, j: int, env: Env) -> z3.BoolRef:
         """A window formula with state i now and state j next."""
+        if not env:
+            return self._memoised(("window", i, j), (f,) + tuple(vars_),
+                                  lambda: self.window_on(vars_, f, self.state(i), self.state(j), {}))
         return self.window_on(vars_, f, self.state(i), self.state(j), env)
 
     def window_on(self, vars_: tuple[L.QVar, ...], f: L.Formula, now: SymState, nxt: SymState, env: Env) -> z3.BoolRef:

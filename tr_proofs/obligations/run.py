@@ -1,7 +1,8 @@
 """Running all the obligations of a theory, in parallel, in a fixed order.
 
 Obligations are independent, so they are discharged over a process pool
-(``jobs`` workers, each loading the theory once); results come back as plain
+(``jobs`` workers, forked with the theory and its encoding where that is
+safe, else each loading the theory once); results come back as plain
 data and are reported in generation order whatever order they finish in.
 When the vacuity obligation is refuted (the assumptions are inconsistent), no
 other obligation is reported proved: every other one is "not attempted" (a
@@ -21,7 +22,7 @@ from typing import Callable, Optional
 
 import z3
 
-from ..diagnostics import InternalError
+from ..diagnostics import InternalError, UnsupportedError
 from ..solver import SolverSettings, z3_version
 from ..lang import ast as A
 from ..lang.printer import print_term
@@ -157,6 +158,41 @@ def _init_worker(path: str, task_text: str, bound: int, settings: SolverSettings
     _WORKER["ws"] = Workspace(theory, task, bound=bound, settings=settings, problems=_problem_messages(found))
 
 
+def _init_forked(progress: bool) -> None:
+    """A forked worker's initializer: the parent's theory, obligations and
+    workspace are already in this process (:data:`_FORK`), nothing is loaded
+    again."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    z3.set_param("ctrl_c", False)
+    theory, task, obs, ws = _FORK["shared"]
+    _WORKER.update(theory=theory, task=task, obligations={ob.id: ob for ob in obs}, ws=ws)
+
+
+_FORK: dict = {}  # the parent's, read by forked workers only (set just before the pool forks them)
+
+
+def _pool_context(theory: Theory, task: A.Term, obs: list[Obligation], ws, bound: int, settings: SolverSettings,
+                  progress: bool):
+    """The start method of the pool's workers and their initializer.  Fork
+    where it is safe (a POSIX system, this process running one thread: a
+    fork copies only the calling thread, so another one could hold a lock,
+    Z3's or Python's, that the copy never releases): a forked worker starts
+    with the parent's theory, obligations and encoding, in a few
+    milliseconds instead of a new interpreter loading them all again.
+    Otherwise (an editor's server with its threads, Windows) spawn."""
+    import multiprocessing
+    import threading
+
+    if "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1:
+        try:
+            ws.encoding()  # built once here, inherited by every worker
+        except UnsupportedError:  # the construct it cannot encode is each obligation's to report
+            pass
+        _FORK["shared"] = (theory, task, obs, ws)
+        return multiprocessing.get_context("fork"), _init_forked, (progress,)
+    return multiprocessing.get_context("spawn"), _init_worker, (theory.path, print_term(task), bound, settings, progress)
+
+
 def _work(ob_id: str) -> Result:
     from .discharge import discharge_obligation
 
@@ -189,14 +225,12 @@ def run_obligations(theory: Theory, task: A.Term, *, bound: int = 20,
     done = 0
     ws = Workspace(theory, task, bound=bound, settings=settings, problems=problems)
     if jobs > 1 and len(obs) > 1:
-        import multiprocessing
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        ctx = multiprocessing.get_context("spawn")
+        ctx, init, initargs = _pool_context(theory, task, obs, ws, bound, settings, progress)
         try:
-            with _Pool(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=_init_worker,
-                       initargs=(theory.path, print_term(task), bound, settings, progress)) as pool:
+            with _Pool(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=init, initargs=initargs) as pool:
                 futures = {pool.submit(_work, ob.id): n for n, ob in enumerate(obs)}
                 for fut in as_completed(futures):
                     if fut.cancelled():
@@ -212,6 +246,8 @@ def run_obligations(theory: Theory, task: A.Term, *, bound: int = 20,
                             other.cancel()
         except BrokenProcessPool as exc:
             raise InternalError(f"a worker process of the pool failed ({exc}); run with --jobs 1 to see why") from None
+        finally:
+            _FORK.clear()
     else:
         for n, ob in enumerate(obs):
             results[n] = _result(ob, discharge_obligation(ob, ws), theory, task)

@@ -133,11 +133,51 @@ class _ModelSearch:
 
     def value(self, x: z3.ExprRef, candidates: list[z3.ExprRef]) -> None:
         """Fix ``x`` to the first candidate some model allows, else to its value
-        in the current model."""
-        for c in candidates:
-            if c.sort() == x.sort() and self.prefer(x == c):
-                return
-        self.solver.add(x == self.model.eval(x, model_completion=True))
+        in the current model.
+
+        The first candidate some model allows is found by checking whether
+        any of the candidates before the current model's value is allowed (one
+        check where the answer is no, the common case) and, while one is,
+        whether any before the value of that check's model is: the same
+        candidate as trying them one by one, in fewer checks."""
+        cands = [c for c in candidates if c.sort() == x.sort()]
+        current = self.model.eval(x, model_completion=True)
+        end = next((n for n, c in enumerate(cands) if c.eq(current)), len(cands))
+        while end > 0 and time.perf_counter() <= self.deadline:
+            found = self._some(x, cands[:end])
+            if found is None:
+                break
+            if found < 0:  # Z3 gave no answer: one by one, as prefer does
+                for c in cands[:end]:
+                    if self.prefer(x == c):
+                        return
+                break
+            end = found  # the current model gives x cands[found]
+        if end < len(cands):
+            self.solver.add(x == cands[end])
+        else:
+            self.solver.add(x == self.model.eval(x, model_completion=True))
+
+    def _some(self, x: z3.ExprRef, cands: list[z3.ExprRef]) -> Optional[int]:
+        """Whether some model of everything kept gives ``x`` one of ``cands``:
+        the index of its value in the new model (kept as the current one),
+        None if none does, -1 if Z3 gave no answer (or a value it
+        does not write as one of them)."""
+        self.solver.push()
+        self.solver.add(z3.Or(*[x == c for c in cands]))
+        r = self.solver.check()
+        model = self.solver.model() if r == z3.sat else None
+        self.solver.pop()
+        if r == z3.unsat:
+            return None
+        if model is None:
+            return -1
+        value = model.eval(x, model_completion=True)
+        n = next((n for n, c in enumerate(cands) if c.eq(value)), None)
+        if n is None:  # a value not written as a candidate is (as no answer)
+            return -1
+        self.model = model
+        return n
 
 
 def _candidates(enc, info, numbers: list[Fraction]) -> list[z3.ExprRef]:
