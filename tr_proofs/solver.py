@@ -113,17 +113,32 @@ class Tracked:
         self.z3_core: list[str] = []  # the labels of the last unsat core, in the order Z3 gave them
 
     def add(self, c: z3.BoolRef) -> None:
-        self.solver.add(c)
+        if type(c) is z3.BoolRef and c.ctx is self.solver.ctx:
+            z3.Z3_solver_assert(c.ctx_ref(), self.solver.solver, c.as_ast())
+        else:
+            self.solver.add(c)
 
     def track(self, label: str, c: z3.BoolRef, *, drop_true: bool = True) -> None:
         """Assert ``c`` under the literal of ``label`` (a true ``c`` is dropped
-        unless ``drop_true`` is False)."""
-        if drop_true and z3.is_true(c):
+        unless ``drop_true`` is False).
+
+        A Boolean term of the solver's context goes straight to Z3's C API
+        (``Z3_mk_implies``, ``Z3_solver_assert``): the same assertion
+        ``solver.add(z3.Implies(lit, c))`` makes, without the Python API's
+        coercions and sort checks, which were half the time of an obligations
+        run that tracks a few hundred thousand constraints."""
+        fast = type(c) is z3.BoolRef and c.ctx is self.solver.ctx
+        if drop_true and (z3.Z3_get_bool_value(c.ctx_ref(), c.as_ast()) == z3.Z3_L_TRUE if fast else z3.is_true(c)):
             return
         lit = self.literals.get(label)
         if lit is None:
-            lit = self.literals[label] = z3.Bool(f"label {label}")
-        self.solver.add(z3.Implies(lit, c))
+            lit = self.literals[label] = z3.Bool(f"label {label}", self.solver.ctx)
+        if fast:
+            ref = c.ctx_ref()
+            implication = z3.BoolRef(z3.Z3_mk_implies(ref, lit.as_ast(), c.as_ast()), c.ctx)  # held: counted by Z3
+            z3.Z3_solver_assert(ref, self.solver.solver, implication.as_ast())
+        else:
+            self.solver.add(z3.Implies(lit, c))
 
     def check(self, assumptions: Sequence[z3.BoolRef], start: float, smt2_path: Optional[str] = None) -> Verdict:
         """Check under ``assumptions``; an unsat verdict carries the labels of

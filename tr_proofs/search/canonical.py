@@ -13,6 +13,7 @@ had within the budget, the lasso found first is kept.
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import time
 from fractions import Fraction
@@ -57,9 +58,7 @@ def canonical_lasso(enc, prop: L.Formula, k: int, *, settings: SolverSettings, n
         search.prefer(z3.Not(f))
     for st in states:
         for choices in st.choices.values():
-            for ch in choices:
-                if ch.sel is not None and search.prefer(ch.sel):
-                    break
+            search.first([ch.sel for ch in choices if ch.sel is not None])
     for st in states:
         for name, var in enc.theory.env.items():
             info = enc.sorts.info(var.type)
@@ -125,46 +124,53 @@ class _ModelSearch:
         """Lower the number of true ``flags`` while the query stays satisfiable."""
         if not flags:
             return
-        n = sum(1 for f in flags if self.holds(f))
-        while n > 0 and self.prefer(z3.PbLe([(f, 1) for f in flags], n - 1)):
-            n = sum(1 for f in flags if self.holds(f))
+        at_most = _AtMost(flags)
+        count = z3.Sum([z3.If(f, 1, 0) for f in flags])
+        n = self._count(count)
+        while n > 0 and self.prefer(at_most(n - 1)):
+            n = self._count(count)
         # keep the minimum for the preferences that follow (the current model has it)
-        self.prefer(z3.PbLe([(f, 1) for f in flags], n))
+        self.prefer(at_most(n))
+
+    def _count(self, count: z3.ArithRef) -> int:
+        """How many of the flags summed in ``count`` the current model makes true."""
+        return self.model.eval(count, model_completion=True).as_long()
 
     def value(self, x: z3.ExprRef, candidates: list[z3.ExprRef]) -> None:
         """Fix ``x`` to the first candidate some model allows, else to its value
-        in the current model.
+        in the current model."""
+        if self.first([x == c for c in candidates if c.sort() == x.sort()]) is None:
+            self.solver.add(x == self.model.eval(x, model_completion=True))
 
-        The first candidate some model allows is found by checking whether
-        any of the candidates before the current model's value is allowed (one
-        check where the answer is no, the common case) and, while one is,
-        whether any before the value of that check's model is: the same
-        candidate as trying them one by one, in fewer checks."""
-        cands = [c for c in candidates if c.sort() == x.sort()]
-        current = self.model.eval(x, model_completion=True)
-        end = next((n for n, c in enumerate(cands) if c.eq(current)), len(cands))
+    def first(self, options: list[z3.BoolRef]) -> Optional[int]:
+        """Keep the first of ``options`` that some model of everything kept
+        satisfies, as ``prefer`` on each in turn until one is kept would: its
+        index, or None.
+
+        In fewer checks than one per option: with the first option the
+        current model satisfies at index e (or e the number of options), one
+        check whether some model satisfies one of the options before e (no:
+        the one at e is kept, the common case), and while one does, the same
+        before the first option that check's model satisfies."""
+        end = next((n for n, c in enumerate(options) if self.holds(c)), len(options))
         while end > 0 and time.perf_counter() <= self.deadline:
-            found = self._some(x, cands[:end])
+            found = self._some(options[:end])
             if found is None:
                 break
             if found < 0:  # Z3 gave no answer: one by one, as prefer does
-                for c in cands[:end]:
-                    if self.prefer(x == c):
-                        return
-                break
-            end = found  # the current model gives x cands[found]
-        if end < len(cands):
-            self.solver.add(x == cands[end])
-        else:
-            self.solver.add(x == self.model.eval(x, model_completion=True))
+                return next((n for n, c in enumerate(options[:end]) if self.prefer(c)), None)
+            end = found  # the current model satisfies options[found]
+        if end < len(options):
+            self.solver.add(options[end])
+            return end
+        return None
 
-    def _some(self, x: z3.ExprRef, cands: list[z3.ExprRef]) -> Optional[int]:
-        """Whether some model of everything kept gives ``x`` one of ``cands``:
-        the index of its value in the new model (kept as the current one),
-        None if none does, -1 if Z3 gave no answer (or a value it
-        does not write as one of them)."""
+    def _some(self, options: list[z3.BoolRef]) -> Optional[int]:
+        """Whether some model of everything kept satisfies one of ``options``:
+        the index of the first one the new model (kept as the current one)
+        satisfies, None if no model does, -1 if Z3 gave no answer."""
         self.solver.push()
-        self.solver.add(z3.Or(*[x == c for c in cands]))
+        self.solver.add(z3.Or(*options))
         r = self.solver.check()
         model = self.solver.model() if r == z3.sat else None
         self.solver.pop()
@@ -172,12 +178,27 @@ class _ModelSearch:
             return None
         if model is None:
             return -1
-        value = model.eval(x, model_completion=True)
-        n = next((n for n, c in enumerate(cands) if c.eq(value)), None)
-        if n is None:  # a value not written as a candidate is (as no answer)
+        n = next((n for n, c in enumerate(options) if z3.is_true(model.eval(c, model_completion=True))), None)
+        if n is None:
             return -1
         self.model = model
         return n
+
+
+class _AtMost:
+    """``z3.PbLe([(f, 1) for f in flags], n)`` for any n, the flags and their
+    coefficients put in Z3's arrays once (building them was most of the time
+    of the preference for the fewest percept facts)."""
+
+    def __init__(self, flags: list[z3.BoolRef]):
+        self.ctx = flags[0].ctx
+        self.flags = flags  # held: the array refers to their terms
+        self.n = len(flags)
+        self.args = (z3.Ast * self.n)(*[f.as_ast() for f in flags])
+        self.coeffs = (ctypes.c_int * self.n)(*([1] * self.n))
+
+    def __call__(self, n: int) -> z3.BoolRef:
+        return z3.BoolRef(z3.Z3_mk_pble(self.ctx.ref(), self.n, self.args, self.coeffs, n), self.ctx)
 
 
 def _candidates(enc, info, numbers: list[Fraction]) -> list[z3.ExprRef]:
