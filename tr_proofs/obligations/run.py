@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -189,6 +190,13 @@ def _pool_context(theory: Theory, task: A.Term, obs: list[Obligation], ws, bound
         except UnsupportedError:  # the construct it cannot encode is each obligation's to report
             pass
         _FORK["shared"] = (theory, task, obs, ws)
+        # a worker flushes its copy of the standard streams when it ends:
+        # nothing written before the fork may be left in them to come out twice
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (AttributeError, OSError, ValueError):
+                pass
         return multiprocessing.get_context("fork"), _init_forked, (progress,)
     return multiprocessing.get_context("spawn"), _init_worker, (theory.path, print_term(task), bound, settings, progress)
 
