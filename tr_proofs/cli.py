@@ -111,6 +111,7 @@ class SignalGuard:
         for s in self.SIGNALS:
             signal.signal(s, self._handler)
         self.active = True
+        # the obligations pool forks its workers with this thread running (obligations/run.py)
         threading.Thread(target=self._watch, name="tr-prove-signals", daemon=True).start()
         return self
 

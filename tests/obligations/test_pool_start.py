@@ -28,21 +28,32 @@ def _context():
 
 
 def test_a_single_threaded_process_forks_its_workers_with_the_encoding_built():
-    if threading.active_count() != 1:
+    if any(t.name != R.SIGNAL_WATCHER for t in threading.enumerate() if t is not threading.current_thread()):
         pytest.skip("an earlier test left a thread running in this process")
     method, init, shared, ws = _context()
     assert (method, init) == ("fork", R._init_forked)
     assert shared["shared"][3] is ws and ws.kernel._encoding is not None
 
 
-def test_with_another_thread_running_the_workers_are_spawned():
+def _with_thread(name):
     stop = threading.Event()
-    t = threading.Thread(target=stop.wait, daemon=True)
+    t = threading.Thread(target=stop.wait, name=name, daemon=True)
     t.start()
     try:
-        method, init, shared, _ = _context()
+        return _context()
     finally:
         stop.set()
         t.join()
+
+
+def test_with_another_thread_running_the_workers_are_spawned():
+    method, init, shared, _ = _with_thread("some-server-thread")
     assert (method, init) == ("spawn", R._init_worker)
     assert not shared
+
+
+def test_tr_proves_signal_watcher_does_not_keep_the_workers_from_forking():
+    if any(t.name != R.SIGNAL_WATCHER for t in threading.enumerate() if t is not threading.current_thread()):
+        pytest.skip("an earlier test left a thread running in this process")
+    method, init, _, _ = _with_thread(R.SIGNAL_WATCHER)
+    assert (method, init) == ("fork", R._init_forked)

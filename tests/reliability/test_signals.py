@@ -107,8 +107,10 @@ def _cpu_at_least(seconds: float):
 def _workers_busy(seconds: float):
     """Two worker processes, one of them with ``seconds`` of CPU (in Z3 by then)."""
     def busy(pid: int) -> bool:
+        # the pool's workers: forked children of tr-prove, or spawned ones
+        # (not multiprocessing's resource tracker)
         workers = [p for p in _session(pid) if p != pid and _stat(p) and _stat(p)[1] == pid
-                   and b"spawn_main" in open(f"/proc/{p}/cmdline", "rb").read()]
+                   and b"resource_tracker" not in open(f"/proc/{p}/cmdline", "rb").read()]
         return len(workers) >= 2 and any((_stat(p) or ("", 0, 0, 0))[3] >= seconds for p in workers)
     return busy
 

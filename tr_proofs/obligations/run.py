@@ -164,10 +164,18 @@ def _init_forked(progress: bool) -> None:
     workspace are already in this process (:data:`_FORK`), nothing is loaded
     again."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # the parent's handlers and wakeup pipe (tr-prove's SignalGuard) are not
+    # this process's: a SIGTERM from the pool ends this worker alone
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.set_wakeup_fd(-1)
     z3.set_param("ctrl_c", False)
     theory, task, obs, ws = _FORK["shared"]
     _WORKER.update(theory=theory, task=task, obligations={ob.id: ob for ob in obs}, ws=ws)
 
+
+#: the name of tr-prove's signal-watcher thread (cli.SignalGuard), the one
+#: thread besides this one that a fork may leave behind
+SIGNAL_WATCHER = "tr-prove-signals"
 
 _FORK: dict = {}  # the parent's, read by forked workers only (set just before the pool forks them)
 
@@ -175,7 +183,8 @@ _FORK: dict = {}  # the parent's, read by forked workers only (set just before t
 def _pool_context(theory: Theory, task: A.Term, obs: list[Obligation], ws, bound: int, settings: SolverSettings,
                   progress: bool):
     """The start method of the pool's workers and their initializer.  Fork
-    where it is safe (a POSIX system, this process running one thread: a
+    where it is safe (a POSIX system, no thread running but this one and
+    tr-prove's signal watcher, which waits in a read and holds no lock: a
     fork copies only the calling thread, so another one could hold a lock,
     Z3's or Python's, that the copy never releases): a forked worker starts
     with the parent's theory, obligations and encoding, in a few
@@ -184,7 +193,8 @@ def _pool_context(theory: Theory, task: A.Term, obs: list[Obligation], ws, bound
     import multiprocessing
     import threading
 
-    if "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1:
+    others = [t for t in threading.enumerate() if t is not threading.current_thread()]
+    if "fork" in multiprocessing.get_all_start_methods() and all(t.name == SIGNAL_WATCHER for t in others):
         try:
             ws.encoding()  # built once here, inherited by every worker
         except UnsupportedError:  # the construct it cannot encode is each obligation's to report
