@@ -18,6 +18,7 @@ kernel rule *eventually* into ``F ¬R``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Iterator, Optional
 
@@ -225,7 +226,10 @@ def vacuity(kt: KernelTheory, *, bound: int, settings: SolverSettings) -> Outcom
     notes: list[str] = []
     for k in range(1, bound + 1):
         lq = te.lasso_query(None, k, description=f"a consistent lasso of {k} states")
-        v = decide(lq.query, settings)  # a search: a lasso found is re-checked as a witness
+        # a search: a lasso found is re-checked as a witness, and an unsat
+        # answer's labels are not reported (the kernel's inconsistent prefix
+        # below names them), so its core is not minimised
+        v = decide(lq.query, dataclasses.replace(settings, minimise=False))
         if v.status == "sat":
             decoded = decode_lasso(enc, lq, v.model)
             thm = witness(kt, decoded.trace, None, "a consistent infinite trace")
