@@ -19,6 +19,7 @@ verdict: an encoding problem gives no reach at all (None).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Optional
 
 import z3
@@ -58,7 +59,7 @@ def physics_reach(kt, call: A.Term, j: int, thm: Theorem, settings: SolverSettin
             te.add_state(q, 0)
             q.goal.append(z3.Or(encoding.env_formula(b, 0, {}), encoding.env_formula(b, 1, {})))
             q.goal.append(encoding.state_formula(guard, 0, {}))
-            v = decide(q, settings)
+            v = decide(q, dataclasses.replace(settings, minimise=False))  # only sat or not is reported, no core
             if v.status == "sat":
                 rules.append(i)
             elif v.status == "unknown" or encoding.restrictions:
