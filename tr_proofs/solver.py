@@ -228,6 +228,29 @@ def horn_invariant(init: Sequence[z3.BoolRef], step: Sequence[z3.BoolRef], bad: 
     return None, s.reason_unknown() or "unknown"
 
 
+def integer_bounds(constraints: Sequence[z3.BoolRef], xs: Sequence[z3.ExprRef],
+                   settings: SolverSettings) -> Optional[list[tuple[int, int]]]:
+    """Candidate bounds lo ≤ x ≤ hi for each Int ``x`` under ``constraints``
+    (Z3's optimiser, each objective on its own), or None when one is
+    unbounded or the optimiser gives no answer.  A candidate proves nothing:
+    the kernel checks the bounds itself (kernel/liveness.py)."""
+    opt = z3.Optimize()
+    opt.set("timeout", max(1, int(settings.timeout * 1000)))
+    opt.set("priority", "box")
+    opt.add(*constraints)
+    lows = [opt.minimize(x) for x in xs]
+    highs = [opt.maximize(x) for x in xs]
+    if opt.check() != z3.sat:
+        return None
+    out = []
+    for lo, hi in zip(lows, highs):
+        a, b = lo.value(), hi.value()
+        if not (z3.is_int_value(a) and z3.is_int_value(b)):
+            return None  # an unbounded objective's value is an infinity term
+        out.append((a.as_long(), b.as_long()))
+    return out
+
+
 def free_constants(exprs: Sequence[z3.ExprRef]) -> list[z3.ExprRef]:
     """The uninterpreted constants of ``exprs`` (bound variables excluded), once each."""
     out: dict[str, z3.ExprRef] = {}

@@ -38,7 +38,10 @@ the negated property.
 state's constraints whose name ends in the state's index (``@i``,
 ``@e i``); constants without an index (a rigid ∃ of a negated property, the
 choice to save below) are chosen afresh at each step, which admits more runs
-and so keeps a proof sound.  ``init`` is the constraints of state 0 and the
+and so keeps a proof sound.  So is a constant of an infinite sort that no
+step reads from its current state (a call's depth in the chain, which only
+its own state's constraints mention): it is left out of the vector
+(:attr:`Reduction.local`).  ``init`` is the constraints of state 0 and the
 starts v(φ, 0); ``step`` relates state 1 to state 2: the transition, the
 constraints of state 2, and the tableau constraints of the positions of state
 1 (each reads its position and the next).
@@ -53,7 +56,11 @@ that is, a fair lasso.  When the state vector ranges over a finite set, every
 fair run has such a lasso (some state repeats with every condition met in
 between), so a ``bad`` state is reachable iff a fair run exists; with an
 infinite sort in the vector that is not so, and :attr:`Reduction.infinite`
-names the constants that keep the rule from applying.
+names the constants that keep the rule from applying.  An Int constant of
+the vector (a block's position, an ``int`` range's value) is finite when
+every state of the product bounds it: :attr:`Reduction.integers` lists them,
+and the kernel proves a bound on each in the first state and in the state a
+step reaches before it applies the rule.
 """
 
 from __future__ import annotations
@@ -191,7 +198,11 @@ class Reduction:
     current: list[z3.ExprRef]
     after: list[z3.ExprRef]
     fairness: int
-    infinite: list[str] = field(default_factory=list)  # state constants of an infinite sort
+    infinite: list[str] = field(default_factory=list)  # state constants of an infinite sort other than Int
+    # positions in ``first``/``current``/``after`` of the product's Int
+    # constants: the rule applies only with a bound on each in every state
+    integers: list[int] = field(default_factory=list)
+    local: list[str] = field(default_factory=list)  # left out of the vector: read within their own state only
 
     def at(self, f: z3.BoolRef, index: int) -> z3.BoolRef:
         """A formula over ``current`` moved to index 0 or 2."""
@@ -222,10 +233,12 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
     te.add_init(init)
     te.add_transition(step, 1, 2)
     te.add_state(step, 2)
-    # an infinite sort in the state (tableau variables are Boolean) keeps the
-    # reduction from applying: say so before building the rest
+    # a constant of an infinite sort other than Int that a step reads from the
+    # current state keeps the reduction from applying (tableau variables are
+    # Boolean, and read no more than this): say so before building the rest
     infinite = sorted({f"{m.group(1)}@{m.group(2)}i" for c in free_constants(_query_exprs(step))
-                       for m in [_INDEXED.match(c.decl().name())] if m and not _finite(c.sort())})
+                       for m in [_INDEXED.match(c.decl().name())]
+                       if m and m.group(3) == "1" and not _finite(c.sort()) and not z3.is_int(c)})
     if infinite:
         return Reduction(init, step, z3.BoolVal(False), [], [], [], 0, infinite)
     tableaux: list[Tableau] = []
@@ -257,19 +270,30 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
 
     # the state vector: the indexed constants of one state and its successor
     names: dict[tuple[str, str], z3.SortRef] = {}
+    read: set[tuple[str, str]] = set()  # read by a step from its current state
     for q, wanted in ((init, ("0",)), (step, ("1", "2"))):
         for c in free_constants(_query_exprs(q)):
             name = c.decl().name()
             m = _INDEXED.match(name)
             if m and m.group(3) in wanted:
                 names.setdefault((m.group(1), m.group(2)), c.sort())
-    base = sorted(names)
+                if q is step and m.group(3) == "1":
+                    read.add((m.group(1), m.group(2)))
+    # a constant of an infinite sort that no step reads from its current state
+    # (a call's depth in the chain, constrained within its own state only)
+    # is left out of the vector: chosen afresh at each step, as a constant
+    # without an index is, which admits more runs and so keeps a proof sound
+    local = [f"{b}@{e}i" for (b, e) in sorted(names) if not _finite(names[(b, e)]) and (b, e) not in read]
+    base = [k for k in sorted(names) if _finite(names[k]) or k in read]
 
     def vec(k: int) -> list[z3.ExprRef]:
         return [z3.Const(f"{b}@{e}{k}", names[(b, e)]) for b, e in base]
 
     first, current, after = vec(0), vec(1), vec(2)
-    infinite = [f"{b}@{e}i" for (b, e) in base if not _finite(names[(b, e)])]
+    # an Int constant of the vector is finite only where every state bounds
+    # it: the kernel proves those bounds before it applies the rule
+    integers = [k for k, (b, e) in enumerate(base) if names[(b, e)] == z3.IntSort()]
+    infinite = [f"{b}@{e}i" for (b, e) in base if not _finite(names[(b, e)]) and names[(b, e)] != z3.IntSort()]
 
     # Biere–Artho–Schuppan: the copy, saved, seen_j
     conditions = [c for fn in fair for c in fn(1)]
@@ -288,4 +312,4 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
     step.background.extend(n2 == z3.If(s1, z3.Or(n1, f), z3.And(save, f)) for n1, n2, f in zip(seen1, seen2, conditions))
     bad = conj(s1, *[v == c for v, c in zip(current, c1)], *seen1)
     return Reduction(init, step, bad, first + c0 + [s0] + seen0, current + c1 + [s1] + seen1, after + c2 + [s2] + seen2,
-                     len(conditions), infinite)
+                     len(conditions), infinite, integers, local)

@@ -8,7 +8,8 @@ condition met", and I a formula over one state of the reduction::
       Init ⊨ I(0)                          (Z3 unsat of Init ∧ ¬I(0))
       I(1) ∧ Step(1, 2) ⊨ I(2)             (Z3 unsat of I(1) ∧ Step ∧ ¬I(2))
       I(1) ⊨ ¬Bad(1)                       (Z3 unsat of I(1) ∧ Bad(1))
-      the state vector ranges over a finite set
+      the state vector ranges over a finite set: Booleans and enumerations,
+        and Ints x with lo ≤ x ≤ hi      (Z3 unsat of Init ∧ ¬B(0), of Step ∧ ¬B(2))
     ─────────────────────────────────────────────────  fair-cycle freedom
                        T, C ⊢ φ
 
@@ -32,7 +33,16 @@ state.  By the first two premises, I holds at every reachable state of the
 reduction (induction over the run), so I holds there, against the third.
 Hence no consistent trace violates φ.  Finiteness is needed only for the
 recurrence: with an infinite sort in the vector the rule does not apply
-(k-liveness would; it is not built yet).
+(k-liveness would; it is not built yet).  An Int constant of the vector is
+finite when the first state (Init) and the state every step reaches (Step's
+second state) bound it, B the conjunction of the bounds: every state of the
+fair run is one of these.  The bounds are the optimiser's candidates
+(:func:`tr_proofs.solver.integer_bounds`, not trusted); the rule proves them,
+and their cores join the theorem's labels (a block's position is bounded by
+the world assumption that says where a block can be).  Without that check a
+counter that grows for ever, which never comes back to a state, would "prove"
+any eventuality (tests/kernel/test_liveness_bounds.py).  The invariant may
+read only the current state vector (else it would not move with it).
 """
 
 from __future__ import annotations
@@ -44,7 +54,7 @@ import z3
 from ..diagnostics import RuleError, UnsupportedError
 from ..lang import formula as L
 from ..encode.liveness import Reduction, liveness_to_safety
-from ..solver import horn_invariant
+from ..solver import free_constants, horn_invariant, integer_bounds
 from .oracle import SolverQuery, SolverSettings, discharge
 from .rules import Failure, _check, _restricted, _with_bounds, _word
 from .theorem import _KERNEL, Check, Theorem
@@ -77,12 +87,6 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded)
-    if invariant is None:
-        invariant, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled],
-                                        red.step.background + [c for _, c in red.step.labelled], red.bad,
-                                        red.first, red.current, red.after, settings)
-        if invariant is None:
-            return Failure(f"Spacer found no invariant ({why})")
     checks: list[Check] = []
     labels: list[str] = []
 
@@ -94,6 +98,21 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
         labels.extend(x for x in v.labels_used if x not in labels)
         return None
 
+    if red.integers:
+        failed = _integers_bounded(red, settings, need)
+        if failed:
+            return failed
+    if invariant is None:
+        invariant, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled],
+                                        red.step.background + [c for _, c in red.step.labelled], red.bad,
+                                        red.first, red.current, red.after, settings)
+        if invariant is None:
+            return Failure(f"Spacer found no invariant ({why})")
+    stray = sorted({c.decl().name() for c in free_constants([invariant])} - {v.decl().name() for v in red.current})
+    if stray:
+        # an invariant over anything but the current state vector would not
+        # move with it to the first state and the next
+        return Failure(f"the invariant reads {', '.join(stray[:3])}, which is not in the state vector")
     q = SolverQuery("the invariant holds in the first state of the fair product")
     q.labelled.extend(red.init.labelled)
     q.background.extend(red.init.background + red.init.goal)
@@ -117,3 +136,28 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
     return Theorem(_KERNEL, kt, prop, rule=RULE, labels=_with_bounds(encoding, labels), checks=tuple(checks),
                    note=f"{red.fairness} fairness condition{'s' if red.fairness != 1 else ''}, "
                         f"{len(red.current)} state variables")
+
+
+def _integers_bounded(red: Reduction, settings: SolverSettings, need) -> Optional[Failure]:
+    """The premise "the state vector ranges over a finite set" for the Int
+    constants of the product's vector: bounds lo ≤ x ≤ hi (the optimiser's
+    candidates, not trusted) that the first state and the state each step
+    reaches imply, each an unsat query through ``need``.  Every state of a
+    run is one of these, so its Int constants take finitely many values."""
+    first = [red.first[k] for k in red.integers]
+    after = [red.after[k] for k in red.integers]
+    names = ", ".join(str(red.current[k]) for k in red.integers[:3]) + (" ..." if len(red.integers) > 3 else "")
+    step = red.step.background + [c for _, c in red.step.labelled]
+    found = integer_bounds(step, after, settings)
+    if found is None:
+        return Failure(f"liveness to safety needs a finite state space; no bound was found on every state's {names}")
+    for query, xs in ((red.init, first), (red.step, after)):
+        q = SolverQuery("every Int of the state vector is bounded in the first state" if query is red.init
+                        else "every Int of the state vector is bounded in the state a step reaches")
+        q.labelled.extend(query.labelled)
+        q.background.extend(query.background + (query.goal if query is red.init else []))
+        q.goal.append(z3.Not(z3.And(*[z3.And(x >= lo, x <= hi) for x, (lo, hi) in zip(xs, found)])))
+        failed = need(q)
+        if failed:
+            return failed
+    return None
