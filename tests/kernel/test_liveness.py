@@ -108,6 +108,17 @@ def test_inconsistent_assumptions_only_visible_on_infinite_traces():
 
 
 def test_an_infinite_state_space_is_refused_with_the_reason():
-    text = BASE.replace("env e0 : bool, e1 : bool", "env e0 : bool, e1 : bool, speed : num") + "task main()\n"
+    # the world carries speed from one state to the next: a step reads it
+    text = (BASE.replace("env e0 : bool, e1 : bool", "env e0 : bool, e1 : bool, speed : num")
+            + "assume (y5) system: forall V. G(speed' = V => X speed = V)\ntask main()\n")
     r = assert_not_proved(text, "G F true")
     assert "finite state space" in r.reason
+
+
+def test_a_number_no_step_reads_is_left_out_of_the_state():
+    # speed is sensed afresh in every state and nothing links two states'
+    # values: leaving it out of the vector only admits more runs
+    text = BASE.replace("env e0 : bool, e1 : bool", "env e0 : bool, e1 : bool, speed : num") + "task main()\n"
+    kt, f = kernel(text, "G F true")
+    assert sorted(reduction(kt, f).local) == ["speed'@ei", "speed@ei"]
+    assert_proved(text, "G F true")
