@@ -9,7 +9,10 @@ regression obligations, and by default only those of the calls whose block
 arguments are all among the four blocks of the task; it prints each verdict
 as it comes, with its method and time, and the totals.
 
-    python bench/bench_tower_regressions.py [--bound K] [--timeout S] [--all-calls] [--only TEXT]
+    python bench/bench_tower_regressions.py [--bound K] [--timeout S] [--all-calls] [--only TEXT] [--rule CALL#J ...]
+
+`--rule 'unpile(2)#2'` (repeatable) discharges only those regressions, to
+re-run a few without the whole list.
 """
 
 from __future__ import annotations
@@ -42,12 +45,15 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=20.0, help="seconds per solver query")
     ap.add_argument("--all-calls", action="store_true", help="every reachable call, not only those over the four blocks")
     ap.add_argument("--only", default="", help="only the calls whose text contains this")
+    ap.add_argument("--rule", action="append", default=[], metavar="CALL#J",
+                    help="only this regression (repeatable), e.g. 'unpile(2)#2'")
     args = ap.parse_args(argv)
     theory = load_theory(THEORY)
     task = theory.task
     found = survey(theory, task)
     obs = [ob for ob in obligations(theory, task, found=found) if ob.kind == "regression"
-           and (args.all_calls or over_the_four(ob.call)) and args.only in ob.call]
+           and (args.all_calls or over_the_four(ob.call)) and args.only in ob.call
+           and (not args.rule or f"{ob.call}#{ob.rule}" in args.rule)]
     print(f"bench_tower_regressions: z3 {z3_version()}, bound {args.bound}, timeout {args.timeout:g} s, "
           f"{len(obs)} regression obligations", flush=True)
     ws = Workspace(theory, task, bound=args.bound, settings=SolverSettings(timeout=args.timeout),
