@@ -66,6 +66,10 @@ def main(argv=None) -> int:
         counts[out.status + (" (vacuous)" if out.vacuous else "")] += 1
         print(f"{ob.call} rule {ob.rule}: {out.status}{' (vacuous)' if out.vacuous else ''} by {out.method} "
               f"[{time.perf_counter() - t:.1f} s]", flush=True)
+        if out.status != "proved":
+            for note in out.notes:
+                if note.startswith("fair-cycle freedom") or "fair-cycle freedom" in note:
+                    print(f"    {note}", flush=True)
     print(f"total: {len(obs)} in {time.perf_counter() - start:.0f} s: "
           + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
     return 0
