@@ -120,5 +120,6 @@ def test_a_number_no_step_reads_is_left_out_of_the_state():
     # values: leaving it out of the vector only admits more runs
     text = BASE.replace("env e0 : bool, e1 : bool", "env e0 : bool, e1 : bool, speed : num") + "task main()\n"
     kt, f = kernel(text, "G F true")
-    assert sorted(reduction(kt, f).local) == ["speed'@ei", "speed@ei"]
+    red = reduction(kt, f)
+    assert {"speed'@ei", "speed@ei"} <= set(red.local) and not any("speed" in str(v) for v in red.current)
     assert_proved(text, "G F true")

@@ -38,10 +38,11 @@ the negated property.
 state's constraints whose name ends in the state's index (``@i``,
 ``@e i``); constants without an index (a rigid ∃ of a negated property, the
 choice to save below) are chosen afresh at each step, which admits more runs
-and so keeps a proof sound.  So is a constant of an infinite sort that no
-step reads from its current state (a call's depth in the chain, which only
-its own state's constraints mention): it is left out of the vector
-(:attr:`Reduction.local`).  ``init`` is the constraints of state 0 and the
+and so keeps a proof sound.  So is a constant that no step reads from its
+current state (a percept or do fact, a call's depth in the chain, which only
+its own state's constraints mention, however the next state depends on the
+current one through the others): it is left out of the vector
+(:attr:`Reduction.local`), which keeps the vector to what links two states.  ``init`` is the constraints of state 0 and the
 starts v(φ, 0); ``step`` relates state 1 to state 2: the transition, the
 constraints of state 2, and the tableau constraints of the positions of state
 1 (each reads its position and the next).
@@ -279,12 +280,13 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
                 names.setdefault((m.group(1), m.group(2)), c.sort())
                 if q is step and m.group(3) == "1":
                     read.add((m.group(1), m.group(2)))
-    # a constant of an infinite sort that no step reads from its current state
-    # (a call's depth in the chain, constrained within its own state only)
-    # is left out of the vector: chosen afresh at each step, as a constant
-    # without an index is, which admits more runs and so keeps a proof sound
-    local = [f"{b}@{e}i" for (b, e) in sorted(names) if not _finite(names[(b, e)]) and (b, e) not in read]
-    base = [k for k in sorted(names) if _finite(names[k]) or k in read]
+    # a constant that no step reads from its current state (a percept fact, a
+    # do fact, a call's depth in the chain: constrained within its own state
+    # only) is left out of the vector: chosen afresh at each step, as a
+    # constant without an index is, which admits more runs and so keeps a
+    # proof sound; nothing that comes after reads it, so it loses nothing
+    local = [f"{b}@{e}i" for (b, e) in sorted(names) if (b, e) not in read]
+    base = [k for k in sorted(names) if k in read]
 
     def vec(k: int) -> list[z3.ExprRef]:
         return [z3.Const(f"{b}@{e}{k}", names[(b, e)]) for b, e in base]
