@@ -269,11 +269,13 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
         start(a.formula, "env", a.tag)
     start(L.Not(prop), "states", None)
 
+    # the fairness conditions, met at the current state of a step
+    conditions = [c for fn in fair for c in fn(1)]
     # the state vector: the indexed constants of one state and its successor
     names: dict[tuple[str, str], z3.SortRef] = {}
     read: set[tuple[str, str]] = set()  # read by a step from its current state
     for q, wanted in ((init, ("0",)), (step, ("1", "2"))):
-        for c in free_constants(_query_exprs(q)):
+        for c in free_constants(_query_exprs(q) + (conditions if q is step else [])):
             name = c.decl().name()
             m = _INDEXED.match(name)
             if m and m.group(3) in wanted:
@@ -298,7 +300,6 @@ def liveness_to_safety(enc: TheoryEncoding, prop: L.Formula) -> Reduction:
     infinite = [f"{b}@{e}i" for (b, e) in base if not _finite(names[(b, e)]) and names[(b, e)] != z3.IntSort()]
 
     # Biere–Artho–Schuppan: the copy, saved, seen_j
-    conditions = [c for fn in fair for c in fn(1)]
     save = z3.Bool("l2s save")  # no index: chosen afresh at each step
 
     def flags(k: int):
