@@ -53,7 +53,8 @@ def run(args, out) -> int:
     # (before anything is printed, as one document under --json), the second
     # prints each step as it is computed
     def run_steps():
-        return iter_simulate(program, task, trace.batches, solver=Solver(program), keep_steps=False)
+        return iter_simulate(program, task, trace.batches, solver=Solver(program), keep_steps=False, times=trace.times,
+                             locate=trace.batch_span)
 
     widths = [len(h) for h in _HEADERS]
     refused = False
@@ -155,7 +156,12 @@ def _cells(step) -> list[list[str]]:
     chain = [_chain(step.evaluation)]
     actions = [", ".join(print_term(t) for t in step.actions) if step.actions else "()"]
     control = [str(c) for c in step.sent] or ["-"]
-    return [[str(step.index)], percepts, chain, actions, control]
+    index = str(step.index) if step.time is None else f"{step.index} @{_time_text(step.time)}"  # a trace with times
+    return [[index], percepts, chain, actions, control]
+
+
+def _time_text(t) -> str:
+    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
 
 
 def _chain(evaluation) -> str:

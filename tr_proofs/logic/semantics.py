@@ -52,6 +52,7 @@ class TraceState:
     env: dict  # name -> Term, ε
     percepts: tuple[A.Term, ...]  # β's percepts in arrival order
     post: dict  # name -> Term, ε′
+    time: Optional[Fraction] = None  # the state's time, for min_time and timed sequences (None: no clock)
 
 
 @dataclass(frozen=True)
@@ -119,11 +120,13 @@ class TraceSemantics:
     def _evaluate(self, i: int, previous):
         store = BeliefStore(self.program, self.trace.states[i].percepts)
         return evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=previous,
-                             stop_at_errors=self.stop_at_errors)
+                             stop_at_errors=self.stop_at_errors, now=self.trace.states[i].time)
 
     @property
     def keeps_history(self) -> bool:
-        return any(rule.while_kind is not None for info in self.program.procedures.values() for rule in info.rules)
+        # a timed sequence keeps history too: its current action depends on when its rule was first fired
+        return any(rule.while_kind is not None or (rule.action is not None and rule.action.timed is not None)
+                   for info in self.program.procedures.values() for rule in info.rules)
 
     def history_problem(self) -> Optional[str]:
         """For a program that keeps history, a lasso is a run only if the loop
@@ -131,6 +134,9 @@ class TraceSemantics:
         if not self.keeps_history:
             return None
         n, l = len(self.trace.states), self.trace.loop_start
+        if any(s.time is not None for s in self.trace.states):
+            # the loop would come back to earlier times, which must increase
+            return "a lasso whose states carry times repeats them: the runtime's clock gives it no run"
         first = self.evaluation(l)
         again = self._evaluate(l, self.evaluation(n - 1))
         # what the next evaluation depends on (the rule fired and its bindings)

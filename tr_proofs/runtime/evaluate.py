@@ -29,9 +29,28 @@ Procedures defines:
 * ``G or_while O`` (and the older ``while``): the rule, with the same bindings,
   is continued while G or O has a solution, unless an earlier rule can fire.
 
-``min_time``, timed action sequences and ``++`` QuLog actions need a clock or
-effects that the runtime does not model: a rule using one raises
-:class:`~tr_proofs.diagnostics.UnsupportedError` when it fires.
+``min_time`` and timed action sequences need a clock: evaluated with the
+time of the evaluation (``now``, a number), the runtime records when each rule
+of the chain was first fired (:attr:`Firing.fired_at`: kept while the same rule
+of the same call is chosen again with the same bindings, the time of this
+evaluation otherwise) and, as the manual's Semantics of TeleoR Procedures
+defines:
+
+* ``min_time D`` is a test that holds while ``now − fired_at < D``: a
+  ``commit_while C min_time D`` rule is continued while C has a solution or
+  the test holds, an ``or_while O min_time D`` rule while G, O or the test
+  holds (unless an earlier rule can fire);
+* the current action of a timed sequence ``[a1:d1, ..., an:dn]`` is the ai
+  with ``d1 + ... + d(i−1) <= e < d1 + ... + di`` for the elapsed time
+  ``e = now − fired_at`` taken modulo ``d1 + ... + dn`` (the sequence repeats);
+  without ``dn`` the last action persists once reached.
+
+:attr:`Evaluation.next_timeout` is the earliest time after ``now`` at which one
+of these tests or the current element changes: the agent re-evaluates then
+(a run has a step at that time at the latest).  Without ``now`` (a trace with
+no times) a rule using either raises
+:class:`~tr_proofs.diagnostics.UnsupportedError` when it fires, as do ``++``
+QuLog actions (effects the runtime does not model) always.
 
 >>> from tr_proofs.syntax.parser import parse_program, parse_term
 >>> from tr_proofs.program.model import build_program
@@ -49,6 +68,7 @@ effects that the runtime does not model: a rule using one raises
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Optional
 
 from ..diagnostics import InputError, RuntimeEvalError, UnsupportedError
@@ -76,6 +96,7 @@ class Firing:
     rule: int
     bindings: dict = field(default_factory=dict)
     held: Optional[str] = None
+    fired_at: Optional[Fraction] = None  # when this rule, with these bindings, was first fired (None: no clock)
 
     def __str__(self) -> str:
         return f"{print_term(self.call)}#{self.rule}"
@@ -91,6 +112,8 @@ class Evaluation:
     stuck_call: Optional[A.Term]
     do_facts: frozenset
     error: Optional[str] = None  # with stop_at_errors: why the run stopped at stuck_call
+    now: Optional[Fraction] = None  # the time of this evaluation (None: no clock)
+    next_timeout: Optional[Fraction] = None  # the earliest later time at which a min_time or timed sequence changes
 
     @property
     def calls(self) -> tuple[A.Term, ...]:
@@ -139,6 +162,7 @@ def evaluate_call(
     previous: Optional[Evaluation] = None,
     chain_limit: int = DEFAULT_CHAIN_LIMIT,
     stop_at_errors: bool = False,
+    now=None,
 ) -> Evaluation:
     """Evaluate the ground task ``call`` against ``store`` (see the module
     docstring).  ``previous`` is the evaluation of the step before, for
@@ -146,8 +170,14 @@ def evaluate_call(
     rule afresh, which is the pinned semantics of one belief store.
     ``stop_at_errors``: a run-time error while evaluating a call's rules gives
     an incomplete evaluation stopped at that call, with the error, instead of
-    raising (the robot has stopped: the chain down to the call, no actions)."""
+    raising (the robot has stopped: the chain down to the call, no actions).
+    ``now``: the time of this evaluation (a number, later than that of
+    ``previous``), for ``min_time`` and timed sequences; None refuses them."""
     solver = solver or Solver(program)
+    now = _time_value(now)
+    if now is not None and previous is not None and previous.now is not None and not now > previous.now:
+        raise InputError.at(None, f"time {_show_time(now)} is not after the previous evaluation's time {_show_time(previous.now)}: times strictly increase")
+    timeouts: list[Fraction] = []
     task = _check_call(program, call, solver, store, "task", InputError.at)
     firings: list[Firing] = []
     seen: dict[tuple, int] = {}
@@ -167,30 +197,47 @@ def evaluate_call(
         seen[key] = len(firings)
         info = program.procedures[A.call_key(current)[0]]
         try:
-            chosen = _active_rule(program, info, current, store, solver, previous)
+            chosen = _active_rule(program, info, current, store, solver, previous, now)
         except RuntimeEvalError as exc:
             # the run stops while evaluating the rules of this call
             if exc.evaluating is None:
                 exc.evaluating = current
             if stop_at_errors:
                 calls = [f.call for f in firings] + [current]
-                return Evaluation(tuple(firings), (), False, current, frozenset(calls), error=str(exc))
+                return Evaluation(tuple(firings), (), False, current, frozenset(calls), error=str(exc), now=now,
+                                  next_timeout=min(timeouts, default=None))
             raise
         if chosen is None:
             if allow_incomplete:
                 calls = [f.call for f in firings] + [current]
-                return Evaluation(tuple(firings), (), False, current, frozenset(calls))
+                return Evaluation(tuple(firings), (), False, current, frozenset(calls), now=now,
+                                  next_timeout=min(timeouts, default=None))
             raise _no_fireable_rule(info, current, store, firings)
         index, bindings, held = chosen
         rule = info.rules[index - 1]
-        _reject_unmodelled(rule, index, current)
-        firings.append(Firing(current, index, bindings, held))
-        items = _instantiate_action(program, rule, index, current, bindings, store, solver)
+        _reject_unmodelled(rule, index, current, now)
+        before = previous.firing(current) if previous is not None else None
+        fired_at = None
+        if now is not None:
+            fired_at = before.fired_at if _continued(before, index, bindings) and before.fired_at is not None else now
+        firings.append(Firing(current, index, bindings, held, fired_at))
+        action = rule.action
+        if action is not None and action.timed is not None:
+            element, boundary = _timed_element(rule, index, current, bindings, store, solver, now - fired_at)
+            if boundary is not None:
+                timeouts.append(fired_at + boundary)
+            action = A.TelAction(items=(element,), span=action.span)
+        if rule.min_time is not None:
+            expires = fired_at + _duration(rule.min_time, f"the min_time of rule {index} of {print_term(current)}", store, bindings, solver)
+            if expires > now:
+                timeouts.append(expires)
+        items = _instantiate_action(program, rule, index, current, bindings, store, solver, action)
         if len(items) == 1 and A.call_key(items[0])[0] in program.procedures:
             current = _check_call(program, items[0], solver, store, f"call in rule {index} of {print_term(current)}")
             continue
         calls = [f.call for f in firings]
-        return Evaluation(tuple(firings), items, True, None, frozenset(calls) | frozenset(items))
+        return Evaluation(tuple(firings), items, True, None, frozenset(calls) | frozenset(items), now=now,
+                          next_timeout=min(timeouts, default=None))
 
 
 # ------------------------------------------------------------- active rule
@@ -212,7 +259,7 @@ def call_bindings(proc: A.Procedure, call: A.Term) -> Optional[dict[str, A.Term]
     return {n: resolve(A.Var(n), b) for n in dict.fromkeys(names)}
 
 
-def _active_rule(program, info, call, store, solver, previous) -> Optional[tuple[int, dict, Optional[str]]]:
+def _active_rule(program, info, call, store, solver, previous, now=None) -> Optional[tuple[int, dict, Optional[str]]]:
     proc = info.definition
     params = call_bindings(proc, call)
     if params is None:
@@ -224,15 +271,19 @@ def _active_rule(program, info, call, store, solver, previous) -> Optional[tuple
         rule = rules[before.rule - 1]
         kind = rule.while_kind
         theta = before.bindings
-        if kind == "commit_while" and rule.while_cond is not None:
-            if solver.first(rule.while_cond, store, theta) is not None:
+        # min_time D: a test that holds while D has not expired since the rule was first fired
+        unexpired = (rule.min_time is not None and now is not None and before.fired_at is not None
+                     and now - before.fired_at < _duration(rule.min_time, f"the min_time of rule {before.rule} of {print_term(call)}",
+                                                           store, theta, solver))
+        if kind == "commit_while" and (rule.while_cond is not None or rule.min_time is not None):
+            if unexpired or (rule.while_cond is not None and solver.first(rule.while_cond, store, theta) is not None):
                 return before.rule, theta, "commit_while"
         elif kind in ("or_while", "while"):
             for i, earlier in enumerate(rules[: before.rule - 1], start=1):
                 solution = solver.first(earlier.guard, store, params)
                 if solution is not None:
                     return i, solution, None
-            still = solver.first(rule.guard, store, theta) is not None
+            still = unexpired or solver.first(rule.guard, store, theta) is not None
             if not still and rule.while_cond is not None:
                 still = solver.first(rule.while_cond, store, theta) is not None
             if still:
@@ -245,11 +296,11 @@ def _active_rule(program, info, call, store, solver, previous) -> Optional[tuple
     return None
 
 
-def _reject_unmodelled(rule: A.TelRule, index: int, call: A.Term) -> None:
+def _reject_unmodelled(rule: A.TelRule, index: int, call: A.Term, now=None) -> None:
     where = f"rule {index} of {print_term(call)}"
-    if rule.min_time is not None:
+    if rule.min_time is not None and now is None:
         raise UnsupportedError("min_time", rule.min_time.span or rule.span, f"{where} needs a clock, which percept batches do not carry")
-    if rule.action is not None and rule.action.timed is not None:
+    if rule.action is not None and rule.action.timed is not None and now is None:
         raise UnsupportedError(
             "timed action sequence", rule.action.span or rule.span, f"{where} needs a clock, which percept batches do not carry"
         )
@@ -263,10 +314,10 @@ def _reject_unmodelled(rule: A.TelRule, index: int, call: A.Term) -> None:
 # -------------------------------------------------------------- the action
 
 
-def _instantiate_action(program, rule, index, call, bindings, store, solver) -> tuple[A.Term, ...]:
+def _instantiate_action(program, rule, index, call, bindings, store, solver, action=None) -> tuple[A.Term, ...]:
     where = f"rule {index} of {print_term(call)}" + (f" (line {rule.span.line})" if rule.span is not None else "")
     items: list[A.Term] = []
-    action = rule.action
+    action = rule.action if action is None else action
     for item in (action.items if action is not None else ()):
         value = solver.evaluate(item, store, bindings)
         if not is_ground(value):
@@ -303,6 +354,72 @@ def _instantiate_action(program, rule, index, call, bindings, store, solver) -> 
             )
         seen[key] = t
     return tuple(items)
+
+
+# ------------------------------------------------------------------ the clock
+
+
+def _time_value(t) -> Optional[Fraction]:
+    """A time as an exact number (int, Fraction, a float's exact value, or a
+    number term); None stays None."""
+    if t is None:
+        return None
+    if isinstance(t, A.Num):
+        t = t.value
+    if isinstance(t, bool) or not isinstance(t, (int, float, Fraction)):
+        raise InputError.at(None, f"a time is a number, not {t!r}")
+    return Fraction(t)
+
+
+def _show_time(t: Fraction) -> str:
+    return str(t.numerator) if t.denominator == 1 else str(t)
+
+
+def _continued(before: Optional[Firing], index: int, bindings: dict) -> bool:
+    """Whether the rule chosen now is the one fired before, with the same
+    bindings (compared by value): the rule continues and keeps its first
+    firing time; otherwise it is fired (or refired) now."""
+    if before is None or before.rule != index or set(before.bindings) != set(bindings):
+        return False
+    return all(term_key(before.bindings[k]) == term_key(v) for k, v in bindings.items())
+
+
+def _duration(term: A.Term, what: str, store, bindings: dict, solver) -> Fraction:
+    value = solver.evaluate(term, store, bindings)
+    if not isinstance(value, A.Num):
+        raise RuntimeEvalError(f"{what} is {print_term(value)}, not a number", term.span)
+    if value.value < 0:
+        raise RuntimeEvalError(f"{what} is {print_term(value)}, a negative duration", term.span)
+    return Fraction(value.value)
+
+
+def _timed_element(rule: A.TelRule, index: int, call: A.Term, bindings: dict, store, solver, elapsed: Fraction):
+    """The current action of the rule's timed sequence ``elapsed`` time after
+    it was first fired, and the elapsed time at which the current element ends
+    (None when the last action persists)."""
+    seq = rule.action.timed
+    where = f"rule {index} of {print_term(call)}"
+    durations = []
+    for k, (_, d) in enumerate(seq, start=1):
+        if d is None:
+            if k != len(seq):
+                raise RuntimeEvalError(f"{where}: only the last action of a timed sequence may have no duration", rule.action.span)
+            durations.append(None)
+            continue
+        value = _duration(d, f"the duration of action {k} of the timed sequence of {where}", store, bindings, solver)
+        if value <= 0:
+            raise RuntimeEvalError(f"{where}: the duration of action {k} of its timed sequence is {_show_time(value)}, not positive", d.span)
+        durations.append(value)
+    offset = Fraction(0)
+    if durations[-1] is not None:
+        period = sum(durations)
+        offset = (elapsed // period) * period
+    start = offset
+    for (item, _), d in zip(seq, durations):
+        if d is None or elapsed < start + d:
+            return item, (None if d is None else start + d)
+        start += d
+    raise RuntimeEvalError(f"{where}: no current action of its timed sequence", rule.action.span)  # unreachable: the period wraps
 
 
 def check_task(program: Program, call: A.Term, solver: Optional[Solver] = None, store: Optional[BeliefStore] = None) -> A.Term:

@@ -12,6 +12,16 @@ on repeat for ever.
     % loop from batch 3
     [see(bottle, close, centre)]
 
+A batch may carry its time, ``time T: [...]`` with T a number (``2``, ``0.5``,
+``3/2``): either every batch of the file has one or none does, and they
+strictly increase.  Times are the runtime's clock (``min_time`` and timed
+sequences need one); a step where only time advanced (a timeout) repeats the
+percepts of the step before.  A file with times has no loop marker (its loop
+would repeat times that must increase).
+
+    time 0: [see(bottle, far, centre)]
+    time 4: [see(bottle, far, centre)]
+
 Each batch is the percept handler's comprehensive view at one step: it
 replaces the percept facts of the step before.  Errors are
 :class:`~tr_proofs.diagnostics.InputError` diagnostics at FILE:LINE:COL.
@@ -20,7 +30,7 @@ replaces the percept facts of the step before.  Errors are
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Iterable, Optional, Sequence
 
@@ -34,6 +44,7 @@ from .terms import is_ground
 
 _LOOP = re.compile(r"^%\s*loop\s+from\s+batch\s+(\d+)\s*$")
 _LOOPISH = re.compile(r"^%\s*loop\s+from\b")
+_TIME = re.compile(r"^(\s*time\b\s*)([^:\[]*?)(\s*:)")
 
 
 @dataclass(frozen=True)
@@ -45,6 +56,14 @@ class PerceptTrace:
     batches: tuple[tuple[A.Term, ...], ...]
     loop_start: Optional[int] = None
     lines: tuple[int, ...] = ()
+    times: Optional[tuple[Fraction, ...]] = None  # one per batch, strictly increasing; None: no clock
+    source: Optional[Source] = field(default=None, compare=False, repr=False)
+
+    def batch_span(self, index: int) -> Optional[Span]:
+        """Where batch ``index`` (1-based) is written, for a located message."""
+        if self.source is None or not 1 <= index <= len(self.lines):
+            return None
+        return Span.point(self.source, self.lines[index - 1], 1)
 
     def __len__(self) -> int:
         return len(self.batches)
@@ -74,6 +93,7 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
     lines: list[int] = []
     loop: Optional[tuple[int, Span]] = None
     problems: list[Diagnostic] = []
+    times: list[tuple[Optional[Fraction], Span]] = []
     for number, line in enumerate(source.text.splitlines(), start=1):
         stripped = line.strip()
         if not stripped:
@@ -95,6 +115,20 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
             elif _LOOPISH.match(stripped):
                 problems.append(Diagnostic("error", "malformed loop marker", span, "write it as `% loop from batch N`, N counting batches from 1"))
             continue
+        stamp = None
+        timed = _TIME.match(line)
+        if timed is not None:
+            text = timed.group(2)
+            start = len(timed.group(1)) + 1
+            span = Span(source, number, start, number, start + max(len(text), 1))
+            stamp = _read_time(text)
+            if stamp is None:
+                problems.append(Diagnostic("error", f"a batch's time is a number, not {text.strip() or 'nothing'}", span,
+                                           "write it as `time T: [...]`, T like 2, 0.5 or 3/2"))
+                stamp = Fraction(0)
+            # the batch keeps its columns: the prefix becomes blanks
+            line = " " * timed.end() + line[timed.end():]
+        times.append((stamp, span if timed is not None else Span.point(source, number, 1)))
         try:
             batch = _parse_batch(source, number, line)
         except InputError as exc:
@@ -120,9 +154,37 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
             problems.append(Diagnostic("error", f"the loop starts at batch {n}, but the file has {len(batches)} batch{'es' if len(batches) != 1 else ''}", span))
         else:
             loop_start = n
+    stamps = None
+    if any(t is not None for t, _ in times):
+        untimed = [span for t, span in times if t is None]
+        if untimed:
+            problems.append(Diagnostic("error", "this batch has no time, but others do", untimed[0],
+                                       "give every batch a time (`time T: [...]`) or none"))
+        else:
+            for (before, _), (t, span) in zip(times, times[1:]):
+                if not t > before:
+                    problems.append(Diagnostic("error", f"time {_time_text(t)} is not after the batch before's time {_time_text(before)}",
+                                               span, "the times of a percept file strictly increase"))
+        if loop is not None:
+            problems.append(Diagnostic("error", "a percept file with times has no loop marker", loop[1],
+                                       "a loop would repeat times, which must increase; write the run out"))
+        stamps = tuple(t for t, _ in times)
     if problems:
         raise InputError(sorted(problems, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)))
-    return PerceptTrace(source.path, tuple(batches), loop_start, tuple(lines))
+    return PerceptTrace(source.path, tuple(batches), loop_start, tuple(lines), stamps, source)
+
+
+def _read_time(text: str) -> Optional[Fraction]:
+    """``2``, ``0.5``, ``-1``, ``3/2`` as an exact number, or None."""
+    match = re.fullmatch(r"\s*([-+]?\d+(?:\.\d+)?)(?:\s*/\s*(\d+))?\s*", text)
+    if match is None or (match.group(2) is not None and ("." in match.group(1) or int(match.group(2)) == 0)):
+        return None
+    value = Fraction(match.group(1))
+    return value / int(match.group(2)) if match.group(2) is not None else value
+
+
+def _time_text(t: Fraction) -> str:
+    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
 
 
 def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
@@ -197,11 +259,17 @@ def _rehome(term: A.Term, source: Source) -> A.Term:
     return walk(term)
 
 
-def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None) -> str:
+def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None,
+                    times: Optional[Sequence] = None) -> str:
     """The text of a percept file: one batch per line, the loop marker on the
-    line before the batch where the loop starts.  ``read`` gives back the same
-    batches and loop start."""
+    line before the batch where the loop starts; with ``times``, each batch
+    after its time.  ``read`` gives back the same batches, loop start and
+    times."""
     batches = [tuple(b) for b in batches]
+    if times is not None:
+        times = [Fraction(t) for t in times]
+        if len(times) != len(batches) or any(not b > a for a, b in zip(times, times[1:])) or loop_start is not None:
+            raise ValueError("times: one per batch, strictly increasing, and no loop")
     if loop_start is not None and not 1 <= loop_start <= len(batches):
         raise ValueError(f"loop start {loop_start} is not a batch number (1..{len(batches)})")
     out: list[str] = []
@@ -214,11 +282,13 @@ def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[in
     for i, batch in enumerate(batches, start=1):
         if loop_start == i:
             out.append(f"% loop from batch {i}")
-        out.append("[" + ", ".join(print_term(f) for f in batch) + "]")
+        stamp = "" if times is None else f"time {_time_text(times[i - 1])}: "
+        out.append(stamp + "[" + ", ".join(print_term(f) for f in batch) + "]")
     return "\n".join(out) + "\n"
 
 
-def write_percepts(path: str, batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None) -> None:
-    text = format_percepts(batches, loop_start, header)
+def write_percepts(path: str, batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None,
+                   times: Optional[Sequence] = None) -> None:
+    text = format_percepts(batches, loop_start, header, times)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)

@@ -10,15 +10,23 @@ tuple and the new one are computed
 (:func:`~tr_proofs.runtime.control.control_actions`).  Before the first step
 the robot is doing nothing: the previous tuple is ``()``.
 
-``min_time``, timed action sequences and ``++`` QuLog actions need a clock or
-effects that percept batches do not carry: a step whose evaluation fires such
-a rule raises :class:`~tr_proofs.diagnostics.UnsupportedError`
-("not supported yet: min_time at line N"), never ignoring them.
+``min_time`` and timed action sequences need a clock: with ``times`` (one
+number per batch, strictly increasing: when the percept handler delivered it,
+or when a timeout made the agent re-evaluate with the same percepts) each
+step is evaluated at its time.  The agent re-evaluates at every timeout (a
+min_time expiring, the next element of a timed sequence), so a step's time
+is at most the previous evaluation's ``next_timeout``: a trace that skips one
+is no run, an :class:`~tr_proofs.diagnostics.InputError`.  Without times, a
+step whose evaluation fires such a rule raises
+:class:`~tr_proofs.diagnostics.UnsupportedError` ("not supported yet:
+min_time at line N"), never ignoring them; ``++`` QuLog actions need effects
+that the runtime does not model and are refused always.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Iterable, Iterator, Optional, Sequence
 
 from ..diagnostics import InputError, RuntimeEvalError
@@ -41,6 +49,11 @@ class SimulationStep:
     evaluation: Evaluation
     control: tuple[ControlAction, ...]
     store: BeliefStore
+
+    @property
+    def time(self):
+        """The step's time (None for a trace without times)."""
+        return self.evaluation.now
 
     @property
     def firings(self) -> tuple[Firing, ...]:
@@ -66,7 +79,7 @@ class SimulationStep:
     def to_json(self) -> dict:
         """The step as the ``simulate --json`` document has it; terms are
         TeleoR source strings."""
-        return {
+        doc = {
             "step": self.index,
             "percepts": [print_term(t) for t in self.percepts],
             "firings": [
@@ -84,6 +97,9 @@ class SimulationStep:
             "complete": self.complete,
             "stuck_call": None if self.evaluation.stuck_call is None else print_term(self.evaluation.stuck_call),
         }
+        if self.time is not None:  # a trace with times: the step's time, as the percept file writes it
+            doc["time"] = _show_time(self.time)
+        return doc
 
 
 class SimulationError(RuntimeEvalError):
@@ -117,13 +133,17 @@ def iter_simulate(
     solver: Optional[Solver] = None,
     allow_incomplete: bool = False,
     keep_steps: bool = True,
+    times: Optional[Sequence] = None,
+    locate=None,
 ) -> Iterator[SimulationStep]:
     """The steps of the run, one per batch, as they are computed.  ``task``
     None takes the theory's task.  A program failure at a step raises
     :class:`SimulationError` (with ``allow_incomplete``, a call with no
     fireable rule gives an incomplete step instead and the run goes on),
     with the steps before it unless ``keep_steps`` is False (a long run
-    streamed holds none of them)."""
+    streamed holds none of them).  ``times``: one time per batch (see the
+    module docstring); None runs without a clock.  ``locate(index)``: where
+    batch ``index`` is written, for the message of a bad time."""
     program, theory_task = _program_of(theory_or_program)
     if task is None:
         task = theory_task
@@ -134,10 +154,24 @@ def iter_simulate(
     previous: Optional[Evaluation] = None
     previous_actions: tuple[A.Term, ...] = ()
     done: list[SimulationStep] = []
+    times = None if times is None else list(times)
     for index, batch in enumerate(batches, start=1):
+        now = None
+        if times is not None:
+            if index > len(times):
+                raise InputError.at(None, f"batch {index} has no time: the trace gives {len(times)} times")
+            now = Fraction(times[index - 1])
+            if previous is not None and not now > previous.now:
+                raise InputError.at(locate and locate(index), f"step {index}: time {_show_time(now)} is not after step {index - 1}'s time "
+                                    f"{_show_time(previous.now)}: times strictly increase")
+            if previous is not None and previous.next_timeout is not None and now > previous.next_timeout:
+                raise InputError.at(
+                    locate and locate(index), f"step {index} at time {_show_time(now)}: the trace skips the timeout at time "
+                    f"{_show_time(previous.next_timeout)}, where the agent re-evaluates (a min_time expires or a timed sequence moves on)",
+                    f"add a step at time {_show_time(previous.next_timeout)} with the percepts of step {index - 1}")
         store = BeliefStore(program, batch)
         try:
-            evaluation = evaluate_call(program, task, store, solver, allow_incomplete=allow_incomplete, previous=previous)
+            evaluation = evaluate_call(program, task, store, solver, allow_incomplete=allow_incomplete, previous=previous, now=now)
         except RuntimeEvalError as exc:
             raise SimulationError(index, exc, done) from None
         control = tuple(control_actions(previous_actions, evaluation.actions, program))
@@ -156,8 +190,14 @@ def simulate(
     *,
     solver: Optional[Solver] = None,
     allow_incomplete: bool = False,
+    times: Optional[Sequence] = None,
 ) -> list[SimulationStep]:
     """``simulate(theory_or_program, task, batches) -> list[SimulationStep]``; see
     :func:`iter_simulate`."""
-    return list(iter_simulate(theory_or_program, task, batches, solver=solver, allow_incomplete=allow_incomplete))
+    return list(iter_simulate(theory_or_program, task, batches, solver=solver, allow_incomplete=allow_incomplete, times=times))
+
+
+def _show_time(t) -> str:
+    t = Fraction(t)
+    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
 
