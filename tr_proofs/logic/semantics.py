@@ -59,6 +59,9 @@ class TraceState:
 class LassoTrace:
     states: tuple[TraceState, ...]
     loop_start: int
+    # with times: when the run comes back to the loop's first state (after the
+    # last state's time); the loop then repeats shifted by loop_time − time(loop_start)
+    loop_time: Optional[Fraction] = None
 
     def __post_init__(self):
         if not self.states:
@@ -135,8 +138,7 @@ class TraceSemantics:
             return None
         n, l = len(self.trace.states), self.trace.loop_start
         if any(s.time is not None for s in self.trace.states):
-            # the loop would come back to earlier times, which must increase
-            return "a lasso whose states carry times repeats them: the runtime's clock gives it no run"
+            return self._timed_loop_problem()
         first = self.evaluation(l)
         again = self._evaluate(l, self.evaluation(n - 1))
         # what the next evaluation depends on (the rule fired and its bindings)
@@ -148,6 +150,40 @@ class TraceSemantics:
         if shape(first) != shape(again):
             return (f"state {l + 1} is evaluated differently when the loop comes back to it after state {n} "
                     "(a rule kept active by commit_while or or_while): the lasso is not a run")
+        return None
+
+    def _timed_loop_problem(self) -> Optional[str]:
+        """A lasso with times is a run of the runtime's clock when its times
+        strictly increase, no step skips a timeout (the agent re-evaluates at
+        each), and coming back to the loop's first state at ``loop_time``
+        evaluates it as the first time up to the shift of time: the same
+        firings, bindings and actions, each rule fired as long before.  The
+        runtime reads time only through such differences, so the loop then
+        repeats for ever, its times diverging."""
+        states, n, l = self.trace.states, len(self.trace.states), self.trace.loop_start
+        times = [s.time for s in states]
+        back = self.trace.loop_time
+        if any(t is None for t in times) or back is None:
+            return "a lasso with times needs a time for every state and for the return to the loop"
+        for i in range(1, n + 1):
+            now = back if i == n else times[i]
+            if not now > times[i - 1]:
+                return f"the time of state {i + 1 if i < n else l + 1} is not after that of state {i}: times strictly increase"
+            due = self.evaluation(i - 1).next_timeout
+            if due is not None and now > due:
+                return f"the run skips the timeout at time {due} after state {i}, where the agent re-evaluates"
+        first = self.evaluation(l)
+        store = BeliefStore(self.program, states[l].percepts)
+        again = evaluate_call(self.program, self.task, store, self.solver, allow_incomplete=True, previous=self.evaluation(n - 1),
+                              stop_at_errors=self.stop_at_errors, now=back)
+
+        def shape(ev):
+            return ([(term_key(f.call), f.rule, tuple(sorted((k, term_key(v)) for k, v in f.bindings.items())), f.phase)
+                     for f in ev.firings], [term_key(a) for a in ev.actions],
+                    None if ev.next_timeout is None else ev.next_timeout - ev.now)
+        if shape(first) != shape(again):
+            return (f"state {l + 1} is evaluated differently when the loop comes back to it at time {back} "
+                    "(a rule kept by commit_while, or_while or min_time, or a timed sequence): the lasso is not a run")
         return None
 
     def raises(self, i: int, call: A.Term) -> bool:

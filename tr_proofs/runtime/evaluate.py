@@ -97,6 +97,12 @@ class Firing:
     bindings: dict = field(default_factory=dict)
     held: Optional[str] = None
     fired_at: Optional[Fraction] = None  # when this rule, with these bindings, was first fired (None: no clock)
+    # what the clock means to the rule now: the time since it was first fired,
+    # capped at its min_time once that expired, and its timed sequence's
+    # elapsed time modulo the sequence's period (capped where the last action
+    # persists); two evaluations with the same rules, bindings and phases
+    # behave the same from then on
+    phase: Optional[tuple] = field(default=None, compare=False)
 
     def __str__(self) -> str:
         return f"{print_term(self.call)}#{self.rule}"
@@ -220,17 +226,22 @@ def evaluate_call(
         fired_at = None
         if now is not None:
             fired_at = before.fired_at if _continued(before, index, bindings) and before.fired_at is not None else now
-        firings.append(Firing(current, index, bindings, held, fired_at))
         action = rule.action
-        if action is not None and action.timed is not None:
-            element, boundary = _timed_element(rule, index, current, bindings, store, solver, now - fired_at)
-            if boundary is not None:
-                timeouts.append(fired_at + boundary)
-            action = A.TelAction(items=(element,), span=action.span)
-        if rule.min_time is not None:
-            expires = fired_at + _duration(rule.min_time, f"the min_time of rule {index} of {print_term(current)}", store, bindings, solver)
-            if expires > now:
-                timeouts.append(expires)
+        phase = None
+        if now is not None:
+            phase = (None, None)
+            if action is not None and action.timed is not None:
+                element, boundary, cycle = _timed_element(rule, index, current, bindings, store, solver, now - fired_at)
+                if boundary is not None:
+                    timeouts.append(fired_at + boundary)
+                action = A.TelAction(items=(element,), span=action.span)
+                phase = (None, cycle)
+            if rule.min_time is not None:
+                duration = _duration(rule.min_time, f"the min_time of rule {index} of {print_term(current)}", store, bindings, solver)
+                if fired_at + duration > now:
+                    timeouts.append(fired_at + duration)
+                phase = (min(now - fired_at, duration), phase[1])
+        firings.append(Firing(current, index, bindings, held, fired_at, phase))
         items = _instantiate_action(program, rule, index, current, bindings, store, solver, action)
         if len(items) == 1 and A.call_key(items[0])[0] in program.procedures:
             current = _check_call(program, items[0], solver, store, f"call in rule {index} of {print_term(current)}")
@@ -395,8 +406,9 @@ def _duration(term: A.Term, what: str, store, bindings: dict, solver) -> Fractio
 
 def _timed_element(rule: A.TelRule, index: int, call: A.Term, bindings: dict, store, solver, elapsed: Fraction):
     """The current action of the rule's timed sequence ``elapsed`` time after
-    it was first fired, and the elapsed time at which the current element ends
-    (None when the last action persists)."""
+    it was first fired, the elapsed time at which the current element ends
+    (None when the last action persists), and the elapsed time as the future
+    sees it (modulo the period; capped once the last action persists)."""
     seq = rule.action.timed
     where = f"rule {index} of {print_term(call)}"
     durations = []
@@ -414,10 +426,13 @@ def _timed_element(rule: A.TelRule, index: int, call: A.Term, bindings: dict, st
     if durations[-1] is not None:
         period = sum(durations)
         offset = (elapsed // period) * period
+        cycle = elapsed - offset
+    else:
+        cycle = min(elapsed, sum(durations[:-1]))
     start = offset
     for (item, _), d in zip(seq, durations):
         if d is None or elapsed < start + d:
-            return item, (None if d is None else start + d)
+            return item, (None if d is None else start + d), cycle
         start += d
     raise RuntimeEvalError(f"{where}: no current action of its timed sequence", rule.action.span)  # unreachable: the period wraps
 
