@@ -82,13 +82,19 @@ def test_percept_files_carry_times_and_write_them_back():
     assert text == "time 0: [seen(1)]\ntime 1/2: []\ntime 5/2: [seen(0)]\n"
     assert parse_percepts(text).times == trace.times
     assert parse_percepts("[seen(1)]\n[]\n").times is None
+    lasso = format_percepts(trace.batches, loop_start=2, times=trace.times, loop_time=4)
+    assert "% loop from batch 2 again at time 4\ntime 1/2: []" in lasso
+    again = parse_percepts(lasso)
+    assert (again.loop_start, again.loop_time, again.times) == (2, 4, trace.times)
 
 
 @pytest.mark.parametrize("text, message", [
     ("time 0: []\n[]\n", "this batch has no time, but others do"),
     ("time 1: []\ntime 1: []\n", "time 1 is not after the batch before's time 1"),
     ("time x: []\n", "a batch's time is a number, not x"),
-    ("% loop from batch 1\ntime 0: []\n", "a percept file with times has no loop marker"),
+    ("% loop from batch 1\ntime 0: []\n", "the loop of a percept file with times needs the time the run comes back"),
+    ("% loop from batch 1 again at time 0\ntime 0: []\n", "the loop comes back at time 0, not after the last batch's time 0"),
+    ("% loop from batch 1 again at time 2\n[]\n", "the loop marker gives a time, but the batches have none"),
 ])
 def test_bad_times_are_located_errors(text, message):
     with pytest.raises(InputError, match=message) as err:

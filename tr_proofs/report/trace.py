@@ -23,7 +23,9 @@ VIOLATION_MARK = "<- violated here"
 def replay(theory, task: A.Term, trace: LassoTrace):
     from ..runtime.simulate import simulate
 
-    return simulate(theory, task, [s.percepts for s in trace.states], allow_incomplete=True)
+    times = [s.time for s in trace.states]
+    return simulate(theory, task, [s.percepts for s in trace.states], allow_incomplete=True,
+                    times=None if any(t is None for t in times) else times)
 
 
 def replay_until_stop(theory, task: A.Term, trace: LassoTrace):
@@ -77,7 +79,7 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
     steps, stop = replay_until_stop(theory, task, trace)
     n = len(trace.states)
     for i, (st, step) in enumerate(zip(trace.states, steps)):
-        mark = f"{i + 1}" + (" ↺" if i == trace.loop_start else "")
+        mark = f"{i + 1}" + (f" @{_time_text(st.time)}" if st.time is not None else "") + (" ↺" if i == trace.loop_start else "")
         rows.append([
             [mark],
             _env_text(st.env),
@@ -103,7 +105,11 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
         shown = ", ".join(print_term(t) for t in trace.states[stop.step - 1].percepts) or "[]"
         lines.append(f"at step {stop.step}, on the percepts {shown}, the run stops: {stop.cause}")
     else:
-        lines.append(f"after step {n} the trace goes back to step {trace.loop_start + 1} (marked ↺) and repeats forever")
+        again = "" if trace.loop_time is None else (
+            f" at time {_time_text(trace.loop_time)}, and repeats forever shifted by "
+            f"{_time_text(trace.loop_time - trace.states[trace.loop_start].time)} each lap")
+        lines.append(f"after step {n} the trace goes back to step {trace.loop_start + 1} (marked ↺)"
+                     + (again or " and repeats forever"))
     if rigid:
         lines.append("with " + ", ".join(f"{k} = {print_term(v)}" for k, v in rigid.items()))
     if violation is not None and violation.text:
@@ -114,4 +120,11 @@ def format_counterexample(theory, task: A.Term, trace: LassoTrace, rigid: Option
 def percepts_file_text(trace: LassoTrace, header: str = "") -> str:
     from ..runtime.percepts import format_percepts
 
-    return format_percepts([s.percepts for s in trace.states], loop_start=trace.loop_start + 1, header=header or None)
+    times = [s.time for s in trace.states]
+    clocked = trace.loop_time is not None and all(t is not None for t in times)
+    return format_percepts([s.percepts for s in trace.states], loop_start=trace.loop_start + 1, header=header or None,
+                           times=times if clocked else None, loop_time=trace.loop_time if clocked else None)
+
+
+def _time_text(t) -> str:
+    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"

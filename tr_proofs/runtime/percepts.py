@@ -16,8 +16,10 @@ A batch may carry its time, ``time T: [...]`` with T a number (``2``, ``0.5``,
 ``3/2``): either every batch of the file has one or none does, and they
 strictly increase.  Times are the runtime's clock (``min_time`` and timed
 sequences need one); a step where only time advanced (a timeout) repeats the
-percepts of the step before.  A file with times has no loop marker (its loop
-would repeat times that must increase).
+percepts of the step before.  A lasso with times says when the run comes back
+to the loop's first batch, ``% loop from batch N again at time T`` (T after the
+last batch's time); the loop then repeats shifted in time by T minus the
+time of batch N each lap.
 
     time 0: [see(bottle, far, centre)]
     time 4: [see(bottle, far, centre)]
@@ -42,7 +44,7 @@ from ..syntax.parser import parse_source, read_source
 from .store import check_percept_fact
 from .terms import is_ground
 
-_LOOP = re.compile(r"^%\s*loop\s+from\s+batch\s+(\d+)\s*$")
+_LOOP = re.compile(r"^%\s*loop\s+from\s+batch\s+(\d+)(?:\s*,?\s*again\s+at\s+time\s+(\S+))?\s*$")
 _LOOPISH = re.compile(r"^%\s*loop\s+from\b")
 _TIME = re.compile(r"^(\s*time\b\s*)([^:\[]*?)(\s*:)")
 
@@ -57,6 +59,7 @@ class PerceptTrace:
     loop_start: Optional[int] = None
     lines: tuple[int, ...] = ()
     times: Optional[tuple[Fraction, ...]] = None  # one per batch, strictly increasing; None: no clock
+    loop_time: Optional[Fraction] = None  # with times and a loop: when the run comes back to the loop's first batch
     source: Optional[Source] = field(default=None, compare=False, repr=False)
 
     def batch_span(self, index: int) -> Optional[Span]:
@@ -112,6 +115,12 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
                                                "write it as `% loop from batch N`, N counting batches from 1"))
                 else:
                     loop = (int(match.group(1)), span)
+                    if match.group(2) is not None:
+                        again = _read_time(match.group(2))
+                        if again is None:
+                            problems.append(Diagnostic("error", f"the loop's time is a number, not {match.group(2)}", span,
+                                                       "write it as `% loop from batch N again at time T`"))
+                        loop = (loop[0], span, again)
             elif _LOOPISH.match(stripped):
                 problems.append(Diagnostic("error", "malformed loop marker", span, "write it as `% loop from batch N`, N counting batches from 1"))
             continue
@@ -149,12 +158,13 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
         lines.append(number)
     loop_start = None
     if loop is not None:
-        n, span = loop
+        n, span = loop[0], loop[1]
         if not 1 <= n <= len(batches):
             problems.append(Diagnostic("error", f"the loop starts at batch {n}, but the file has {len(batches)} batch{'es' if len(batches) != 1 else ''}", span))
         else:
             loop_start = n
     stamps = None
+    loop_time = None
     if any(t is not None for t, _ in times):
         untimed = [span for t, span in times if t is None]
         if untimed:
@@ -165,13 +175,23 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
                 if not t > before:
                     problems.append(Diagnostic("error", f"time {_time_text(t)} is not after the batch before's time {_time_text(before)}",
                                                span, "the times of a percept file strictly increase"))
-        if loop is not None:
-            problems.append(Diagnostic("error", "a percept file with times has no loop marker", loop[1],
-                                       "a loop would repeat times, which must increase; write the run out"))
         stamps = tuple(t for t, _ in times)
+        if loop is not None:
+            again = loop[2] if len(loop) > 2 else None
+            if again is None:
+                problems.append(Diagnostic("error", "the loop of a percept file with times needs the time the run comes back", loop[1],
+                                           "write it as `% loop from batch N again at time T`, T after the last batch's time"))
+            elif not untimed and not again > stamps[-1]:
+                problems.append(Diagnostic("error", f"the loop comes back at time {_time_text(again)}, not after the last batch's time "
+                                           f"{_time_text(stamps[-1])}", loop[1]))
+            else:
+                loop_time = again
+    elif loop is not None and len(loop) > 2:
+        problems.append(Diagnostic("error", "the loop marker gives a time, but the batches have none", loop[1],
+                                   "give every batch a time (`time T: [...]`) or drop `again at time T`"))
     if problems:
         raise InputError(sorted(problems, key=lambda d: (d.span.line, d.span.column) if d.span else (0, 0)))
-    return PerceptTrace(source.path, tuple(batches), loop_start, tuple(lines), stamps, source)
+    return PerceptTrace(source.path, tuple(batches), loop_start, tuple(lines), stamps, loop_time, source)
 
 
 def _read_time(text: str) -> Optional[Fraction]:
@@ -260,7 +280,7 @@ def _rehome(term: A.Term, source: Source) -> A.Term:
 
 
 def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None,
-                    times: Optional[Sequence] = None) -> str:
+                    times: Optional[Sequence] = None, loop_time=None) -> str:
     """The text of a percept file: one batch per line, the loop marker on the
     line before the batch where the loop starts; with ``times``, each batch
     after its time.  ``read`` gives back the same batches, loop start and
@@ -268,8 +288,10 @@ def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[in
     batches = [tuple(b) for b in batches]
     if times is not None:
         times = [Fraction(t) for t in times]
-        if len(times) != len(batches) or any(not b > a for a, b in zip(times, times[1:])) or loop_start is not None:
-            raise ValueError("times: one per batch, strictly increasing, and no loop")
+        if len(times) != len(batches) or any(not b > a for a, b in zip(times, times[1:])):
+            raise ValueError("times: one per batch, strictly increasing")
+        if (loop_start is None) != (loop_time is None) or (loop_time is not None and not Fraction(loop_time) > times[-1]):
+            raise ValueError("a lasso with times needs the time it comes back to the loop, after the last batch's")
     if loop_start is not None and not 1 <= loop_start <= len(batches):
         raise ValueError(f"loop start {loop_start} is not a batch number (1..{len(batches)})")
     out: list[str] = []
@@ -281,14 +303,14 @@ def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[in
             out.append(comment)
     for i, batch in enumerate(batches, start=1):
         if loop_start == i:
-            out.append(f"% loop from batch {i}")
+            out.append(f"% loop from batch {i}" + ("" if times is None else f" again at time {_time_text(Fraction(loop_time))}"))
         stamp = "" if times is None else f"time {_time_text(times[i - 1])}: "
         out.append(stamp + "[" + ", ".join(print_term(f) for f in batch) + "]")
     return "\n".join(out) + "\n"
 
 
 def write_percepts(path: str, batches: Iterable[Sequence[A.Term]], loop_start: Optional[int] = None, header: Optional[str] = None,
-                   times: Optional[Sequence] = None) -> None:
-    text = format_percepts(batches, loop_start, header, times)
+                   times: Optional[Sequence] = None, loop_time=None) -> None:
+    text = format_percepts(batches, loop_start, header, times, loop_time)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)

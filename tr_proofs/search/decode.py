@@ -11,16 +11,33 @@ same one.
 :class:`~tr_proofs.logic.semantics.TraceSemantics`: the firings must be the
 model's, every assumption must hold and the property must fail.  A trace the
 reference semantics does not confirm is never reported as a counterexample.
+
+A program with ``min_time`` or a timed sequence needs a clock, and the
+encoding keeps none (it over-approximates those rules: a held rule may stay
+held, any element of a sequence may be current).  :func:`confirm` then gives
+the decoded lasso times itself (:func:`clocked_candidates`): a few schedules
+of the agent's re-evaluations (each step at the next timeout, or halfway to
+it), each with the loop unrolled up to twice (the same infinite run: a rule
+held into the loop may settle after one lap), and reports the first that the
+reference semantics confirms *as a run of the clock*: times strictly
+increasing, no timeout skipped, and the loop repeating shifted in time
+(:meth:`~tr_proofs.logic.semantics.TraceSemantics.history_problem`), so its
+times diverge: never a Zeno run.  The model's firings are not compared there
+(the model's clock-free choice of held rules is not the runtime's): what is
+reported is the runtime's own run, on which every assumption holds and the
+property fails.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Optional
 
 import z3
 
-from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
+from ..diagnostics import InputError, InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..lang import formula as L
@@ -127,7 +144,59 @@ class Confirmation:
     choice_mismatch: bool = False
 
 
+def needs_clock(enc: TheoryEncoding) -> bool:
+    """Whether a reachable rule uses min_time or a timed sequence."""
+    return any(rule.min_time is not None or (rule.action is not None and rule.action.timed is not None)
+               for inst in enc.instances for rule in inst.rules)
+
+
+#: how many laps of the loop a clocked candidate unrolls at most
+CLOCK_UNROLL = 2
+
+
+def clocked_candidates(enc: TheoryEncoding, trace: LassoTrace):
+    """The decoded lasso with times: for each schedule and unrolling, the
+    trace with a time per state and for the return to the loop (the runtime
+    computes each timeout as it goes); a schedule the runtime cannot follow
+    (an error evaluating a state) gives none."""
+    from ..runtime.evaluate import evaluate_call
+    from ..runtime.store import BeliefStore
+
+    sem = TraceSemantics(enc.theory, enc.task, trace)
+    n, l = len(trace.states), trace.loop_start
+    for laps in range(CLOCK_UNROLL + 1):
+        states = list(trace.states) + list(trace.states[l:]) * laps
+        loop = l + laps * (n - l)
+        for schedule in ("at the timeout", "halfway"):
+            times, previous, now = [], None, Fraction(0)
+            try:
+                for st in states + [states[loop]]:
+                    ev = evaluate_call(enc.program, enc.task, BeliefStore(enc.program, st.percepts), sem.solver,
+                                       allow_incomplete=True, previous=previous, stop_at_errors=True, now=now)
+                    times.append(now)
+                    gap = Fraction(1) if ev.next_timeout is None else ev.next_timeout - now
+                    now = now + (gap if schedule == "at the timeout" else gap / 2)
+                    previous = ev
+            except (RuntimeEvalError, UnsupportedError, InputError):
+                continue
+            timed = tuple(dataclasses.replace(st, time=t) for st, t in zip(states, times))
+            yield LassoTrace(timed, loop, times[-1])
+
+
 def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
+    if needs_clock(enc) and all(st.time is None for st in decoded.trace.states):
+        last = Confirmation(False, ["no schedule of times makes the trace a run of the runtime's clock"], True)
+        for trace in clocked_candidates(enc, decoded.trace):
+            candidate = DecodedLasso(trace, decoded.rigid, decoded.model_firings)
+            try:
+                check = _confirm(enc, candidate, prop, compare_firings=False)
+            except (UnsupportedError, RuntimeEvalError) as exc:
+                check = Confirmation(False, [f"the runtime fails on the trace with times: {exc}"], True)
+            if check.ok:
+                decoded.trace = trace  # the counterexample carries its times
+                return check
+            last = Confirmation(False, check.problems, True)
+        return last
     try:
         return _confirm(enc, decoded, prop)
     except UnsupportedError as exc:
@@ -139,7 +208,7 @@ def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula
         return Confirmation(False, [f"the runtime fails on the trace: {exc}"], True)
 
 
-def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
+def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula], compare_firings: bool = True) -> Confirmation:
     # a counterexample to G ¬raises(C) is a run that stops: it is compared with
     # the model up to the state where the runtime stops, and from there the
     # robot is read as stopped (no actions) by the assumptions, which must hold
@@ -148,7 +217,7 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
     problems: list[str] = []
     mismatch = False
     keys = {inst.text: inst.key for inst in enc.instances}
-    for i, fired in enumerate(decoded.model_firings):
+    for i, fired in enumerate(decoded.model_firings if compare_firings else ()):
         ev = sem.evaluation(i)
         if ev.error is not None:
             break
