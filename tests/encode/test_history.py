@@ -52,18 +52,18 @@ def test_or_while_continues_on_its_condition_unless_an_earlier_rule_fires():
     assert r.status == "refuted" and len(r.counterexample.trace.states) == 2
 
 
-def test_min_time_is_never_proved_away_and_never_refuted_without_a_clock():
+def test_min_time_is_never_proved_away_and_refuted_only_by_a_run_of_the_clock():
     t = theory("    p() commit_while min_time 2 ~> a()\n    true ~> ()")
     r = verify(t, "G(do a() => bel p())")
-    assert r.status == "unknown"  # held by time: the encoding may keep it without p
-    assert any("not confirmed" in n or "cannot replay" in n for n in r.notes)
+    # held by time: a() goes on without p() until the min_time expires, on a run with its times
+    assert r.status == "refuted" and r.counterexample.trace.loop_time is not None
 
 
 def test_a_timed_sequence_does_any_of_its_actions():
     t = theory("    p() ~> ()\n    true ~> [a():2, b()]")
     assert verify(t, "G(not do c())").status == "proved"
     r = verify(t, "G(not do a())")
-    assert r.status == "unknown" and any("timed" in n for n in r.notes)
+    assert r.status == "refuted" and r.counterexample.trace.states[0].time is not None
 
 
 CYCLE = """

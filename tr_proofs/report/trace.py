@@ -57,6 +57,8 @@ def counterexample_json(theory, task: A.Term, trace: LassoTrace, rigid: Optional
         data["env_after"] = {k: print_term(v) for k, v in st.post.items()}
         steps.append(data)
     out = {"steps": steps, "loop_start": trace.loop_start + 1}
+    if trace.loop_time is not None:  # a run of the clock: when it comes back to the loop
+        out["loop_time"] = _time_text(trace.loop_time)
     if stop is not None:
         st = trace.states[stop.step - 1]
         out["stops"] = {"step": stop.step, "percepts": [print_term(t) for t in st.percepts], "error": str(stop.cause)}

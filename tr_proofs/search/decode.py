@@ -18,7 +18,8 @@ held, any element of a sequence may be current).  :func:`confirm` then gives
 the decoded lasso times itself (:func:`clocked_candidates`): a few schedules
 of the agent's re-evaluations (each step at the next timeout, or halfway to
 it), each with the loop unrolled up to twice (the same infinite run: a rule
-held into the loop may settle after one lap), and reports the first that the
+held into the loop may settle after one lap, a timed sequence repeat over
+two), and reports the first that the
 reference semantics confirms *as a run of the clock*: times strictly
 increasing, no timeout skipped, and the loop repeating shifted in time
 (:meth:`~tr_proofs.logic.semantics.TraceSemantics.history_problem`), so its
@@ -154,31 +155,68 @@ def needs_clock(enc: TheoryEncoding) -> bool:
 CLOCK_UNROLL = 2
 
 
-def clocked_candidates(enc: TheoryEncoding, trace: LassoTrace):
-    """The decoded lasso with times: for each schedule and unrolling, the
-    trace with a time per state and for the return to the loop (the runtime
-    computes each timeout as it goes); a schedule the runtime cannot follow
-    (an error evaluating a state) gives none."""
+def clocked_candidates(enc: TheoryEncoding, trace: LassoTrace, model_firings=None):
+    """The decoded lasso with times: for each unrolling of the loop (up to
+    CLOCK_UNROLL more laps, the loop starting at any copy) and each schedule, the trace with a time per state and
+    for the return to the loop (the runtime computes each timeout as it goes).
+    A schedule follows the model for its first m steps (of each next step's
+    time, halfway to the next timeout, at it, or 1 later when none is due, the
+    first at which the runtime fires the model's rules) and puts every later
+    step at the next timeout; another puts every step halfway.  A schedule the
+    runtime cannot follow (an error evaluating a state) gives none."""
     from ..runtime.evaluate import evaluate_call
     from ..runtime.store import BeliefStore
 
     sem = TraceSemantics(enc.theory, enc.task, trace)
+    keys = {inst.text: inst.key for inst in enc.instances}
     n, l = len(trace.states), trace.loop_start
-    for laps in range(CLOCK_UNROLL + 1):
+    fired = list(model_firings) if model_firings is not None and len(model_firings) == n else None
+    seen: set = set()
+
+    def evaluate(st, previous, now):
+        return evaluate_call(enc.program, enc.task, BeliefStore(enc.program, st.percepts), sem.solver,
+                             allow_incomplete=True, previous=previous, stop_at_errors=True, now=now)
+
+    def model_says(ev, want) -> bool:
+        return want is not None and sorted((value_key(f.call), f.rule) for f in ev.firings) == sorted((keys.get(c), j) for c, j in want)
+
+    # the loop written out `laps` extra times, the lasso's loop starting at
+    # one of its copies: the same infinite run, with longer laps
+    unrolled = [(laps, start) for laps in range(CLOCK_UNROLL + 1) for start in range(laps, -1, -1)]
+    for laps, start in unrolled:
         states = list(trace.states) + list(trace.states[l:]) * laps
-        loop = l + laps * (n - l)
-        for schedule in ("at the timeout", "halfway"):
+        wants = (fired + fired[l:] * laps) if fired is not None else [None] * len(states)
+        loop = l + start * (n - l)
+        path = states + [states[loop]]
+        wants = wants + [wants[loop]]
+        for policy in [("follow", m) for m in range(len(path), -1, -1)] + [("halfway", 0)]:
             times, previous, now = [], None, Fraction(0)
             try:
-                for st in states + [states[loop]]:
-                    ev = evaluate_call(enc.program, enc.task, BeliefStore(enc.program, st.percepts), sem.solver,
-                                       allow_incomplete=True, previous=previous, stop_at_errors=True, now=now)
+                for i, st in enumerate(path):
+                    if i > 0:
+                        due = previous.next_timeout
+                        gaps = [Fraction(1)] if due is None else [(due - now) / 2, due - now]
+                        if policy[0] == "halfway":
+                            gaps = gaps[:1]
+                        elif i >= policy[1]:
+                            gaps = gaps[-1:]
+                        chosen = None
+                        for gap in gaps:
+                            ev = evaluate(st, previous, now + gap)
+                            chosen = (gap, ev)
+                            if model_says(ev, wants[i]):
+                                break
+                        now = now + chosen[0]
+                        ev = chosen[1]
+                    else:
+                        ev = evaluate(st, None, now)
                     times.append(now)
-                    gap = Fraction(1) if ev.next_timeout is None else ev.next_timeout - now
-                    now = now + (gap if schedule == "at the timeout" else gap / 2)
                     previous = ev
             except (RuntimeEvalError, UnsupportedError, InputError):
                 continue
+            if (laps, start, tuple(times)) in seen:
+                continue
+            seen.add((laps, start, tuple(times)))
             timed = tuple(dataclasses.replace(st, time=t) for st, t in zip(states, times))
             yield LassoTrace(timed, loop, times[-1])
 
@@ -186,7 +224,7 @@ def clocked_candidates(enc: TheoryEncoding, trace: LassoTrace):
 def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
     if needs_clock(enc) and all(st.time is None for st in decoded.trace.states):
         last = Confirmation(False, ["no schedule of times makes the trace a run of the runtime's clock"], True)
-        for trace in clocked_candidates(enc, decoded.trace):
+        for trace in clocked_candidates(enc, decoded.trace, decoded.model_firings):
             candidate = DecodedLasso(trace, decoded.rigid, decoded.model_firings)
             try:
                 check = _confirm(enc, candidate, prop, compare_firings=False)
