@@ -80,8 +80,8 @@ _NOT_ENCODED = re.compile(r"not (?:encoded|supported)[^:]*:\s*(.*)", re.I)
 # no meaning, so no encoding of them can be exact and they stay "not
 # encoded"); tests/runtime/test_unmodelled_constructs.py checks each.
 RUNTIME_REFUSES = (
-    ("min_time", "the runtime has no clock (runtime/evaluate.py)"),
-    ("timed action sequence", "the runtime has no clock (runtime/evaluate.py)"),
+    ("min_time", "the runtime refuses it on a trace without times (runtime/evaluate.py)"),
+    ("timed action sequence", "the runtime refuses it on a trace without times (runtime/evaluate.py)"),
     ("task/2", "the runtime runs one task, with no relation of running tasks (runtime/solve.py)"),
     ("random_int", "the runtime refuses random values, which would make runs unrepeatable (lang/arithmetic.py)"),
 )
