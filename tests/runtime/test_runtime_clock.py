@@ -100,3 +100,14 @@ def test_bad_times_are_located_errors(text, message):
     with pytest.raises(InputError, match=message) as err:
         parse_percepts(text, "t.percepts")
     assert err.value.diagnostics[0].span is not None
+
+
+
+@pytest.mark.parametrize("duration, phases", [("2", [0, 2, 2]), ("1 + 1", [0, 2, 4])])
+def test_the_phase_forgets_elapsed_time_only_where_no_store_can_change_the_duration(duration, phases):
+    # an or_while rule continued by its guard after its min_time expired: with
+    # a number the time since firing is capped at it (the future no longer
+    # depends on it), with a computed duration it is kept exactly
+    _, steps = run(f" seen(1) or_while min_time {duration} ~> go(1)\n true ~> go(2)", [["seen(1)"]] * 3, [0, 2, 4])
+    assert [s.firings[-1].held for s in steps] == [None, "or_while", "or_while"]
+    assert [s.firings[-1].phase[0] for s in steps] == phases

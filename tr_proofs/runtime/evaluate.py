@@ -240,7 +240,8 @@ def evaluate_call(
                 duration = _duration(rule.min_time, f"the min_time of rule {index} of {print_term(current)}", store, bindings, solver)
                 if fired_at + duration > now:
                     timeouts.append(fired_at + duration)
-                phase = (min(now - fired_at, duration), phase[1])
+                # capped once expired only when D cannot change with the store (a number, or a bound variable)
+                phase = (min(now - fired_at, duration) if _fixed(rule.min_time) else now - fired_at, phase[1])
         firings.append(Firing(current, index, bindings, held, fired_at, phase))
         items = _instantiate_action(program, rule, index, current, bindings, store, solver, action)
         if len(items) == 1 and A.call_key(items[0])[0] in program.procedures:
@@ -404,6 +405,12 @@ def _duration(term: A.Term, what: str, store, bindings: dict, solver) -> Fractio
     return Fraction(value.value)
 
 
+def _fixed(term: A.Term) -> bool:
+    """A duration that no store can change: a number, or a variable (bound by
+    the call or the guard, and compared with the bindings)."""
+    return isinstance(term, (A.Num, A.Var)) or (isinstance(term, A.UnOp) and term.op == "-" and isinstance(term.arg, A.Num))
+
+
 def _timed_element(rule: A.TelRule, index: int, call: A.Term, bindings: dict, store, solver, elapsed: Fraction):
     """The current action of the rule's timed sequence ``elapsed`` time after
     it was first fired, the elapsed time at which the current element ends
@@ -429,6 +436,8 @@ def _timed_element(rule: A.TelRule, index: int, call: A.Term, bindings: dict, st
         cycle = elapsed - offset
     else:
         cycle = min(elapsed, sum(durations[:-1]))
+    if not all(d is None or _fixed(d) for _, d in seq):
+        cycle = elapsed  # durations that may change with the store: the exact elapsed time
     start = offset
     for (item, _), d in zip(seq, durations):
         if d is None or elapsed < start + d:
