@@ -111,3 +111,20 @@ def test_the_phase_forgets_elapsed_time_only_where_no_store_can_change_the_durat
     _, steps = run(f" seen(1) or_while min_time {duration} ~> go(1)\n true ~> go(2)", [["seen(1)"]] * 3, [0, 2, 4])
     assert [s.firings[-1].held for s in steps] == [None, "or_while", "or_while"]
     assert [s.firings[-1].phase[0] for s in steps] == phases
+
+
+def test_simulate_runs_a_file_with_times_and_locates_a_skipped_timeout(tmp_path, capsys):
+    from tr_proofs.cli import main
+
+    prog = tmp_path / "p.qlg"
+    prog.write_text(HEAD + "tel p()\np() {\n seen(1) commit_while min_time 3 ~> go(1)\n true ~> go(2)\n}\n")
+    good = tmp_path / "good.percepts"
+    good.write_text("time 0: [seen(1)]\ntime 3: []\n")
+    assert main(["simulate", str(prog), "--task", "p()", "--percepts", str(good)]) == 0
+    out = capsys.readouterr().out
+    assert "1 @0" in out and "2 @3" in out and "mod(go(1), go(2))" in out
+    bad = tmp_path / "bad.percepts"
+    bad.write_text("time 0: [seen(1)]\ntime 4: []\n")
+    assert main(["simulate", str(prog), "--task", "p()", "--percepts", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:2:1: error: step 2 at time 4: the trace skips the timeout at time 3" in err and "Traceback" not in err

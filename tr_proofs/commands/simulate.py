@@ -161,7 +161,9 @@ def _cells(step) -> list[list[str]]:
 
 
 def _time_text(t) -> str:
-    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
+    from ..runtime.evaluate import time_text
+
+    return time_text(t)
 
 
 def _chain(evaluation) -> str:

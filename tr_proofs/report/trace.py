@@ -129,4 +129,6 @@ def percepts_file_text(trace: LassoTrace, header: str = "") -> str:
 
 
 def _time_text(t) -> str:
-    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
+    from ..runtime.evaluate import time_text
+
+    return time_text(t)

@@ -182,7 +182,7 @@ def evaluate_call(
     solver = solver or Solver(program)
     now = _time_value(now)
     if now is not None and previous is not None and previous.now is not None and not now > previous.now:
-        raise InputError.at(None, f"time {_show_time(now)} is not after the previous evaluation's time {_show_time(previous.now)}: times strictly increase")
+        raise InputError.at(None, f"time {time_text(now)} is not after the previous evaluation's time {time_text(previous.now)}: times strictly increase")
     timeouts: list[Fraction] = []
     task = _check_call(program, call, solver, store, "task", InputError.at)
     firings: list[Firing] = []
@@ -383,8 +383,10 @@ def _time_value(t) -> Optional[Fraction]:
     return Fraction(t)
 
 
-def _show_time(t: Fraction) -> str:
-    return str(t.numerator) if t.denominator == 1 else str(t)
+def time_text(t) -> str:
+    """A time as percept files write it: ``2``, ``3/2``."""
+    t = Fraction(t)
+    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
 
 
 def _continued(before: Optional[Firing], index: int, bindings: dict) -> bool:
@@ -427,7 +429,7 @@ def _timed_element(rule: A.TelRule, index: int, call: A.Term, bindings: dict, st
             continue
         value = _duration(d, f"the duration of action {k} of the timed sequence of {where}", store, bindings, solver)
         if value <= 0:
-            raise RuntimeEvalError(f"{where}: the duration of action {k} of its timed sequence is {_show_time(value)}, not positive", d.span)
+            raise RuntimeEvalError(f"{where}: the duration of action {k} of its timed sequence is {time_text(value)}, not positive", d.span)
         durations.append(value)
     offset = Fraction(0)
     if durations[-1] is not None:

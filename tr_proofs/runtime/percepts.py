@@ -41,6 +41,7 @@ from ..lang import ast as A
 from ..program.model import Program
 from ..lang.printer import print_term
 from ..syntax.parser import parse_source, read_source
+from .evaluate import time_text
 from .store import check_percept_fact
 from .terms import is_ground
 
@@ -173,7 +174,7 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
         else:
             for (before, _), (t, span) in zip(times, times[1:]):
                 if not t > before:
-                    problems.append(Diagnostic("error", f"time {_time_text(t)} is not after the batch before's time {_time_text(before)}",
+                    problems.append(Diagnostic("error", f"time {time_text(t)} is not after the batch before's time {time_text(before)}",
                                                span, "the times of a percept file strictly increase"))
         stamps = tuple(t for t, _ in times)
         if loop is not None:
@@ -182,8 +183,8 @@ def _parse(source: Source, program: Optional[Program]) -> PerceptTrace:
                 problems.append(Diagnostic("error", "the loop of a percept file with times needs the time the run comes back", loop[1],
                                            "write it as `% loop from batch N again at time T`, T after the last batch's time"))
             elif not untimed and not again > stamps[-1]:
-                problems.append(Diagnostic("error", f"the loop comes back at time {_time_text(again)}, not after the last batch's time "
-                                           f"{_time_text(stamps[-1])}", loop[1]))
+                problems.append(Diagnostic("error", f"the loop comes back at time {time_text(again)}, not after the last batch's time "
+                                           f"{time_text(stamps[-1])}", loop[1]))
             else:
                 loop_time = again
     elif loop is not None and len(loop) > 2:
@@ -202,9 +203,6 @@ def _read_time(text: str) -> Optional[Fraction]:
     value = Fraction(match.group(1))
     return value / int(match.group(2)) if match.group(2) is not None else value
 
-
-def _time_text(t: Fraction) -> str:
-    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
 
 
 def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
@@ -303,8 +301,8 @@ def format_percepts(batches: Iterable[Sequence[A.Term]], loop_start: Optional[in
             out.append(comment)
     for i, batch in enumerate(batches, start=1):
         if loop_start == i:
-            out.append(f"% loop from batch {i}" + ("" if times is None else f" again at time {_time_text(Fraction(loop_time))}"))
-        stamp = "" if times is None else f"time {_time_text(times[i - 1])}: "
+            out.append(f"% loop from batch {i}" + ("" if times is None else f" again at time {time_text(Fraction(loop_time))}"))
+        stamp = "" if times is None else f"time {time_text(times[i - 1])}: "
         out.append(stamp + "[" + ", ".join(print_term(f) for f in batch) + "]")
     return "\n".join(out) + "\n"
 

@@ -34,7 +34,7 @@ from ..lang import ast as A
 from ..program.model import Program
 from ..lang.printer import print_term
 from .control import ControlAction, control_actions
-from .evaluate import Evaluation, Firing, check_task, evaluate_call
+from .evaluate import Evaluation, Firing, check_task, evaluate_call, time_text
 from .solve import Solver
 from .store import BeliefStore
 
@@ -98,7 +98,7 @@ class SimulationStep:
             "stuck_call": None if self.evaluation.stuck_call is None else print_term(self.evaluation.stuck_call),
         }
         if self.time is not None:  # a trace with times: the step's time, as the percept file writes it
-            doc["time"] = _show_time(self.time)
+            doc["time"] = time_text(self.time)
         return doc
 
 
@@ -162,13 +162,13 @@ def iter_simulate(
                 raise InputError.at(None, f"batch {index} has no time: the trace gives {len(times)} times")
             now = Fraction(times[index - 1])
             if previous is not None and not now > previous.now:
-                raise InputError.at(locate and locate(index), f"step {index}: time {_show_time(now)} is not after step {index - 1}'s time "
-                                    f"{_show_time(previous.now)}: times strictly increase")
+                raise InputError.at(locate and locate(index), f"step {index}: time {time_text(now)} is not after step {index - 1}'s time "
+                                    f"{time_text(previous.now)}: times strictly increase")
             if previous is not None and previous.next_timeout is not None and now > previous.next_timeout:
                 raise InputError.at(
-                    locate and locate(index), f"step {index} at time {_show_time(now)}: the trace skips the timeout at time "
-                    f"{_show_time(previous.next_timeout)}, where the agent re-evaluates (a min_time expires or a timed sequence moves on)",
-                    f"add a step at time {_show_time(previous.next_timeout)} with the percepts of step {index - 1}")
+                    locate and locate(index), f"step {index} at time {time_text(now)}: the trace skips the timeout at time "
+                    f"{time_text(previous.next_timeout)}, where the agent re-evaluates (a min_time expires or a timed sequence moves on)",
+                    f"add a step at time {time_text(previous.next_timeout)} with the percepts of step {index - 1}")
         store = BeliefStore(program, batch)
         try:
             evaluation = evaluate_call(program, task, store, solver, allow_incomplete=allow_incomplete, previous=previous, now=now)
@@ -196,8 +196,4 @@ def simulate(
     :func:`iter_simulate`."""
     return list(iter_simulate(theory_or_program, task, batches, solver=solver, allow_incomplete=allow_incomplete, times=times))
 
-
-def _show_time(t) -> str:
-    t = Fraction(t)
-    return str(t.numerator) if t.denominator == 1 else f"{t.numerator}/{t.denominator}"
 
