@@ -168,9 +168,9 @@ class TheoryEncoding:
 
     def plain(self, n: int) -> tuple[z3.BoolRef, ...]:
         """Assumptions for states 0..n−1 that keep no rule active beyond its
-        guard and let no timed sequence run: the runs the runtime can replay
-        (it has no clock for a timed sequence, so a run where one is active is
-        never a counterexample it confirms); nor may the evaluation stop with
+        guard and let no timed sequence run: the runs the runtime most often
+        replays (a run where one is active is confirmed only once given times
+        that make it a run of the runtime's clock, search/decode.py); nor may the evaluation stop with
         an error there (the runtime stops, so such a lasso is no run of it)."""
         timed = [(inst.key, sc.index) for inst in self.instances for sc in self.schemas[inst.key]
                  if sc.rule.action is not None and sc.rule.action.timed is not None]
@@ -196,7 +196,7 @@ class TheoryEncoding:
                     if note not in notes:
                         notes.append(note)
                 if rule.action is not None and rule.action.timed is not None:
-                    note = f"the timed sequence{line}: any of its actions may be the current one (traces carry no clock)"
+                    note = f"the timed sequence{line}: any of its actions may be the current one (the encoding keeps no clock)"
                     if note not in notes:
                         notes.append(note)
         return notes
