@@ -11,16 +11,34 @@ same one.
 :class:`~tr_proofs.logic.semantics.TraceSemantics`: the firings must be the
 model's, every assumption must hold and the property must fail.  A trace the
 reference semantics does not confirm is never reported as a counterexample.
+
+A program with ``min_time`` or a timed sequence needs a clock, and the
+encoding keeps none (it over-approximates those rules: a held rule may stay
+held, any element of a sequence may be current).  :func:`confirm` then gives
+the decoded lasso times itself (:func:`clocked_candidates`): a few schedules
+of the agent's re-evaluations (each step at the next timeout, or halfway to
+it), each with the loop unrolled up to twice (the same infinite run: a rule
+held into the loop may settle after one lap, a timed sequence repeat over
+two), and reports the first that the
+reference semantics confirms *as a run of the clock*: times strictly
+increasing, no timeout skipped, and the loop repeating shifted in time
+(:meth:`~tr_proofs.logic.semantics.TraceSemantics.history_problem`), so its
+times diverge: never a Zeno run.  The model's firings are not compared there
+(the model's clock-free choice of held rules is not the runtime's): what is
+reported is the runtime's own run, on which every assumption holds and the
+property fails.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Optional
 
 import z3
 
-from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
+from ..diagnostics import InputError, InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
 from ..lang.printer import print_term
 from ..lang import formula as L
@@ -127,7 +145,96 @@ class Confirmation:
     choice_mismatch: bool = False
 
 
+def needs_clock(enc: TheoryEncoding) -> bool:
+    """Whether a reachable rule uses min_time or a timed sequence."""
+    return any(rule.min_time is not None or (rule.action is not None and rule.action.timed is not None)
+               for inst in enc.instances for rule in inst.rules)
+
+
+#: how many laps of the loop a clocked candidate unrolls at most
+CLOCK_UNROLL = 2
+
+
+def clocked_candidates(enc: TheoryEncoding, trace: LassoTrace, model_firings=None):
+    """The decoded lasso with times: for each unrolling of the loop (up to
+    CLOCK_UNROLL more laps, the loop starting at any copy) and each schedule, the trace with a time per state and
+    for the return to the loop (the runtime computes each timeout as it goes).
+    A schedule follows the model for its first m steps (of each next step's
+    time, halfway to the next timeout, at it, or 1 later when none is due, the
+    first at which the runtime fires the model's rules) and puts every later
+    step at the next timeout; another puts every step halfway.  A schedule the
+    runtime cannot follow (an error evaluating a state) gives none."""
+    from ..runtime.evaluate import evaluate_call
+    from ..runtime.store import BeliefStore
+
+    sem = TraceSemantics(enc.theory, enc.task, trace)
+    keys = {inst.text: inst.key for inst in enc.instances}
+    n, l = len(trace.states), trace.loop_start
+    fired = list(model_firings) if model_firings is not None and len(model_firings) == n else None
+    seen: set = set()
+
+    def evaluate(st, previous, now):
+        return evaluate_call(enc.program, enc.task, BeliefStore(enc.program, st.percepts), sem.solver,
+                             allow_incomplete=True, previous=previous, stop_at_errors=True, now=now)
+
+    def model_says(ev, want) -> bool:
+        return want is not None and sorted((value_key(f.call), f.rule) for f in ev.firings) == sorted((keys.get(c), j) for c, j in want)
+
+    # the loop written out `laps` extra times, the lasso's loop starting at
+    # one of its copies: the same infinite run, with longer laps
+    unrolled = [(laps, start) for laps in range(CLOCK_UNROLL + 1) for start in range(laps, -1, -1)]
+    for laps, start in unrolled:
+        states = list(trace.states) + list(trace.states[l:]) * laps
+        wants = (fired + fired[l:] * laps) if fired is not None else [None] * len(states)
+        loop = l + start * (n - l)
+        path = states + [states[loop]]
+        wants = wants + [wants[loop]]
+        for policy in [("follow", m) for m in range(len(path), -1, -1)] + [("halfway", 0)]:
+            times, previous, now = [], None, Fraction(0)
+            try:
+                for i, st in enumerate(path):
+                    if i > 0:
+                        due = previous.next_timeout
+                        gaps = [Fraction(1)] if due is None else [(due - now) / 2, due - now]
+                        if policy[0] == "halfway":
+                            gaps = gaps[:1]
+                        elif i >= policy[1]:
+                            gaps = gaps[-1:]
+                        chosen = None
+                        for gap in gaps:
+                            ev = evaluate(st, previous, now + gap)
+                            chosen = (gap, ev)
+                            if model_says(ev, wants[i]):
+                                break
+                        now = now + chosen[0]
+                        ev = chosen[1]
+                    else:
+                        ev = evaluate(st, None, now)
+                    times.append(now)
+                    previous = ev
+            except (RuntimeEvalError, UnsupportedError, InputError):
+                continue
+            if (laps, start, tuple(times)) in seen:
+                continue
+            seen.add((laps, start, tuple(times)))
+            timed = tuple(dataclasses.replace(st, time=t) for st, t in zip(states, times))
+            yield LassoTrace(timed, loop, times[-1])
+
+
 def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
+    if needs_clock(enc) and all(st.time is None for st in decoded.trace.states):
+        last = Confirmation(False, ["no schedule of times makes the trace a run of the runtime's clock"], True)
+        for trace in clocked_candidates(enc, decoded.trace, decoded.model_firings):
+            candidate = DecodedLasso(trace, decoded.rigid, decoded.model_firings)
+            try:
+                check = _confirm(enc, candidate, prop, compare_firings=False)
+            except (UnsupportedError, RuntimeEvalError) as exc:
+                check = Confirmation(False, [f"the runtime fails on the trace with times: {exc}"], True)
+            if check.ok:
+                decoded.trace = trace  # the counterexample carries its times
+                return check
+            last = Confirmation(False, check.problems, True)
+        return last
     try:
         return _confirm(enc, decoded, prop)
     except UnsupportedError as exc:
@@ -139,7 +246,7 @@ def confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula
         return Confirmation(False, [f"the runtime fails on the trace: {exc}"], True)
 
 
-def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula]) -> Confirmation:
+def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formula], compare_firings: bool = True) -> Confirmation:
     # a counterexample to G ¬raises(C) is a run that stops: it is compared with
     # the model up to the state where the runtime stops, and from there the
     # robot is read as stopped (no actions) by the assumptions, which must hold
@@ -148,7 +255,7 @@ def _confirm(enc: TheoryEncoding, decoded: DecodedLasso, prop: Optional[L.Formul
     problems: list[str] = []
     mismatch = False
     keys = {inst.text: inst.key for inst in enc.instances}
-    for i, fired in enumerate(decoded.model_firings):
+    for i, fired in enumerate(decoded.model_firings if compare_firings else ()):
         ev = sem.evaluation(i)
         if ev.error is not None:
             break
