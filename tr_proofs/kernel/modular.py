@@ -377,17 +377,7 @@ def instance_regression(mt: ModularTheorem, kt, call: A.Term, contract) -> Theor
         if not all(A.is_ground(x) and any(terms_equal(x, v) for v in sorts.info(tname).values) for x in items):
             raise RuleError("instance", f"{print_term(a)}: a value outside the type {tname}")
         params[p.name] = a
-    rule = proc.rules[mt.rule - 1]
-    item = rule.action.items[0]
-    ev = ListEvaluator(program, sorts, depth_limit=4 * mt.max_length + 8)
-    (ps,) = percept_stores(program, sorts, 1)
-    calls = []
-    for s in ev.solve(rule.guard, ps, params, keep=frozenset(A.term_vars(item))):
-        d = instantiate(item, s.bindings, rule.span)
-        if not A.is_ground(d) or has_symbolic(d):
-            raise RuleError("instance", f"rule {mt.rule}'s call for {print_term(call)} is not determined by the call")
-        if not any(print_term(d) == print_term(c) for c in calls):
-            calls.append(d)
+    calls = rule_calls(program, proc, mt.rule, params, mt.max_length, call)
     if len(calls) != 1:
         raise RuleError("instance", f"rule {mt.rule} of {print_term(call)} makes {len(calls)} different calls, not one")
     (d,) = calls
@@ -400,3 +390,23 @@ def instance_regression(mt: ModularTheorem, kt, call: A.Term, contract) -> Theor
     return Theorem(_KERNEL, kt, statement, rule=f"modular regression of rule {mt.rule} of {print_term(mt.procedure)} (instance)",
                    premises=(contract,), labels=mt.labels)
 
+
+
+def rule_calls(program, proc: A.Procedure, rule_no: int, params: dict, max_length: int, call: A.Term) -> list:
+    """The calls rule ``rule_no`` of ``proc`` makes for the ground parameter
+    values ``params`` in some belief store (each distinct call once); a
+    RuleError when one depends on the store.  The instance rule takes the
+    call its contract must be about from here."""
+    sorts = Sorts(program)
+    rule = proc.rules[rule_no - 1]
+    item = rule.action.items[0]
+    ev = ListEvaluator(program, sorts, depth_limit=4 * max_length + 8)
+    (ps,) = percept_stores(program, sorts, 1)
+    calls = []
+    for s in ev.solve(rule.guard, ps, params, keep=frozenset(A.term_vars(item))):
+        d = instantiate(item, s.bindings, rule.span)
+        if not A.is_ground(d) or has_symbolic(d):
+            raise RuleError("instance", f"rule {rule_no}'s call for {print_term(call)} is not determined by the call")
+        if not any(print_term(d) == print_term(c) for c in calls):
+            calls.append(d)
+    return calls

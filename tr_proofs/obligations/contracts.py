@@ -1,0 +1,176 @@
+"""Unconditional regression of a recursive procedure's calling rules (a strategy).
+
+:mod:`tr_proofs.kernel.modular` proves, for every list, that rule j of a
+procedure P regresses *if* the call D it makes meets its contract.  This
+strategy discharges those contracts in one kernel theory (a theory and its
+task), so that the regressions of the task's chain of P calls hold with no
+premise left:
+
+* a call of another procedure (a *leaf*: ``unpile(2)``, ``move_to_block(5, 9)``)
+  gets its contract from the kernel's ranked-contract rule
+  (:mod:`tr_proofs.kernel.ranking`) with the primitive actions as modes, each
+  mode's progress proved by physics progress, and the measure the caller
+  gives; the order of the action kinds is searched here (the kernel checks
+  the order it is given);
+* a call of P itself (``makeTower([5, 9, 6])``) gets its contract from the same
+  rule with P's rules 2 … n as modes, each mode's progress being the instance
+  of the modular theorem for that rule, from the contract of the call the
+  rule makes there: proved first, shorter lists first.
+
+Nothing here decides "proved": every theorem comes from a kernel rule, and a
+contract that cannot be proved leaves the rules that need it conditional.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+from ..diagnostics import RuleError
+from ..kernel.modular import ModularTheorem, callee_goal_regression, instance_regression, rule_calls
+from ..kernel.oracle import SolverSettings
+from ..kernel.ranking import ranked_contract
+from ..kernel.rules import Failure, dead_rule_regression, physics_progress, state_validity
+from ..kernel.theorem import Theorem
+from ..lang import ast as A
+from ..lang import formula as L
+from ..lang.printer import print_term
+
+
+@dataclass
+class Outcome:
+    """What the strategy established in one kernel theory."""
+
+    contracts: dict = field(default_factory=dict)      # printed call -> Theorem | Failure
+    regressions: dict = field(default_factory=dict)    # (printed call, rule) -> Theorem | Failure | str
+    modular: dict = field(default_factory=dict)        # rule -> ModularTheorem | Failure
+    modes: dict = field(default_factory=dict)          # printed action -> Theorem | Failure
+
+
+def action_modes(kt, settings: SolverSettings) -> dict:
+    """For each ground primitive action the encoding can do: a progress
+    theorem G(do a ⇒ F ¬do a), by the first physics assumption that proves
+    it, or by the action never being done; a Failure when neither."""
+    enc = kt.encoding()
+    program = kt.theory.program
+    seen = {}
+    for t in enc.state(0).templates:
+        if t.functor not in program.actions:
+            continue
+        a = A.Compound(t.functor, tuple(t.args)) if t.args else A.Compound(t.functor, ())
+        seen.setdefault(print_term(a), a)
+    physics = [x.tag.strip("()") for x in kt.theory.assumptions if x.kind == "physics"]
+    out = {}
+    for shown, a in seen.items():
+        do = L.Do(a)
+        never = state_validity(kt, L.Not(do), settings)
+        if isinstance(never, Theorem):
+            out[shown] = dead_rule_regression(never, do)
+            continue
+        last = Failure(f"no physics assumption proves that {shown} ends")
+        for label in _preferred(physics, a, kt):
+            r = physics_progress(kt, label, do, settings=settings)
+            if isinstance(r, Theorem):
+                last = r
+                break
+        out[shown] = last
+    return out
+
+
+def _preferred(labels, action, kt):
+    """Physics labels, those whose text names the action's arguments first
+    (a search order only)."""
+    args = [print_term(x) for x in A.head_args(action)]
+
+    def score(label):
+        text = str(kt.theory.assumption(label).formula)
+        return -sum(1 for x in args if x in label.split("_") or f"'{x}'" in text)
+    return sorted(labels, key=score)
+
+
+def leaf_contract(kt, call: A.Term, modes: dict, measure: Sequence[L.Formula],
+                  settings: SolverSettings) -> "Theorem | Failure":
+    """The contract of ``call`` by the ranked-contract rule over the proved
+    action modes, trying each order of the action kinds."""
+    proved = {k: v for k, v in modes.items() if isinstance(v, Theorem)}
+    kinds = list(dict.fromkeys(k.split("(")[0] for k in proved))
+    last: "Theorem | Failure" = Failure("no action mode is proved")
+    for order in itertools.permutations(kinds):
+        ths = [proved[k] for kind in order for k in proved if k.split("(")[0] == kind]
+        r = ranked_contract(kt, call, ths, measure, settings)
+        if isinstance(r, Theorem):
+            return r
+        last = r
+        if "(cover)" in r.reason:
+            return r
+    return last
+
+
+def chain_calls(program, task: A.Term, procedure: str) -> list:
+    """The calls of ``procedure`` that its recursive rules reach from the
+    task, the task first: makeTower([2, 5, 9, 6]), makeTower([5, 9, 6]), ..."""
+    out = []
+    call = task
+    while A.call_key(call)[0] == procedure and not any(print_term(call) == print_term(c) for c in out):
+        out.append(call)
+        args = A.head_args(call)
+        lists = [a for a in args if isinstance(a, A.ListTerm) and a.tail is None]
+        if len(lists) != 1 or not lists[0].items:
+            break
+        call = A.Compound(procedure, tuple(A.ListTerm(lists[0].items[1:]) if a is lists[0] else a for a in args))
+    return out
+
+
+def unconditional(kt, procedure: str, max_length: int, measure: Sequence[L.Formula],
+                  settings: SolverSettings = SolverSettings()) -> Outcome:
+    """The regressions of rules 2 … n of every call of ``procedure`` on the
+    task's chain, with their callees' contracts proved (the module docstring)."""
+    program = kt.theory.program
+    proc = program.procedures[procedure].definition
+    outcome = Outcome()
+    for j in range(2, len(proc.rules) + 1):
+        act = proc.rules[j - 1].action
+        if act is None or act.timed is not None or len(act.items) != 1 or A.call_key(act.items[0])[0] not in program.procedures:
+            continue
+        outcome.modular[j] = callee_goal_regression(kt.theory, procedure, j, max_length, settings)
+    outcome.modes = action_modes(kt, settings)
+
+    def contract(d: A.Term) -> "Theorem | Failure":
+        key = print_term(d)
+        if key not in outcome.contracts:
+            if A.call_key(d)[0] == procedure:
+                outcome.contracts[key] = Failure(f"{key} is not on the task's chain, or is later in it")
+            else:
+                outcome.contracts[key] = leaf_contract(kt, d, outcome.modes, measure, settings)
+        return outcome.contracts[key]
+
+    for call in reversed(chain_calls(program, kt.task, procedure)):
+        params = {p.name: a for p, a in zip(proc.params, A.head_args(call)) if isinstance(p, A.Var)}
+        progress = []
+        for j, mt in outcome.modular.items():
+            if not isinstance(mt, ModularTheorem):
+                outcome.regressions[(print_term(call), j)] = mt
+                continue
+            try:
+                calls = rule_calls(program, proc, j, params, max_length, call)
+            except RuleError as exc:
+                outcome.regressions[(print_term(call), j)] = Failure(str(exc))
+                continue
+            if len(calls) != 1:
+                outcome.regressions[(print_term(call), j)] = "never active" if not calls else Failure(
+                    f"rule {j} makes {len(calls)} calls")
+                continue
+            c = contract(calls[0])
+            if not isinstance(c, Theorem):
+                outcome.regressions[(print_term(call), j)] = Failure(
+                    f"the contract of {print_term(calls[0])} is not proved: {c.reason}")
+                continue
+            th = instance_regression(mt, kt, call, c)
+            outcome.regressions[(print_term(call), j)] = th
+            progress.append(th)
+        if progress:
+            outcome.contracts[print_term(call)] = ranked_contract(kt, call, progress, (), settings)
+        else:
+            outcome.contracts[print_term(call)] = Failure("no rule's regression is proved")
+    return outcome
