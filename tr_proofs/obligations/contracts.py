@@ -24,10 +24,11 @@ contract that cannot be proved leaves the rules that need it conditional.
 from __future__ import annotations
 
 import itertools
+import re
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
-from ..diagnostics import RuleError
+from ..diagnostics import InputError, RuleError
 from ..kernel.modular import ModularTheorem, callee_goal_regression, instance_regression, rule_calls
 from ..kernel.oracle import SolverSettings
 from ..kernel.ranking import ranked_contract
@@ -36,6 +37,71 @@ from ..kernel.theorem import Theorem
 from ..lang import ast as A
 from ..lang import formula as L
 from ..lang.printer import print_term
+
+
+@dataclass(frozen=True)
+class MeasureSpec:
+    """``PROC(X1, ..) : ITEM ; ITEM ...`` with ITEM ``[for V: TYPE.] FORMULA``:
+    for a call of PROC, the measure is the list of the items' formulas with
+    the parameters replaced by the call's arguments, an item with ``for``
+    once for each value of TYPE.  Input to the strategy, not trusted: the
+    kernel's rule checks whatever measure it is given."""
+
+    procedure: str
+    params: tuple[str, ...]
+    items: tuple[tuple[Optional[tuple[str, str]], str], ...]
+    text: str
+
+
+def parse_measure(program, text: str) -> MeasureSpec:
+    head, sep, body = text.partition(":")
+    where = f"--measure {text!r}"
+    if not sep or not body.strip():
+        raise InputError.at(None, f"{where}: write PROC(X, ..): FORMULA; FORMULA ...",
+                            "e.g. 'move_to_table(B): for Y: block. bel holding(Y); for Y: block. bel on(Y, _)'")
+    m = re.fullmatch(r"\s*([a-z][A-Za-z0-9_]*)\s*(?:\(([^)]*)\))?\s*", head)
+    if m is None:
+        raise InputError.at(None, f"{where}: {head.strip()!r} is not a procedure head PROC(X, ..)")
+    name, params = m.group(1), tuple(x.strip() for x in (m.group(2) or "").split(",") if x.strip())
+    info = program.procedures.get(name)
+    if info is None or info.definition is None:
+        raise InputError.at(None, f"{where}: {name} is not a procedure of the program")
+    if len(params) != len(info.definition.params) or not all(re.fullmatch(r"[A-Z_][A-Za-z0-9_]*", x) for x in params):
+        raise InputError.at(None, f"{where}: {name} takes {len(info.definition.params)} parameters; name each with a variable")
+    items = []
+    for raw in body.split(";"):
+        raw = raw.strip()
+        if not raw:
+            continue
+        fm = re.fullmatch(r"for\s+([A-Z_][A-Za-z0-9_]*)\s*:\s*([a-z][A-Za-z0-9_]*)\s*\.(.*)", raw, re.S)
+        if fm:
+            if fm.group(2) not in program.types:
+                raise InputError.at(None, f"{where}: {fm.group(2)} is not a type of the program")
+            items.append(((fm.group(1), fm.group(2)), fm.group(3).strip()))
+        else:
+            items.append((None, raw))
+    return MeasureSpec(name, params, tuple(items), text.strip())
+
+
+def measure_for(theory, spec: Optional[MeasureSpec], call: A.Term) -> list:
+    """The measure's formulas for one ground call (parsed and resolved
+    against the theory, as ``--ltl`` is)."""
+    from ..encode.sorts import Sorts
+    from ..logic.resolve import resolve_property
+    from ..syntax.parser import parse_formula
+
+    if spec is None:
+        return []
+    values = dict(zip(spec.params, (print_term(a) for a in A.head_args(call))))
+    sorts = Sorts(theory.program)
+    out = []
+    for binder, text in spec.items:
+        choices = [{}] if binder is None else [{binder[0]: print_term(v)} for v in sorts.info(binder[1]).values]
+        for extra in choices:
+            names = {**values, **extra}
+            ground = re.sub(r"\b[A-Z_][A-Za-z0-9_]*\b", lambda x: names.get(x.group(0), x.group(0)), text)
+            out.append(resolve_property(theory, parse_formula(ground, "--measure")))
+    return out
 
 
 @dataclass
@@ -122,7 +188,7 @@ def chain_calls(program, task: A.Term, procedure: str) -> list:
     return out
 
 
-def unconditional(kt, procedure: str, max_length: int, measure: Sequence[L.Formula],
+def unconditional(kt, procedure: str, max_length: int, measures: dict,
                   settings: SolverSettings = SolverSettings()) -> Outcome:
     """The regressions of rules 2 … n of every call of ``procedure`` on the
     task's chain, with their callees' contracts proved (the module docstring)."""
@@ -142,7 +208,8 @@ def unconditional(kt, procedure: str, max_length: int, measure: Sequence[L.Formu
             if A.call_key(d)[0] == procedure:
                 outcome.contracts[key] = Failure(f"{key} is not on the task's chain, or is later in it")
             else:
-                outcome.contracts[key] = leaf_contract(kt, d, outcome.modes, measure, settings)
+                spec = measures.get(A.call_key(d)[0])
+                outcome.contracts[key] = leaf_contract(kt, d, outcome.modes, measure_for(kt.theory, spec, d), settings)
         return outcome.contracts[key]
 
     for call in reversed(chain_calls(program, kt.task, procedure)):
@@ -170,7 +237,8 @@ def unconditional(kt, procedure: str, max_length: int, measure: Sequence[L.Formu
             outcome.regressions[(print_term(call), j)] = th
             progress.append(th)
         if progress:
-            outcome.contracts[print_term(call)] = ranked_contract(kt, call, progress, (), settings)
+            outcome.contracts[print_term(call)] = ranked_contract(kt, call, progress,
+                                                                  measure_for(kt.theory, measures.get(procedure), call), settings)
         else:
             outcome.contracts[print_term(call)] = Failure("no rule's regression is proved")
     return outcome
