@@ -9,8 +9,18 @@ for every value of the parameters at once (one Z3 query per rule).  Each
 proved line names its premise; rules whose action is a primitive action are
 listed as outside the rule (physics progress proves them per instance).
 
-Exit status: 0 every calling rule asked for is proved; 1 some is not (with
-the reason, and a countermodel where Z3 gave one); 2 bad input, or a guard the
+With ``--contracts`` the contracts are discharged too, in the kernel theory
+of the theory and its task (:mod:`tr_proofs.obligations.contracts`): each
+call of another procedure by the kernel's ranked-contract rule over the
+primitive actions, with the measure given by ``--measure``, and each call of
+the procedure itself from the regressions of its rules, shorter lists first.
+Every rule 2 … n of every call of the procedure on the task's chain is then
+reported "unconditional" only when its regression is a kernel theorem whose
+premises are all kernel theorems, with every assumption it used.
+
+Exit status: 0 every calling rule asked for is proved (with ``--contracts``:
+and every rule of the chain is unconditional); 1 some is not (with the
+reason, and a countermodel where Z3 gave one); 2 bad input, or a guard the
 symbolic encoding cannot evaluate ("not encoded").
 """
 
@@ -29,6 +39,15 @@ def add_arguments(parser) -> None:
                         help="a rule number (repeatable; default: every rule after the first that calls a procedure)")
     parser.add_argument("--max-length", type=int, default=4, metavar="N",
                         help="the theorem covers lists of 0 to N items (default 4)")
+    parser.add_argument("--contracts", action="store_true",
+                        help="also prove the callees' contracts in the theory (its task, or --task) and report the "
+                             "regressions of every rule of the task's chain of calls, unconditional where every "
+                             "contract they rest on is a kernel theorem")
+    parser.add_argument("--measure", action="append", default=[], metavar="SPEC",
+                        help="with --contracts: the measure of a callee's contract, "
+                             "'PROC(X, ..): ITEM; ITEM ...', ITEM a state formula or 'for V: TYPE. FORMULA' "
+                             "(counted once per value); the measure is how many items hold (repeatable, one per procedure)")
+    parser.add_argument("--task", metavar="CALL", help="with --contracts: the task call (default: the theory's task)")
     add_solver_arguments(parser)
 
 
@@ -60,6 +79,10 @@ def run(args, out) -> int:
         r = callee_goal_regression(theory, args.procedure, j, args.max_length, settings)
         results.append((j, "proved" if hasattr(r, "premises") else "unproved", r))
     failed = any(status == "unproved" for _, status, _ in results)
+    if args.contracts:
+        return _contracts(args, out, theory, settings, results, failed)
+    if args.measure or args.task:
+        raise InputError.at(None, "--measure and --task are for --contracts")
     if out.json_mode:
         out.json({"theory": theory.path, "procedure": args.procedure, "max_length": args.max_length,
                   "rules": [_json(j, status, r) for j, status, r in results]})
@@ -92,3 +115,85 @@ def _json(j, status, r) -> dict:
     if status == "outside":
         return {"rule": j, "status": "outside", "reason": "its action is a primitive action or a tuple"}
     return {"rule": j, "status": "unproved", "reason": r.reason, "bounded": r.bounded}
+
+
+def _contracts(args, out, theory, settings, results, failed) -> int:
+    from ..kernel.theorem import Theorem
+    from ..kernel.theory import KernelTheory
+    from ..lang.printer import print_formula, print_term
+    from ..obligations.contracts import chain_calls, parse_measure, unconditional
+    from .verify import task_from
+
+    measures = {}
+    for text in args.measure:
+        spec = parse_measure(theory.program, text)
+        if spec.procedure in measures:
+            raise InputError.at(None, f"--measure: two measures for {spec.procedure}")
+        measures[spec.procedure] = spec
+    task = task_from(args, theory)
+    if A_call_name(task) != args.procedure:
+        raise InputError.at(None, f"--contracts: the task {print_term(task)} is not a call of {args.procedure}")
+    kt = KernelTheory.load(theory, task)
+    outcome = unconditional(kt, args.procedure, args.max_length, measures, settings)
+
+    def good(th) -> bool:
+        return isinstance(th, Theorem) and th.closed and not th.exists and not th.admitted
+
+    rows = []
+    for call in chain_calls(theory.program, task, args.procedure):
+        shown = print_term(call)
+        for (c, j), th in outcome.regressions.items():
+            if c != shown:
+                continue
+            row = {"call": shown, "rule": j, "unconditional": good(th)}
+            if good(th):
+                row.update(status="proved", statement=print_formula(th.formula), by=th.rule,
+                           contracts=[print_formula(p.formula) for p in th.premises if p.rule.startswith("ranked contract")],
+                           assumptions_used=list(th.labels))
+            else:
+                row.update(status="unproved", reason=th.reason if hasattr(th, "reason") else str(th))
+            rows.append(row)
+    contracts = []
+    for shown, th in outcome.contracts.items():
+        entry = {"call": shown, "status": "proved" if good(th) else "unproved"}
+        if good(th):
+            entry.update(formula=print_formula(th.formula), by=th.rule, note=th.note, assumptions_used=list(th.labels),
+                         checks=[{"description": c.description, "seconds": round(c.seconds, 3)} for c in th.checks])
+        else:
+            entry.update(reason=th.reason)
+        contracts.append(entry)
+    every = bool(rows) and all(r["unconditional"] for r in rows) and not failed
+    if out.json_mode:
+        out.json({"theory": theory.path, "procedure": args.procedure, "max_length": args.max_length,
+                  "task": print_term(task), "unconditional": every,
+                  "measures": [m.text for m in measures.values()],
+                  "rules": [_json(j, status, r) for j, status, r in results],
+                  "instances": rows, "contracts": contracts})
+    else:
+        out.print(f"{theory.path}: task {print_term(task)}: the rules of every {args.procedure} call on its chain, "
+                  f"with the callees' contracts proved (lists of 0 to {args.max_length} items)")
+        for j, status, r in results:
+            if status == "unproved":
+                out.print(f"modular rule {j}: not proved: {r.reason}")
+        for e in contracts:
+            if e["status"] == "proved":
+                th = outcome.contracts[e["call"]]
+                measure = e["note"].rsplit("measure: ", 1)[-1]
+                out.print(f"contract {e['call']}: proved ({e['by']} over {len(th.premises)} modes; measure: {measure})")
+            else:
+                out.print(f"contract {e['call']}: not proved: {e['reason']}")
+        for r in rows:
+            if r["unconditional"]:
+                out.print(f"rule {r['rule']} of {r['call']}: proved, unconditional ({r['by']})")
+            else:
+                out.print(f"rule {r['rule']} of {r['call']}: not proved: {r['reason']}")
+        labels = list(dict.fromkeys(x for r in rows if r["unconditional"] for x in r["assumptions_used"]))
+        out.print(f"assumptions used: {', '.join(labels) or 'none'}")
+        out.print("unconditional: " + ("yes, every rule of every call on the chain" if every else "no"))
+    return EXIT_OK if every else EXIT_FAILED
+
+
+def A_call_name(call) -> str:
+    from ..lang import ast as A
+
+    return A.call_key(call)[0]

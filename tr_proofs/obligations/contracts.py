@@ -214,7 +214,6 @@ def unconditional(kt, procedure: str, max_length: int, measures: dict,
 
     for call in reversed(chain_calls(program, kt.task, procedure)):
         params = {p.name: a for p, a in zip(proc.params, A.head_args(call)) if isinstance(p, A.Var)}
-        progress = []
         for j, mt in outcome.modular.items():
             if not isinstance(mt, ModularTheorem):
                 outcome.regressions[(print_term(call), j)] = mt
@@ -233,9 +232,18 @@ def unconditional(kt, procedure: str, max_length: int, measures: dict,
                 outcome.regressions[(print_term(call), j)] = Failure(
                     f"the contract of {print_term(calls[0])} is not proved: {c.reason}")
                 continue
-            th = instance_regression(mt, kt, call, c)
-            outcome.regressions[(print_term(call), j)] = th
-            progress.append(th)
+            outcome.regressions[(print_term(call), j)] = instance_regression(mt, kt, call, c)
+        for j in range(2, len(proc.rules) + 1):
+            key = (print_term(call), j)
+            if not isinstance(outcome.regressions.get(key), Theorem):
+                active = L.Active(call, j)
+                dead = state_validity(kt, L.Not(active), settings)
+                if isinstance(dead, Theorem):
+                    outcome.regressions[key] = dead_rule_regression(dead, active)
+                elif key not in outcome.regressions:
+                    outcome.regressions[key] = Failure(f"rule {j} does not call a procedure: outside this strategy")
+        progress = [outcome.regressions[(print_term(call), j)] for j in range(2, len(proc.rules) + 1)]
+        progress = [th for th in progress if isinstance(th, Theorem)]
         if progress:
             outcome.contracts[print_term(call)] = ranked_contract(kt, call, progress,
                                                                   measure_for(kt.theory, measures.get(procedure), call), settings)
