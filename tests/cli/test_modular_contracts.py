@@ -61,3 +61,10 @@ def test_bad_measures(capsys, tmp_path, spec, message):
 def test_measure_without_contracts_is_refused(capsys, tmp_path):
     code, _out, err = run(capsys, tmp_path, ONCE, "--measure", "q(B): bel done(B)")
     assert code == 2 and "--measure and --task are for --contracts" in err
+
+
+def test_the_task_must_be_a_call_of_the_procedure(capsys, tmp_path):
+    code, _out, err = run(capsys, tmp_path, ONCE, "--contracts", "--task", "q(1)")
+    assert code == 2 and "the task q(1) is not a call of p" in err
+    code, out, _ = run(capsys, tmp_path, ONCE, "--contracts", "--task", "p(1)", "--json")
+    assert code == 0 and json.loads(out)["task"] == "p(1)"
