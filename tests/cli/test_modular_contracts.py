@@ -68,3 +68,15 @@ def test_the_task_must_be_a_call_of_the_procedure(capsys, tmp_path):
     assert code == 2 and "the task q(1) is not a call of p" in err
     code, out, _ = run(capsys, tmp_path, ONCE, "--contracts", "--task", "p(1)", "--json")
     assert code == 0 and json.loads(out)["task"] == "p(1)"
+
+
+def test_a_theory_without_traces_is_not_called_unconditional(capsys, tmp_path):
+    # every contract and regression is then a theorem, vacuously
+    clash = ONCE.replace("task p(1)", "assume (clash) system: G(d1 = true & d1 = false)\ntask p(1)")
+    code, out, _ = run(capsys, tmp_path, clash, "--contracts", "--json")
+    doc = json.loads(out)
+    assert code == 1 and doc["unconditional"] is False
+    assert all(row["unconditional"] for row in doc["instances"])
+    assert doc["vacuity"]["status"] == "refuted" and "(clash)" in doc["vacuity"]["labels"]
+    code, out, _ = run(capsys, tmp_path, ONCE, "--contracts")
+    assert "the theory has a consistent trace: yes" in out

@@ -162,10 +162,15 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
         else:
             entry.update(reason=th.reason)
         contracts.append(entry)
-    every = bool(rows) and all(r["unconditional"] for r in rows) and not failed
+    from ..strategies import theory_vacuity
+
+    # a theory whose assumptions admit no trace proves everything: say so
+    vacuity = theory_vacuity(theory, task, bound=6, settings=settings, kernel=kt)
+    every = bool(rows) and all(r["unconditional"] for r in rows) and not failed and vacuity.status != "refuted"
     if out.json_mode:
         out.json({"theory": theory.path, "procedure": args.procedure, "max_length": args.max_length,
                   "task": print_term(task), "unconditional": every,
+                  "vacuity": {"status": vacuity.status, "method": vacuity.method, "labels": list(vacuity.labels)},
                   "measures": [m.text for m in measures.values()],
                   "rules": [_json(j, status, r) for j, status, r in results],
                   "instances": rows, "contracts": contracts})
@@ -189,6 +194,9 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
                 out.print(f"rule {r['rule']} of {r['call']}: not proved: {r['reason']}")
         labels = list(dict.fromkeys(x for r in rows if r["unconditional"] for x in r["assumptions_used"]))
         out.print(f"assumptions used: {', '.join(labels) or 'none'}")
+        trace = {"proved": "yes", "refuted": "no: the assumptions conflict, every theorem above is vacuous",
+                 "unknown": "not shown"}[vacuity.status]
+        out.print(f"the theory has a consistent trace: {trace} ({vacuity.method})")
         out.print("unconditional: " + ("yes, every rule of every call on the chain" if every else "no"))
     return EXIT_OK if every else EXIT_FAILED
 
