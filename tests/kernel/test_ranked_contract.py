@@ -10,7 +10,7 @@ import pytest
 
 from tr_proofs.diagnostics import RuleError, SoundnessError
 from tr_proofs.kernel.ranking import ranked_contract
-from tr_proofs.kernel.rules import physics_progress
+from tr_proofs.kernel.rules import physics_progress, state_validity
 from tr_proofs.kernel.theorem import Theorem
 from tr_proofs.kernel.theory import KernelTheory
 from tr_proofs.lang import formula as L
@@ -132,3 +132,12 @@ def test_premises_of_the_wrong_shape_or_theory_are_refused(tmp_path):
         ranked_contract(kt, parse_term("wa()"), [wb, wa])
     with pytest.raises(RuleError):
         ranked_contract(kt, parse_term("q(1)"), [wb, wa], [parse_formula("F bel flag()", "test")])
+
+
+def test_a_theorem_that_is_not_a_progress_theorem_is_no_mode(tmp_path):
+    theory, kt = _kernel(tmp_path, ONCE, "once")
+    wa, wb = _modes(kt)
+    never_both = state_validity(kt, resolve_property(theory, parse_formula("not (do wa() & do wb())", "test")))
+    assert isinstance(never_both, Theorem)
+    with pytest.raises(RuleError, match="is not G"):
+        ranked_contract(kt, parse_term("q(1)"), [wb, never_both])
