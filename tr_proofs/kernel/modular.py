@@ -57,7 +57,8 @@ premises of P's rules for lists of length n are contracts of other
 procedures and of P on lists of length < n.
 
 What the theorem does not say: it does not prove H; each H is a premise,
-named in the theorem.  With H for every call, it gives regression for every
+named in the theorem (:mod:`tr_proofs.kernel.ranking` proves an H in one
+kernel theory, and :func:`instance_regression` then discharges it).  With H for every call, it gives regression for every
 rule that calls a procedure, for every list up to length N; it says nothing
 about lists longer than N (the symbolic lists have lengths 0 … N) and
 nothing about rules whose action is a primitive action (physics progress
