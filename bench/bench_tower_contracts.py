@@ -9,11 +9,13 @@ too), this runs what `tr-prove modular THEORY --procedure makeTower
 line per task: whether every rule 2 … 5 of every makeTower call on the
 chain is unconditional, how many contracts were proved, and the time.
 
-    python bench/bench_tower_contracts.py [--length N] [--limit K] [--timeout S]
+    python bench/bench_tower_contracts.py [--length N] [--start I] [--limit K] [--timeout S] [--unminimised]
 
-`--length N` takes the task lists of N blocks; `--limit K` the first K of
-them.  No figure here is compared with a floor: it is a census, not a
-performance claim.
+`--length N` takes the task lists of N blocks; `--start I` skips the first I
+of them and `--limit K` takes K.  `--unminimised` keeps Z3's unsat cores as
+they come (each theorem then names more assumptions than it needs; the
+deletion that minimises a core is most of the time).  No figure here is
+compared with a floor: it is a census, not a performance claim.
 """
 
 from __future__ import annotations
@@ -45,14 +47,16 @@ MEASURES = ("move_to_table(B): " + OFF_TABLE, "unpile(B): " + OFF_TABLE,
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--length", type=int, default=len(BLOCKS), help="blocks in each task list (default 4)")
-    ap.add_argument("--limit", type=int, default=0, help="only the first K task lists (default: all)")
+    ap.add_argument("--start", type=int, default=0, help="skip the first I task lists")
+    ap.add_argument("--limit", type=int, default=0, help="only K task lists (default: all)")
+    ap.add_argument("--unminimised", action="store_true", help="do not minimise the unsat cores")
     ap.add_argument("--timeout", type=float, default=60.0, help="Z3 timeout per query, seconds (default 60)")
     args = ap.parse_args()
     os.environ.setdefault("TR_PROOFS_NO_CACHE", "1")
     theory = load_theory(THEORY)
     measures = {s.procedure: s for s in (parse_measure(theory.program, m) for m in MEASURES)}
-    settings = SolverSettings(timeout=args.timeout)
-    tasks = list(itertools.permutations(BLOCKS, args.length))
+    settings = SolverSettings(timeout=args.timeout, minimise=not args.unminimised)
+    tasks = list(itertools.permutations(BLOCKS, args.length))[args.start:]
     if args.limit:
         tasks = tasks[:args.limit]
     total, every = time.time(), 0
