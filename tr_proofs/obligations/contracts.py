@@ -124,7 +124,7 @@ def action_modes(kt, settings: SolverSettings) -> dict:
     for t in enc.state(0).templates:
         if t.functor not in program.actions:
             continue
-        a = A.Compound(t.functor, tuple(t.args)) if t.args else A.Compound(t.functor, ())
+        a = A.Compound(t.functor, tuple(t.args))
         seen.setdefault(print_term(a), a)
     physics = [x.tag.strip("()") for x in kt.theory.assumptions if x.kind == "physics"]
     out = {}
@@ -135,7 +135,7 @@ def action_modes(kt, settings: SolverSettings) -> dict:
             out[shown] = dead_rule_regression(never, do)
             continue
         last = Failure(f"no physics assumption proves that {shown} ends")
-        for label in _preferred(physics, a, kt):
+        for label in _preferred(physics, a):
             r = physics_progress(kt, label, do, settings=settings)
             if isinstance(r, Theorem):
                 last = r
@@ -144,15 +144,11 @@ def action_modes(kt, settings: SolverSettings) -> dict:
     return out
 
 
-def _preferred(labels, action, kt):
-    """Physics labels, those whose text names the action's arguments first
-    (a search order only)."""
+def _preferred(labels, action):
+    """Physics labels, those whose name holds the action's arguments
+    (``p_lift_2`` for ``pickup(2)``) first: a search order only."""
     args = [print_term(x) for x in A.head_args(action)]
-
-    def score(label):
-        text = str(kt.theory.assumption(label).formula)
-        return -sum(1 for x in args if x in label.split("_") or f"'{x}'" in text)
-    return sorted(labels, key=score)
+    return sorted(labels, key=lambda label: -sum(1 for x in args if x in label.split("_")))
 
 
 def leaf_contract(kt, call: A.Term, modes: dict, measure: Sequence[L.Formula],
