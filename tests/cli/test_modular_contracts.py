@@ -52,6 +52,8 @@ def test_a_false_contract_leaves_the_rule_conditional(capsys, tmp_path):
     ("r(B): bel done(B)", "r is not a procedure"),
     ("q(B, C): bel done(B)", "q takes 1 parameters"),
     ("q(B): for Y: colour. bel done(Y)", "colour is not a type"),
+    ("q(B): F bel done(B)", "is temporal; a measure counts state formulas"),
+    ("q(B): bel nosuch(B)", "undefined percept or relation nosuch/1"),
 ])
 def test_bad_measures(capsys, tmp_path, spec, message):
     code, _out, err = run(capsys, tmp_path, ONCE, "--contracts", "--measure", spec)

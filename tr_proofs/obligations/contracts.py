@@ -100,7 +100,11 @@ def measure_for(theory, spec: Optional[MeasureSpec], call: A.Term) -> list:
         for extra in choices:
             names = {**values, **extra}
             ground = re.sub(r"\b[A-Z_][A-Za-z0-9_]*\b", lambda x: names.get(x.group(0), x.group(0)), text)
-            out.append(resolve_property(theory, parse_formula(ground, "--measure")))
+            f = resolve_property(theory, parse_formula(ground, "--measure"))
+            if L.is_temporal(f):
+                raise InputError.at(f.span if hasattr(f, "span") else None,
+                                    f"--measure: {ground.strip()!r} is temporal; a measure counts state formulas")
+            out.append(f)
     return out
 
 
