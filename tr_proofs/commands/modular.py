@@ -183,7 +183,8 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
         for e in contracts:
             if e["status"] == "proved":
                 th = outcome.contracts[e["call"]]
-                measure = e["note"].rsplit("measure: ", 1)[-1]
+                spec = measures.get(e["call"].split("(")[0])
+                measure = f"--measure '{spec.text}'" if spec is not None else "none"
                 out.print(f"contract {e['call']}: proved ({e['by']} over {len(th.premises)} modes; measure: {measure})")
             else:
                 out.print(f"contract {e['call']}: not proved: {e['reason']}")
