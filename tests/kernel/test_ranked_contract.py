@@ -9,7 +9,7 @@ once cleared, stays clear)."""
 import pytest
 
 from tr_proofs.diagnostics import RuleError, SoundnessError
-from tr_proofs.kernel.ranking import ranked_contract
+from tr_proofs.kernel.ranking import ranked_contract, ranked_progress
 from tr_proofs.kernel.rules import physics_progress, state_validity
 from tr_proofs.kernel.theorem import Theorem
 from tr_proofs.kernel.theory import KernelTheory
@@ -141,3 +141,22 @@ def test_a_theorem_that_is_not_a_progress_theorem_is_no_mode(tmp_path):
     assert isinstance(never_both, Theorem)
     with pytest.raises(RuleError, match="is not G"):
         ranked_contract(kt, parse_term("q(1)"), [wb, never_both])
+
+
+def test_ranked_progress_over_a_region(tmp_path):
+    # R = not bel done(1): the task p(1) keeps q(1) running, whose modes only go down (ONCE)
+    theory, kt = _kernel(tmp_path, ONCE, "once")
+    wa, wb = _modes(kt)
+    region = resolve_property(theory, parse_formula("not bel done(1)", "test"))
+    th = ranked_progress(kt, region, [wb, wa])
+    assert isinstance(th, Theorem), th
+    assert print_formula(th.formula) == "G(not bel done(1) => F bel done(1))"
+    assert not isinstance(ranked_progress(kt, region, [wa, wb]), Theorem)
+    # and where they alternate for ever, the same region does not end (CYCLE)
+    theory2, kt2 = _kernel(tmp_path, CYCLE, "cycle")
+    wa2, wb2 = _modes(kt2)
+    region2 = resolve_property(theory2, parse_formula("not bel done(1)", "test"))
+    r = ranked_progress(kt2, region2, [wb2, wa2])
+    assert not isinstance(r, Theorem) and "(rank)" in r.reason
+    with pytest.raises(RuleError):
+        ranked_progress(kt, parse_formula("F bel flag()", "test"), [wb, wa])

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tr_proofs.kernel.ranking import ranked_contract
+from tr_proofs.kernel.ranking import ranked_contract, ranked_progress
 from tr_proofs.kernel.oracle import SolverSettings
 from tr_proofs.kernel.rules import physics_progress
 from tr_proofs.kernel.theorem import Theorem
@@ -84,10 +84,18 @@ def test_unpile_meets_its_contract_and_not_in_a_world_that_puts_blocks_back(towe
     call = parse_term("unpile(2)")
     spec = parse_measure(theory.program, "unpile(B): " + OFF_TABLE)
     kt = KernelTheory.load(theory, call)
-    th = ranked_contract(kt, call, _modes(kt), measure_for(theory, spec, call), FAST)
+    modes = _modes(kt)
+    th = ranked_contract(kt, call, modes, measure_for(theory, spec, call), FAST)
     assert isinstance(th, Theorem) and "(w_still_5)" in th.labels, th
+    # rule 2 of unpile(2) (on(OnBlock, 2) ~> move_to_table(OnBlock)) regresses, with no Spacer
+    active = L.Active(call, 2)
+    reg = ranked_progress(kt, active, modes, measure_for(theory, spec, call), FAST)
+    assert isinstance(reg, Theorem) and reg.formula == L.Always(L.Implies(active, L.Eventually(L.Not(active))))
     # without w_still_5 block 5 may go back onto the pile on block 2 by itself, as often as it likes
     broken = load_theory(str(_world(tmp_path, drop="w_still_5")))
     kt2 = KernelTheory.load(broken, call)
-    r = ranked_contract(kt2, call, _modes(kt2), measure_for(broken, spec, call), FAST)
+    modes2 = _modes(kt2)
+    r = ranked_contract(kt2, call, modes2, measure_for(broken, spec, call), FAST)
     assert not isinstance(r, Theorem) and "(rank)" in r.reason and r.countermodel
+    r = ranked_progress(kt2, active, modes2, measure_for(broken, spec, call), FAST)
+    assert not isinstance(r, Theorem) and "(rank)" in r.reason

@@ -88,31 +88,71 @@ def ranked_contract(kt: KernelTheory, call: A.Term, progress: Sequence[Theorem],
     Z3's countermodel, or the encoding's restriction."""
     kt = kernel_theory(kt)
     program = kt.theory.program
-    name = A.call_key(call)[0]
-    info = program.procedures.get(name)
+    info = program.procedures.get(A.call_key(call)[0])
     if info is None or info.definition is None or not info.definition.rules:
         raise RuleError("ranked contract", f"{print_term(call)} is not a call of a procedure with rules")
     if not A.is_ground(call):
         raise RuleError("ranked contract", f"{print_term(call)} is not a ground call")
+    goal = callee_goal(program, call)
+    region = L.And(L.Do(call), L.Not(L.Bel(goal)))
+    done = _ranked(kt, region, f"{print_term(call)} is done and its goal not believed", progress, measure, settings)
+    if isinstance(done, Failure):
+        return done
+    checks, labels, note = done
+    return Theorem(_KERNEL, kt, contract_formula(call, goal), rule=f"ranked contract of {print_term(call)}",
+                   premises=tuple(progress), labels=labels, checks=checks, note=note)
+
+
+def ranked_progress(kt: KernelTheory, region: L.Formula, progress: Sequence[Theorem],
+                    measure: Sequence[L.Formula] = (),
+                    settings: SolverSettings = SolverSettings()) -> "Theorem | Failure":
+    """T, C ⊢ G(R ⇒ F ¬R) for a state formula R = ``region`` (with R =
+    active(C, j): the regression of rule j), by the same premises as the
+    ranked contract with R in the place of ``do D ∧ ¬bel g``::
+
+          T, C ⊢ G(Q_k ⇒ F ¬Q_k)   (k = 1 … K)
+          Cons(0) ⊨ R ⇒ Q_1 ∨ … ∨ Q_K                               (cover)
+          Cons(0..1) ⊨ R@0 ∧ R@1 ⇒ (m@1, k@1) ≤lex (m@0, k@0)       (rank)
+        ─────────────────────────────────────────────────  ranked progress
+          T, C ⊢ G(R ⇒ F ¬R)
+
+    Soundness: if R held at every s ≥ i, the module docstring's argument
+    (with R for the region) gives a mode Q_k that holds at every s ≥ p for
+    some p, against its progress theorem."""
+    kt = kernel_theory(kt)
+    if L.is_temporal(region):
+        raise RuleError("ranked progress", "the region R must be a state formula")
+    done = _ranked(kt, region, print_formula(region), progress, measure, settings)
+    if isinstance(done, Failure):
+        return done
+    checks, labels, note = done
+    statement = L.Always(L.Implies(region, L.Eventually(negate(region))))
+    return Theorem(_KERNEL, kt, statement, rule="ranked progress", premises=tuple(progress), labels=labels,
+                   checks=checks, note=note)
+
+
+def _ranked(kt: KernelTheory, region: L.Formula, shown: str, progress: Sequence[Theorem], measure: Sequence[L.Formula],
+            settings: SolverSettings):
+    """The (cover) and (rank) queries of both rules, over the region R:
+    (checks, labels, note) when both are unsat on an unrestricted encoding,
+    else the Failure."""
     if not progress:
         raise RuleError("ranked contract", "no progress premise: at least one mode is needed")
     modes = []
     for th in progress:
-        if th.origin is not kt:
+        if not isinstance(th, Theorem) or th.origin is not kt:
             raise SoundnessError("a progress premise is about another theory or task (another KernelTheory)")
         modes.append(progress_mode(th))
     for f in measure:
         if L.is_temporal(f):
             raise RuleError("ranked contract", f"the measure's formula {print_formula(f)} is temporal")
-    goal = callee_goal(program, call)
-    statement = contract_formula(call, goal)
     encoding = kt.encoding()
     te = TraceEncoder(encoding)
     checks: list[Check] = []
     labels: list[str] = []
 
-    def region(i: int) -> z3.BoolRef:
-        return z3.And(encoding.state_formula(L.Do(call), i, {}), z3.Not(encoding.state_formula(L.Bel(goal), i, {})))
+    def inside(i: int) -> z3.BoolRef:
+        return encoding.state_formula(region, i, {})
 
     def rank(i: int) -> tuple[z3.ArithRef, z3.ArithRef]:
         m = z3.Sum([z3.If(encoding.state_formula(f, i, {}), 1, 0) for f in measure]) if measure else z3.IntVal(0)
@@ -129,20 +169,18 @@ def ranked_contract(kt: KernelTheory, call: A.Term, progress: Sequence[Theorem],
         labels.extend(x for x in v.labels_used if x not in labels)
         return None
 
-    shown = print_term(call)
-    q = SolverQuery(f"(cover) while {shown} is done and its goal not believed, one of its {len(modes)} modes holds")
+    q = SolverQuery(f"(cover) while {shown}, one of its {len(modes)} modes holds")
     te.add_state(q, 0)
-    q.goal.append(z3.And(region(0), *[z3.Not(encoding.state_formula(f, 0, {})) for f in modes]))
+    q.goal.append(z3.And(inside(0), *[z3.Not(encoding.state_formula(f, 0, {})) for f in modes]))
     failed = need(q)
     if failed:
         return failed
-    q = SolverQuery(f"(rank) from one state to the next while {shown} is done and its goal not believed, "
-                    f"(measure, mode) does not go up")
+    q = SolverQuery(f"(rank) from one state to the next while {shown}, (measure, mode) does not go up")
     te.add_state(q, 0)
     te.add_state(q, 1)
     te.add_transition(q, 0, 1)
     (m0, k0), (m1, k1) = rank(0), rank(1)
-    q.goal.append(z3.And(region(0), region(1), z3.Not(z3.Or(m1 < m0, z3.And(m1 == m0, k1 <= k0)))))
+    q.goal.append(z3.And(inside(0), inside(1), z3.Not(z3.Or(m1 < m0, z3.And(m1 == m0, k1 <= k0)))))
     failed = need(q)
     if failed:
         return failed
@@ -151,5 +189,4 @@ def ranked_contract(kt: KernelTheory, call: A.Term, progress: Sequence[Theorem],
         return Failure(bounded, None, checks, bounded=True)
     note = (f"modes (in rank order): {', '.join(print_formula(f) for f in modes)}; measure: "
             + (f"how many of {', '.join(print_formula(f) for f in measure)} hold" if measure else "none"))
-    return Theorem(_KERNEL, kt, statement, rule=f"ranked contract of {shown}", premises=tuple(progress),
-                   labels=_with_bounds(encoding, labels), checks=tuple(checks), note=note)
+    return tuple(checks), _with_bounds(encoding, labels), note
