@@ -153,6 +153,14 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
             else:
                 row.update(status="unproved", reason=th.reason if hasattr(th, "reason") else str(th))
             rows.append(row)
+    leaf_rows = []
+    for (shown, j), th in outcome.leaf_rules.items():
+        row = {"call": shown, "rule": j, "status": "proved" if good(th) else "unproved"}
+        if good(th):
+            row.update(statement=print_formula(th.formula), by=th.rule, assumptions_used=list(th.labels))
+        else:
+            row.update(reason=th.reason)
+        leaf_rows.append(row)
     contracts = []
     for shown, th in outcome.contracts.items():
         entry = {"call": shown, "status": "proved" if good(th) else "unproved"}
@@ -173,7 +181,7 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
                   "vacuity": {"status": vacuity.status, "method": vacuity.method, "labels": list(vacuity.labels)},
                   "measures": [m.text for m in measures.values()],
                   "rules": [_json(j, status, r) for j, status, r in results],
-                  "instances": rows, "contracts": contracts})
+                  "instances": rows, "contracts": contracts, "callee_rules": leaf_rows})
     else:
         out.print(f"{theory.path}: task {print_term(task)}: the rules of every {args.procedure} call on its chain, "
                   f"with the callees' contracts proved (lists of 0 to {args.max_length} items)")
@@ -193,6 +201,11 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
                 out.print(f"rule {r['rule']} of {r['call']}: proved, unconditional ({r['by']})")
             else:
                 out.print(f"rule {r['rule']} of {r['call']}: not proved: {r['reason']}")
+        for r in leaf_rows:
+            if r["status"] == "proved":
+                out.print(f"callee rule {r['rule']} of {r['call']}: proved ({r['by']})")
+            else:
+                out.print(f"callee rule {r['rule']} of {r['call']}: not proved: {r['reason']}")
         labels = list(dict.fromkeys(x for r in rows if r["unconditional"] for x in r["assumptions_used"]))
         out.print(f"assumptions used: {', '.join(labels) or 'none'}")
         trace = {"proved": "yes", "refuted": "no: the assumptions conflict, every theorem above is vacuous",

@@ -34,6 +34,12 @@ well-founded) order, so they are constant from some p on: k@s = k* for every
 s ≥ p, so Q_{k*} holds at every s ≥ p.  The progress premise for k* gives,
 at p, some s ≥ p with ¬Q_{k*}: a contradiction.  So F bel g from i.
 
+:func:`ranked_progress` is the same rule with any state formula R in the
+place of ``do D ∧ ¬bel g``, concluding G(R ⇒ F ¬R): with R = active(C, j)
+it proves a calling rule's regression with no Spacer (rule 2 of
+``unpile(2)``, whose call depends on the store, is out of the modular rule's
+reach).
+
 In the tower world the measure is "how many blocks are off the table" and
 the modes are the arm's actions, put_on_table first, pickup last: a put-down
 onto the table lowers m; a pickup keeps m and is followed by a put-down

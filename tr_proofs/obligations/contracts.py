@@ -31,7 +31,7 @@ from typing import Optional, Sequence
 from ..diagnostics import InputError, RuleError
 from ..kernel.modular import ModularTheorem, callee_goal_regression, instance_regression, rule_calls
 from ..kernel.oracle import SolverSettings
-from ..kernel.ranking import ranked_contract
+from ..kernel.ranking import ranked_contract, ranked_progress
 from ..kernel.rules import Failure, dead_rule_regression, physics_progress, state_validity
 from ..kernel.theorem import Theorem
 from ..lang import ast as A
@@ -116,6 +116,7 @@ class Outcome:
     regressions: dict = field(default_factory=dict)    # (printed call, rule) -> Theorem | Failure | str
     modular: dict = field(default_factory=dict)        # rule -> ModularTheorem | Failure
     modes: dict = field(default_factory=dict)          # printed action -> Theorem | Failure
+    leaf_rules: dict = field(default_factory=dict)     # (printed leaf call, rule) -> Theorem | Failure
 
 
 def action_modes(kt, settings: SolverSettings) -> dict:
@@ -212,6 +213,17 @@ def unconditional(kt, procedure: str, max_length: int, measures: dict,
                 outcome.contracts[key] = leaf_contract(kt, d, outcome.modes, measure_for(kt.theory, spec, d), settings)
         return outcome.contracts[key]
 
+    def leaf_rules(d: A.Term, th: Theorem) -> None:
+        """The calling rules of a leaf call whose contract is proved: ranked
+        progress over the same modes, in the order its contract used."""
+        leaf = program.procedures[A.call_key(d)[0]].definition
+        measure = measure_for(kt.theory, measures.get(A.call_key(d)[0]), d)
+        for j in range(2, len(leaf.rules) + 1):
+            act = leaf.rules[j - 1].action
+            if act is None or len(act.items) != 1 or A.call_key(act.items[0])[0] not in program.procedures:
+                continue
+            outcome.leaf_rules[(print_term(d), j)] = ranked_progress(kt, L.Active(d, j), th.premises, measure, settings)
+
     for call in reversed(chain_calls(program, kt.task, procedure)):
         params = {p.name: a for p, a in zip(proc.params, A.head_args(call)) if isinstance(p, A.Var)}
         for j, mt in outcome.modular.items():
@@ -242,6 +254,9 @@ def unconditional(kt, procedure: str, max_length: int, measures: dict,
                     outcome.regressions[key] = dead_rule_regression(dead, active)
                 elif key not in outcome.regressions:
                     outcome.regressions[key] = Failure(f"rule {j} does not call a procedure: outside this strategy")
+        for key, th in list(outcome.contracts.items()):
+            if isinstance(th, Theorem) and key.split("(")[0] != procedure and not any(k[0] == key for k in outcome.leaf_rules):
+                leaf_rules(th_call(th), th)
         progress = [outcome.regressions[(print_term(call), j)] for j in range(2, len(proc.rules) + 1)]
         progress = [th for th in progress if isinstance(th, Theorem)]
         if progress:
@@ -250,3 +265,8 @@ def unconditional(kt, procedure: str, max_length: int, measures: dict,
         else:
             outcome.contracts[print_term(call)] = Failure("no rule's regression is proved")
     return outcome
+
+
+def th_call(contract: Theorem) -> A.Term:
+    """D of a contract theorem G((do D W bel g) ⇒ F bel g)."""
+    return contract.formula.arg.left.left.action
