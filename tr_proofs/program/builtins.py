@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from ..lang import ast as A
+from ..syntax.astcache import cached as cached_tree
 from ..syntax.parser import parse_program
 
 #: Built-in type names and the number of type arguments each takes
@@ -148,7 +149,8 @@ class Builtin:
 
 
 def _parse(text: str, hook: bool = False) -> dict[str, Builtin]:
-    module = parse_program(text, "<builtins>")
+    # parsed once, then read back from the cache (syntax/astcache.py)
+    module = cached_tree(text, "<builtins>", "program", A.Module, lambda: parse_program(text, "<builtins>"))
     table: dict[str, Builtin] = {}
     for item in module.items:
         if not isinstance(item, A.Declaration):

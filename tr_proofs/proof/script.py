@@ -17,6 +17,7 @@ from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
 from ..lang import formula as L
 from ..syntax import parser as P
+from ..syntax.astcache import cached as cached_tree
 
 
 @dataclass(frozen=True)
@@ -287,4 +288,5 @@ def parse_script_file(path: str) -> ProofScript:
     source = P.read_source(path, (".trp",))
     if not source.text.strip():
         raise InputError(Diagnostic("error", "the file is empty", Span.point(source, 1, 1)))
-    return parse_script_text(source.text, path)
+    # an unchanged script's tree is read back, not parsed again (syntax/astcache.py)
+    return cached_tree(source.text, path, "proof_script", ProofScript, lambda: parse_script_text(source.text, path))

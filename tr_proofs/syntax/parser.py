@@ -22,6 +22,7 @@ from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
 from ..lang.arithmetic import COMPUTED_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from ..lang import formula as L
+from .astcache import cached as cached_tree
 from .tables import lalr_parser, lexer_patterns
 
 START_SYMBOLS = ("program", "theory", "formula_top", "term_top")
@@ -1528,8 +1529,12 @@ def parse_module_file(path: str) -> A.Module:
     if not source.text.strip():
         raise InputError(Diagnostic("error", "the file is empty", Span.point(source, 1, 1)))
     start = "theory" if path.endswith(".tr") else "program"
-    items = parse_source(source, start)
-    return A.Module(path, items, span=Span(source, 1, 1, 1, 1))
+
+    def build() -> A.Module:
+        return A.Module(path, parse_source(source, start), span=Span(source, 1, 1, 1, 1))
+
+    # an unchanged file's tree is read back, not parsed again (astcache.py)
+    return cached_tree(source.text, path, start, A.Module, build)
 
 
 def parse_formula(text: str, path: str = "<formula>") -> L.Formula:
