@@ -1,8 +1,9 @@
 """Commands that need no solver do not load one: `tr-prove --help` imports
 neither z3, sympy, lark nor the syntax trees (the command modules it imports
 for their arguments import those inside their run functions), and `lint`
-imports lark and the syntax trees but not z3 or sympy (each is a second or so
-of start-up on a loaded machine)."""
+imports the syntax trees but not z3 or sympy (each is a second or so
+of start-up on a loaded machine), and lark only when the theory has not been
+parsed before (syntax/astcache.py keeps the trees of unchanged files)."""
 
 from __future__ import annotations
 
@@ -25,8 +26,10 @@ sys.__stdout__.write("\\n" + json.dumps(sorted(m for m in ("z3", "sympy", "lark"
 """
 
 
-def loaded(*args: str) -> list[str]:
+def loaded(*args: str, cache_dir=None) -> list[str]:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    if cache_dir is not None:
+        env["TR_PROOFS_CACHE_DIR"] = str(cache_dir)
     done = subprocess.run([sys.executable, "-c", PROBE, *args], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -35,5 +38,15 @@ def test_help_loads_no_solver_no_parser_and_no_syntax_trees():
     assert loaded("--help") == []
 
 
-def test_lint_loads_the_parser_but_no_solver():
-    assert loaded("lint", "theories/bottle_robot.tr") == ["lark", "tr_proofs.lang.ast"]
+def test_lint_loads_the_parser_but_no_solver(tmp_path):
+    # a theory never parsed before: lark parses it (and its tree is kept)
+    assert loaded("lint", "theories/bottle_robot.tr", cache_dir=tmp_path) == ["lark", "tr_proofs.lang.ast"]
+    # the same theory again: its tree is read back, and lark is not even imported
+    assert loaded("lint", "theories/bottle_robot.tr", cache_dir=tmp_path) == ["tr_proofs.lang.ast"]
+
+
+def test_a_proof_script_checked_again_does_not_import_lark(tmp_path):
+    # conftest.py sets TR_PROOFS_NO_CACHE=1: the kernel checks every step, only the parse is read back
+    assert os.environ.get("TR_PROOFS_NO_CACHE") == "1"
+    assert "lark" in loaded("proofs/turn_regression.trp", cache_dir=tmp_path)
+    assert "lark" not in loaded("proofs/turn_regression.trp", cache_dir=tmp_path)

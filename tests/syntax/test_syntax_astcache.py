@@ -56,9 +56,9 @@ def theory_file(tmp_path: Path, text: str = THEORY, name: str = "robot.tr") -> s
 
 def test_an_unchanged_file_is_read_back_not_parsed(tmp_path, cache, parses):
     path = theory_file(tmp_path)
-    first = P.parse_module_file(path)
+    first = astcache.parse_module_file(path)
     assert parses == [path] and len(entries(cache)) == 1
-    second = P.parse_module_file(path)
+    second = astcache.parse_module_file(path)
     assert parses == [path]  # not parsed again
     assert second == first and second.items == first.items
     assert second.span.source.text == THEORY and second.span.source.path == path
@@ -66,10 +66,10 @@ def test_an_unchanged_file_is_read_back_not_parsed(tmp_path, cache, parses):
 
 def test_an_edited_file_is_parsed_again_and_replaces_its_entry(tmp_path, cache, parses):
     path = theory_file(tmp_path)
-    P.parse_module_file(path)
+    astcache.parse_module_file(path)
     edited = THEORY.replace("init", "init ", 1) + "\n% an edit\n"
     Path(path).write_text(edited, encoding="utf-8")
-    tree = P.parse_module_file(path)
+    tree = astcache.parse_module_file(path)
     assert len(parses) == 2
     assert tree.span.source.text == edited
     assert len(entries(cache)) == 1  # the edited file's entry replaced the old one
@@ -79,12 +79,12 @@ def test_an_entry_kept_for_other_text_at_the_same_path_is_not_used(tmp_path, cac
     """A stale entry: a valid file (header, checksum, owner) whose key is that
     of another text; the tree in it must never be given for this text."""
     path = theory_file(tmp_path)
-    other = P.parse_module_file(theory_file(tmp_path, THEORY.replace("bottle", "cup"), "other.tr"))
+    other = astcache.parse_module_file(theory_file(tmp_path, THEORY.replace("bottle", "cup"), "other.tr"))
     text = (REPO / "theories" / "bottle_robot.tr").read_text(encoding="utf-8")
     where = astcache.entry_path(text, path, "theory")
     stale_key = astcache.entry_key(text + "% older\n", path, "theory")
     diskcache.write_checked(where, astcache.FORMAT, stale_key, pickle.dumps(other))
-    tree = P.parse_module_file(path)
+    tree = astcache.parse_module_file(path)
     assert "cup" not in repr(tree.items) and tree.span.source.text == text
     assert len(parses) == 2
 
@@ -93,16 +93,16 @@ def test_a_forged_entry_under_the_right_key_is_what_is_read(tmp_path, cache):
     """The converse, showing the test above could fail: an entry under the
     right key is read back as it is (so only the key guards it)."""
     path = theory_file(tmp_path)
-    other = P.parse_module_file(theory_file(tmp_path, THEORY.replace("bottle", "cup"), "other.tr"))
+    other = astcache.parse_module_file(theory_file(tmp_path, THEORY.replace("bottle", "cup"), "other.tr"))
     where = astcache.entry_path(THEORY, path, "theory")
     diskcache.write_checked(where, astcache.FORMAT, astcache.entry_key(THEORY, path, "theory"), pickle.dumps(other))
-    assert "cup" in repr(P.parse_module_file(path).items)
+    assert "cup" in repr(astcache.parse_module_file(path).items)
 
 
 @pytest.mark.parametrize("damage", ["flip a payload byte", "truncate", "garbage payload", "another kind", "another format"])
 def test_a_corrupt_or_ill_typed_entry_is_rebuilt_never_used(tmp_path, cache, parses, damage):
     path = theory_file(tmp_path)
-    fresh = P.parse_module_file(path)
+    fresh = astcache.parse_module_file(path)
     (where,) = entries(cache)
     key = astcache.entry_key(THEORY, path, "theory")
     data = where.read_bytes()
@@ -117,7 +117,7 @@ def test_a_corrupt_or_ill_typed_entry_is_rebuilt_never_used(tmp_path, cache, par
         diskcache.write_checked(str(where), astcache.FORMAT, key, pickle.dumps({"items": fresh.items}))
     else:
         diskcache.write_checked(str(where), b"tr-proofs-ast 0", key, pickle.dumps(fresh))
-    tree = P.parse_module_file(path)
+    tree = astcache.parse_module_file(path)
     assert len(parses) == 2  # parsed again
     assert tree == fresh and type(tree) is A.Module
     assert astcache._read(str(where), key, A.Module) == fresh  # and the entry rewritten, valid
@@ -125,9 +125,9 @@ def test_a_corrupt_or_ill_typed_entry_is_rebuilt_never_used(tmp_path, cache, par
 
 def test_changed_code_misses(tmp_path, cache, parses, monkeypatch):
     path = theory_file(tmp_path)
-    P.parse_module_file(path)
+    astcache.parse_module_file(path)
     monkeypatch.setattr(astcache, "code_fingerprint", lambda: "0" * 64)
-    P.parse_module_file(path)
+    astcache.parse_module_file(path)
     assert len(parses) == 2
 
 
@@ -136,9 +136,9 @@ def test_the_fingerprint_reads_every_module_that_builds_a_tree(tmp_path):
     the fingerprint (but the cache's own file layout, which builds nothing)."""
     code = (
         "import sys\n"
-        "from tr_proofs.syntax import parser as P\n"
+        "from tr_proofs.syntax import astcache\n"
         "from tr_proofs.proof import script as S\n"
-        "P.parse_module_file('theories/bottle_robot.tr')\n"
+        "astcache.parse_module_file('theories/bottle_robot.tr')\n"
         "S.parse_script_file('proofs/turn_regression.trp')\n"
         "print('\\n'.join(m.__file__ for n, m in sys.modules.items() if n.startswith('tr_proofs')))\n"
     )
@@ -175,7 +175,7 @@ def test_a_syntax_error_is_never_kept(tmp_path, cache, parses):
     messages = []
     for _ in range(2):
         with pytest.raises(InputError) as err:
-            P.parse_module_file(path)
+            astcache.parse_module_file(path)
         messages.append(str(err.value))
     assert len(parses) == 2 and messages[0] == messages[1]
     assert entries(cache) == []
@@ -186,7 +186,7 @@ def test_an_unwritable_cache_directory_only_costs_the_parse(tmp_path, monkeypatc
     blocker.write_text("not a directory")
     monkeypatch.setenv("TR_PROOFS_CACHE_DIR", str(blocker / "cache"))
     path = theory_file(tmp_path)
-    assert P.parse_module_file(path) == P.parse_module_file(path)
+    assert astcache.parse_module_file(path) == astcache.parse_module_file(path)
     assert len(parses) == 2
 
 
@@ -194,7 +194,7 @@ def test_the_least_recently_used_entries_are_removed(tmp_path, cache, monkeypatc
     monkeypatch.setattr(astcache, "MAX_ENTRIES", 2)
     paths = [theory_file(tmp_path, THEORY, f"t{i}.tr") for i in range(3)]
     for p in paths:
-        P.parse_module_file(p)
+        astcache.parse_module_file(p)
     kept = entries(cache)
     assert len(kept) == 2
     assert not os.path.exists(astcache.entry_path(THEORY, paths[0], "theory"))
@@ -220,8 +220,8 @@ def test_a_script_read_back_is_the_script_parsed(tmp_path, cache, monkeypatch, n
 @pytest.mark.parametrize("name", sorted(p.name for p in (REPO / "theories").glob("*.tr")))
 def test_a_theory_read_back_is_the_theory_parsed(cache, parses, name):
     path = os.path.relpath(REPO / "theories" / name)
-    fresh = P.parse_module_file(path)
-    kept = P.parse_module_file(path)
+    fresh = astcache.parse_module_file(path)
+    kept = astcache.parse_module_file(path)
     assert len(parses) == 1
     assert kept == fresh and kept.items == fresh.items
     assert repr(kept.items) == repr(fresh.items)

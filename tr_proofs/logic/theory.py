@@ -20,7 +20,7 @@ from ..diagnostics import Diagnostic, DiagnosticSink, InputError, Span
 from ..lang import ast as A
 from ..program.check import check_program
 from ..program.model import Program, build_program
-from ..syntax.parser import parse_module_file
+from ..syntax.astcache import parse_module_file
 from ..lang import formula as L
 from .resolve import Assumption, resolve_theory, word_span  # noqa: F401 - Assumption and word_span are used through this module
 

@@ -24,7 +24,6 @@ from ..lang.printer import print_term
 from ..runtime.store import check_percept_fact
 from ..runtime.terms import is_ground
 from ..runtime.types import value_has_type
-from ..syntax.parser import parse_source
 from .log import RawStep, located
 
 #: how many entries a cache keeps before it starts afresh
@@ -104,6 +103,8 @@ class Decoder:
 
     def _parse(self, step: RawStep, text: str, what: str) -> A.Term:
         try:
+            from ..syntax.parser import parse_source
+
             return parse_source(Source(self.path, text), "term_top")
         except InputError as exc:
             d = exc.diagnostics[0]

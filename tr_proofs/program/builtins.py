@@ -37,7 +37,6 @@ from typing import Optional
 
 from ..lang import ast as A
 from ..syntax.astcache import cached as cached_tree
-from ..syntax.parser import parse_program
 
 #: Built-in type names and the number of type arguments each takes
 #: (the manual's section 5.2, plus the TeleoR types of percept and action terms).
@@ -149,8 +148,13 @@ class Builtin:
 
 
 def _parse(text: str, hook: bool = False) -> dict[str, Builtin]:
+    def build() -> A.Module:
+        from ..syntax.parser import parse_program  # the parser, only when the cache misses
+
+        return parse_program(text, "<builtins>")
+
     # parsed once, then read back from the cache (syntax/astcache.py)
-    module = cached_tree(text, "<builtins>", "program", A.Module, lambda: parse_program(text, "<builtins>"))
+    module = cached_tree(text, "<builtins>", "program", A.Module, build)
     table: dict[str, Builtin] = {}
     for item in module.items:
         if not isinstance(item, A.Declaration):

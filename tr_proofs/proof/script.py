@@ -1,4 +1,5 @@
-"""Proof scripts (``.trp``): their AST and parser.
+"""Proof scripts (``.trp``): their parser (the AST is :mod:`.script_tree`, the
+transformer :mod:`.script_syntax`, imported only when a script is parsed).
 
 The grammar is ``tr_proofs/syntax/proof.lark``, appended to the TeleoR
 grammar, so formulas, labels and terms are the theory files' own.  Every node
@@ -7,273 +8,22 @@ keeps its span, so that a failing step is reported at its line.
 
 from __future__ import annotations
 
-import os
-from dataclasses import dataclass, field
-from typing import Optional, Union
-
-from lark.exceptions import UnexpectedInput
-
 from ..diagnostics import Diagnostic, InputError, Source, Span
-from ..lang import ast as A
-from ..lang import formula as L
-from ..syntax import parser as P
 from ..syntax.astcache import cached as cached_tree
+from ..syntax.sources import START_SYMBOLS, read_source
+from .script_tree import (MAX_POSITION_DIGITS, Definition, FactSpec, Justification, PosSpec, ProofScript,  # noqa: F401
+                          ScriptImport, Step, TheoremSpec)
 
 
-@dataclass(frozen=True)
-class PosSpec:
-    """A position as written: ``i``, ``i+1``, ``0``, ``e(i)``, ``e'(i+1)``."""
-
-    env: Optional[str]  # None (a state), "pre" (ε) or "post" (ε′)
-    index: Optional[str]
-    offset: int
-    span: Optional[Span] = field(default=None, compare=False)
-
-    def __str__(self) -> str:
-        base = self.index if self.index is not None else str(self.offset)
-        if self.index is not None and self.offset:
-            base += f"+{self.offset}"
-        if self.env is None:
-            return base
-        return ("e'" if self.env == "post" else "e") + f"({base})"
-
-
-@dataclass(frozen=True)
-class FactSpec:
-    formula: L.Formula
-    positions: tuple[PosSpec, ...]
-    span: Optional[Span] = field(default=None, compare=False)
-
-
-@dataclass(frozen=True)
-class Justification:
-    kind: str  # "by" | "from" | "auto"
-    labels: tuple[str, ...] = ()
-    names: tuple[str, ...] = ()
-    span: Optional[Span] = field(default=None, compare=False)
-
-
-@dataclass(frozen=True)
-class Step:
-    kind: str  # fix assume have show cases case obtain induction contradiction sorry auto
-    span: Optional[Span]
-    name: Optional[str] = None  # fix: index; assume/have/case: hypothesis; obtain: index
-    fact: Optional[FactSpec] = None
-    justification: Optional[Justification] = None
-    block: Optional[tuple["Step", ...]] = None
-    block_end: Optional[Span] = None
-    formula: Optional[L.Formula] = None  # cases
-    position: Optional[PosSpec] = None  # cases
-    names: tuple[str, ...] = ()  # obtain: (hypothesis, from); contradiction: the two facts
-
-
-@dataclass(frozen=True)
-class Definition:
-    name: str
-    formula: L.Formula
-    span: Optional[Span]
-
-
-@dataclass(frozen=True)
-class TheoremSpec:
-    kind: str
-    name: str
-    statement: L.Formula
-    steps: tuple[Step, ...]
-    span: Optional[Span]
-    end: Optional[Span]
-
-
-@dataclass(frozen=True)
-class ScriptImport:
-    """``import "other.trp"``: the path as written, relative to the script."""
-
-    path: str
-    span: Optional[Span]
-
-
-@dataclass(frozen=True)
-class ProofScript:
-    path: str
-    theory_path: str  # as written
-    theory_span: Optional[Span]
-    task: Optional[A.Term]
-    items: tuple[Union[Definition, TheoremSpec], ...]
-    source: Source
-    imports: tuple[ScriptImport, ...] = ()
-
-    def import_file(self, imp: ScriptImport) -> str:
-        return os.path.normpath(os.path.join(os.path.dirname(self.path), imp.path))
-
-    @property
-    def theory_file(self) -> str:
-        return os.path.normpath(os.path.join(os.path.dirname(self.path), self.theory_path))
-
-
-def _kw_end(source: Source, meta) -> Optional[Span]:
-    """The span of a block's closing ``qed``."""
-    if meta is None or getattr(meta, "empty", True):
-        return None
-    return Span(source, meta.end_line, max(1, meta.end_column - 3), meta.end_line, meta.end_column)
-
-
-from lark import v_args  # noqa: E402
-
-#: the most digits of a state number or offset in a proof position
-MAX_POSITION_DIGITS = 18
-
-
-@v_args(meta=True, inline=True)
-class ScriptToAst(P.ToAst):
-    extra_grammar = "proof.lark"
-
-    def proof_script(self, meta, path, *rest):
-        task = None
-        items = []
-        imports = []
-        for r in rest:
-            if isinstance(r, _Task):
-                task = r.term
-            elif isinstance(r, ScriptImport):
-                imports.append(r)
-            else:
-                items.append(r)
-        text = str(path)[1:-1]
-        return (text, Span(self.source, path.line, path.column, path.end_line or path.line, path.end_column or path.column), task,
-                tuple(items), tuple(imports))
-
-    def p_import(self, meta, path):
-        return ScriptImport(str(path)[1:-1], self._s(meta))
-
-    def p_task(self, meta, term):
-        return _Task(term)
-
-    def p_define(self, meta, name, formula):
-        self._declares(name, "a definition")
-        return Definition(P.atom_name(name), formula, self._s(meta))
-
-    def p_kind(self, meta, tok):
-        return str(tok)
-
-    def p_theorem(self, meta, kind, name, statement, block):
-        self._declares(name, f"a {kind}")
-        steps, end = block
-        return TheoremSpec(kind, P.atom_name(name), statement, steps, self._s(meta), end)
-
-    def p_block(self, meta, *steps):
-        return (tuple(steps), _kw_end(self.source, meta))
-
-    # -- steps
-    def s_fix(self, meta, name):
-        self._declares(name, "a state", extra="")
-        return Step("fix", self._s(meta), name=str(name))
-
-    def s_assume(self, meta, name, fact):
-        self._declares(name, "an assumed fact", extra="")
-        return Step("assume", self._s(meta), name=str(name), fact=fact)
-
-    def _with_block(self, kind, meta, name, fact, rest):
-        just = block = end = None
-        for r in rest:
-            if isinstance(r, Justification):
-                just = r
-            elif isinstance(r, tuple):
-                block, end = r
-        return Step(kind, self._s(meta), name=name, fact=fact, justification=just, block=block, block_end=end)
-
-    def s_have(self, meta, name, fact, *rest):
-        self._declares(name, "a fact", extra="")
-        return self._with_block("have", meta, str(name), fact, rest)
-
-    def s_show(self, meta, fact, *rest):
-        return self._with_block("show", meta, None, fact, rest)
-
-    def s_cases(self, meta, formula, pos):
-        return Step("cases", self._s(meta), formula=formula, position=pos)
-
-    def s_case(self, meta, name):
-        return Step("case", self._s(meta), name=str(name))
-
-    def s_obtain(self, meta, index, name, fact, source):
-        self._declares(index, "a state", extra="")
-        self._declares(name, "a fact", extra="")
-        return Step("obtain", self._s(meta), name=str(index), fact=fact, names=(str(name), str(source)))
-
-    def s_induction(self, meta):
-        return Step("induction", self._s(meta))
-
-    def s_contradiction(self, meta, a, b):
-        return Step("contradiction", self._s(meta), names=(str(a), str(b)))
-
-    def s_sorry(self, meta):
-        return Step("sorry", self._s(meta))
-
-    def s_auto(self, meta):
-        return Step("auto", self._s(meta))
-
-    # -- facts and positions
-    def _index(self, meta, tok) -> int:
-        """A state number or offset; past :data:`MAX_POSITION_DIGITS` digits it
-        is an error (Python would refuse the conversion anyway)."""
-        text = str(tok)
-        if len(text.lstrip("+-")) > MAX_POSITION_DIGITS:
-            raise P._Reject(self._s(meta), f"a position of {len(text)} digits: at most {MAX_POSITION_DIGITS} are read",
-                            "a proof names states by i, i + 1, e(i) and e'(i)")
-        return int(text)
-
-    def p_fact(self, meta, formula, *positions):
-        return FactSpec(formula, tuple(positions), self._s(meta))
-
-    def pos_state(self, meta, name, offset=None):
-        return PosSpec(None, str(name), self._index(meta, offset) if offset is not None else 0, self._s(meta))
-
-    def pos_absolute(self, meta, n):
-        return PosSpec(None, None, self._index(meta, n), self._s(meta))
-
-    def pos_env(self, meta, which, base):
-        index, offset = base
-        return PosSpec(which, index, offset, self._s(meta))
-
-    def env_pre(self, meta):
-        return "pre"
-
-    def env_post(self, meta, tok=None):
-        if tok is not None and str(tok) != "e'":
-            raise P._Reject(self._s(meta), f"unknown position {tok}(...)", "positions are i, i+1, e(i) (ε_i) and e'(i) (ε′_i)")
-        return "post"
-
-    def base_index(self, meta, name, offset=None):
-        return (str(name), self._index(meta, offset) if offset is not None else 0)
-
-    def base_absolute(self, meta, n):
-        return (None, self._index(meta, n))
-
-    # -- justifications
-    def just_by(self, meta, labels, names=()):
-        return Justification("by", labels, names, self._s(meta))
-
-    def just_from(self, meta, names, labels=()):
-        return Justification("from", labels, names, self._s(meta))
-
-    def just_auto(self, meta):
-        return Justification("auto", span=self._s(meta))
-
-    def p_labels(self, meta, *labels):
-        return tuple(f"({x})" for x in labels)
-
-    def p_names(self, meta, *names):
-        return tuple(str(n) for n in names)
-
-
-class _Task:
-    def __init__(self, term):
-        self.term = term
-
-
-STARTS = P.START_SYMBOLS + ("proof_script",)
+STARTS = START_SYMBOLS + ("proof_script",)
 
 
 def parse_script_text(text: str, path: str = "<script>") -> ProofScript:
+    from lark.exceptions import UnexpectedInput
+
+    from ..syntax import parser as P
+    from .script_syntax import ScriptToAst
+
     source = Source(path, text)
     parser = P.lark_parser("proof.lark", STARTS)
     try:
@@ -285,7 +35,7 @@ def parse_script_text(text: str, path: str = "<script>") -> ProofScript:
 
 
 def parse_script_file(path: str) -> ProofScript:
-    source = P.read_source(path, (".trp",))
+    source = read_source(path, (".trp",))
     if not source.text.strip():
         raise InputError(Diagnostic("error", "the file is empty", Span.point(source, 1, 1)))
     # an unchanged script's tree is read back, not parsed again (syntax/astcache.py)

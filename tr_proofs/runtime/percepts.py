@@ -40,7 +40,7 @@ from ..diagnostics import Diagnostic, InputError, Source, Span
 from ..lang import ast as A
 from ..program.model import Program
 from ..lang.printer import print_term
-from ..syntax.parser import parse_source, read_source
+from ..syntax.sources import read_source
 from .evaluate import time_text
 from .store import check_percept_fact
 from .terms import is_ground
@@ -207,6 +207,8 @@ def _read_time(text: str) -> Optional[Fraction]:
 
 def _parse_batch(source: Source, number: int, line: str) -> tuple[A.Term, ...]:
     # Parse the line where it stands, so spans (and the caret) point into the file.
+    from ..syntax.parser import parse_source
+
     padded = Source(source.path, "\n" * (number - 1) + line)
     term = parse_source(padded, "term_top")
     # Re-home the spans on the real file so messages show the right source line.

@@ -44,9 +44,11 @@ import hashlib
 import os
 import pickle
 import sys
-from typing import Callable, Optional, TypeVar
+from typing import Callable, TypeVar
 
 from ..diskcache import cache_dir, read_checked, write_checked
+from ..lang import ast as A
+from .sources import read_module_source
 
 #: bump when the payload's layout changes
 FORMAT = b"tr-proofs-ast 1"
@@ -57,7 +59,8 @@ MAX_ENTRIES = 256
 #: the package's files whose bytes decide a syntax tree, relative to the
 #: package directory: a directory stands for its ``.py`` and ``.lark`` files
 FINGERPRINTED = ("__init__.py", "syntax", "lang", "diagnostics.py", os.path.join("proof", "__init__.py"),
-                 os.path.join("proof", "script.py"))
+                 os.path.join("proof", "script.py"), os.path.join("proof", "script_syntax.py"),
+                 os.path.join("proof", "script_tree.py"))
 
 _PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -80,18 +83,30 @@ def fingerprinted_files() -> list[str]:
 def code_fingerprint() -> str:
     """The SHA-256 of the code that builds syntax trees (see the module's
     docstring), read once per process."""
-    from lark import __version__ as lark_version
-
     h = hashlib.sha256()
-    for part in (FORMAT.decode(), sys.version, lark_version):
+    for part in (FORMAT.decode(), sys.version):
         h.update(part.encode("utf-8"))
         h.update(b"\0")
+    h.update(_lark_identity())
     for path in fingerprinted_files():
         h.update(os.path.relpath(path, _PACKAGE).encode("utf-8"))
         h.update(b"\0")
         with open(path, "rb") as fh:
             h.update(hashlib.sha256(fh.read()).digest())
     return h.hexdigest()
+
+
+def _lark_identity() -> bytes:
+    """lark's version, without importing lark (a process whose trees are all
+    kept never does): the bytes of its ``__init__.py``, which states it."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("lark")
+    origin = getattr(spec, "origin", None)
+    if not origin:
+        return b"lark: not found"
+    with open(origin, "rb") as fh:
+        return b"lark\0" + fh.read()
 
 
 def entry_key(text: str, path: str, start: str) -> str:
@@ -178,3 +193,16 @@ def _prune(directory: str) -> None:
     except OSError:
         pass
 
+
+def parse_module_file(path: str) -> A.Module:
+    """The tree of the ``.tr`` theory or ``.qlg`` program at ``path``: read
+    back when the file is unchanged, else parsed (importing the parser, and
+    lark, only then) and kept."""
+    source, start = read_module_source(path)
+
+    def build() -> A.Module:
+        from .parser import module_of
+
+        return module_of(source, start)
+
+    return cached(source.text, path, start, A.Module, build)
