@@ -19,11 +19,12 @@ kernel rule *eventually* into ``F ¬R``.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Iterator, Optional
 
 from .diagnostics import UnsupportedError
 from .encode.bmc import TraceEncoder
+from .lang.classcode import dataclass
 from .logic.shapes import inductive_body, negate
 from .kernel.rules import (Failure, eventually_from_progress, inconsistent_prefix, k_induction, physics_progress,
                            progress_shape, weaken_antecedent, witness)

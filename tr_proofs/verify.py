@@ -16,11 +16,12 @@ stopped: a timeout or an unknown answer of Z3 ends it there.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Optional
 
 from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder
+from .lang.classcode import dataclass
 from .solver import SolverSettings, z3_version
 from .kernel.rules import initial_state, k_induction, state_validity
 from .kernel.theorem import Theorem

@@ -26,13 +26,14 @@ nothing, is :mod:`tr_proofs.search.lasso`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Callable, Optional
 
 import z3
 
 from ..diagnostics import InternalError, UnsupportedError
 from ..lang import formula as L
+from ..lang.classcode import dataclass
 from ..logic.shapes import is_window, window_assumption
 from ..logic.theory import ACTION, FRAME, Assumption
 from ..solver import SolverQuery

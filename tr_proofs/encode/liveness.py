@@ -67,13 +67,14 @@ step reaches before it applies the rule.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Callable, Optional
 
 import z3
 
 from ..diagnostics import InternalError
 from ..lang import formula as L
+from ..lang.classcode import dataclass
 from ..solver import SolverQuery, free_constants
 from .bmc import TraceEncoder
 from .state import TheoryEncoding

@@ -96,12 +96,12 @@ the formula's truth at position 0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable, Optional, Sequence, Union
 
 import z3
 
 from ..diagnostics import InternalError
+from ..lang.classcode import dataclass
 from ..lang.formula import (
     Always,
     And,

@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
 from typing import Optional
 
 import z3
 
 from ..diagnostics import UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..program.model import Program
 from ..lang.printer import print_term, print_type
 from ..runtime.terms import term_key

@@ -11,13 +11,14 @@ produce them) are what the Action formula chooses among.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, is_dataclass, replace
+from dataclasses import field, fields, is_dataclass, replace
 from typing import Iterator, Optional
 
 import z3
 
 from ..diagnostics import InternalError, Span, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..program.model import Program, ProcedureInfo
 from ..lang.printer import print_term
 from .symbolic import TRUE, Evaluator, PerceptSource, Sol, SVal, ZVal, is_builtin_function, terms_equal

@@ -20,7 +20,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
 from typing import Iterable, Optional
 
@@ -28,6 +27,7 @@ import z3
 
 from ..diagnostics import InternalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..program.model import Program
 
 NUMERIC = ("num", "int", "nat")

@@ -16,13 +16,14 @@ formula as ``(Action)``, ``init`` as ``(init)``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Callable, Iterable, Optional
 
 import z3
 
 from ..diagnostics import InternalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..lang.printer import print_term, print_type
 from ..lang import formula as L
 from ..logic.theory import Assumption, Theory

@@ -39,13 +39,14 @@ from __future__ import annotations
 
 import itertools
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Iterable, Optional, Union
 
 import z3
 
 from ..diagnostics import RuntimeEvalError, Span, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..program.model import Program
 from ..solver import shown_unsat
 from .fact_order import first_by_arrival

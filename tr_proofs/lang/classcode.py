@@ -23,10 +23,18 @@ the module used, which also drops those no class asks for any more.
 While the decorator runs, ``dataclasses.exec`` is this module's function
 (behind a lock, and restored after); a ``dataclasses`` that stopped calling
 ``exec`` by that name would only make every class compile its methods again.
+
+The other modules on the way of a command (the encoder, the checker, the
+runtime, the program model: some seventy classes) use :func:`dataclass`
+instead of ``dataclasses.dataclass``: the same decorator, with one table for
+all of them (:class:`SharedClassCode`), keyed by module within it, read at
+the first class and written when the process exits if a text was compiled or
+a module used fewer texts than the table held for it (a changed class).
 """
 
 from __future__ import annotations
 
+import atexit
 import builtins
 import dataclasses
 import hashlib
@@ -95,6 +103,79 @@ class ClassCode:
         write_checked(self.path, FORMAT, self.key, payload)
 
 
+class SharedClassCode:
+    """The compiled dataclass methods of every module that decorates its
+    classes with :func:`dataclass`: one file, ``{module: {text: code}}``."""
+
+    def __init__(self, name: str = "tr_proofs: the modules using classcode.dataclass"):
+        self.key = _key(name)
+        self.path = os.path.join(cache_dir(), f"classcode-{self.key}.bin")
+        self.table = {m: _codes(t) for m, t in read_table(self.path, FORMAT, self.key).items()
+                      if isinstance(m, str) and isinstance(t, dict)}
+        self.used: dict[str, dict[str, object]] = {}
+        self.compiled = 0
+
+    def dataclass(self, cls, options: dict):
+        module = cls.__module__
+        known = self.table.get(module, {})
+        used = self.used.setdefault(module, {})
+
+        def lookup(source, globals=None, locals=None):
+            if not isinstance(source, str):
+                return builtins.exec(source, globals, locals)
+            code = known.get(source)
+            if code is None:
+                code = compile(source, "<string>", "exec", dont_inherit=True)
+                self.compiled += 1
+            used[source] = code
+            return builtins.exec(code, globals, locals)
+
+        with _lock:
+            before = vars(dataclasses).get("exec", _ABSENT)
+            dataclasses.exec = lookup  # type: ignore[attr-defined]
+            try:
+                return dataclasses.dataclass(cls, **options)
+            finally:
+                if before is _ABSENT:
+                    del dataclasses.exec  # type: ignore[attr-defined]
+                else:
+                    dataclasses.exec = before  # type: ignore[attr-defined]
+
+    def stale(self) -> bool:
+        """Whether the file should be written: a text was compiled, or a
+        module used fewer texts than the table holds for it."""
+        return self.compiled > 0 or any(len(texts) != len(self.table.get(m, {})) for m, texts in self.used.items())
+
+    def save(self) -> None:
+        """Write the table (the texts of the modules used in this process, the
+        table's own for the others) when :meth:`stale`."""
+        if not self.stale():
+            return
+        merged = dict(self.table)
+        merged.update(self.used)
+        try:
+            payload = marshal.dumps(merged)
+        except ValueError:
+            return
+        write_checked(self.path, FORMAT, self.key, payload)
+
+
+_shared: "SharedClassCode | None" = None
+
+
+def dataclass(cls=None, /, **options):
+    """``dataclasses.dataclass(cls, **options)``, its methods' code looked up
+    in the shared table (:class:`SharedClassCode`), which is written at exit."""
+    global _shared
+    if cls is None:
+        return lambda c: dataclass(c, **options)
+    with _lock:
+        if _shared is None:
+            _shared = SharedClassCode()
+            atexit.register(_shared.save)
+    return _shared.dataclass(cls, options)
+
+
 def _key(module: str) -> str:
     h = hashlib.sha256()
     for part in (FORMAT.decode(), module, sys.version, importlib.util.MAGIC_NUMBER.hex(), str(sys.flags.optimize)):
@@ -104,7 +185,11 @@ def _key(module: str) -> str:
 
 
 def _load(path: str, key: str) -> dict:
-    table = read_table(path, FORMAT, key)
+    return _codes(read_table(path, FORMAT, key))
+
+
+def _codes(table: dict) -> dict:
+    """The entries of ``table`` that are a text and its code."""
     return {k: v for k, v in table.items() if isinstance(k, str) and type(v) is _CODE}
 
 

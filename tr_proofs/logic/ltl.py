@@ -50,10 +50,10 @@ eliminates them first: quantified variables are rigid, DESIGN.md), and so is
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 from ..diagnostics import TrProofsError
+from ..lang.classcode import dataclass
 from ..lang.formula import (
     QUANTIFIERS,
     Always,

@@ -23,12 +23,13 @@ The same checks serve properties (``tr-prove verify --ltl``) through
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import field, replace
 from typing import Iterator, Optional
 
 from ..diagnostics import DiagnosticSink, InputError, Span
 from ..lang import ast as A
 from ..lang import formula as L
+from ..lang.classcode import dataclass
 from ..lang.printer import print_type
 from ..program.builtins import builtin_relation
 from ..program.check import check_ground_call, primitive_action_signature, reachable_procedures, term_fits_type

@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import bisect
 import itertools
-from dataclasses import dataclass
 from fractions import Fraction
 from typing import Iterable, Optional
 
 from ..diagnostics import InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..lang.printer import print_term
 from ..runtime.evaluate import evaluate_call
 from ..runtime.solve import Solver

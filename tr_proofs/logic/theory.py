@@ -13,11 +13,12 @@ type.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Optional
 
 from ..diagnostics import Diagnostic, DiagnosticSink, InputError, Span
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..program.check import check_program
 from ..program.model import Program, build_program
 from ..syntax.astcache import parse_module_file

@@ -32,10 +32,10 @@ True
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import Optional
 
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..syntax.astcache import cached as cached_tree
 
 #: Built-in type names and the number of type arguments each takes

@@ -24,12 +24,12 @@ another file that tr-proofs was not given (``?- consult(f)``,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Iterable, Optional
 
 from ..diagnostics import DiagnosticSink, Span
 from ..lang import ast as A
 from . import builtins as B
+from ..lang.classcode import dataclass
 from .model import Program, ProcedureInfo, constructor_arg_type, robotic_action_signatures
 from .modes import (
     ModeAnalysis,

@@ -9,11 +9,12 @@ are in :mod:`tr_proofs.program.check`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Iterable, Optional
 
 from ..diagnostics import DiagnosticSink, Span
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 
 
 @dataclass

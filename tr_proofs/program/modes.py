@@ -41,11 +41,12 @@ procedure or bound by the guard.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Callable, Iterator, Optional
 
 from ..diagnostics import Span
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..lang.printer import print_term
 from . import builtins as B
 from .model import Program, ProcedureInfo

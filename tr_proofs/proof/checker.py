@@ -36,12 +36,13 @@ from __future__ import annotations
 import os
 import re
 import time
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Callable, Optional, Union
 
 from ..diagnostics import Diagnostic, InputError, RuleError, Span, UnsupportedError
 from ..encode.state import INIT
 from ..kernel import proof_rules as K
+from ..lang.classcode import dataclass
 from ..solver import SolverSettings, z3_version
 from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent, check_fact
 from ..kernel.theorem import Theorem

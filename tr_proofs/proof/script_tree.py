@@ -9,12 +9,13 @@ tree is read back from the cache of parsed files
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Optional, Union
 
 from ..diagnostics import Source, Span
 from ..lang import ast as A
 from ..lang import formula as L
+from ..lang.classcode import dataclass
 
 
 @dataclass(frozen=True)

@@ -67,12 +67,13 @@ QuLog actions (effects the runtime does not model) always.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from fractions import Fraction
 from typing import Optional
 
 from ..diagnostics import InputError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..program.check import primitive_action_signature
 from ..program.model import Program
 from ..lang.printer import print_term

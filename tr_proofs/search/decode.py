@@ -32,7 +32,7 @@ property fails.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 from fractions import Fraction
 from typing import Optional
 
@@ -40,6 +40,7 @@ import z3
 
 from ..diagnostics import InputError, InternalError, RuntimeEvalError, UnsupportedError
 from ..lang import ast as A
+from ..lang.classcode import dataclass
 from ..lang.printer import print_term
 from ..lang import formula as L
 from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal

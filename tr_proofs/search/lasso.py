@@ -15,7 +15,6 @@ mean) are the trusted encoding's, :class:`~tr_proofs.encode.bmc.TraceEncoder`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Callable, Optional
 
 import z3
@@ -24,6 +23,7 @@ from ..diagnostics import InternalError
 from ..encode.bmc import RigidValues, TraceEncoder
 from ..encode.ltl import LassoUnrolling, term_count
 from ..encode.state import INIT, LoopTarget
+from ..lang.classcode import dataclass
 from ..solver import SolverSettings, Tracked, z3_version
 from ..lang import formula as L
 from ..logic.theory import ACTION, FRAME
