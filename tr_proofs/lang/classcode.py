@@ -71,26 +71,7 @@ class ClassCode:
         """``dataclasses.dataclass(cls, **options)``, its methods' code looked up."""
         if cls is None:
             return lambda c: self.dataclass(c, **options)
-        with _lock:
-            before = vars(dataclasses).get("exec", _ABSENT)
-            dataclasses.exec = self._exec  # type: ignore[attr-defined]
-            try:
-                return dataclasses.dataclass(cls, **options)
-            finally:
-                if before is _ABSENT:
-                    del dataclasses.exec  # type: ignore[attr-defined]
-                else:
-                    dataclasses.exec = before  # type: ignore[attr-defined]
-
-    def _exec(self, source, globals=None, locals=None):
-        if not isinstance(source, str):
-            return builtins.exec(source, globals, locals)
-        code = self.table.get(source)
-        if code is None:
-            code = compile(source, "<string>", "exec", dont_inherit=True)
-            self.compiled += 1
-        self.used[source] = code
-        return builtins.exec(code, globals, locals)
+        return _decorate(self, self.table, self.used, cls, options)
 
     def save(self) -> None:
         """Write the table when this import compiled a text or left one unused."""
@@ -117,29 +98,7 @@ class SharedClassCode:
 
     def dataclass(self, cls, options: dict):
         module = cls.__module__
-        known = self.table.get(module, {})
-        used = self.used.setdefault(module, {})
-
-        def lookup(source, globals=None, locals=None):
-            if not isinstance(source, str):
-                return builtins.exec(source, globals, locals)
-            code = known.get(source)
-            if code is None:
-                code = compile(source, "<string>", "exec", dont_inherit=True)
-                self.compiled += 1
-            used[source] = code
-            return builtins.exec(code, globals, locals)
-
-        with _lock:
-            before = vars(dataclasses).get("exec", _ABSENT)
-            dataclasses.exec = lookup  # type: ignore[attr-defined]
-            try:
-                return dataclasses.dataclass(cls, **options)
-            finally:
-                if before is _ABSENT:
-                    del dataclasses.exec  # type: ignore[attr-defined]
-                else:
-                    dataclasses.exec = before  # type: ignore[attr-defined]
+        return _decorate(self, self.table.get(module, {}), self.used.setdefault(module, {}), cls, options)
 
     def stale(self) -> bool:
         """Whether the file should be written: a text was compiled, or a
@@ -174,6 +133,33 @@ def dataclass(cls=None, /, **options):
             _shared = SharedClassCode()
             atexit.register(_shared.save)
     return _shared.dataclass(cls, options)
+
+
+def _decorate(owner, table: dict, used: dict, cls, options: dict):
+    """``dataclasses.dataclass(cls, **options)`` while ``dataclasses``' ``exec``
+    takes each text's code from ``table`` (compiling a missing one, counted in
+    ``owner.compiled``) and records it in ``used``."""
+
+    def lookup(source, globals=None, locals=None):
+        if not isinstance(source, str):
+            return builtins.exec(source, globals, locals)
+        code = table.get(source)
+        if code is None:
+            code = compile(source, "<string>", "exec", dont_inherit=True)
+            owner.compiled += 1
+        used[source] = code
+        return builtins.exec(code, globals, locals)
+
+    with _lock:
+        before = vars(dataclasses).get("exec", _ABSENT)
+        dataclasses.exec = lookup  # type: ignore[attr-defined]
+        try:
+            return dataclasses.dataclass(cls, **options)
+        finally:
+            if before is _ABSENT:
+                del dataclasses.exec  # type: ignore[attr-defined]
+            else:
+                dataclasses.exec = before  # type: ignore[attr-defined]
 
 
 def _key(module: str) -> str:
