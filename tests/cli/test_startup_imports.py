@@ -22,7 +22,7 @@ try:
     cli.main(sys.argv[1:])
 except SystemExit:
     pass
-sys.__stdout__.write("\\n" + json.dumps(sorted(m for m in ("z3", "sympy", "lark", "tr_proofs.lang.ast") if m in sys.modules)))
+sys.__stdout__.write("\\n" + json.dumps(sorted(m for m in ("z3", "sympy", "lark", "tr_proofs.lang.ast", "tr_proofs.obligations.discharge") if m in sys.modules)))
 """
 
 
@@ -49,4 +49,8 @@ def test_a_proof_script_checked_again_does_not_import_lark(tmp_path):
     # conftest.py sets TR_PROOFS_NO_CACHE=1: the kernel checks every step, only the parse is read back
     assert os.environ.get("TR_PROOFS_NO_CACHE") == "1"
     assert "lark" in loaded("proofs/turn_regression.trp", cache_dir=tmp_path)
-    assert "lark" not in loaded("proofs/turn_regression.trp", cache_dir=tmp_path)
+    again = loaded("proofs/turn_regression.trp", cache_dir=tmp_path)
+    assert "lark" not in again and "z3" in again
+    # the text report needs none of the obligations' modules (--json does, for the vacuity record)
+    assert "tr_proofs.obligations.discharge" not in again
+    assert "tr_proofs.obligations.discharge" in loaded("check", "--json", "proofs/turn_regression.trp", cache_dir=tmp_path)

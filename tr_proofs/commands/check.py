@@ -97,10 +97,11 @@ def run(args, out) -> int:
 
 
 def report(result, args, out) -> int:
-    from ..obligations.discharge import vacuity_json  # not at the top: see run
-
     ok = result.ok(allow_sorry=args.allow_sorry)
     if out.json_mode:
+        # here only: the text report does not need the obligations' modules (start-up)
+        from ..obligations.discharge import vacuity_json
+
         out.json({
             "script": result.path,
             "theory": result.theory_path,
