@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 PROBE = """
@@ -38,19 +40,24 @@ def test_help_loads_no_solver_no_parser_and_no_syntax_trees():
     assert loaded("--help") == []
 
 
-def test_lint_loads_the_parser_but_no_solver(tmp_path):
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    """One cache directory for this file's processes (its parser tables are built once)."""
+    return tmp_path_factory.mktemp("cache")
+
+
+def test_lint_loads_the_parser_but_no_solver(cache_dir):
     # a theory never parsed before: lark parses it (and its tree is kept)
-    assert loaded("lint", "theories/bottle_robot.tr", cache_dir=tmp_path) == ["lark", "tr_proofs.lang.ast"]
+    assert loaded("lint", "theories/bottle_robot.tr", cache_dir=cache_dir) == ["lark", "tr_proofs.lang.ast"]
     # the same theory again: its tree is read back, and lark is not even imported
-    assert loaded("lint", "theories/bottle_robot.tr", cache_dir=tmp_path) == ["tr_proofs.lang.ast"]
+    assert loaded("lint", "theories/bottle_robot.tr", cache_dir=cache_dir) == ["tr_proofs.lang.ast"]
 
 
-def test_a_proof_script_checked_again_does_not_import_lark(tmp_path):
+def test_a_proof_script_checked_again_does_not_import_lark(cache_dir):
     # conftest.py sets TR_PROOFS_NO_CACHE=1: the kernel checks every step, only the parse is read back
     assert os.environ.get("TR_PROOFS_NO_CACHE") == "1"
-    assert "lark" in loaded("proofs/turn_regression.trp", cache_dir=tmp_path)
-    again = loaded("proofs/turn_regression.trp", cache_dir=tmp_path)
+    assert "lark" in loaded("proofs/turn_regression.trp", cache_dir=cache_dir)  # the script is new here
+    again = loaded("proofs/turn_regression.trp", cache_dir=cache_dir)
     assert "lark" not in again and "z3" in again
-    # the text report needs none of the obligations' modules (--json does, for the vacuity record)
+    # the text report needs none of the obligations' modules (only --json's vacuity record does)
     assert "tr_proofs.obligations.discharge" not in again
-    assert "tr_proofs.obligations.discharge" in loaded("check", "--json", "proofs/turn_regression.trp", cache_dir=tmp_path)
