@@ -63,6 +63,21 @@ def read_checked(path: str, fmt: bytes, key: str) -> Optional[bytes]:
     return payload
 
 
+def read_pickled(path: str, fmt: bytes, key: str):
+    """The unpickled payload of the file at ``path`` (checked as by
+    :func:`read_checked`), or ``None`` when there is none or it does not load
+    (a payload that passed its checksum yet does not unpickle: rebuilt)."""
+    payload = read_checked(path, fmt, key)
+    if payload is None:
+        return None
+    import pickle  # only the caches that hold pickles load it
+
+    try:
+        return pickle.loads(payload)
+    except Exception:
+        return None
+
+
 def read_table(path: str, fmt: bytes, key: str) -> dict:
     """The marshalled dict of the file at ``path`` (checked as by
     :func:`read_checked`), or an empty one when there is none or the payload

@@ -46,7 +46,7 @@ import pickle
 import sys
 from typing import Callable, TypeVar
 
-from ..diskcache import cache_dir, read_checked, write_checked
+from ..diskcache import cache_dir, read_pickled, write_checked
 from ..lang import ast as A
 from .sources import read_module_source
 
@@ -146,13 +146,7 @@ def cached(text: str, path: str, start: str, kind: type, build: Callable[[], T])
 
 
 def _read(where: str, key: str, kind: type):
-    payload = read_checked(where, FORMAT, key)
-    if payload is None:
-        return None
-    try:
-        tree = pickle.loads(payload)
-    except Exception:  # a payload that passed its checksum yet does not load: rebuild
-        return None
+    tree = read_pickled(where, FORMAT, key)
     if type(tree) is not kind:
         return None
     try:

@@ -44,7 +44,7 @@ from typing import Optional
 
 from lark import Lark, __version__ as LARK_VERSION
 
-from ..diskcache import cache_dir, read_checked, write_checked
+from ..diskcache import cache_dir, read_pickled, write_checked
 from .patterns import CompiledPatterns, patterns_for
 
 #: bump when the payload's layout changes
@@ -105,13 +105,7 @@ def _use_patterns(parser: Lark, patterns: CompiledPatterns) -> None:
 
 
 def _read(path: str, key: str) -> Optional[Lark]:
-    payload = read_checked(path, FORMAT, key)
-    if payload is None:
-        return None
-    try:
-        state = pickle.loads(payload)
-    except Exception:  # a payload that passed its checksum yet does not load: rebuild
-        return None
+    state = read_pickled(path, FORMAT, key)  # None also when the payload does not load: rebuild
     if not isinstance(state, dict) or set(state) != KEPT:
         return None
     parser = Lark.__new__(Lark)
