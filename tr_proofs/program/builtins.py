@@ -32,11 +32,11 @@ True
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import Optional
 
 from ..lang import ast as A
-from ..syntax.parser import parse_program
+from ..lang.classcode import dataclass
+from ..syntax.astcache import cached as cached_tree
 
 #: Built-in type names and the number of type arguments each takes
 #: (the manual's section 5.2, plus the TeleoR types of percept and action terms).
@@ -148,7 +148,13 @@ class Builtin:
 
 
 def _parse(text: str, hook: bool = False) -> dict[str, Builtin]:
-    module = parse_program(text, "<builtins>")
+    def build() -> A.Module:
+        from ..syntax.parser import parse_program  # the parser, only when the cache misses
+
+        return parse_program(text, "<builtins>")
+
+    # parsed once, then read back from the cache (syntax/astcache.py)
+    module = cached_tree(text, "<builtins>", "program", A.Module, build)
     table: dict[str, Builtin] = {}
     for item in module.items:
         if not isinstance(item, A.Declaration):
