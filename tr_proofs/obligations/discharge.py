@@ -65,7 +65,7 @@ from ..program.modes import ground_action_violations
 from ..report.trace import replay
 from ..runtime.terms import same_value
 from ..search.canonical import canonical_counterexample, canonical_lasso, theory_numbers
-from ..verify import verify_property
+from ..verify import LIVENESS_AFTER, verify_property
 from .generate import Obligation
 from .reach import physics_reach
 
@@ -86,6 +86,9 @@ class Workspace:
         # the kernel builds the encoding (once, or the construct that keeps it from being built)
         self.kernel = kernel if kernel is not None else KernelTheory.load(theory, task)
         self._numbers: Optional[list[Fraction]] = None
+        # G ¬active(C, j) verified to bound min(bound, 3), per (call, rule): the
+        # live_rule and the regression obligations of a rule both ask it
+        self._never_active: dict = {}
 
     @property
     def context(self):
@@ -95,12 +98,29 @@ class Workspace:
         """The theory encoding; raises the UnsupportedError that prevents it."""
         return self.kernel.encoding()
 
+    def never_active(self, ob: Obligation):
+        """``G ¬active(C, j)`` for the rule of ``ob``, verified to bound
+        min(bound, 3) once per workspace (:data:`DEAD_BOUND`)."""
+        prop = L.Always(L.Not(L.Active(ob.call_term, ob.rule)))
+        r = self._never_active.get(prop)
+        if r is None:
+            r = self._never_active[prop] = _verify(prop, self, bound=min(self.bound, DEAD_BOUND))
+        # a copy: the caller may extend the notes
+        return dataclasses.replace(r, notes=list(r.notes))
+
     def numbers(self) -> list[Fraction]:
         """The numbers written in the theory, smallest magnitude first: the
         values a canonical counterexample tries after 0."""
         if self._numbers is None:
             self._numbers = theory_numbers(self.theory)
         return self._numbers
+
+
+#: the bound to which a regression asks whether its rule is dead, and to
+#: which the live_rule obligation first asks the same question: the bound
+#: after which verify tries the liveness proof, so that up to it both
+#: searches take the same steps (see :func:`_live_rule`)
+DEAD_BOUND = LIVENESS_AFTER
 
 
 def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
@@ -266,9 +286,18 @@ def _stuck_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
 
 
 def _live_rule(ob: Obligation, ws: Workspace) -> Outcome:
-    active = L.Active(ob.call_term, ob.rule)
-    never = L.Always(L.Not(active))
-    r = _verify(never, ws)
+    """A witness lasso on which the rule is active, or G ¬active proved.
+
+    ``G ¬active`` is first verified to bound 3 (shared with the regression's
+    question whether the rule is dead, :meth:`Workspace.never_active`), and
+    only when that is unknown to the whole bound.  Both searches go through
+    the same bounds 1, 2, 3 in the same way (the liveness proof comes after
+    bound 3 in either, :data:`DEAD_BOUND`), so an answer by bound 3 is the
+    answer the whole bound gives."""
+    never = L.Always(L.Not(L.Active(ob.call_term, ob.rule)))
+    r = ws.never_active(ob)
+    if r.status == "unknown" and ws.bound > DEAD_BOUND:
+        r = _verify(never, ws)
     if r.status == "refuted":
         thm = witness(_encoded(ws), r.counterexample.trace, ob.formula,
                       f"rule {ob.rule} of {ob.call} is active on this trace")
@@ -287,7 +316,7 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     active = L.Active(ob.call_term, ob.rule)
     tried: list[str] = []
     # 1. a dead rule regresses vacuously
-    dead = _verify(L.Always(L.Not(active)), ws, bound=min(ws.bound, 3))
+    dead = ws.never_active(ob)
     if dead.status == "proved" and dead.theorem is not None:
         thm = dead_rule_regression(dead.theorem, active)
         return Outcome("proved", f"vacuous: the rule is never active (G ¬active by {dead.method})", labels=thm.labels,

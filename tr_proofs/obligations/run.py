@@ -211,12 +211,32 @@ def _pool_context(theory: Theory, task: A.Term, obs: list[Obligation], ws, bound
     return multiprocessing.get_context("spawn"), _init_worker, (theory.path, print_term(task), bound, settings, progress)
 
 
-def _work(ob_id: str) -> Result:
+def _work(ob_ids: tuple[str, ...]) -> list[Result]:
     from .discharge import discharge_obligation
 
-    ob = _WORKER["obligations"][ob_id]
-    outcome = discharge_obligation(ob, _WORKER["ws"])
-    return _result(ob, outcome, _WORKER["theory"], _WORKER["task"])
+    out = []
+    for ob_id in ob_ids:
+        ob = _WORKER["obligations"][ob_id]
+        out.append(_result(ob, discharge_obligation(ob, _WORKER["ws"]), _WORKER["theory"], _WORKER["task"]))
+    return out
+
+
+def work_units(obs: list[Obligation]) -> list[list[int]]:
+    """The obligations (their indexes) a worker discharges together: each
+    alone, but a rule's regression with its live_rule obligation (after it),
+    since both ask whether the rule is dead and the workspace keeps the
+    answer (:meth:`~tr_proofs.obligations.discharge.Workspace.never_active`)."""
+    units: list[list[int]] = []
+    live: dict = {}
+    for n, ob in enumerate(obs):
+        unit = live.get((ob.call, ob.rule)) if ob.kind == "regression" else None
+        if unit is not None:
+            unit.append(n)
+            continue
+        units.append([n])
+        if ob.kind == "live_rule":
+            live[(ob.call, ob.rule)] = units[-1]
+    return units
 
 
 def _task(theory: Theory, task_text: str) -> A.Term:
@@ -249,19 +269,19 @@ def run_obligations(theory: Theory, task: A.Term, *, bound: int = 20,
         ctx, init, initargs = _pool_context(theory, task, obs, ws, bound, settings, progress)
         try:
             with _Pool(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=init, initargs=initargs) as pool:
-                futures = {pool.submit(_work, ob.id): n for n, ob in enumerate(obs)}
+                futures = {pool.submit(_work, tuple(obs[n].id for n in unit)): unit for unit in work_units(obs)}
                 for fut in as_completed(futures):
                     if fut.cancelled():
                         continue
-                    n = futures[fut]
-                    results[n] = fut.result()
-                    done += 1
-                    if on_result:
-                        on_result(done, len(obs), results[n])
-                    if results[n].kind == "vacuity" and results[n].status == "refuted":
-                        # nothing else can be proved: do not wait for it
-                        for other in futures:
-                            other.cancel()
+                    for n, result in zip(futures[fut], fut.result()):
+                        results[n] = result
+                        done += 1
+                        if on_result:
+                            on_result(done, len(obs), result)
+                        if result.kind == "vacuity" and result.status == "refuted":
+                            # nothing else can be proved: do not wait for it
+                            for other in futures:
+                                other.cancel()
         except BrokenProcessPool as exc:
             raise InternalError(f"a worker process of the pool failed ({exc}); run with --jobs 1 to see why") from None
         finally:
