@@ -186,10 +186,20 @@ class Tracked:
         return "; labels: " + ", ".join(f"{label} = |{lit}|" for label, lit in self.literals.items())
 
 
-def decide(query: SolverQuery, settings: SolverSettings = SolverSettings()) -> Verdict:
+def decide(query: SolverQuery, settings: SolverSettings = SolverSettings(),
+           shared: Optional["SharedBackgrounds"] = None) -> Verdict:
     """Decide ``background ∧ labelled ∧ goal``: unsat, with the labels of a
-    (minimised) core in the query's order; sat, with a model; or unknown."""
+    (minimised) core in the query's order; sat, with a model; or unknown.
+
+    With ``shared``, a query whose background and labelled constraints are
+    those of an earlier query (the same terms, labels and order) is checked
+    in that query's solver, its goal asserted in a scope of its own
+    (:class:`SharedBackgrounds`)."""
     start = time.perf_counter()
+    if shared is not None and not settings.smt2_dir:
+        tracked = shared.solver(query, settings)
+        if tracked is not None:
+            return _decide_in_scope(tracked, query, settings, start, shared)
     tracked = Tracked(settings)
     for c in query.background:
         tracked.add(c)
@@ -208,6 +218,91 @@ def decide(query: SolverQuery, settings: SolverSettings = SolverSettings()) -> V
         core = tracked.minimise(core)
     ordered = tuple(label for label in query.labels() if label in core)
     return Verdict("unsat", time.perf_counter() - start, labels_used=ordered, smt2_path=path)
+
+
+def _decide_in_scope(tracked: Tracked, query: SolverQuery, settings: SolverSettings, start: float,
+                     shared: "SharedBackgrounds") -> Verdict:
+    """:func:`decide` on a solver that holds the query's background and
+    labelled constraints: the goal is asserted after a push and gone after
+    the pop, so the next query sees exactly its own constraints again."""
+    literals = list(tracked.literals.values())
+    tracked.solver.push()
+    try:
+        for c in query.goal:
+            tracked.add(c)
+        v = tracked.check(literals, start)
+        if v.unsat:
+            core = list(v.labels_used)
+            if settings.minimise and len(core) > 1:
+                core = tracked.minimise(core)
+            ordered = tuple(label for label in query.labels() if label in core)
+            v = Verdict("unsat", time.perf_counter() - start, labels_used=ordered)
+    finally:
+        tracked.solver.pop()
+    if v.status == "unknown":
+        # a solver that gave up once (a timeout, a resource limit) is not kept
+        shared.forget(tracked)
+    return v
+
+
+class SharedBackgrounds:
+    """Solvers kept for queries that share their background and labelled
+    constraints (the kernel's queries about one symbolic state share them all
+    and differ in their goal): a few, the most recently used first.
+
+    A query is answered by a kept solver only when its background and its
+    labelled constraints are the very terms of the kept query (Z3 shares equal
+    terms, so equal constraints are one term), with the same labels, in the
+    same order; the kept solver asserts exactly those, the goal is asserted in
+    a push of its own and popped after the check (and after the minimisation
+    of its core), so every query is decided on exactly its own constraints.
+    Only the order differs from a fresh solver: the goal comes last.  What is
+    kept is a cache: it changes the time, not what is asked."""
+
+    def __init__(self, size: int = 4):
+        self.size = size
+        self._kept: list[tuple[tuple, Tracked, SolverQuery]] = []  # the query holds the terms of the key
+
+    @staticmethod
+    def _key(query: SolverQuery, settings: SolverSettings) -> Optional[tuple]:
+        parts: list = [settings]
+        for c in query.background:
+            if not isinstance(c, z3.ExprRef):
+                return None
+            parts.append(c.as_ast().value)
+        parts.append(None)
+        for label, c in query.labelled:
+            if not isinstance(c, z3.ExprRef):
+                return None
+            parts.append((label, c.as_ast().value))
+        return tuple(parts)
+
+    def solver(self, query: SolverQuery, settings: SolverSettings) -> Optional[Tracked]:
+        """The kept solver of ``query``'s background and labelled constraints
+        (made and kept if there is none), or None for a query that cannot be
+        keyed (a constraint that is not a Z3 term)."""
+        key = self._key(query, settings)
+        if key is None:
+            return None
+        for n, (k, tracked, _) in enumerate(self._kept):
+            if k == key:
+                self._kept.insert(0, self._kept.pop(n))
+                return tracked
+        tracked = Tracked(settings)
+        for c in query.background:
+            tracked.add(c)
+        for label, c in query.labelled:
+            tracked.track(label, c, drop_true=False)
+        held = SolverQuery(query.description, list(query.labelled), list(query.background))
+        self._kept.insert(0, (key, tracked, held))
+        del self._kept[self.size:]
+        return tracked
+
+    def forget(self, tracked: Tracked) -> None:
+        self._kept = [entry for entry in self._kept if entry[1] is not tracked]
+
+    def __len__(self) -> int:
+        return len(self._kept)
 
 
 def horn_invariant(init: Sequence[z3.BoolRef], step: Sequence[z3.BoolRef], bad: z3.BoolRef,

@@ -21,12 +21,20 @@ unsat answer a proof is that a kernel rule built the query.
 
 from __future__ import annotations
 
-from ..solver import SolverQuery, SolverSettings, Verdict, decide, z3_version
+from ..solver import SharedBackgrounds, SolverQuery, SolverSettings, Verdict, decide, z3_version
 
 __all__ = ["SolverQuery", "SolverSettings", "Verdict", "discharge", "z3_version"]
+
+#: solvers kept with the background and labelled constraints of recent
+#: queries (a cache of this process: it saves asserting and internalising the
+#: same symbolic state for every kernel query about it, and decides nothing)
+_SHARED = SharedBackgrounds()
 
 
 def discharge(query: SolverQuery, settings: SolverSettings = SolverSettings()) -> Verdict:
     """Decide ``background ∧ labelled ∧ goal``: unsat proves the claim whose
-    negation is the goal, from the labels in the (minimised) core."""
-    return decide(query, settings)
+    negation is the goal, from the labels in the (minimised) core.  A query
+    whose background and labelled constraints are an earlier query's is
+    decided in that query's solver, the goal in a scope of its own
+    (:class:`~tr_proofs.solver.SharedBackgrounds`)."""
+    return decide(query, settings, _SHARED)
