@@ -134,6 +134,15 @@ class TraceEncoder:
             q.goal.append(self._positive(L.Not(prop), {}, loop, "states", weakened, rigid=rigid, label="the property"))
         return LassoQuery(q, loop, k, rigid, weakened)
 
+    def lasso_goal(self, prop: L.Formula, lq: LassoQuery) -> tuple[z3.BoolRef, RigidValues, list[str]]:
+        """What :meth:`lasso_query` adds for ``prop`` to the query ``lq`` made
+        without a property: the goal (``prop`` violated on its loop), the
+        rigid values chosen and what the goal's encoding weakened."""
+        rigid = RigidValues()
+        weakened: list[str] = []
+        goal = self._positive(L.Not(prop), {}, lq.loop, "states", weakened, rigid=rigid, label="the property")
+        return goal, rigid, weakened
+
     def _positive(self, f: L.Formula, env: dict, loop: LoopStructure, over: str, weakened: list[str],
                   rigid: Optional[RigidValues], label: str) -> z3.BoolRef:
         """A Boolean that is satisfiable exactly on the lassos where ``f`` holds,

@@ -64,7 +64,7 @@ from ..logic.theory import Theory
 from ..program.modes import ground_action_violations
 from ..report.trace import replay
 from ..runtime.terms import same_value
-from ..search.canonical import canonical_counterexample, canonical_lasso, theory_numbers
+from ..search.canonical import CanonicalBases, canonical_counterexample, theory_numbers
 from ..verify import LIVENESS_AFTER, verify_property
 from .generate import Obligation
 from .reach import physics_reach
@@ -89,6 +89,7 @@ class Workspace:
         # G ¬active(C, j) verified to bound min(bound, 3), per (call, rule): the
         # live_rule and the regression obligations of a rule both ask it
         self._never_active: dict = {}
+        self._canonical: Optional[CanonicalBases] = None
 
     @property
     def context(self):
@@ -107,6 +108,13 @@ class Workspace:
             r = self._never_active[prop] = _verify(prop, self, bound=min(self.bound, DEAD_BOUND))
         # a copy: the caller may extend the notes
         return dataclasses.replace(r, notes=list(r.notes))
+
+    def canonical(self) -> CanonicalBases:
+        """The kept solvers of the canonical counterexamples (one per number
+        of states, made when first asked for)."""
+        if self._canonical is None:
+            self._canonical = CanonicalBases(self.encoding(), self.settings)
+        return self._canonical
 
     def numbers(self) -> list[Fraction]:
         """The numbers written in the theory, smallest magnitude first: the
@@ -213,7 +221,8 @@ def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = 
 
 
 def _canonical(ws: Workspace, prop: L.Formula, found):
-    return canonical_counterexample(ws.encoding(), prop, found, settings=ws.settings, numbers=ws.numbers())
+    return canonical_counterexample(ws.encoding(), prop, found, settings=ws.settings, numbers=ws.numbers(),
+                                    bases=ws.canonical())
 
 
 def _by_verify(ob: Obligation, ws: Workspace) -> Outcome:
@@ -252,7 +261,7 @@ def _without_run_time_errors(ob: Obligation, ws: Workspace, out: Outcome, sites)
     for k in range(1, min(ws.bound, 3) + 1):
         if cex is not None:
             break
-        cex = canonical_lasso(ws.encoding(), prop, k, settings=ws.settings, numbers=ws.numbers())
+        cex = ws.canonical().lasso(prop, k, numbers=ws.numbers())
     if cex is not None:
         note = _error_note(ws, ob, cex)
         return Outcome("refuted", "bounded model checking: a run that stops with a run-time error", counterexample=cex,

@@ -22,7 +22,7 @@ from typing import Optional
 import z3
 
 from ..diagnostics import UnsupportedError
-from ..encode.bmc import TraceEncoder
+from ..encode.bmc import LassoQuery, TraceEncoder
 from ..lang import ast as A
 from ..lang import formula as L
 from ..solver import SolverQuery, SolverSettings, new_solver
@@ -30,12 +30,17 @@ from .decode import confirm, decode_lasso
 
 
 def canonical_counterexample(enc, prop: L.Formula, found, *, settings: SolverSettings, numbers: list[Fraction],
-                             budget: float = 5.0):
+                             budget: float = 5.0, bases: Optional["CanonicalBases"] = None):
     """The canonical lasso of the length of ``found`` that violates ``prop``
     in the theory encoding ``enc`` (see the module docstring), or ``found`` if
     it cannot be had cheaply or does not re-check.  ``numbers``: the values an
-    environment or percept number tries after 0 (:func:`theory_numbers`)."""
-    canonical = canonical_lasso(enc, prop, len(found.trace.states), settings=settings, numbers=numbers, budget=budget)
+    environment or percept number tries after 0 (:func:`theory_numbers`).
+    ``bases``: the kept solvers of ``enc`` to search in (else a fresh one)."""
+    k = len(found.trace.states)
+    if bases is not None:
+        canonical = bases.lasso(prop, k, numbers=numbers, budget=budget)
+    else:
+        canonical = canonical_lasso(enc, prop, k, settings=settings, numbers=numbers, budget=budget)
     return canonical if canonical is not None else found
 
 
@@ -44,7 +49,66 @@ def canonical_lasso(enc, prop: L.Formula, k: int, *, settings: SolverSettings, n
     """The canonical lasso of k states that violates ``prop``, if there is one,
     it can be had cheaply and the reference semantics confirms it; else None."""
     lq = TraceEncoder(enc).lasso_query(prop, k, description=f"the canonical lasso of {k} states")
-    search = _ModelSearch(lq.query, settings, budget)
+    return _canonical(enc, lq, _ModelSearch(lq.query, settings, budget), prop, k, numbers)
+
+
+def _assert_query(solver: z3.Solver, query: SolverQuery) -> None:
+    for c in query.background:
+        solver.add(c)
+    for c in query.goal:
+        solver.add(c)
+    for _, c in query.labelled:
+        solver.add(c)
+
+
+class CanonicalBases:
+    """The canonical lassos of one theory encoding, searched in one kept
+    solver per number of states k: it holds the constraints of every lasso
+    of k states (the states, the loop, the assumptions: the lasso query
+    without a property, made once), and each search asserts the negated
+    property and its preferences in a push of its own, all popped after it.
+
+    So each search asks exactly the questions a fresh solver of its lasso
+    query is asked (the same constraints, up to the names of the loop
+    selectors and the auxiliary variables of the LTL encoding), and every
+    preference is kept or not by whether some model of everything kept
+    satisfies it: the same canonical lasso.  Only where a search falls back
+    on what Z3's model happens to be (Z3 gives no answer, the budget runs
+    out, no candidate value is allowed) may it differ, and it is confirmed by
+    the reference semantics like any other."""
+
+    def __init__(self, enc, settings: SolverSettings):
+        self.enc = enc
+        self.settings = settings
+        self._bases: dict[int, tuple[TraceEncoder, LassoQuery, z3.Solver]] = {}
+
+    def _base(self, k: int) -> tuple[TraceEncoder, LassoQuery, z3.Solver]:
+        base = self._bases.get(k)
+        if base is None:
+            te = TraceEncoder(self.enc)
+            lq = te.lasso_query(None, k, description=f"the canonical lasso of {k} states")
+            solver = new_solver(self.settings, timeout=min(self.settings.timeout, 2.0))
+            _assert_query(solver, lq.query)
+            base = self._bases[k] = (te, lq, solver)
+        return base
+
+    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0):
+        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k."""
+        te, base, solver = self._base(k)
+        goal, rigid, weakened = te.lasso_goal(prop, base)
+        lq = LassoQuery(base.query, base.loop, k, rigid, list(base.weakened) + weakened)
+        scopes = solver.num_scopes()
+        solver.push()
+        try:
+            solver.add(goal)
+            return _canonical(self.enc, lq, _ModelSearch(None, self.settings, budget, solver), prop, k, numbers)
+        finally:
+            solver.pop(solver.num_scopes() - scopes)
+
+
+def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: int, numbers: list[Fraction]):
+    """The preferences of the module docstring, in ``search`` (which asserts
+    the lasso query ``lq``), decoded and confirmed; or None."""
     if not search.start():
         return None
     states = [enc.state(i) for i in range(k)]
@@ -84,14 +148,13 @@ class _ModelSearch:
     """Lexicographic preferences over the models of a query, one incremental
     solver: each preference is kept if the query stays satisfiable with it."""
 
-    def __init__(self, query: SolverQuery, settings: SolverSettings, budget: float):
-        self.solver = new_solver(settings, timeout=min(settings.timeout, 2.0))
-        for c in query.background:
-            self.solver.add(c)
-        for c in query.goal:
-            self.solver.add(c)
-        for _, c in query.labelled:
-            self.solver.add(c)
+    def __init__(self, query: Optional[SolverQuery], settings: SolverSettings, budget: float,
+                 solver: Optional[z3.Solver] = None):
+        """A fresh solver of ``query``, or ``solver`` as it is (which asserts the query)."""
+        if solver is None:
+            solver = new_solver(settings, timeout=min(settings.timeout, 2.0))
+            _assert_query(solver, query)
+        self.solver = solver
         self.deadline = time.perf_counter() + budget
         self.model: Optional[z3.ModelRef] = None
 
