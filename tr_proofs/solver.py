@@ -54,7 +54,7 @@ class SolverQuery:
     goal: list[z3.BoolRef] = field(default_factory=list)
 
     def add(self, label: str, constraint: z3.BoolRef) -> None:
-        if z3.is_true(constraint):
+        if _is_true(constraint):
             return
         self.labelled.append((label, constraint))
 
@@ -64,6 +64,14 @@ class SolverQuery:
             if label not in out:
                 out.append(label)
         return out
+
+
+def _is_true(c) -> bool:
+    """``z3.is_true(c)``: a Boolean term asked through the C API (the Python
+    API's test, through the term's kind, was a tenth of an obligations run)."""
+    if type(c) is z3.BoolRef:
+        return z3.Z3_get_bool_value(c.ctx_ref(), c.as_ast()) == z3.Z3_L_TRUE
+    return z3.is_true(c)
 
 
 @dataclass

@@ -80,46 +80,63 @@ class CanonicalBases:
     def __init__(self, enc, settings: SolverSettings):
         self.enc = enc
         self.settings = settings
-        self._bases: dict[int, tuple[TraceEncoder, LassoQuery, z3.Solver]] = {}
+        self._bases: dict[int, tuple[TraceEncoder, LassoQuery, z3.Solver, _Flags]] = {}
 
-    def _base(self, k: int) -> tuple[TraceEncoder, LassoQuery, z3.Solver]:
+    def _base(self, k: int) -> tuple[TraceEncoder, LassoQuery, z3.Solver, "_Flags"]:
         base = self._bases.get(k)
         if base is None:
             te = TraceEncoder(self.enc)
             lq = te.lasso_query(None, k, description=f"the canonical lasso of {k} states")
             solver = new_solver(self.settings, timeout=min(self.settings.timeout, 2.0))
             _assert_query(solver, lq.query)
-            base = self._bases[k] = (te, lq, solver)
+            base = self._bases[k] = (te, lq, solver, _Flags(self.enc, k))
         return base
 
     def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0):
         """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k."""
-        te, base, solver = self._base(k)
+        te, base, solver, flags = self._base(k)
         goal, rigid, weakened = te.lasso_goal(prop, base)
         lq = LassoQuery(base.query, base.loop, k, rigid, list(base.weakened) + weakened)
         scopes = solver.num_scopes()
         solver.push()
         try:
             solver.add(goal)
-            return _canonical(self.enc, lq, _ModelSearch(None, self.settings, budget, solver), prop, k, numbers)
+            search = _ModelSearch(None, self.settings, budget, solver)
+            return _canonical(self.enc, lq, search, prop, k, numbers, flags)
         finally:
             solver.pop(solver.num_scopes() - scopes)
 
 
-def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: int, numbers: list[Fraction]):
+class _Flags:
+    """The percept flags of the first k states (a fact present, a slot
+    used), with what the preference for the fewest of them is built from:
+    their negations, their count and the at-most constraint."""
+
+    def __init__(self, enc, k: int):
+        states = [enc.state(i) for i in range(k)]
+        self.flags = [b for st in states for b in st.percepts.present.values()]
+        self.flags += [flag for st in states for rows in st.percepts.slots.values() for flag, _ in rows]
+        self.negations = [z3.Not(f) for f in self.flags]
+        if self.flags:
+            self.count = z3.Sum([z3.If(f, 1, 0) for f in self.flags])
+            self.at_most = _AtMost(self.flags)
+
+
+def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: int, numbers: list[Fraction],
+               flags: Optional[_Flags] = None):
     """The preferences of the module docstring, in ``search`` (which asserts
-    the lasso query ``lq``), decoded and confirmed; or None."""
+    the lasso query ``lq``), decoded and confirmed; or None.  ``flags``: the
+    percept flags of k states, if made before."""
     if not search.start():
         return None
     states = [enc.state(i) for i in range(k)]
-    flags = [b for st in states for b in st.percepts.present.values()]
-    flags += [flag for st in states for rows in st.percepts.slots.values() for flag, _ in rows]
-    search.fewest(flags)
+    flags = flags or _Flags(enc, k)
+    search.fewest(flags.flags, flags)
     for _, lit in lq.loop.targets:
         if search.prefer(lit):
             break
-    for f in flags:
-        search.prefer(z3.Not(f))
+    for f in flags.negations:
+        search.prefer(f)
     for st in states:
         for choices in st.choices.values():
             search.first([ch.sel for ch in choices if ch.sel is not None])
@@ -183,12 +200,16 @@ class _ModelSearch:
         self.solver.pop()
         return False
 
-    def fewest(self, flags: list[z3.BoolRef]) -> None:
-        """Lower the number of true ``flags`` while the query stays satisfiable."""
+    def fewest(self, flags: list[z3.BoolRef], made: Optional[_Flags] = None) -> None:
+        """Lower the number of true ``flags`` while the query stays satisfiable
+        (``made``: their count and at-most constraint, if made before)."""
         if not flags:
             return
-        at_most = _AtMost(flags)
-        count = z3.Sum([z3.If(f, 1, 0) for f in flags])
+        if made is not None:
+            at_most, count = made.at_most, made.count
+        else:
+            at_most = _AtMost(flags)
+            count = z3.Sum([z3.If(f, 1, 0) for f in flags])
         n = self._count(count)
         while n > 0 and self.prefer(at_most(n - 1)):
             n = self._count(count)
