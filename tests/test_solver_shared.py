@@ -104,3 +104,13 @@ def test_the_labels_of_kernel_queries_are_those_of_a_fresh_solver():
     statuses = [status for status, _ in got]
     assert statuses.count("unsat") >= 3 and statuses.count("sat") >= 3
     assert any(labels for _, labels in got)
+
+
+def test_with_smt2_dumps_every_query_is_written_whole(tmp_path):
+    shared = SharedBackgrounds()
+    settings = SolverSettings(timeout=30, smt2_dir=str(tmp_path))
+    for goal in (x > 20, x <= 2.5):
+        decide(_query(goal), settings, shared)
+    files = sorted(tmp_path.glob("*.smt2"))
+    assert len(files) == 2 and not len(shared)
+    assert all("(far)" in f.read_text() for f in files)
