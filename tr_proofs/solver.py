@@ -120,6 +120,16 @@ class Tracked:
         self.literals: dict[str, z3.BoolRef] = {}
         self.z3_core: list[str] = []  # the labels of the last unsat core, in the order Z3 gave them
 
+    def sharing(self) -> "Tracked":
+        """A Tracked on the same solver with its own copy of the labels'
+        literals (labels tracked through it are not this one's)."""
+        view = Tracked.__new__(Tracked)
+        view.settings = self.settings
+        view.solver = self.solver
+        view.literals = dict(self.literals)
+        view.z3_core = []
+        return view
+
     def add(self, c: z3.BoolRef) -> None:
         if type(c) is z3.BoolRef and c.ctx is self.solver.ctx:
             z3.Z3_solver_assert(c.ctx_ref(), self.solver.solver, c.as_ast())

@@ -15,6 +15,7 @@ mean) are the trusted encoding's, :class:`~tr_proofs.encode.bmc.TraceEncoder`.
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -32,8 +33,83 @@ from ..logic.theory import ACTION, FRAME
 def incremental(te: TraceEncoder, prop: Optional[L.Formula], settings: SolverSettings = SolverSettings(),
                 description: str = "lasso") -> "IncrementalLasso":
     """Bounded model checking with one solver for k = 1, 2, … (see
-    :class:`IncrementalLasso`)."""
-    return IncrementalLasso(te, prop, settings, description)
+    :class:`IncrementalLasso`), started in the kept solver of the encoding's
+    state 0 when no other search holds it (:class:`StateZero`)."""
+    return IncrementalLasso(te, prop, settings, description, base=StateZero.free(te, settings))
+
+
+class StateZero:
+    """A kept solver that holds the constraints of state 0 of an encoding
+    (what :meth:`IncrementalLasso.extend` asserts for it, tracked by the same
+    labels), lent to one search at a time.
+
+    The search asserts everything else (the unrolling, state 0's loop view,
+    the formulas, the later states) after a push, and the pop when the search
+    is dropped takes all of it away: each search sees exactly the constraints
+    a fresh solver of its own would hold, state 0's first instead of after
+    the unrolling's first selectors.  What is kept is a cache of the
+    encoding (it saves asserting and internalising state 0 for every
+    property of a run), never shared by two searches at once; a solver that
+    answered unknown is not lent again."""
+
+    _kept: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # encoding -> {settings: StateZero}
+
+    def __init__(self, te: TraceEncoder, settings: SolverSettings):
+        self.tracked = Tracked(settings)
+        _assert_state(self.tracked, te, 0)
+        self.busy = False
+        self.broken = False
+
+    @classmethod
+    def free(cls, te: TraceEncoder, settings: SolverSettings) -> Optional["StateZero"]:
+        """The kept state-0 solver of ``te``'s encoding (made if there is
+        none), or None while a search holds it or with SMT-LIB dumps (a
+        dump is of one search's whole query)."""
+        if settings.smt2_dir:
+            return None
+        kept = cls._kept.setdefault(te.enc, {})
+        base = kept.get(settings)
+        if base is None or base.broken:
+            base = kept[settings] = cls(te, settings)
+        return None if base.busy else base
+
+    def lend(self) -> tuple[Tracked, int]:
+        """A view of the kept solver with its own copy of the labels' literals,
+        and the scope depth to pop back to."""
+        if self.busy:
+            raise InternalError("the kept state-0 solver is lent to one search at a time")
+        self.busy = True
+        depth = self.tracked.solver.num_scopes()
+        self.tracked.solver.push()
+        return self.tracked.sharing(), depth
+
+    def give_back(self, depth: int) -> None:
+        solver = self.tracked.solver
+        solver.pop(solver.num_scopes() - depth)
+        self.busy = False
+
+
+def _assert_state(tracked: Tracked, te: TraceEncoder, i: int) -> None:
+    """Assert state i's constraints (see :class:`IncrementalLasso`)."""
+    enc = te.enc
+    st = enc.state(i)
+    for c in st.typing:
+        tracked.solver.add(c)
+    for c in st.action_constraints:
+        tracked.track(ACTION, c)
+    for a in te.per_state:
+        tracked.track(a.tag, enc.assertion_constraint(a, i))
+    for a, vars_, body in te.state_windows:
+        tracked.track(a.tag, enc.window(vars_, body, i, i, {}))
+    tracked.track(FRAME, enc.frame_constraint(i))
+    if i == 0:
+        for f in enc.theory.init:
+            tracked.track(INIT, enc.state_formula(f, 0, {}))
+        tracked.track(ACTION, enc.history_start())
+    else:
+        tracked.track(ACTION, enc.history(i - 1, i))
+        for a, vars_, body in te.windows:
+            tracked.track(a.tag, enc.window(vars_, body, i - 1, i, {}))
 
 
 def probes(known: int, bound: int) -> list[int]:
@@ -126,13 +202,22 @@ class IncrementalLasso:
     query: ``k``, ``loop``, ``rigid``, ``weakened``).
     """
 
-    def __init__(self, te: TraceEncoder, prop: Optional[L.Formula], settings: SolverSettings, description: str = "lasso"):
+    def __init__(self, te: TraceEncoder, prop: Optional[L.Formula], settings: SolverSettings, description: str = "lasso",
+                 base: Optional[StateZero] = None):
         self.te = te
         self.enc = te.enc
         self.prop = prop
         self.settings = settings
         self.description = description
-        self.tracked = Tracked(settings)
+        self._base = base
+        self._first_state = 0  # the states before it are in the kept solver
+        if base is not None:
+            self.tracked, depth = base.lend()
+            self._first_state = 1
+            # popped when this search is dropped (nothing of it refers to itself from outside)
+            weakref.finalize(self, base.give_back, depth)
+        else:
+            self.tracked = Tracked(settings)
         self.solver = self.tracked.solver
         self.unrolling = LassoUnrolling(self.solver, name="lasso")
         self.states = self.unrolling.sequence("state")
@@ -151,24 +236,8 @@ class IncrementalLasso:
         self.tracked.track(label, c)
 
     def _add_state(self, i: int) -> None:
-        st = self.enc.state(i)
-        for c in st.typing:
-            self.solver.add(c)
-        for c in st.action_constraints:
-            self._track(ACTION, c)
-        for a in self.te.per_state:
-            self._track(a.tag, self.enc.assertion_constraint(a, i))
-        for a, vars_, body in self.te.state_windows:
-            self._track(a.tag, self.enc.window(vars_, body, i, i, {}))
-        self._track(FRAME, self.enc.frame_constraint(i))
-        if i == 0:
-            for f in self.enc.theory.init:
-                self._track(INIT, self.enc.state_formula(f, 0, {}))
-            self._track(ACTION, self.enc.history_start())
-        else:
-            self._track(ACTION, self.enc.history(i - 1, i))
-            for a, vars_, body in self.te.windows:
-                self._track(a.tag, self.enc.window(vars_, body, i - 1, i, {}))
+        if i >= self._first_state:
+            _assert_state(self.tracked, self.te, i)
 
     def _add_formulas(self) -> None:
         te = self.te
@@ -222,6 +291,8 @@ class IncrementalLasso:
         assumptions = [act] + chosen + list(extra)
         path = self._dump(assumptions)
         v = self.tracked.check(assumptions, start, path)
+        if v.status == "unknown" and self._base is not None:
+            self._base.broken = True
         if v.status == "sat":
             return BoundVerdict("sat", self.k, v.seconds, model=v.model, smt2_path=path)
         if v.status == "unknown":
