@@ -23,6 +23,7 @@ from .diagnostics import InternalError, UnsupportedError
 from .encode.bmc import TraceEncoder
 from .lang.classcode import dataclass
 from .solver import SolverSettings, z3_version
+from .kernel.oracle import kept_solvers
 from .kernel.rules import initial_state, k_induction, state_validity
 from .kernel.theorem import Theorem
 from .kernel.theory import KernelTheory
@@ -90,11 +91,12 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
     kt = kernel or KernelTheory.load(theory, task, formulas=[prop])
-    result = _verify(theory, prop, kt, bound, settings, progress)
-    if vacuity and result.status != "refuted":
-        start = time.perf_counter()
-        result.vacuity = theory_vacuity(theory, kt.task, bound=bound, settings=settings, kernel=kt)
-        result.seconds += time.perf_counter() - start
+    with kept_solvers():  # the labels of its theorems depend on this property alone
+        result = _verify(theory, prop, kt, bound, settings, progress)
+        if vacuity and result.status != "refuted":
+            start = time.perf_counter()
+            result.vacuity = theory_vacuity(theory, kt.task, bound=bound, settings=settings, kernel=kt)
+            result.seconds += time.perf_counter() - start
     return result
 
 

@@ -53,6 +53,7 @@ from ..diagnostics import InternalError, RuntimeEvalError, SoundnessError, Unsup
 from ..solver import SolverSettings
 from ..strategies import (PROGRESS_SHAPES, Outcome, n_states, physics_goal, physics_progress_obligation,
                           physics_regression, vacuity)
+from ..kernel.oracle import kept_solvers
 from ..kernel.rules import dead_rule_regression, witness
 from ..kernel.theorem import Theorem
 from ..kernel.theory import KernelTheory
@@ -133,28 +134,29 @@ DEAD_BOUND = LIVENESS_AFTER
 
 def discharge_obligation(ob: Obligation, ws: Workspace) -> Outcome:
     start = time.perf_counter()
-    try:
-        if ob.kind == "ground_action":
-            out = _ground_action(ob, ws)
-        elif ob.kind == "vacuity":
-            out = vacuity(ws.kernel, bound=ws.bound, settings=ws.settings)
-        elif ob.kind == "completeness":
-            out = _completeness(ob, ws)
-        elif ob.kind == "live_rule":
-            out = _live_rule(ob, ws)
-        elif ob.kind == "regression":
-            out = _regression(ob, ws)
-        elif ob.kind == "goal":
-            out = _goal(ob, ws)
-        elif ob.kind == "invariant":
-            out = _from_verify(ob, ws, _verify(ob.formula, ws))
-        elif ob.kind == "progress":
-            out = _progress(ob, ws)
-        else:
-            raise InternalError(f"unknown obligation kind {ob.kind}")
-    except UnsupportedError as exc:
-        also = [p for p in ws.problems if p != exc.message]
-        out = Outcome("unknown", "not encoded", notes=[exc.message] + [f"also not encoded: {p}" for p in also])
+    with kept_solvers():  # the labels of its theorems depend on this obligation alone
+        try:
+            if ob.kind == "ground_action":
+                out = _ground_action(ob, ws)
+            elif ob.kind == "vacuity":
+                out = vacuity(ws.kernel, bound=ws.bound, settings=ws.settings)
+            elif ob.kind == "completeness":
+                out = _completeness(ob, ws)
+            elif ob.kind == "live_rule":
+                out = _live_rule(ob, ws)
+            elif ob.kind == "regression":
+                out = _regression(ob, ws)
+            elif ob.kind == "goal":
+                out = _goal(ob, ws)
+            elif ob.kind == "invariant":
+                out = _from_verify(ob, ws, _verify(ob.formula, ws))
+            elif ob.kind == "progress":
+                out = _progress(ob, ws)
+            else:
+                raise InternalError(f"unknown obligation kind {ob.kind}")
+        except UnsupportedError as exc:
+            also = [p for p in ws.problems if p != exc.message]
+            out = Outcome("unknown", "not encoded", notes=[exc.message] + [f"also not encoded: {p}" for p in also])
     _check_proved(ob, out)
     out.seconds = time.perf_counter() - start
     return out

@@ -42,6 +42,7 @@ from typing import Callable, Optional, Union
 from ..diagnostics import Diagnostic, InputError, RuleError, Span, UnsupportedError
 from ..encode.state import INIT
 from ..kernel import proof_rules as K
+from ..kernel.oracle import kept_solvers
 from ..lang.classcode import dataclass
 from ..solver import SolverSettings, z3_version
 from ..kernel.sequent import ENV, STATE, Fact, OrFact, Pos, Sequent, check_fact
@@ -590,7 +591,8 @@ class Checker:
             return rec
         result: list[Theorem] = []
         root = Open(Sequent.closed(statement), lambda th: result.append(K.at_span(th, spec.span)))
-        self.run_block(list(spec.steps), root, spec.end)
+        with kept_solvers():  # the labels of its steps depend on this theorem alone
+            self.run_block(list(spec.steps), root, spec.end)
         rec.seconds = time.perf_counter() - start
         failed = any(s.status == "failed" for s in rec.steps)
         if result and not failed:
