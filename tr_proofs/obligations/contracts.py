@@ -244,7 +244,10 @@ def unconditional(kt, procedure: str, max_length: int, measures: dict,
                 outcome.regressions[(print_term(call), j)] = Failure(
                     f"the contract of {print_term(calls[0])} is not proved: {c.reason}")
                 continue
-            outcome.regressions[(print_term(call), j)] = instance_regression(mt, kt, call, c)
+            try:
+                outcome.regressions[(print_term(call), j)] = instance_regression(mt, kt, call, c)
+            except RuleError as exc:  # the call is outside the modular theorem (a list longer than max_length)
+                outcome.regressions[(print_term(call), j)] = Failure(str(exc))
         for j in range(2, len(proc.rules) + 1):
             key = (print_term(call), j)
             if not isinstance(outcome.regressions.get(key), Theorem):
