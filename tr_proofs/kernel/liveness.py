@@ -47,7 +47,8 @@ read only the current state vector (else it would not move with it).
 
 from __future__ import annotations
 
-from typing import Optional
+import dataclasses
+from typing import Callable, Optional
 
 import z3
 
@@ -69,11 +70,20 @@ def reduction(kt: KernelTheory, prop: L.Formula) -> Reduction:
     return liveness_to_safety(kernel_theory(kt).encoding(), prop)
 
 
+#: an untrusted source of a strengthening: given a copy of the rule's own
+#: reduction and the settings, a formula S over its current vector (or None)
+#: that Spacer may assume of every state it considers
+Oracle = Callable[[Reduction, SolverSettings], Optional[z3.BoolRef]]
+
+
 def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettings = SolverSettings(),
-                       invariant: Optional[z3.BoolRef] = None) -> Theorem | Failure:
+                       invariant: Optional[z3.BoolRef] = None, oracle: Optional[Oracle] = None) -> Theorem | Failure:
     """T, C ⊢ ``prop`` by fair-cycle freedom (the module docstring), or a
     Failure.  ``invariant``: a candidate over the reduction's current state;
-    without one, Spacer is asked for it."""
+    without one, Spacer is asked for it.  ``oracle``: where it gives a
+    strengthening S, Spacer is asked for J on the system restricted to S
+    (first state and step), and the candidate is S ∧ J; S is not trusted:
+    the candidate is checked by the same three premises as any other."""
     encoding = kernel_theory(kt).encoding()
     if isinstance(prop, (L.Entails,)):
         raise RuleError("fair-cycle freedom", "the property must be an LTL formula, not an assertion")
@@ -102,12 +112,49 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
         failed = _integers_bounded(red, settings, need)
         if failed:
             return failed
+    source = ""
     if invariant is None:
-        invariant, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled],
-                                        red.step.background + [c for _, c in red.step.labelled], red.bad,
+        strong = oracle(_copy(red), settings) if oracle is not None else None
+        if strong is not None and not isinstance(strong, z3.BoolRef):
+            return Failure("the oracle's strengthening is not a formula")
+        restrict = [strong] if strong is not None else []
+        invariant, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled]
+                                        + [red.at(r, 0) for r in restrict],
+                                        red.step.background + [c for _, c in red.step.labelled] + restrict, red.bad,
                                         red.first, red.current, red.after, settings)
         if invariant is None:
-            return Failure(f"Spacer found no invariant ({why})")
+            return Failure(f"Spacer found no invariant{' of the strengthened system' if restrict else ''} ({why})")
+        if strong is not None:
+            invariant, source = z3.And(strong, invariant), "the invariant is the oracle's strengthening and Spacer's"
+    failed = _invariant_premises(red, invariant, need)
+    if failed:
+        return failed
+    return _theorem(kt, prop, encoding, red, labels, checks, source)
+
+
+def _theorem(kt: KernelTheory, prop: L.Formula, encoding, red: Reduction, labels: list[str], checks: list[Check],
+             source: str) -> Theorem:
+    return Theorem(_KERNEL, kt, prop, rule=RULE, labels=_with_bounds(encoding, labels), checks=tuple(checks),
+                   note=f"{red.fairness} fairness condition{'s' if red.fairness != 1 else ''}, "
+                        f"{len(red.current)} state variables" + (f"; {source}" if source else ""))
+
+
+def _copy(red: Reduction) -> Reduction:
+    """A copy of the reduction for an untrusted oracle: whatever it does to
+    its lists, the rule's own queries stay as the encoding built them."""
+    def query(q: SolverQuery) -> SolverQuery:
+        return SolverQuery(q.description, list(q.labelled), list(q.background), list(q.goal))
+
+    return dataclasses.replace(red, init=query(red.init), step=query(red.step), first=list(red.first),
+                               current=list(red.current), after=list(red.after), infinite=list(red.infinite),
+                               integers=list(red.integers), local=list(red.local))
+
+
+def _invariant_premises(red: Reduction, invariant: z3.BoolRef, need) -> Optional[Failure]:
+    """The three premises of the rule for the candidate ``invariant``, each an
+    unsat query through ``need``, or the Failure of the first that is not."""
+    if not isinstance(invariant, z3.BoolRef):
+        return Failure("the invariant is not a formula")
     stray = sorted({c.decl().name() for c in free_constants([invariant])} - {v.decl().name() for v in red.current})
     if stray:
         # an invariant over anything but the current state vector would not
@@ -130,12 +177,7 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
     q = SolverQuery("the invariant excludes a fair lasso (back at the saved state, every fairness condition met)")
     q.background.append(invariant)
     q.goal.append(red.bad)
-    failed = need(q)
-    if failed:
-        return failed
-    return Theorem(_KERNEL, kt, prop, rule=RULE, labels=_with_bounds(encoding, labels), checks=tuple(checks),
-                   note=f"{red.fairness} fairness condition{'s' if red.fairness != 1 else ''}, "
-                        f"{len(red.current)} state variables")
+    return need(q)
 
 
 def _integers_bounded(red: Reduction, settings: SolverSettings, need) -> Optional[Failure]:
