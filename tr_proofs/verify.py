@@ -73,7 +73,7 @@ class VerifyResult:
 
 def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] = None, bound: int = 20,
                     settings: SolverSettings = SolverSettings(), kernel: Optional[KernelTheory] = None,
-                    progress: bool = True, vacuity: bool = True) -> VerifyResult:
+                    progress: bool = True, vacuity: bool = True, liveness: bool = True) -> VerifyResult:
     """Prove, refute or leave unknown the LTL property ``prop`` (resolved) of
     ``theory`` running ``task``: lassos of k = 1 … ``bound`` states in one
     incremental solver, and k-induction (through the kernel) at each k for
@@ -85,11 +85,14 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
     With ``vacuity``, a result that is not refuted (a refutation is a
     consistent trace) also carries the theory's vacuity obligation
     (:func:`~tr_proofs.strategies.theory_vacuity`): when it is
-    refuted, the assumptions admit no trace and ``vacuous`` is true."""
+    refuted, the assumptions admit no trace and ``vacuous`` is true.
+
+    Without ``liveness``, kernel rule fair-cycle freedom is not tried (a
+    caller that only wants a quick answer: it may spend its whole timeout)."""
     if bound < 1:
         raise InternalError(f"verify_property needs a bound of at least 1, not {bound}")
     kt = kernel or KernelTheory.load(theory, task, formulas=[prop])
-    result = _verify(theory, prop, kt, bound, settings, progress)
+    result = _verify(theory, prop, kt, bound, settings, progress, liveness)
     if vacuity and result.status != "refuted":
         start = time.perf_counter()
         result.vacuity = theory_vacuity(theory, kt.task, bound=bound, settings=settings, kernel=kt)
@@ -98,7 +101,7 @@ def verify_property(theory: Theory, prop: L.Formula, *, task: Optional[A.Term] =
 
 
 def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, settings: SolverSettings,
-            progress: bool) -> VerifyResult:
+            progress: bool, liveness: bool = True) -> VerifyResult:
     start = time.perf_counter()
     enc = kt.encoding()
     te = TraceEncoder(enc)
@@ -142,7 +145,7 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
     induction = body is not None
     induction_note = ""
     search = incremental(te, prop, settings, description="lasso violating the property")
-    liveness_tried = False
+    liveness_tried = not liveness
 
     def try_liveness() -> Optional[VerifyResult]:
         thm, why = liveness_theorem(kt, prop, settings)
@@ -155,10 +158,11 @@ def _verify(theory: Theory, prop: L.Formula, kt: KernelTheory, bound: int, setti
     while k < bound:
         k += 1
         if k == LIVENESS_AFTER + 1:
-            liveness_tried = True
-            proved = try_liveness()
-            if proved is not None:
-                return proved
+            if liveness:
+                liveness_tried = True
+                proved = try_liveness()
+                if proved is not None:
+                    return proved
             if not induction and not over_approximate and search.monotone():
                 # sparse bounds, then every bound from the last empty one (a shortest lasso)
                 search = leap(search, bound)

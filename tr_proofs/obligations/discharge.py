@@ -177,10 +177,10 @@ def _encoded(ws: Workspace) -> KernelTheory:
     return ws.kernel
 
 
-def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
+def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None, liveness: bool = True):
     # the strategies below try the paper's argument themselves, in their order
     return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
-                           settings=ws.settings, kernel=_encoded(ws), progress=False, vacuity=False)
+                           settings=ws.settings, kernel=_encoded(ws), progress=False, vacuity=False, liveness=liveness)
 
 
 def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = None) -> Outcome:
@@ -286,8 +286,10 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     """regression(C, j) = G(active(C,j) ⇒ F ¬active(C,j)); see the module docstring."""
     active = L.Active(ob.call_term, ob.rule)
     tried: list[str] = []
-    # 1. a dead rule regresses vacuously
-    dead = _verify(L.Always(L.Not(active)), ws, bound=min(ws.bound, 3))
+    # 1. a dead rule regresses vacuously; fair-cycle freedom is not tried for
+    # G ¬active here: on a live rule it would spend its whole timeout, and a
+    # rule it could show dead is one whose regression it proves in step 3
+    dead = _verify(L.Always(L.Not(active)), ws, bound=min(ws.bound, 3), liveness=False)
     if dead.status == "proved" and dead.theorem is not None:
         thm = dead_rule_regression(dead.theorem, active)
         return Outcome("proved", f"vacuous: the rule is never active (G ¬active by {dead.method})", labels=thm.labels,
