@@ -36,7 +36,7 @@ from .lang.printer import print_formula
 from .logic.theory import Theory
 from .report.progress_notes import physics_attempt_note, stronger_antecedent_note  # the kernel's reasons in the theory's terms
 from .search.decode import decode_lasso
-from .search.explicit import explicit_strengthening
+from .search.explicit import explicit_oracle
 from .solver import SolverSettings, decide
 
 PROGRESS_SHAPES = "G((A W B) => F B) or G(A => F B)"
@@ -102,7 +102,7 @@ def liveness_theorem(kt: KernelTheory, prop: L.Formula, settings: SolverSettings
     by the kernel), or None, with what was tried.  It applies to any LTL
     property of a theory with a finite state space; the assumptions'
     eventualities (physics F and W ⇒ F, system F) are its fairness."""
-    thm = fair_cycle_freedom(kt, prop, settings, oracle=explicit_strengthening)
+    thm = fair_cycle_freedom(kt, prop, settings, oracle=explicit_oracle)
     if isinstance(thm, Theorem):
         return thm, ""
     return None, f"fair-cycle freedom (liveness to safety, Spacer): {thm.reason}"

@@ -18,7 +18,8 @@ from tr_proofs.kernel.theorem import Theorem
 from tr_proofs.kernel.theory import KernelTheory
 from tr_proofs.logic.resolve import resolve_property
 from tr_proofs.logic.theory import load_theory, theory_from_modules
-from tr_proofs.search.explicit import _topological_sccs, explicit_strengthening, strengthening, world_graph
+from tr_proofs.search.explicit import (_topological_sccs, explicit_oracle, explicit_strengthening, restricted_spacer,
+                                      strengthening, world_graph)
 from tr_proofs.solver import SolverSettings
 from tr_proofs.syntax.parser import parse_formula, parse_theory_text
 from tr_proofs.verify import verify_property
@@ -40,9 +41,9 @@ def two_stage(without: str = ""):
 def test_the_strengthened_system_proves_what_spacer_alone_proves():
     _, kt, f = two_stage()
     alone = fair_cycle_freedom(kt, f, SETTINGS)
-    helped = fair_cycle_freedom(kt, f, SETTINGS, oracle=explicit_strengthening)
+    helped = fair_cycle_freedom(kt, f, SETTINGS, oracle=explicit_oracle)
     assert isinstance(alone, Theorem) and isinstance(helped, Theorem), getattr(helped, "reason", alone)
-    assert helped.formula == f and "oracle's strengthening" in helped.note
+    assert helped.formula == f and "the world graph's strengthening (3 world states" in helped.note
     # the stage's bound is a premise of either proof
     assert "(w_where)" in helped.labels and "(w_where)" in alone.labels
 
@@ -53,10 +54,11 @@ def test_the_world_graph_is_every_reachable_world_state_in_scc_order():
     g, why = world_graph(red, SETTINGS)
     assert g is not None, why
     names = [str(red.current[k]) for k in g.vars]
-    assert names == ["active(main(), 2)@1", "arm@e1", "arm'@e1", "stage@e1", "stage'@e1"]
-    stage = names.index("stage@e1")
-    # stage 0 with act1, stage 1 with act2, stage 2 idle: three arm values each
-    assert sorted({s[stage].as_long() for s in g.states}) == [0, 1, 2] and len(g.states) == 9
+    # what a step reads from the state before, besides the tableau bits
+    assert names == ["arm'@e1", "stage'@e1"]
+    stage = names.index("stage'@e1")
+    # act1 at stage 0, act2 at stage 1, idle at stage 2
+    assert sorted((str(s[0]), s[1].as_long()) for s in g.states) == [("first", 0), ("idle", 2), ("second", 1)]
     for a, successors in g.edges.items():
         for b in successors:
             assert g.topo[a] <= g.topo[b]
@@ -67,7 +69,7 @@ def test_the_world_graph_is_every_reachable_world_state_in_scc_order():
 def test_a_false_regression_is_not_proved_with_the_oracle_and_bmc_refutes_it():
     for label in ("w_still", "p2"):
         theory, kt, f = two_stage(without=label)
-        r = fair_cycle_freedom(kt, f, SETTINGS, oracle=explicit_strengthening)
+        r = fair_cycle_freedom(kt, f, SETTINGS, oracle=explicit_oracle)
         assert isinstance(r, Failure), f"without ({label}) the regression was proved by {r.rule}"
         assert "reachable" in r.reason
     v = verify_property(theory, f, bound=3, settings=SETTINGS, kernel=kt, vacuity=False)
@@ -81,7 +83,7 @@ def test_a_strengthening_without_a_reachable_state_is_rejected():
         g, _ = world_graph(red, settings)
         # the first state found is one the first state of the product can be
         g.states, g.topo = g.states[1:], g.topo[1:]
-        return strengthening(red, g)
+        return restricted_spacer(red, strengthening(red, g), "one state short", settings)
 
     r = fair_cycle_freedom(kt, f, SETTINGS, oracle=dropping_a_first_state)
     assert isinstance(r, Failure) and "first state" in r.reason
@@ -89,16 +91,16 @@ def test_a_strengthening_without_a_reachable_state_is_rejected():
 
 def test_an_oracle_that_says_false_proves_nothing():
     _, kt, f = two_stage(without="p2")
-    r = fair_cycle_freedom(kt, f, SETTINGS, oracle=lambda red, settings: z3.BoolVal(False))
+    r = fair_cycle_freedom(kt, f, SETTINGS, oracle=lambda red, settings: (z3.BoolVal(False), ""))
     assert isinstance(r, Failure) and "first state" in r.reason
 
 
 def test_past_the_state_limit_there_is_no_strengthening():
     _, kt, f = two_stage()
     red = reduction(kt, f)
-    assert explicit_strengthening(red, SETTINGS, limit=3) is None
-    g, why = world_graph(red, SETTINGS, limit=3)
-    assert g is None and "more than 3" in why
+    assert explicit_strengthening(red, SETTINGS, limit=2)[0] is None
+    g, why = world_graph(red, SETTINGS, limit=2)
+    assert g is None and "more than 2" in why
 
 
 def test_scc_numbers_never_decrease_along_an_edge():

@@ -70,20 +70,27 @@ def reduction(kt: KernelTheory, prop: L.Formula) -> Reduction:
     return liveness_to_safety(kernel_theory(kt).encoding(), prop)
 
 
-#: an untrusted source of a strengthening: given a copy of the rule's own
-#: reduction and the settings, a formula S over its current vector (or None)
-#: that Spacer may assume of every state it considers
-Oracle = Callable[[Reduction, SolverSettings], Optional[z3.BoolRef]]
+#: an untrusted source of candidate invariants: given a copy of the rule's
+#: own reduction and the settings, a formula over its current vector and a
+#: note on how it was found, or None and why there is none
+Oracle = Callable[[Reduction, SolverSettings], tuple[Optional[z3.BoolRef], str]]
+
+
+def spacer(red: Reduction, settings: SolverSettings) -> tuple[Optional[z3.BoolRef], str]:
+    """The rule's own oracle: Spacer on the reduction as it is."""
+    invariant, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled],
+                                    red.step.background + [c for _, c in red.step.labelled], red.bad,
+                                    red.first, red.current, red.after, settings)
+    return (invariant, "") if invariant is not None else (None, f"Spacer found no invariant ({why})")
 
 
 def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettings = SolverSettings(),
                        invariant: Optional[z3.BoolRef] = None, oracle: Optional[Oracle] = None) -> Theorem | Failure:
     """T, C ⊢ ``prop`` by fair-cycle freedom (the module docstring), or a
     Failure.  ``invariant``: a candidate over the reduction's current state;
-    without one, Spacer is asked for it.  ``oracle``: where it gives a
-    strengthening S, Spacer is asked for J on the system restricted to S
-    (first state and step), and the candidate is S ∧ J; S is not trusted:
-    the candidate is checked by the same three premises as any other."""
+    without one, ``oracle`` is asked for it (Spacer by default), on a copy of
+    the reduction.  Every candidate, whatever its source, is checked by the
+    same three premises."""
     encoding = kernel_theory(kt).encoding()
     if isinstance(prop, (L.Entails,)):
         raise RuleError("fair-cycle freedom", "the property must be an LTL formula, not an assertion")
@@ -114,18 +121,9 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
             return failed
     source = ""
     if invariant is None:
-        strong = oracle(_copy(red), settings) if oracle is not None else None
-        if strong is not None and not isinstance(strong, z3.BoolRef):
-            return Failure("the oracle's strengthening is not a formula")
-        restrict = [strong] if strong is not None else []
-        invariant, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled]
-                                        + [red.at(r, 0) for r in restrict],
-                                        red.step.background + [c for _, c in red.step.labelled] + restrict, red.bad,
-                                        red.first, red.current, red.after, settings)
+        invariant, source = (oracle or spacer)(_copy(red), settings)
         if invariant is None:
-            return Failure(f"Spacer found no invariant{' of the strengthened system' if restrict else ''} ({why})")
-        if strong is not None:
-            invariant, source = z3.And(strong, invariant), "the invariant is the oracle's strengthening and Spacer's"
+            return Failure(source)
     failed = _invariant_premises(red, invariant, need)
     if failed:
         return failed

@@ -38,10 +38,14 @@ from typing import Optional
 import z3
 
 from ..encode.liveness import Reduction
-from ..solver import SolverSettings, new_solver
+from ..kernel.liveness import spacer
+from ..solver import SolverSettings, free_constants, horn_invariant, new_solver
 
 #: the tableau bits of encode/liveness.py's product (``tableau3:1.0@1``)
 _TABLEAU = re.compile(r"^tableau\d+:")
+
+#: the constants of the reduction itself (encode/liveness.py's ``l2s ...``)
+_OWN = "l2s "
 
 #: world states past which the oracle gives up and leaves the rule to Spacer
 STATE_LIMIT = 5000
@@ -70,7 +74,17 @@ def product_size(red: Reduction) -> int:
 
 
 def world_positions(red: Reduction) -> list[int]:
-    return [k for k in range(product_size(red)) if not _TABLEAU.match(red.current[k].decl().name())]
+    """The world part of the vector: the constants that the step's
+    constraints without a tableau bit or a constant of the reduction's own
+    (the copy, ``saved``, ``seen``) read from the current state.  (Which
+    ones they are decides only the graph's size and precision: with any
+    choice the states found are closed under every step.)"""
+    read: set[str] = set()
+    for c in red.step.background + [c for _, c in red.step.labelled]:
+        names = {x.decl().name() for x in free_constants([c])}
+        if not any(_TABLEAU.match(x) or x.startswith(_OWN) for x in names):
+            read |= names
+    return [k for k in range(product_size(red)) if red.current[k].decl().name() in read]
 
 
 def _value_of(model: z3.ModelRef, x: z3.ExprRef):
@@ -226,10 +240,35 @@ def strengthening(red: Reduction, g: WorldGraph) -> z3.BoolRef:
 
 
 def explicit_strengthening(red: Reduction, settings: SolverSettings, *, limit: int = STATE_LIMIT,
-                           budget: Optional[float] = None) -> Optional[z3.BoolRef]:
-    """The oracle of kernel rule fair-cycle freedom: S of the world graph
-    (the module docstring), or None past ``limit`` states or ``budget``
-    seconds (by default a quarter of the per-query timeout, at most
-    :data:`BUDGET`)."""
-    g, _ = world_graph(red, settings, limit=limit, budget=budget)
-    return strengthening(red, g) if g is not None else None
+                           budget: Optional[float] = None) -> tuple[Optional[z3.BoolRef], str]:
+    """S of the world graph (the module docstring), or None past ``limit``
+    states or ``budget`` seconds (by default a quarter of the per-query
+    timeout, at most :data:`BUDGET`), with a note either way."""
+    g, why = world_graph(red, settings, limit=limit, budget=budget)
+    if g is None:
+        return None, why
+    return strengthening(red, g), (f"{len(g.states)} world states, {len(set(g.topo))} SCCs, "
+                                   f"found in {g.seconds:.1f} s")
+
+
+def explicit_oracle(red: Reduction, settings: SolverSettings) -> tuple[Optional[z3.BoolRef], str]:
+    """The oracle of kernel rule fair-cycle freedom: Spacer's J on the system
+    restricted to the strengthening S, and the candidate S ∧ J; without S
+    (too many world states), Spacer on the reduction as it is."""
+    strong, note = explicit_strengthening(red, settings)
+    if strong is None:
+        return spacer(red, settings)
+    return restricted_spacer(red, strong, note, settings)
+
+
+def restricted_spacer(red: Reduction, strong: z3.BoolRef, note: str,
+                      settings: SolverSettings) -> tuple[Optional[z3.BoolRef], str]:
+    """S ∧ J for Spacer's J of the system restricted to ``strong`` (S): its
+    first state and the current state of each step satisfy S."""
+    J, why = horn_invariant(red.init.background + red.init.goal + [c for _, c in red.init.labelled]
+                            + [red.at(strong, 0)],
+                            red.step.background + [c for _, c in red.step.labelled] + [strong],
+                            red.bad, red.first, red.current, red.after, settings)
+    if J is None:
+        return None, f"Spacer found no invariant of the system strengthened by the world graph ({note}): {why}"
+    return z3.And(strong, J), f"the invariant: the world graph's strengthening ({note}) and Spacer's"
