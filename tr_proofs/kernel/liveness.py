@@ -13,9 +13,12 @@ condition met", and I a formula over one state of the reduction::
     ─────────────────────────────────────────────────  fair-cycle freedom
                        T, C ⊢ φ
 
-The invariant I comes from Spacer (Z3's IC3/PDR engine for Horn clauses,
-through :func:`tr_proofs.solver.horn_invariant`), which is not trusted: the
-rule checks the three premises itself, each an ordinary query through
+The invariant I comes from an oracle, by default Spacer (Z3's IC3/PDR engine
+for Horn clauses, through :func:`tr_proofs.solver.horn_invariant`); the
+strategies use :mod:`tr_proofs.search.explicit`, which strengthens Spacer's
+system by an explicit world graph.  No oracle is trusted (each sees a copy of
+the reduction, and what it returns is only a candidate): the rule checks the
+three premises itself, each an ordinary query through
 :func:`~tr_proofs.kernel.oracle.discharge`, and the theorem's labels are
 the union of their minimised cores (the assumptions the proof used).
 
