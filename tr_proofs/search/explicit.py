@@ -257,7 +257,8 @@ def explicit_oracle(red: Reduction, settings: SolverSettings) -> tuple[Optional[
     (too many world states), Spacer on the reduction as it is."""
     strong, note = explicit_strengthening(red, settings)
     if strong is None:
-        return spacer(red, settings)
+        invariant, why = spacer(red, settings)
+        return (invariant, why) if invariant is not None else (None, f"{why}; no world graph: {note}")
     return restricted_spacer(red, strong, note, settings)
 
 
