@@ -95,71 +95,75 @@ def _same(xs, values) -> z3.BoolRef:
     return z3.And(*[x == v for x, v in zip(xs, values)]) if xs else z3.BoolVal(True)
 
 
+class _GiveUp(Exception):
+    """The world graph is not to be had (too big, too slow, Z3 unknown)."""
+
+
+def _models(s: z3.Solver, what: str):
+    """The models of ``s`` one by one, the caller blocking each; raises
+    _GiveUp on an unknown answer."""
+    while True:
+        r = s.check()
+        if r == z3.unknown:
+            raise _GiveUp(f"{what}: Z3 answered unknown ({s.reason_unknown()})")
+        if r == z3.unsat:
+            return
+        yield s.model()
+
+
 def world_graph(red: Reduction, settings: SolverSettings, *, limit: int = STATE_LIMIT,
                 budget: Optional[float] = None) -> tuple[Optional[WorldGraph], str]:
     """The explicit world graph (the module docstring, 1 and 2), or None and
     why not (too many states, out of time, an unknown answer)."""
     start = time.perf_counter()
     seconds = budget if budget is not None else min(BUDGET, settings.timeout / 4)
-    late = lambda: time.perf_counter() - start > seconds  # noqa: E731
     g = WorldGraph(world_positions(red))
     first = [red.first[k] for k in g.vars]
     cur = [red.current[k] for k in g.vars]
     after = [red.after[k] for k in g.vars]
-    index: dict[tuple, int] = {}
+    index: dict[tuple[str, ...], int] = {}  # a state's values, as text
 
-    def add(values: tuple) -> int:
-        k = index.get(values)
-        if k is None:
-            k = index[values] = len(g.states)
-            g.states.append(values)
-            g.edges[k] = set()
-        return k
-
-    s = new_solver(settings)
-    s.add(*red.init.background, *red.init.goal, *[c for _, c in red.init.labelled])
-    while True:
-        r = s.check()
-        if r == z3.unknown:
-            return None, f"the first states: Z3 answered unknown ({s.reason_unknown()})"
-        if r == z3.unsat:
-            break
-        m = s.model()
-        values = tuple(_value_of(m, x) for x in first)
-        add(values)
-        s.add(z3.Not(_same(first, values)))
+    def add(values: tuple) -> tuple[int, bool]:
+        key = tuple(v.sexpr() for v in values)
+        k = index.get(key)
+        if k is not None:
+            return k, False
+        k = index[key] = len(g.states)
+        g.states.append(values)
+        g.edges[k] = set()
         if len(g.states) > limit:
-            return None, f"more than {limit} first states"
-        if late():
-            return None, f"out of time ({seconds:g} s) after {len(g.states)} first states"
-    s = new_solver(settings)
-    s.add(*red.step.background, *[c for _, c in red.step.labelled])
-    frontier = list(range(len(g.states)))
-    while frontier:
-        s.push()
-        s.add(z3.Or(*[_same(cur, g.states[k]) for k in frontier]))
-        new: list[int] = []
-        while True:
-            r = s.check()
-            if r == z3.unknown:
-                return None, f"a step of the world graph: Z3 answered unknown ({s.reason_unknown()})"
-            if r == z3.unsat:
-                break
-            m = s.model()
-            a = tuple(_value_of(m, x) for x in cur)
-            b = tuple(_value_of(m, x) for x in after)
-            ka, before = index[a], len(g.states)
-            kb = add(b)
-            if kb == before:
-                new.append(kb)
-                if len(g.states) > limit:
-                    return None, f"more than {limit} world states"
-            g.edges[ka].add(kb)
-            if late():
-                return None, f"out of time ({seconds:g} s) after {len(g.states)} world states"
-            s.add(z3.Not(z3.And(_same(cur, a), _same(after, b))))
-        s.pop()
-        frontier = new
+            raise _GiveUp(f"more than {limit} world states")
+        if time.perf_counter() - start > seconds:
+            raise _GiveUp(f"out of time ({seconds:g} s) after {len(g.states)} world states")
+        return k, True
+
+    try:
+        s = new_solver(settings)
+        s.add(*red.init.background, *red.init.goal, *[c for _, c in red.init.labelled])
+        for m in _models(s, "the first states"):
+            values = tuple(_value_of(m, x) for x in first)
+            add(values)
+            s.add(z3.Not(_same(first, values)))
+        s = new_solver(settings)
+        s.add(*red.step.background, *[c for _, c in red.step.labelled])
+        frontier = list(range(len(g.states)))
+        while frontier:
+            s.push()
+            s.add(z3.Or(*[_same(cur, g.states[k]) for k in frontier]))
+            new: list[int] = []
+            for m in _models(s, "a step of the world graph"):
+                a = tuple(_value_of(m, x) for x in cur)
+                b = tuple(_value_of(m, x) for x in after)
+                ka, _ = add(a)  # one of the frontier's, which the query requires
+                kb, fresh = add(b)
+                if fresh:
+                    new.append(kb)
+                g.edges[ka].add(kb)
+                s.add(z3.Not(z3.And(_same(cur, a), _same(after, b))))
+            s.pop()
+            frontier = new
+    except _GiveUp as exc:
+        return None, str(exc)
     g.topo = _topological_sccs(len(g.states), g.edges)
     g.seconds = time.perf_counter() - start
     return g, ""
