@@ -255,11 +255,12 @@ def explicit_strengthening(red: Reduction, settings: SolverSettings, *, limit: i
                                    f"found in {g.seconds:.1f} s")
 
 
-def explicit_oracle(red: Reduction, settings: SolverSettings) -> tuple[Optional[z3.BoolRef], str]:
+def explicit_oracle(red: Reduction, settings: SolverSettings, *, limit: int = STATE_LIMIT,
+                    budget: Optional[float] = None) -> tuple[Optional[z3.BoolRef], str]:
     """The oracle of kernel rule fair-cycle freedom: Spacer's J on the system
     restricted to the strengthening S, and the candidate S ∧ J; without S
     (too many world states), Spacer on the reduction as it is."""
-    strong, note = explicit_strengthening(red, settings)
+    strong, note = explicit_strengthening(red, settings, limit=limit, budget=budget)
     if strong is None:
         invariant, why = spacer(red, settings)
         return (invariant, why) if invariant is not None else (None, f"{why}; no world graph: {note}")
