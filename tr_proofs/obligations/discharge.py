@@ -106,7 +106,9 @@ class Workspace:
         prop = L.Always(L.Not(L.Active(ob.call_term, ob.rule)))
         r = self._never_active.get(prop)
         if r is None:
-            r = self._never_active[prop] = _verify(prop, self, bound=min(self.bound, DEAD_BOUND))
+            # without fair-cycle freedom, which a search to DEAD_BOUND would try
+            # last, at length: the whole bound tries it after DEAD_BOUND too
+            r = self._never_active[prop] = _verify(prop, self, bound=min(self.bound, DEAD_BOUND), liveness=False)
         # a copy: the caller may extend the notes
         return dataclasses.replace(r, notes=list(r.notes))
 
@@ -207,10 +209,10 @@ def _encoded(ws: Workspace) -> KernelTheory:
     return ws.kernel
 
 
-def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None):
+def _verify(formula: L.Formula, ws: Workspace, *, bound: Optional[int] = None, liveness: bool = True):
     # the strategies below try the paper's argument themselves, in their order
     return verify_property(ws.theory, formula, task=ws.task, bound=ws.bound if bound is None else bound,
-                           settings=ws.settings, kernel=_encoded(ws), progress=False, vacuity=False)
+                           settings=ws.settings, kernel=_encoded(ws), progress=False, vacuity=False, liveness=liveness)
 
 
 def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = None) -> Outcome:
@@ -299,15 +301,17 @@ def _stuck_note(ws: Workspace, ob: Obligation, decoded) -> Optional[str]:
 def _live_rule(ob: Obligation, ws: Workspace) -> Outcome:
     """A witness lasso on which the rule is active, or G ¬active proved.
 
-    ``G ¬active`` is first verified to bound 3 (shared with the regression's
-    question whether the rule is dead, :meth:`Workspace.never_active`), and
-    only when that is unknown to the whole bound.  Both searches go through
+    ``G ¬active`` is first verified to bound 3 without the liveness proof
+    (shared with the regression's question whether the rule is dead,
+    :meth:`Workspace.never_active`), and only when that is unknown to the
+    whole bound, with it.  Both searches go through
     the same bounds 1, 2, 3 in the same way (the liveness proof comes after
     bound 3 in either, :data:`DEAD_BOUND`), so an answer by bound 3 is the
     answer the whole bound gives."""
     never = L.Always(L.Not(L.Active(ob.call_term, ob.rule)))
     r = ws.never_active(ob)
-    if r.status == "unknown" and ws.bound > DEAD_BOUND:
+    if r.status == "unknown":
+        # to the whole bound, and with the liveness proof never_active leaves out
         r = _verify(never, ws)
     if r.status == "refuted":
         thm = witness(_encoded(ws), r.counterexample.trace, ob.formula,
@@ -326,7 +330,10 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     """regression(C, j) = G(active(C,j) ⇒ F ¬active(C,j)); see the module docstring."""
     active = L.Active(ob.call_term, ob.rule)
     tried: list[str] = []
-    # 1. a dead rule regresses vacuously
+    # 1. a dead rule regresses vacuously; fair-cycle freedom is not tried for
+    # G ¬active here (Workspace.never_active): on a live rule it would spend
+    # its whole timeout, and a rule it could show dead is one whose
+    # regression it proves in step 3
     dead = ws.never_active(ob)
     if dead.status == "proved" and dead.theorem is not None:
         thm = dead_rule_regression(dead.theorem, active)
