@@ -17,7 +17,7 @@ from tr_proofs.kernel.rules import Failure
 from tr_proofs.kernel.theorem import Theorem
 from tr_proofs.kernel.theory import KernelTheory
 from tr_proofs.logic.resolve import resolve_property
-from tr_proofs.logic.theory import load_theory, theory_from_modules
+from tr_proofs.logic.theory import theory_from_modules
 from tr_proofs.search.explicit import (_topological_sccs, explicit_oracle, explicit_strengthening, restricted_spacer,
                                       strengthening, world_graph)
 from tr_proofs.solver import SolverSettings
