@@ -1,5 +1,5 @@
 """Adversarial review, session 5: ``tr-prove modular --contracts`` (branch
-h-par, b2b74a5 and f10845e: tr_proofs/commands/modular.py,
+h-par, 8a8294b and b2b74a5: tr_proofs/commands/modular.py,
 tr_proofs/obligations/contracts.py).
 
 Skipped where obligations/contracts.py does not exist (main at 494d893)."""
@@ -15,7 +15,7 @@ pytest.importorskip("tr_proofs.obligations.contracts")
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
 
-@pytest.mark.xfail(strict=True, reason="h-par f10845e: unconditional() calls instance_regression for a chain call "
+@pytest.mark.xfail(strict=True, reason="h-par 8a8294b (CLI b2b74a5): unconditional() calls instance_regression for a chain call "
                                        "longer than --max-length; its RuleError reaches the user as 'internal error'")
 def test_a_task_list_longer_than_max_length_is_a_user_error_not_an_internal_error(cli):
     # p([a]) is on the task's chain, and its rule 2 calls p([]), whose
