@@ -9,7 +9,11 @@ reported unminimised, and which label Z3 puts in it depends on what the
 solver learnt deciding the earlier goals.  So a theorem's assumptions_used
 depend on which queries the same process decided before (with obligations:
 on --jobs and on the order the pool hands out work), where main names the
-same labels for the same query whatever ran before.
+same labels for the same query whatever ran before.  Seen on a theory: in
+one process, verify_property of "F bel done2()" on tests/data/two_stage.tr
+(fair-cycle freedom, a KernelTheory loaded with twelve properties) names
+(a0) besides main's thirteen labels when two other properties were verified
+before it, and main's thirteen (in another order) when it is the first.
 
 Skipped where SharedBackgrounds does not exist (main at 494d893)."""
 
