@@ -275,7 +275,11 @@ class SharedBackgrounds:
     a push of its own and popped after the check (and after the minimisation
     of its core), so every query is decided on exactly its own constraints.
     Only the order differs from a fresh solver: the goal comes last.  What is
-    kept is a cache: it changes the time, not what is asked."""
+    kept is a cache: it changes the time, not what is asked, and not the
+    verdict; but of two minimal unsat cores the one named can depend on the
+    goals decided before in the solver (the adversarial review of session 5),
+    which is why the kernel keeps solvers for one question only
+    (:func:`tr_proofs.kernel.oracle.kept_solvers`)."""
 
     def __init__(self, size: int = 4):
         self.size = size

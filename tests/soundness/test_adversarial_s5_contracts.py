@@ -2,7 +2,9 @@
 h-par, 8a8294b and b2b74a5: tr_proofs/commands/modular.py,
 tr_proofs/obligations/contracts.py).
 
-Skipped where obligations/contracts.py does not exist (main at 494d893)."""
+Fixed in obligations/contracts.py: the call is a failed row (exit 1), not
+an internal error.  Skipped where obligations/contracts.py does not exist
+(main at 494d893)."""
 
 from __future__ import annotations
 
@@ -15,8 +17,6 @@ pytest.importorskip("tr_proofs.obligations.contracts")
 DATA = os.path.join(os.path.dirname(__file__), "data")
 
 
-@pytest.mark.xfail(strict=True, reason="h-par 8a8294b (CLI b2b74a5): unconditional() calls instance_regression for a chain call "
-                                       "longer than --max-length; its RuleError reaches the user as 'internal error'")
 def test_a_task_list_longer_than_max_length_is_a_user_error_not_an_internal_error(cli):
     # p([a]) is on the task's chain, and its rule 2 calls p([]), whose
     # contract the ranked-contract rule proves (every rule of p([]) after the
