@@ -20,6 +20,10 @@ becomes a theorem.  Steps work on the first open goal:
 ``contradiction``  from F P and G ¬P (the goal follows)
 ``sorry``          admits the goal: counted, and the check fails on it
 ``auto``           the automatic strategies (obligations) on the goal
+``ranked …``       the kernel's ranked progress on a closed goal
+                   G(R ⇒ F ¬R): modes (each with its progress theorem:
+                   ``from NAME``, else physics progress or never done)
+                   and a measure
 =================  =====================================================
 
 Justifications: ``by (1), (2)`` is a local Z3 step on one or two symbolic
@@ -259,6 +263,7 @@ class Checker:
         self._lacking: frozenset = frozenset()  # of the goal the current step works on
         self._rest: list[Step] = []  # the steps after it in its block
         self._pending_skip = 0
+        self._modes: dict[L.Formula, Theorem] = {}  # ranked progress: each mode's progress theorem, once
 
     # ---------------------------------------------------------- formulas
     def prepare(self, f: L.Formula, span: Optional[Span], definitions: Optional[dict[str, L.Formula]] = None) -> L.Formula:
@@ -323,6 +328,12 @@ class Checker:
                 for f in (st.fact.formula if st.fact else None, st.formula):
                     if f is not None:
                         add(f, st.span)
+                for item in st.modes + st.measure:
+                    try:
+                        for f in self.ground_items((item,)):
+                            add(f, item.span)
+                    except InputError:
+                        pass
                 walk(st.block)
 
         for item in self.script.items:
@@ -427,6 +438,14 @@ class Checker:
                 for f in (st.fact.formula if st.fact else None, st.formula):
                     if f is not None:
                         resolves(f, st.span)
+                for item in st.modes + st.measure:
+                    try:
+                        ground = self.ground_items((item,))
+                    except InputError as exc:
+                        errors.extend(exc.diagnostics)
+                        continue
+                    for f in ground[:1] if item.binder else ground:  # one instance shows a bad word
+                        resolves(f, item.span)
                 walk(st.block)
 
         for item in self.script.items:
@@ -1055,6 +1074,116 @@ class Checker:
         th = self.auto(head.seq, record)
         goals.pop(0)
         head.done(th)
+
+    def ground_items(self, items) -> list[L.Formula]:
+        """The formulas of ranked-progress items, unresolved: an item's own
+        formula, or for ``for V: TYPE. F`` F with V replaced by each value of
+        TYPE in turn (bad input: a TYPE that is not a finite type of the
+        program, a V that F binds again or does not use)."""
+        from ..encode.sorts import Sorts
+
+        out: list[L.Formula] = []
+        for item in items:
+            if item.binder is None:
+                out.append(item.formula)
+                continue
+            var, type_name = item.binder
+            if type_name not in self.theory.program.types:
+                raise InputError.at(item.span, f"{type_name} is not a type of the program",
+                                    hint_for(type_name, list(self.theory.program.types)))
+            values = Sorts(self.theory.program).info(type_name).values
+            if not values:
+                raise InputError.at(item.span, f"{type_name} has no finite list of values to run {var} over")
+            free = L.variable_names(item.formula)
+            if var not in free:
+                raise InputError.at(item.span, f"the item does not use {var}")
+            rebinds = []
+
+            def note(node):
+                if isinstance(node, L.QVar) and node.name == var:
+                    rebinds.append(node)
+                elif var in L._binder_names(node):
+                    rebinds.append(node)
+                return node
+
+            L._map_nodes(item.formula, note)
+            if rebinds:
+                raise InputError.at(item.span, f"the formula binds {var} again", "name the `for` variable differently")
+            for v in values:
+                out.append(L._map_nodes(item.formula,
+                                        lambda node, v=v: v if isinstance(node, A.Var) and node.name == var else node))
+        return out
+
+    def _step_ranked(self, step, goals, head: Open, record) -> None:
+        """Ranked progress (``tr_proofs.kernel.ranking``) on a closed goal
+        G(R ⇒ F ¬R): each mode's progress theorem is the named one (``from
+        NAME``), else physics progress, else the mode is never done (state
+        validity); the kernel checks the cover and the rank."""
+        from ..kernel.ranking import progress_mode, ranked_progress
+        from ..kernel.rules import dead_rule_regression, state_validity
+
+        goal = head.seq.goal
+        record.fact, record.fact_text = goal, self.show_fact(goal)
+        record.rule = "ranked progress"
+        f = goal.formula
+        if not (head.seq.is_closed and isinstance(f, L.Always) and isinstance(f.arg, L.Implies)
+                and isinstance(f.arg.right, L.Eventually) and not L.is_temporal(f.arg.left)):
+            raise StepFailure(f"ranked progress proves a closed goal G(R => F not R); the goal is {self.show_fact(goal)}")
+        region = f.arg.left
+        premises: list[Theorem] = []
+        used: list[str] = []
+        for item in step.modes:
+            for raw in self.ground_items((item,)):
+                q = self.prepare(raw, item.span)
+                if item.theorem is not None:
+                    th = self._named(item.theorem, head.seq)
+                    if not isinstance(th, Theorem) or not th.sequent.is_closed or th.admitted:
+                        raise StepFailure(f"{item.theorem} is not a proved closed theorem", token=item.theorem)
+                    try:
+                        shown = progress_mode(th)
+                    except RuleError as exc:
+                        raise StepFailure(f"{item.theorem} is no progress theorem G(Q => F not Q): {exc}", token=item.theorem) from None
+                    if shown != q:
+                        raise StepFailure(f"{item.theorem} is the progress of {self.show_formula(shown)}, not of the mode "
+                                          f"{self.show_formula(q)}", token=item.theorem)
+                    used.append(item.theorem)
+                else:
+                    th = self._mode_progress(q, state_validity, dead_rule_regression)
+                premises.append(th)
+        measure = [self.prepare(raw, item.span) for item in step.measure for raw in self.ground_items((item,))]
+        th = ranked_progress(self.encoded(), region, premises, measure, self.settings)
+        if not isinstance(th, Theorem):
+            model = None
+            if th.countermodel and th.verdict.model is not None:
+                model = self._countermodel(th.verdict.model, 2 if "(rank)" in th.reason else 1)
+            raise StepFailure(f"ranked progress: {th.reason}", counterexample=model)
+        record.labels_used = list(th.labels)
+        record.hyps_used = used
+        if th.sequent != head.seq:
+            raise StepFailure(f"ranked progress proves {self.show_formula(th.sequent.goal.formula)}, which is not the goal as "
+                              f"stated ({self.show_formula(f)}): state the theorem as the kernel's rule gives it")
+        goals.pop(0)
+        head.done(th)
+
+    def _mode_progress(self, q: L.Formula, state_validity, dead_rule_regression) -> Theorem:
+        """G(Q ⇒ F ¬Q) for a mode without a named theorem: physics progress
+        (as ``auto``), else Q is never the case (state validity of ¬Q); kept
+        for the script's other steps."""
+        cache = self._modes
+        if q in cache:
+            return cache[q]
+        kt = self.encoded()
+        statement = L.Always(L.Implies(q, L.Eventually(L.Not(q))))
+        th, tried = auto_closed(kt, statement, self.settings, max_k=0)
+        if th is None:
+            never = state_validity(kt, L.Not(q), self.settings)
+            if not isinstance(never, Theorem):
+                raise StepFailure(f"the mode {self.show_formula(q)} has no progress theorem: physics progress does not prove "
+                                  f"that it ends ({'; '.join(tried) or 'no physics assumption applies'}) and it can hold "
+                                  f"({never.reason}); prove G(Q => F not Q) above and write `from NAME`")
+            th = dead_rule_regression(never, q)
+        cache[q] = th
+        return th
 
     # ------------------------------------------------------------ proving
     def _named(self, name: str, seq: Sequent) -> Theorem:

@@ -53,8 +53,20 @@ class Justification:
 
 
 @dataclass(frozen=True)
+class RankedItem:
+    """A mode or a measure item of ``ranked progress``: FORMULA, or ``for V:
+    TYPE. FORMULA`` (one formula per value of TYPE); a mode may name the
+    theorem that proves its progress (``from NAME``)."""
+
+    formula: L.Formula
+    binder: Optional[tuple[str, str]] = None  # (V, TYPE)
+    theorem: Optional[str] = None
+    span: Optional[Span] = field(default=None, compare=False)
+
+
+@dataclass(frozen=True)
 class Step:
-    kind: str  # fix assume have show cases case obtain induction contradiction sorry auto
+    kind: str  # fix assume have show cases case obtain induction contradiction sorry auto ranked
     span: Optional[Span]
     name: Optional[str] = None  # fix: index; assume/have/case: hypothesis; obtain: index
     fact: Optional[FactSpec] = None
@@ -64,6 +76,8 @@ class Step:
     formula: Optional[L.Formula] = None  # cases
     position: Optional[PosSpec] = None  # cases
     names: tuple[str, ...] = ()  # obtain: (hypothesis, from); contradiction: the two facts
+    modes: tuple[RankedItem, ...] = ()  # ranked: the modes, in rank order
+    measure: tuple[RankedItem, ...] = ()  # ranked: the measure's items
 
 
 @dataclass(frozen=True)
@@ -209,6 +223,30 @@ class ScriptToAst(P.ToAst):
 
     def s_auto(self, meta):
         return Step("auto", self._s(meta))
+
+    def s_ranked(self, meta, modes, measure=()):
+        for item in measure:
+            if item.theorem is not None:
+                raise P._Reject(item.span, "a measure item counts a state formula; `from` names a mode's progress theorem",
+                                "write `from NAME` after a mode, before `measure`")
+        return Step("ranked", self._s(meta), modes=tuple(modes), measure=tuple(measure))
+
+    def r_items(self, meta, *items):
+        return tuple(items)
+
+    def r_item(self, meta, *parts):
+        parts = list(parts)
+        binder = theorem = None
+        if len(parts) >= 3 and not isinstance(parts[0], L.Formula):
+            binder = (str(parts[0]), str(parts[1]))
+            parts = parts[2:]
+        formula = parts[0]
+        if len(parts) > 1:
+            theorem = str(parts[1])
+            if binder is not None:
+                raise P._Reject(self._s(meta), "`from NAME` names one theorem, and `for` makes one mode per value",
+                                "write each mode with its theorem out")
+        return RankedItem(formula, binder, theorem, self._s(meta))
 
     # -- facts and positions
     def _index(self, meta, tok) -> int:
