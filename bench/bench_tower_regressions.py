@@ -12,7 +12,11 @@ as it comes, with its method and time, and the totals.
     python bench/bench_tower_regressions.py [--bound K] [--timeout S] [--all-calls] [--only TEXT] [--rule CALL#J ...]
 
 `--rule 'unpile(2)#2'` (repeatable) discharges only those regressions, to
-re-run a few without the whole list.
+re-run a few without the whole list.  `--proofs DIR` counts, as
+`tr-prove obligations --proofs DIR` does, an obligation that a checked proof
+script of DIR proves (a theorem about this theory and task whose statement is
+exactly the obligation's formula) as proved by that script, after the
+automatic strategies leave it unproved.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="", help="only the calls whose text contains this")
     ap.add_argument("--rule", action="append", default=[], metavar="CALL#J",
                     help="only this regression (repeatable), e.g. 'unpile(2)#2'")
+    ap.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved")
     args = ap.parse_args(argv)
     theory = load_theory(THEORY)
     task = theory.task
@@ -58,11 +63,25 @@ def main(argv=None) -> int:
           f"{len(obs)} regression obligations", flush=True)
     ws = Workspace(theory, task, bound=args.bound, settings=SolverSettings(timeout=args.timeout),
                    problems=list(dict.fromkeys(p.message for p in found.problems)))
+    scripted: dict = {}
+    if args.proofs:
+        from tr_proofs.proof.library import proved_statements
+
+        t = time.perf_counter()
+        found_proofs, notes = proved_statements(theory, task, args.proofs, SolverSettings(timeout=args.timeout))
+        for formula, path, _th in found_proofs:
+            scripted.setdefault(formula, path)
+        print(f"--proofs {args.proofs}: {len(found_proofs)} theorems checked in {time.perf_counter() - t:.0f} s"
+              + "".join(f"\n    {n}" for n in notes), flush=True)
     counts: Counter = Counter()
     start = time.perf_counter()
     for ob in obs:
         t = time.perf_counter()
         out = discharge_obligation(ob, ws)
+        if out.status != "proved" and ob.formula in scripted:
+            if out.status == "refuted":
+                raise SystemExit(f"{scripted[ob.formula]} proves {ob.call} rule {ob.rule}, which a confirmed counterexample refutes")
+            out.status, out.method, out.vacuous = "proved", f"proof script {scripted[ob.formula]}", False
         counts[out.status + (" (vacuous)" if out.vacuous else "")] += 1
         print(f"{ob.call} rule {ob.rule}: {out.status}{' (vacuous)' if out.vacuous else ''} by {out.method} "
               f"[{time.perf_counter() - t:.1f} s]", flush=True)
