@@ -15,8 +15,10 @@ as it comes, with its method and time, and the totals.
 re-run a few without the whole list.  `--proofs DIR` counts, as
 `tr-prove obligations --proofs DIR` does, an obligation that a checked proof
 script of DIR proves (a theorem about this theory and task whose statement is
-exactly the obligation's formula) as proved by that script, after the
-automatic strategies leave it unproved.
+exactly the obligation's formula, the match `obligations` makes) as proved by
+that script; unlike `obligations`, it then skips the automatic strategies for
+that obligation (they are the slow part), so it does not also look for a
+counterexample to it.
 """
 
 from __future__ import annotations
@@ -51,9 +53,10 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="", help="only the calls whose text contains this")
     ap.add_argument("--rule", action="append", default=[], metavar="CALL#J",
                     help="only this regression (repeatable), e.g. 'unpile(2)#2'")
-    ap.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved")
+    ap.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved (its automatic discharge is skipped)")
     args = ap.parse_args(argv)
-    theory = load_theory(THEORY)
+    # the kernel context names the theory's path: read it as the proof scripts name it (relative to here)
+    theory = load_theory(os.path.relpath(os.path.normpath(THEORY)) if args.proofs else THEORY)
     task = theory.task
     found = survey(theory, task)
     obs = [ob for ob in obligations(theory, task, found=found) if ob.kind == "regression"
@@ -77,11 +80,11 @@ def main(argv=None) -> int:
     start = time.perf_counter()
     for ob in obs:
         t = time.perf_counter()
+        if ob.formula in scripted:
+            counts["proved"] += 1
+            print(f"{ob.call} rule {ob.rule}: proved by proof script {scripted[ob.formula]}", flush=True)
+            continue
         out = discharge_obligation(ob, ws)
-        if out.status != "proved" and ob.formula in scripted:
-            if out.status == "refuted":
-                raise SystemExit(f"{scripted[ob.formula]} proves {ob.call} rule {ob.rule}, which a confirmed counterexample refutes")
-            out.status, out.method, out.vacuous = "proved", f"proof script {scripted[ob.formula]}", False
         counts[out.status + (" (vacuous)" if out.vacuous else "")] += 1
         print(f"{ob.call} rule {ob.rule}: {out.status}{' (vacuous)' if out.vacuous else ''} by {out.method} "
               f"[{time.perf_counter() - t:.1f} s]", flush=True)

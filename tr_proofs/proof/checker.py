@@ -444,8 +444,9 @@ class Checker:
                     except InputError as exc:
                         errors.extend(exc.diagnostics)
                         continue
-                    for f in ground[:1] if item.binder else ground:  # one instance shows a bad word
-                        resolves(f, item.span)
+                    for f in ground:  # each instance, up to the first that does not resolve
+                        if not resolves(f, item.span):
+                            break
                 walk(st.block)
 
         for item in self.script.items:
