@@ -27,7 +27,7 @@ symbolic encoding cannot evaluate ("not encoded").
 from __future__ import annotations
 
 from ..diagnostics import InputError
-from .verify import add_solver_arguments, settings_from
+from .verify import add_solver_arguments, settings_from, task_from
 
 EXIT_OK, EXIT_FAILED = 0, 1
 
@@ -122,7 +122,6 @@ def _contracts(args, out, theory, settings, results, failed) -> int:
     from ..kernel.theory import KernelTheory
     from ..lang.printer import print_formula, print_term
     from ..obligations.contracts import chain_calls, parse_measure, unconditional
-    from .verify import task_from
 
     measures = {}
     for text in args.measure:
