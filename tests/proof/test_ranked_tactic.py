@@ -100,3 +100,26 @@ def test_a_measure_over_a_type_is_one_item_per_value(tmp_path):
     step = "ranked progress modes do wb(); do wa() measure for B: block. bel done(B)"
     (t,) = check_script(_script(tmp_path, _toy.ONCE, _theorem("rule2", GOAL, step))).theorems
     assert t.status == "proved" and "how many of bel done(1) hold" in t.theorem.note
+
+
+def test_obligations_with_proofs_counts_the_ranked_theorem_and_only_it(tmp_path, capsys, monkeypatch):
+    import json
+
+    monkeypatch.chdir(tmp_path)
+    good = _theorem("rule2", GOAL, "ranked progress modes do wb(); do wa()")
+    increasing = _theorem("rule2", GOAL, "ranked progress modes do wb(); do wa() measure not bel flag()")
+    near = _theorem("near", "G(active(p(1), 2) & true => F not (active(p(1), 2) & true))",
+                    "ranked progress modes do wb(); do wa()")
+
+    def method(body):
+        for old in tmp_path.glob("*.trp"):
+            old.unlink()
+        _script(tmp_path, _toy.ONCE, body)
+        main(["obligations", "toy.tr", "--proofs", ".", "--json"])
+        rows = json.loads(capsys.readouterr().out)["obligations"]
+        (row,) = [r for r in rows if r["id"] == "regression:p(1)#2"]
+        return row["method"]
+
+    assert method(good).startswith("proof script ./s.trp")
+    assert "proof script" not in method(increasing)
+    assert "proof script" not in method(near)
