@@ -22,6 +22,7 @@ def proved_statements(theory: Theory, task: A.Term, directory: str, settings) ->
     theory and task in ``directory``, and notes on the scripts skipped."""
     from ..kernel.theory import KernelTheory
     from .checker import check_script
+    from .script import parse_script_file
 
     if not os.path.isdir(directory):
         raise InputError.at(None, f"--proofs {directory}: not a directory")
@@ -33,6 +34,12 @@ def proved_statements(theory: Theory, task: A.Term, directory: str, settings) ->
             continue
         path = os.path.join(directory, name)
         try:
+            # a script about another theory file proves nothing here: not checked at all
+            # (its theorems would fail the context test below anyway), which keeps a slow one off other theories' runs
+            script = parse_script_file(path)
+            if os.path.realpath(script.theory_file) != os.path.realpath(theory.path):
+                notes.append(f"{path}: about {script.theory_path}, not this theory")
+                continue
             result = check_script(path, settings)
         except InputError as exc:
             notes.append(f"{path}: does not parse ({exc.diagnostics[0].message})")
