@@ -14,7 +14,8 @@ import os
 
 from ..diagnostics import InputError, InternalError, UnsupportedError
 from ..lang import ast as A
-from ..logic.theory import Theory
+from ..lang.printer import print_term
+from ..logic.theory import Theory, load_theory
 
 
 def proved_statements(theory: Theory, task: A.Term, directory: str, settings) -> tuple[list[tuple[object, str, object]], list[str]]:
@@ -38,7 +39,9 @@ def proved_statements(theory: Theory, task: A.Term, directory: str, settings) ->
             # (its theorems would fail the context test below anyway), which keeps a slow one off other theories' runs
             script = parse_script_file(path)
             if os.path.realpath(script.theory_file) != os.path.realpath(theory.path):
-                notes.append(f"{path}: about {script.theory_path}, not this theory")
+                task_of = script.task if script.task is not None else load_theory(script.theory_file).task
+                notes.append(f"{path}: about {script.theory_file} (task {print_term(task_of) if task_of is not None else 'none'}), "
+                             "not this theory")
                 continue
             result = check_script(path, settings)
         except InputError as exc:
