@@ -12,7 +12,13 @@ as it comes, with its method and time, and the totals.
     python bench/bench_tower_regressions.py [--bound K] [--timeout S] [--all-calls] [--only TEXT] [--rule CALL#J ...]
 
 `--rule 'unpile(2)#2'` (repeatable) discharges only those regressions, to
-re-run a few without the whole list.
+re-run a few without the whole list.  `--proofs DIR` counts, as
+`tr-prove obligations --proofs DIR` does, an obligation that a checked proof
+script of DIR proves (a theorem about this theory and task whose statement is
+exactly the obligation's formula, the match `obligations` makes) as proved by
+that script; unlike `obligations`, it then skips the automatic strategies for
+that obligation (they are the slow part), so it does not also look for a
+counterexample to it.
 """
 
 from __future__ import annotations
@@ -47,8 +53,10 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="", help="only the calls whose text contains this")
     ap.add_argument("--rule", action="append", default=[], metavar="CALL#J",
                     help="only this regression (repeatable), e.g. 'unpile(2)#2'")
+    ap.add_argument("--proofs", metavar="DIR", help="count an obligation that a checked proof script in DIR proves as proved (its automatic discharge is skipped)")
     args = ap.parse_args(argv)
-    theory = load_theory(THEORY)
+    # the kernel context names the theory's path: read it as the proof scripts name it (relative to here)
+    theory = load_theory(os.path.relpath(os.path.normpath(THEORY)) if args.proofs else THEORY)
     task = theory.task
     found = survey(theory, task)
     obs = [ob for ob in obligations(theory, task, found=found) if ob.kind == "regression"
@@ -58,10 +66,24 @@ def main(argv=None) -> int:
           f"{len(obs)} regression obligations", flush=True)
     ws = Workspace(theory, task, bound=args.bound, settings=SolverSettings(timeout=args.timeout),
                    problems=list(dict.fromkeys(p.message for p in found.problems)))
+    scripted: dict = {}
+    if args.proofs:
+        from tr_proofs.proof.library import proved_statements
+
+        t = time.perf_counter()
+        found_proofs, notes = proved_statements(theory, task, args.proofs, SolverSettings(timeout=args.timeout))
+        for formula, path, _th in found_proofs:
+            scripted.setdefault(formula, path)
+        print(f"--proofs {args.proofs}: {len(found_proofs)} theorems checked in {time.perf_counter() - t:.0f} s"
+              + "".join(f"\n    {n}" for n in notes), flush=True)
     counts: Counter = Counter()
     start = time.perf_counter()
     for ob in obs:
         t = time.perf_counter()
+        if ob.formula in scripted:
+            counts["proved"] += 1
+            print(f"{ob.call} rule {ob.rule}: proved by proof script {scripted[ob.formula]}", flush=True)
+            continue
         out = discharge_obligation(ob, ws)
         counts[out.status + (" (vacuous)" if out.vacuous else "")] += 1
         print(f"{ob.call} rule {ob.rule}: {out.status}{' (vacuous)' if out.vacuous else ''} by {out.method} "

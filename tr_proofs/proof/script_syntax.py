@@ -14,8 +14,10 @@ from typing import Optional
 from lark import v_args
 
 from ..diagnostics import Source, Span
+from ..lang import formula as L
 from ..syntax import parser as P
-from .script_tree import MAX_POSITION_DIGITS, Definition, FactSpec, Justification, PosSpec, ScriptImport, Step, TheoremSpec
+from .script_tree import (MAX_POSITION_DIGITS, Definition, FactSpec, Justification, PosSpec, RankedItem, ScriptImport, Step,
+                          TheoremSpec)
 
 
 def _kw_end(source: Source, meta) -> Optional[Span]:
@@ -112,6 +114,30 @@ class ScriptToAst(P.ToAst):
 
     def s_auto(self, meta):
         return Step("auto", self._s(meta))
+
+    def s_ranked(self, meta, modes, measure=()):
+        for item in measure:
+            if item.theorem is not None:
+                raise P._Reject(item.span, "a measure item counts a state formula; `from` names a mode's progress theorem",
+                                "write `from NAME` after a mode, before `measure`")
+        return Step("ranked", self._s(meta), modes=tuple(modes), measure=tuple(measure))
+
+    def r_items(self, meta, *items):
+        return tuple(items)
+
+    def r_item(self, meta, *parts):
+        parts = list(parts)
+        binder = theorem = None
+        if len(parts) >= 3 and not isinstance(parts[0], L.Formula):
+            binder = (str(parts[0]), str(parts[1]))
+            parts = parts[2:]
+        formula = parts[0]
+        if len(parts) > 1:
+            theorem = str(parts[1])
+            if binder is not None:
+                raise P._Reject(self._s(meta), "`from NAME` names one theorem, and `for` makes one mode per value",
+                                "write each mode with its theorem out")
+        return RankedItem(formula, binder, theorem, self._s(meta))
 
     # -- facts and positions
     def _index(self, meta, tok) -> int:

@@ -52,8 +52,20 @@ class Justification:
 
 
 @dataclass(frozen=True)
+class RankedItem:
+    """A mode or a measure item of ``ranked progress``: FORMULA, or ``for V:
+    TYPE. FORMULA`` (one formula per value of TYPE); a mode may name the
+    theorem that proves its progress (``from NAME``)."""
+
+    formula: L.Formula
+    binder: Optional[tuple[str, str]] = None  # (V, TYPE)
+    theorem: Optional[str] = None
+    span: Optional[Span] = field(default=None, compare=False)
+
+
+@dataclass(frozen=True)
 class Step:
-    kind: str  # fix assume have show cases case obtain induction contradiction sorry auto
+    kind: str  # fix assume have show cases case obtain induction contradiction sorry auto ranked
     span: Optional[Span]
     name: Optional[str] = None  # fix: index; assume/have/case: hypothesis; obtain: index
     fact: Optional[FactSpec] = None
@@ -63,6 +75,8 @@ class Step:
     formula: Optional[L.Formula] = None  # cases
     position: Optional[PosSpec] = None  # cases
     names: tuple[str, ...] = ()  # obtain: (hypothesis, from); contradiction: the two facts
+    modes: tuple[RankedItem, ...] = ()  # ranked: the modes, in rank order
+    measure: tuple[RankedItem, ...] = ()  # ranked: the measure's items
 
 
 @dataclass(frozen=True)
