@@ -471,3 +471,56 @@ def test_an_exists_over_an_open_enumeration_has_a_value_no_store_names():
     # a finite store leaves some value of c without a p fact: the property holds
     _, _, r = verify_text(OPEN_EXISTS, "exists Y: c. G(bel p(Y) => e1)")
     assert r.status != "refuted"
+
+
+# ------------------------------------- W on the loop (a fast exhaustive case)
+# p W q is the greatest solution of its expansion law: on a loop where p holds
+# everywhere and q nowhere it is true, and only the loop closing
+# (□p ⇒ ⟦p W q⟧ at the last position, encode/ltl.py) rules out false there.
+
+UNLESS = """\
+def c ::= a | b
+percept p(), q()
+durative go(c)
+tel main(c)
+main(X) {
+    p() ~> go(a)
+    true ~> go(b)
+}
+assume (w) system: G(bel q() => (bel q() W bel p()))
+task main(a)
+"""
+
+UNLESS_PROPERTIES = ("bel p() W bel q()", "G(bel p() => (bel p() W bel q()))", "not (bel q() W bel p())")
+
+
+def test_every_small_lasso_gets_the_reference_verdict_for_w_in_the_property_and_an_assumption():
+    """Every lasso of 1 or 2 states over the stores of p() and q(), pinned:
+    the W assumption is satisfiable exactly where the reference semantics says
+    it holds, and each W property is violated exactly where it fails."""
+    theory = load(UNLESS)
+    props = [resolve_property(theory, parse_formula(t, "<property>")) for t in UNLESS_PROPERTIES]
+    space = StateSpace(theory)
+    states = list(space.states())
+    enc = TheoryEncoding(theory, formulas=props)
+    te = TraceEncoder(enc)
+    free = incremental(te, None)
+    searches = [incremental(te, prop) for prop in props]
+    seen = set()
+    for k in (1, 2):
+        for search in (free, *searches):
+            search.extend()
+        for trace in space.lassos(k, states):
+            sem = space.semantics(trace)
+            pins = tuple(pin_trace(enc, trace))
+            violated = {v.label for v in sem.violations()}
+            want = "unsat" if "w" in violated else "sat"
+            assert free.check(extra=pins + (free.loop_choice(trace.loop_start),), labels=(ACTION, "w")).status == want, trace
+            for text, prop, search in zip(UNLESS_PROPERTIES, props, searches):
+                holds = sem.holds(prop)
+                want = "sat" if not violated and not holds else "unsat"
+                got = search.check(extra=pins + (search.loop_choice(trace.loop_start),)).status
+                assert got == want, f"{text} on {trace}: {got}, the reference semantics: {'holds' if holds else 'fails'}"
+                seen.add((text, holds))
+    # both verdicts of every property occur, so neither answer alone passes
+    assert seen == {(t, h) for t in UNLESS_PROPERTIES for h in (True, False)}
