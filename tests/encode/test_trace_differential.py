@@ -47,7 +47,7 @@ from tr_proofs.kernel.oracle import discharge
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
-from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
+from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
 from tr_proofs.logic.theory import ACTION, FRAME, theory_from_modules
 from tr_proofs.search.decode import confirm, decode_lasso, pin_trace
 from tr_proofs.search.lasso import incremental
@@ -524,3 +524,50 @@ def test_every_small_lasso_gets_the_reference_verdict_for_w_in_the_property_and_
                 seen.add((text, holds))
     # both verdicts of every property occur, so neither answer alone passes
     assert seen == {(t, h) for t in UNLESS_PROPERTIES for h in (True, False)}
+
+
+# --------------------- raises only where no earlier rule fired (one step)
+# The runtime evaluates rule j's guard only when no earlier rule fired, so a
+# run-time error in rule 2's guard stops no run on a store where rule 1 fires.
+# compare_one_step checks one direction (where the runtime stops, raises(C)
+# can hold); this is the other, on a theory where the encoding is exact.
+
+EARLIER_RULE_FIRES = """\
+def thing ::= a | b
+percept see(thing), safe()
+durative go(num), stop()
+fun val(thing) -> num
+val(a) -> 1
+tel t()
+t() {
+    safe() ~> stop()
+    see(X) & val(X) > 0 ~> go(1)
+    true ~> stop()
+}
+task t()
+"""
+
+
+def test_raises_cannot_hold_on_a_store_where_an_earlier_rule_fires():
+    theory = load(EARLIER_RULE_FIRES)
+    assert_one_step_agrees(theory)
+    enc = TheoryEncoding(theory)
+    st0 = enc.state(0)
+    base = [*st0.typing, *st0.action_constraints, enc.history_start()]
+    raises = st0.raises[enc.instances[0].key]
+    space = StateSpace(theory)
+    fired_first = stopped = 0
+    for store in space.all_stores():
+        trace = LassoTrace((TraceState({}, store, {}),), 0)
+        if TraceSemantics(theory, theory.task, trace).raises(0, theory.task):
+            stopped += 1
+            continue
+        if A.Compound("safe", ()) not in store:
+            continue
+        fired_first += 1
+        s = z3.Solver()
+        s.add(*base, *pin_trace(enc, trace))
+        assert sat(s), store
+        assert not sat(s, raises), f"raises(t()) can hold on {[print_term(f) for f in store]}, where rule 1 fires"
+    # stores of both kinds exist: with see(b) and without safe() the run stops
+    assert fired_first > 0 and stopped > 0
