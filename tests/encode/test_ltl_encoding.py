@@ -50,6 +50,14 @@ p, q, e = Prop("p"), Prop("q"), Prop("e")
 # --- strategies and helpers ------------------------------------------------
 
 
+def examples(n: int):
+    """A fixed, derandomised sample of n examples (a bug hunt raises n and
+    drops derandomize): each count is the smallest tried that still fails on
+    the deliberate breaks listed in the README's test section."""
+    return settings(max_examples=n, deadline=None, derandomize=True, database=None)
+
+
+
 UNARY = (Not, Next, Always, Eventually)
 BINARY = (And, Or, Implies, Iff, Until, Unless)
 
@@ -133,7 +141,7 @@ def satisfying_lassos(formula, k, names):
 # --- (a) fixed lassos: the values are the reference values, and unique ----
 
 
-@settings(max_examples=150, deadline=None)
+@examples(60)  # was 150, random
 @given(formulas(props=("p", "q", "r"), max_depth=4), words())
 def test_on_a_fixed_lasso_every_value_is_the_reference_value_and_unique(formula, w):
     lasso, val = w
@@ -153,7 +161,7 @@ def test_on_a_fixed_lasso_every_value_is_the_reference_value_and_unique(formula,
     assert not solve(s)
 
 
-@settings(max_examples=100, deadline=None)
+@examples(40)  # was 100, random
 @given(formulas(props=("p", "q", "r")), words())
 def test_encode_holds_verdict_on_a_fixed_lasso(formula, w):
     lasso, val = w
@@ -169,7 +177,7 @@ def test_encode_holds_verdict_on_a_fixed_lasso(formula, w):
 # --- (b) symbolic lassos: models are real, unsat is real -------------------
 
 
-@settings(max_examples=200, deadline=None)
+@examples(60)  # was 200, random
 @given(formulas(), st.integers(1, 4))
 def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formula, k):
     for phi in (formula, Not(formula)):
@@ -188,7 +196,7 @@ def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formu
             assert not satisfying_lassos(phi, k, ("p", "q")), (phi, k)
 
 
-@settings(max_examples=40, deadline=None)
+@examples(20)  # was 40, random
 @given(formulas(max_depth=3), st.integers(1, 3))
 def test_models_are_exactly_the_satisfying_lassos(formula, k):
     loop = LoopStructure.selectors(k)
@@ -223,7 +231,7 @@ def coupled_brute_force(phi, psi, k):
     return False
 
 
-@settings(max_examples=150, deadline=None)
+@examples(60)  # was 150, random
 @given(formulas(props=("p",), max_depth=3), formulas(props=("e",), max_depth=3), st.integers(1, 3))
 def test_state_and_environment_sequences_share_the_loop(phi, psi, k):
     loop = LoopStructure.selectors(k)
@@ -256,7 +264,7 @@ def two_sequence_words(draw, max_states=4):
     return states, {"p": bits(k), "q": bits(k)}, {"e": bits(2 * k), "f": bits(2 * k)}
 
 
-@settings(max_examples=150, deadline=None)
+@examples(50)  # was 150, random
 @given(formulas(props=("p", "q"), max_depth=3), formulas(props=("e", "f"), max_depth=3),
        two_sequence_words(), st.booleans())
 def test_on_fixed_lassos_both_sequences_have_the_reference_values(phi, psi, w, incremental):
@@ -296,7 +304,7 @@ def test_on_fixed_lassos_both_sequences_have_the_reference_values(phi, psi, w, i
 # --- incremental solving ---------------------------------------------------
 
 
-@settings(max_examples=80, deadline=None)
+@examples(30)  # was 80, random
 @given(formulas(props=("p",), max_depth=3), formulas(props=("e",), max_depth=3))
 def test_incremental_bounds_agree_with_brute_force(phi, psi):
     s = z3.Solver()
@@ -332,7 +340,7 @@ def test_incremental_bounds_agree_with_brute_force(phi, psi):
             assert not coupled_brute_force(phi, psi, k), (phi, psi, k)
 
 
-@settings(max_examples=40, deadline=None)
+@examples(20)  # was 40, random
 @given(formulas(max_depth=3))
 def test_incremental_verdicts_equal_one_shot_verdicts(formula):
     s = z3.Solver()
@@ -348,7 +356,7 @@ def test_incremental_verdicts_equal_one_shot_verdicts(formula):
         assert solve(s, act) == solve(one_shot), (formula, k)
 
 
-@settings(max_examples=40, deadline=None)
+@examples(20)  # was 40, random
 @given(formulas(max_depth=3), st.integers(1, 5), st.data())
 def test_unactivated_constraints_never_restrict_anything(formula, k, data):
     # What is asserted outside the bound literals is definitional: it has a

@@ -317,9 +317,10 @@ def _simulation_peak(tmp_path, steps: int, *args) -> int:
 def test_a_long_simulation_is_printed_as_it_runs_not_held(tmp_path, args):
     # 100,000 steps held every step (its belief store and evaluation) and then
     # the whole output: memory grew with the run
-    # (the peak of a short run is the theory's loading, about 1.2 MB; a run that
-    # held its steps passed 2.4 MB at about 650 steps)
+    # (the peak of a short run is the theory's loading, about 1.2 MB, and stays
+    # within 1% of it up to 400 steps; a run that holds its steps, about 1.8 kB
+    # each, passes it after about 250 steps and is 1.4 to 1.6 times it at 400)
     _simulation_peak(tmp_path, 20, *args)  # the parsers, built once
     short = _simulation_peak(tmp_path, 50, *args)
-    long = _simulation_peak(tmp_path, 800, *args)
-    assert long < 2 * short, (short, long)
+    long = _simulation_peak(tmp_path, 400, *args)
+    assert long < 1.25 * short, (short, long)
