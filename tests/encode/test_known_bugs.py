@@ -6,6 +6,7 @@ environment."""
 
 from __future__ import annotations
 
+import functools
 from fractions import Fraction
 
 import pytest
@@ -290,13 +291,19 @@ def test_the_builtins_agree_with_the_runtime(x, name):
     from tr_proofs.runtime.store import BeliefStore
     from tr_proofs.syntax.parser import parse_term
 
-    theory = load(BUILTIN_IN_GUARD)
-    value = Solver(theory.program).evaluate(parse_term(f"{name}({x.numerator} / {x.denominator})"),
-                                            BeliefStore(theory.program, []), {})
+    program = _builtin_program()
+    value = Solver(program).evaluate(parse_term(f"{name}({x.numerator} / {x.denominator})"),
+                                     BeliefStore(program, []), {})
     assert _static_builtin(name, A.Num(x, False, "")).value == value.value
     symbolic = z3.simplify(z3.ToReal(_symbolic_builtin(name, num_val(x), "num").expr) if name != "abs"
                            else _symbolic_builtin(name, num_val(x), "num").expr)
     assert Fraction(symbolic.as_fraction()) == value.value
+
+
+@functools.cache
+def _builtin_program():
+    # parsed once: the examples below evaluate terms, they never change it
+    return load(BUILTIN_IN_GUARD).program
 
 
 def _static_outcome(term):
@@ -309,7 +316,7 @@ def _static_outcome(term):
     from tr_proofs.runtime.solve import Solver
     from tr_proofs.runtime.store import BeliefStore
 
-    program = load(BUILTIN_IN_GUARD).program
+    program = _builtin_program()
     try:
         expected = Solver(program).evaluate(term, BeliefStore(program, []), {})
     except RuntimeEvalError:

@@ -304,7 +304,7 @@ def test_on_fixed_lassos_both_sequences_have_the_reference_values(phi, psi, w, i
 # --- incremental solving ---------------------------------------------------
 
 
-@examples(30)  # was 80, random
+@settings(max_examples=80, deadline=None)
 @given(formulas(props=("p",), max_depth=3), formulas(props=("e",), max_depth=3))
 def test_incremental_bounds_agree_with_brute_force(phi, psi):
     s = z3.Solver()
@@ -340,7 +340,7 @@ def test_incremental_bounds_agree_with_brute_force(phi, psi):
             assert not coupled_brute_force(phi, psi, k), (phi, psi, k)
 
 
-@examples(20)  # was 40, random
+@settings(max_examples=40, deadline=None)
 @given(formulas(max_depth=3))
 def test_incremental_verdicts_equal_one_shot_verdicts(formula):
     s = z3.Solver()
@@ -356,7 +356,7 @@ def test_incremental_verdicts_equal_one_shot_verdicts(formula):
         assert solve(s, act) == solve(one_shot), (formula, k)
 
 
-@examples(20)  # was 40, random
+@settings(max_examples=40, deadline=None)
 @given(formulas(max_depth=3), st.integers(1, 5), st.data())
 def test_unactivated_constraints_never_restrict_anything(formula, k, data):
     # What is asserted outside the bound literals is definitional: it has a
