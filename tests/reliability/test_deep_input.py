@@ -51,8 +51,10 @@ def test_a_chain_within_the_limit_works(capsys):
 
 
 @pytest.mark.parametrize("op,word", [("&", "&"), ("|", "or"), ("or", "or")])
-def test_a_flat_chain_of_5000_is_a_balanced_tree(op, word):
-    f = parse_formula("G(" + f" {op} ".join(f"rot_spd > {i}" for i in range(5000)) + ")")
+def test_a_flat_chain_of_1500_is_a_balanced_tree(op, word):
+    # (was 5000; 1500 is past Python's recursion limit and far past MAX_NESTING,
+    # so a chain left as the parser nests it is still refused or overflows)
+    f = parse_formula("G(" + f" {op} ".join(f"rot_spd > {i}" for i in range(1500)) + ")")
     assert depth(f) < 20
     short = parse_formula(" & ".join(["p"] * 5))
     assert short == L.And(L.And(L.And(L.And(L.Prop("p"), L.Prop("p")), L.Prop("p")), L.Prop("p")), L.Prop("p"))

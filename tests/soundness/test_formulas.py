@@ -96,6 +96,9 @@ def test_an_assumption_that_divides_by_the_sensed_value_rules_its_zero_out(capsy
 FORMULAS = [
     "x / 0 = x / 0", "x / 0 \\= x / 0", "not (x / 0 = x / 0)", "x / y = 1", "x / y \\= 1", "x / y < 1",
     "x / y >= 0", "x / (y - 1) = 2", "x / (y / x) = y", "(x / y) / (y - x) > 0", "-(x / y) =< x'", "x' / y' = y / x'",
+    # under a negation a forgotten divisor shows: undefined, the comparison is
+    # false and its negation true, which a free Z3 quotient need not give
+    "not (x / (y / x) = y)",
 ]
 ASSUMED = [
     "assume (s) system: G(x / y > 0)",
@@ -111,7 +114,7 @@ def _load(text: str):
 
 
 #: each formula is checked on every STRIDE-th of the 4,096 two-state lassos,
-#: from its own offset, so that the formulas together see 1,750 lassos
+#: from its own offset, so that the formulas together see 1,900 lassos
 STRIDE = 28
 
 
@@ -140,11 +143,15 @@ def test_a_comparison_with_a_division_has_the_reference_value_on_explicit_lassos
     enc = TheoryEncoding(theory, formulas=[prop])
     lq = TraceEncoder(enc).lasso_query(prop, 2)
     undefined = 0
+    # one solver for the query, each lasso's pins in a scope of its own
+    s = z3.Solver()
+    s.add(*lq.query.background)
+    s.add(*[c for label, c in lq.query.labelled if label == ACTION])
     for trace in _lassos(FORMULAS.index(text)):
         sem = TraceSemantics(theory, theory.task, trace)
-        s = z3.Solver()
-        s.add(*lq.query.background, *pin_trace(enc, trace), lq.loop.choose(trace.loop_start))
-        s.add(*[c for label, c in lq.query.labelled if label == ACTION])
+        s.pop() if s.num_scopes() else None
+        s.push()
+        s.add(*pin_trace(enc, trace), lq.loop.choose(trace.loop_start))
         violated = {v.label for v in sem.violations()}
         for a in theory.assumptions:
             cs = [c for label, c in lq.query.labelled if label == a.tag]
