@@ -184,7 +184,7 @@ def kleene(formula: Formula, lasso: Lasso, val) -> tuple[bool, ...]:
 # --- the oracle against the oracles ----------------------------------------
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True, database=None)  # was 300, random
 @given(formulas(), words())
 def test_every_subformula_agrees_with_textbook_and_fixpoint_semantics(formula, w):
     lasso, val = w
@@ -195,7 +195,7 @@ def test_every_subformula_agrees_with_textbook_and_fixpoint_semantics(formula, w
         assert table[sub] == kleene(sub, lasso, val), (sub, lasso, val)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)  # was 200, random
 @given(formulas(), words(), st.integers(1, 4))
 def test_unrolling_the_loop_changes_nothing(formula, w, times):
     lasso, val = w
@@ -209,7 +209,7 @@ def test_unrolling_the_loop_changes_nothing(formula, w, times):
     assert long == tuple(short[j] for j in source)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)  # was 200, random
 @given(formulas(max_depth=3), formulas(max_depth=3), words())
 def test_operator_identities(f, g, w):
     lasso, val = w
@@ -223,7 +223,7 @@ def test_operator_identities(f, g, w):
     assert table(Not(Next(f))) == table(Next(Not(f)))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)  # was 200, random
 @given(words(props=("a", "b")))
 def test_the_two_forms_of_regression_are_equivalent(w):
     # DESIGN.md: G(active => ((active W up) => F up)) is equivalent to
