@@ -95,13 +95,14 @@ def bottle_theory_path() -> Path:
 # The suite runs on pytest-xdist's workers (pyproject.toml: -n auto --dist
 # loadgroup).  Tests that share something costly built once per process run on
 # one worker, so it is built once: the module-scoped browser and language
-# server, and the obligations report of the paper's theory (tests/report_runs.py)
+# server, the package's import graph (tests/test_architecture.py), and the obligations report of the paper's theory (tests/report_runs.py)
 # that the report, graph and browser tests read.
 ONE_WORKER = {
     "tests/browser/test_report_in_browser.py": "paper-report",
     "tests/report/test_html.py": "paper-report",
     "tests/report/test_graph.py": "paper-report",
     "tests/editor/test_server.py": "language-server",
+    "tests/test_architecture.py": "architecture",  # the package's source, read once
 }
 
 

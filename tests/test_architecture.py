@@ -21,6 +21,7 @@ a forbidden import.
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.util
 from pathlib import Path
 
@@ -219,44 +220,50 @@ def _must_be_none(found: dict, what: str) -> None:
 # the project
 
 
-FILES, GRAPH, TREES = import_graph(ROOT)
+@functools.cache
+def project():
+    """(files, graph, trees) of tr_proofs, read once, when a test first asks
+    (not at collection, where every worker would read it)."""
+    return import_graph(ROOT)
+
 
 
 def test_no_module_imports_itself_back():
-    _must_be_none({c: sorted(c) for c in module_cycles(GRAPH)}, "an import cycle")
+    _must_be_none({c: sorted(c) for c in module_cycles(project()[1])}, "an import cycle")
 
 
 def test_no_package_imports_itself_back():
-    _must_be_none({c: sorted(c) for c in package_cycles(GRAPH)}, "a package cycle")
+    _must_be_none({c: sorted(c) for c in package_cycles(project()[1])}, "a package cycle")
 
 
 def test_every_import_follows_the_data_flow_of_the_code_tour():
-    _must_be_none(layer_violations(GRAPH), "an import against the data flow")
+    _must_be_none(layer_violations(project()[1]), "an import against the data flow")
 
 
 def test_the_kernel_imports_only_its_allow_list():
-    _must_be_none(kernel_imports_outside(GRAPH, KERNEL_MAY_IMPORT), "a kernel import outside the allow-list")
+    _must_be_none(kernel_imports_outside(project()[1], KERNEL_MAY_IMPORT), "a kernel import outside the allow-list")
 
 
 def test_no_function_level_import_repeats_a_top_level_one():
-    _must_be_none(repeated_lazy_imports(GRAPH), "a lazy import that repeats a top-level one")
+    _must_be_none(repeated_lazy_imports(project()[1]), "a lazy import that repeats a top-level one")
 
 
 def test_theorems_are_constructed_only_in_the_kernel():
-    _must_be_none(theorem_constructions(TREES), "a Theorem constructed outside the kernel")
+    _must_be_none(theorem_constructions(project()[2]), "a Theorem constructed outside the kernel")
 
 
 def test_z3_solvers_are_created_only_in_the_solver_module():
-    sites = solver_sites(TREES)
+    sites = solver_sites(project()[2])
     assert SOLVER_MODULE in sites, "the solver module creates no Z3 solver: has it moved?"
     _must_be_none({m: v for m, v in sites.items() if m != SOLVER_MODULE}, "a Z3 solver created outside the solver module")
 
 
 def test_the_trusted_base_is_measured_and_holds_no_search(capsys):
-    kernel = {m for m in FILES if unit(m) == "kernel"}
-    base = trusted_base.closure(GRAPH, kernel)
-    size = sum(trusted_base.lines(FILES[m]) for m in base)
-    total = sum(trusted_base.lines(p) for p in FILES.values())
+    files, graph, _ = project()
+    kernel = {m for m in files if unit(m) == "kernel"}
+    base = trusted_base.closure(graph, kernel)
+    size = sum(trusted_base.lines(files[m]) for m in base)
+    total = sum(trusted_base.lines(p) for p in files.values())
     with capsys.disabled():
         print(f"\ntrusted base: {len(base)} modules, {size} lines, {100 * size / total:.0f}% of the package "
               f"(python bench/bench_trusted_base.py lists them)")

@@ -141,7 +141,7 @@ def satisfying_lassos(formula, k, names):
 # --- (a) fixed lassos: the values are the reference values, and unique ----
 
 
-@examples(60)  # was 150, random
+@examples(100)  # was 150, random
 @given(formulas(props=("p", "q", "r"), max_depth=4), words())
 def test_on_a_fixed_lasso_every_value_is_the_reference_value_and_unique(formula, w):
     lasso, val = w
@@ -161,7 +161,7 @@ def test_on_a_fixed_lasso_every_value_is_the_reference_value_and_unique(formula,
     assert not solve(s)
 
 
-@examples(40)  # was 100, random
+@settings(max_examples=100, deadline=None)
 @given(formulas(props=("p", "q", "r")), words())
 def test_encode_holds_verdict_on_a_fixed_lasso(formula, w):
     lasso, val = w
@@ -177,7 +177,7 @@ def test_encode_holds_verdict_on_a_fixed_lasso(formula, w):
 # --- (b) symbolic lassos: models are real, unsat is real -------------------
 
 
-@examples(60)  # was 200, random
+@examples(120)  # was 200, random
 @given(formulas(), st.integers(1, 4))
 def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formula, k):
     for phi in (formula, Not(formula)):
@@ -196,7 +196,7 @@ def test_models_decode_to_satisfying_lassos_and_unsat_survives_brute_force(formu
             assert not satisfying_lassos(phi, k, ("p", "q")), (phi, k)
 
 
-@examples(20)  # was 40, random
+@examples(30)  # was 40, random
 @given(formulas(max_depth=3), st.integers(1, 3))
 def test_models_are_exactly_the_satisfying_lassos(formula, k):
     loop = LoopStructure.selectors(k)
@@ -231,7 +231,7 @@ def coupled_brute_force(phi, psi, k):
     return False
 
 
-@examples(60)  # was 150, random
+@settings(max_examples=150, deadline=None)
 @given(formulas(props=("p",), max_depth=3), formulas(props=("e",), max_depth=3), st.integers(1, 3))
 def test_state_and_environment_sequences_share_the_loop(phi, psi, k):
     loop = LoopStructure.selectors(k)
