@@ -118,6 +118,8 @@ class StateSpace:
             for args in itertools.product(*domains):
                 self.instances.append(A.Compound(name, tuple(args)))
         self._per_state: dict[tuple, tuple[bool, bool]] = {}
+        self._consistent: Optional[list[TraceState]] = None
+        self._violating: dict = {}
 
     # ------------------------------------------------------------ states
     def all_stores(self) -> Iterator[tuple[A.Term, ...]]:
@@ -174,10 +176,11 @@ class StateSpace:
 
     def consistent_states(self) -> list[TraceState]:
         # with history (commit_while, or_while) a state's do facts depend on the
-        # states before it: no state can be ruled out alone
-        if self.keeps_history:
-            return list(self.states())
-        return [s for s in self.states() if self.local(s)[0]]
+        # states before it: no state can be ruled out alone.  Listed once per
+        # space (the theory does not change); callers only read the list
+        if self._consistent is None:
+            self._consistent = list(self.states()) if self.keeps_history else [s for s in self.states() if self.local(s)[0]]
+        return self._consistent
 
     @property
     def keeps_history(self) -> bool:
@@ -205,14 +208,16 @@ class StateSpace:
 
     def violating_lasso(self, prop: Optional[L.Formula], k: int) -> Optional[LassoTrace]:
         """A consistent lasso of exactly k states on which ``prop`` fails
-        (``prop`` None: any consistent lasso), or None."""
-        for trace in self.lassos(k):
-            sem = self.semantics(trace)
-            if sem.violations():
-                continue
-            if prop is None or not sem.holds(prop):
-                return trace
-        return None
+        (``prop`` None: any consistent lasso), or None.  Searched once per
+        (prop, k) and space: the answer depends on nothing else."""
+        key = (prop, k)
+        if key not in self._violating:
+            self._violating[key] = next((trace for trace in self.lassos(k) if self._violates(trace, prop)), None)
+        return self._violating[key]
+
+    def _violates(self, trace: LassoTrace, prop: Optional[L.Formula]) -> bool:
+        sem = self.semantics(trace)
+        return not sem.violations() and (prop is None or not sem.holds(prop))
 
 
 # ------------------------------------------------------------ one step
