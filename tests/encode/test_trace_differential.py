@@ -533,15 +533,13 @@ def test_every_small_lasso_gets_the_reference_verdict_for_w_in_the_property_and_
 # can hold); this is the other, on a theory where the encoding is exact.
 
 EARLIER_RULE_FIRES = """\
-def thing ::= a | b
-percept see(thing), safe()
+def lvl ::= 0 .. 2
+percept level(lvl), safe()
 durative go(num), stop()
-fun val(thing) -> num
-val(a) -> 1
 tel t()
 t() {
     safe() ~> stop()
-    see(X) & val(X) > 0 ~> go(1)
+    level(L) & 6 / L > 1 ~> go(1)
     true ~> stop()
 }
 task t()
@@ -569,5 +567,5 @@ def test_raises_cannot_hold_on_a_store_where_an_earlier_rule_fires():
         s.add(*base, *pin_trace(enc, trace))
         assert sat(s), store
         assert not sat(s, raises), f"raises(t()) can hold on {[print_term(f) for f in store]}, where rule 1 fires"
-    # stores of both kinds exist: with see(b) and without safe() the run stops
+    # stores of both kinds exist: with level(0) first and without safe() the run stops
     assert fired_first > 0 and stopped > 0
