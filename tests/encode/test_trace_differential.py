@@ -47,7 +47,7 @@ from tr_proofs.kernel.oracle import discharge
 from tr_proofs.lang import ast as A
 from tr_proofs.lang.printer import print_term
 from tr_proofs.logic.resolve import resolve_property
-from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, value_equal
+from tr_proofs.logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equal
 from tr_proofs.logic.theory import ACTION, FRAME, theory_from_modules
 from tr_proofs.search.decode import confirm, decode_lasso, pin_trace
 from tr_proofs.search.lasso import incremental
@@ -471,3 +471,101 @@ def test_an_exists_over_an_open_enumeration_has_a_value_no_store_names():
     # a finite store leaves some value of c without a p fact: the property holds
     _, _, r = verify_text(OPEN_EXISTS, "exists Y: c. G(bel p(Y) => e1)")
     assert r.status != "refuted"
+
+
+# ------------------------------------- W on the loop (a fast exhaustive case)
+# p W q is the greatest solution of its expansion law: on a loop where p holds
+# everywhere and q nowhere it is true, and only the loop closing
+# (□p ⇒ ⟦p W q⟧ at the last position, encode/ltl.py) rules out false there.
+
+UNLESS = """\
+def c ::= a | b
+percept p(), q()
+durative go(c)
+tel main(c)
+main(X) {
+    p() ~> go(a)
+    true ~> go(b)
+}
+assume (w) system: G(bel q() => (bel q() W bel p()))
+task main(a)
+"""
+
+UNLESS_PROPERTIES = ("bel p() W bel q()", "G(bel p() => (bel p() W bel q()))", "not (bel q() W bel p())")
+
+
+def test_every_small_lasso_gets_the_reference_verdict_for_w_in_the_property_and_an_assumption():
+    """Every lasso of 1 or 2 states over the stores of p() and q(), pinned:
+    the W assumption is satisfiable exactly where the reference semantics says
+    it holds, and each W property is violated exactly where it fails."""
+    theory = load(UNLESS)
+    props = [resolve_property(theory, parse_formula(t, "<property>")) for t in UNLESS_PROPERTIES]
+    space = StateSpace(theory)
+    states = list(space.states())
+    enc = TheoryEncoding(theory, formulas=props)
+    te = TraceEncoder(enc)
+    free = incremental(te, None)
+    searches = [incremental(te, prop) for prop in props]
+    seen = set()
+    for k in (1, 2):
+        for search in (free, *searches):
+            search.extend()
+        for trace in space.lassos(k, states):
+            sem = space.semantics(trace)
+            pins = tuple(pin_trace(enc, trace))
+            violated = {v.label for v in sem.violations()}
+            want = "unsat" if "w" in violated else "sat"
+            assert free.check(extra=pins + (free.loop_choice(trace.loop_start),), labels=(ACTION, "w")).status == want, trace
+            for text, prop, search in zip(UNLESS_PROPERTIES, props, searches):
+                holds = sem.holds(prop)
+                want = "sat" if not violated and not holds else "unsat"
+                got = search.check(extra=pins + (search.loop_choice(trace.loop_start),)).status
+                assert got == want, f"{text} on {trace}: {got}, the reference semantics: {'holds' if holds else 'fails'}"
+                seen.add((text, holds))
+    # both verdicts of every property occur, so neither answer alone passes
+    assert seen == {(t, h) for t in UNLESS_PROPERTIES for h in (True, False)}
+
+
+# --------------------- raises only where no earlier rule fired (one step)
+# The runtime evaluates rule j's guard only when no earlier rule fired, so a
+# run-time error in rule 2's guard stops no run on a store where rule 1 fires.
+# compare_one_step checks one direction (where the runtime stops, raises(C)
+# can hold); this is the other, on a theory where the encoding is exact.
+
+EARLIER_RULE_FIRES = """\
+def lvl ::= 0 .. 2
+percept level(lvl), safe()
+durative go(num), stop()
+tel t()
+t() {
+    safe() ~> stop()
+    level(L) & 6 / L > 1 ~> go(1)
+    true ~> stop()
+}
+task t()
+"""
+
+
+def test_raises_cannot_hold_on_a_store_where_an_earlier_rule_fires():
+    theory = load(EARLIER_RULE_FIRES)
+    assert_one_step_agrees(theory)
+    enc = TheoryEncoding(theory)
+    st0 = enc.state(0)
+    base = [*st0.typing, *st0.action_constraints, enc.history_start()]
+    raises = st0.raises[enc.instances[0].key]
+    space = StateSpace(theory)
+    fired_first = stopped = 0
+    for store in space.all_stores():
+        trace = LassoTrace((TraceState({}, store, {}),), 0)
+        if TraceSemantics(theory, theory.task, trace).raises(0, theory.task):
+            stopped += 1
+            continue
+        if A.Compound("safe", ()) not in store:
+            continue
+        fired_first += 1
+        s = z3.Solver()
+        s.add(*base, *pin_trace(enc, trace))
+        assert sat(s), store
+        assert not sat(s, raises), f"raises(t()) can hold on {[print_term(f) for f in store]}, where rule 1 fires"
+    # stores of both kinds exist: with level(0) first and without safe() the run stops
+    assert fired_first > 0 and stopped > 0
