@@ -23,6 +23,8 @@ from tr_proofs.obligations.contracts import measure_for, parse_measure
 from tr_proofs.syntax.parser import parse_term
 
 ROOT = Path(__file__).resolve().parents[2]
+CORPUS = ROOT.parent / "shared" / "corpus" / "qulog-examples" / "towers__towerBuilder.qlg"
+pytestmark = pytest.mark.skipif(not CORPUS.exists(), reason="the corpus is not beside the repository")
 BLOCKS = (2, 5, 9)
 FAST = SolverSettings(minimise=False)
 OFF_TABLE = "for Y: block. bel holding(Y); for Y: block. bel on(Y, _)"
