@@ -16,6 +16,11 @@ PROOFS = REPO / "proofs"
 # subprocesses' (a test that patches the checker must see its own verdicts);
 # tests/test_cache.py turns it on, in a directory of its own
 os.environ["TR_PROOFS_NO_CACHE"] = "1"
+# the tr-prove processes the tests start read tr_proofs' bytecode from its
+# __pycache__ (written by the first of them, as any user's run writes it)
+# instead of compiling every module from source again: a machine that sets
+# PYTHONDONTWRITEBYTECODE (this one does) would make each of them pay that
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 
 @pytest.fixture
