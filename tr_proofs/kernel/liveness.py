@@ -59,8 +59,8 @@ from ..diagnostics import RuleError, UnsupportedError
 from ..lang import formula as L
 from ..encode.liveness import Reduction, liveness_to_safety
 from ..solver import free_constants, horn_invariant, integer_bounds
-from .oracle import SolverQuery, SolverSettings, discharge
-from .rules import Failure, _check, _restricted, _with_bounds, _word
+from .oracle import SolverQuery, SolverSettings
+from .rules import Failure, Premises, _restricted, _with_bounds
 from .theorem import _KERNEL, Check, Theorem
 from .theory import KernelTheory, kernel_theory
 
@@ -107,16 +107,8 @@ def fair_cycle_freedom(kt: KernelTheory, prop: L.Formula, settings: SolverSettin
     bounded = _restricted(encoding)
     if bounded:
         return Failure(bounded)
-    checks: list[Check] = []
-    labels: list[str] = []
-
-    def need(q: SolverQuery) -> Optional[Failure]:
-        v = discharge(q, settings)
-        checks.append(_check(q, v))
-        if not v.unsat:
-            return Failure(f"{q.description} is {_word(v)}", v, checks)
-        labels.extend(x for x in v.labels_used if x not in labels)
-        return None
+    premises = Premises(settings)
+    checks, labels, need = premises.checks, premises.labels, premises.need
 
     if red.integers:
         failed = _integers_bounded(red, settings, need)

@@ -65,9 +65,9 @@ from ..lang import formula as L
 from ..lang.printer import print_formula, print_term
 from ..logic.shapes import negate
 from .modular import callee_goal, contract_formula
-from .oracle import SolverQuery, SolverSettings, discharge
-from .rules import Failure, _check, _restricted, _with_bounds, _word
-from .theorem import _KERNEL, Check, Theorem
+from .oracle import SolverQuery, SolverSettings
+from .rules import Failure, Premises, _restricted, _with_bounds
+from .theorem import _KERNEL, Theorem
 from .theory import KernelTheory, kernel_theory
 
 
@@ -154,8 +154,8 @@ def _ranked(kt: KernelTheory, region: L.Formula, shown: str, progress: Sequence[
             raise RuleError("ranked contract", f"the measure's formula {print_formula(f)} is temporal")
     encoding = kt.encoding()
     te = TraceEncoder(encoding)
-    checks: list[Check] = []
-    labels: list[str] = []
+    premises = Premises(settings)
+    checks, labels, need = premises.checks, premises.labels, premises.need
 
     def inside(i: int) -> z3.BoolRef:
         return encoding.state_formula(region, i, {})
@@ -166,14 +166,6 @@ def _ranked(kt: KernelTheory, region: L.Formula, shown: str, progress: Sequence[
         for index in range(len(modes), 0, -1):
             k = z3.If(encoding.state_formula(modes[index - 1], i, {}), index, k)
         return m, k
-
-    def need(q: SolverQuery) -> "Failure | None":
-        v = discharge(q, settings)
-        checks.append(_check(q, v))
-        if not v.unsat:
-            return Failure(f"{q.description} is {_word(v)}", v, list(checks))
-        labels.extend(x for x in v.labels_used if x not in labels)
-        return None
 
     q = SolverQuery(f"(cover) while {shown}, one of its {len(modes)} modes holds")
     te.add_state(q, 0)

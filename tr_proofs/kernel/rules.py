@@ -49,7 +49,7 @@ Inconsistent prefix (the vacuity check; pre_n below, at the rule)::
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, Sequence
 
 import z3
 
@@ -201,6 +201,25 @@ def _word(v: Verdict) -> str:
     return v.status
 
 
+class Premises:
+    """The Z3 premises of one application of a kernel rule: :meth:`need`
+    discharges a query, records its check, and collects the labels of its
+    core, or gives the Failure that ends the rule (a premise not unsat)."""
+
+    def __init__(self, settings: SolverSettings, labels: Sequence[str] = ()):
+        self.settings = settings
+        self.checks: list[Check] = []
+        self.labels: list[str] = list(labels)
+
+    def need(self, q: SolverQuery) -> Optional[Failure]:
+        v = discharge(q, self.settings)
+        self.checks.append(_check(q, v))
+        if not v.unsat:
+            return Failure(f"{q.description} is {_word(v)}", v, list(self.checks))
+        self.labels.extend(x for x in v.labels_used if x not in self.labels)
+        return None
+
+
 # --------------------------------------------------------------- progress
 
 def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
@@ -234,16 +253,8 @@ def physics_progress(kt: KernelTheory, physics_label: str, active: L.Formula, *,
     if L.is_temporal(active):
         raise RuleError("physics progress", "physics progress needs a state formula R")
     te = TraceEncoder(encoding)
-    checks: list[Check] = []
-    labels: list[str] = [a.tag]
-
-    def need(q: SolverQuery) -> Optional[Failure]:
-        v = discharge(q, settings)
-        checks.append(_check(q, v))
-        if not v.unsat:
-            return Failure(f"{q.description} is {_word(v)}", v, checks)
-        labels.extend(x for x in v.labels_used if x not in labels)
-        return None
+    premises = Premises(settings, [a.tag])
+    checks, labels, need = premises.checks, premises.labels, premises.need
 
     q = SolverQuery(f"(a) {_show(active)} gives A in ε′")
     te.add_state(q, 0)
