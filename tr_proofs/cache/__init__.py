@@ -170,8 +170,12 @@ class ProofCache:
 
 
 def file_state(paths: Iterable[str]) -> list[list]:
-    """The real path and content hash of each file (sorted, each once)."""
-    return [[os.path.realpath(p), file_hash(p)] for p in sorted(set(os.path.realpath(p) for p in paths))]
+    """The absolute path and content hash of each file (sorted, each once).
+
+    The path keeps its symbolic links: a link retargeted at another file is
+    read through again, so its new contents give a new hash.  (A real path
+    would name the old target, whose hash has not changed.)"""
+    return [[p, file_hash(p)] for p in sorted(set(os.path.abspath(p) for p in paths))]
 
 
 def settings_part(settings) -> dict:
@@ -197,12 +201,18 @@ def run_key(command: str, options: dict, first_files: Iterable[str]) -> Optional
     return h.hexdigest()
 
 
-def replay(cache: ProofCache, command: str, options: dict, first_files: Iterable[str]) -> Optional[dict]:
+def replay(cache: ProofCache, command: str, options: dict, first_files: Iterable[str], *,
+           output: bool = True) -> Optional[dict]:
     """The recorded output of a run with these options, whose files all still
-    hash as they did (None otherwise)."""
+    hash as they did (None otherwise).  With ``output``, also only a run that
+    spelled the files on its command line as this one does: its messages
+    name the files, and the files they import, as that run spelled them."""
+    first_files = list(first_files)
     key = run_key(command, options, first_files)
     value = cache.get("run", key) if key is not None else None
     if value is None:
+        return None
+    if output and value.get("spelled") != first_files:
         return None
     files = value.get("files")
     if not isinstance(files, list) or any(not isinstance(f, list) or len(f) != 2 or file_hash(f[0]) != f[1] for f in files):
@@ -215,10 +225,12 @@ def replay(cache: ProofCache, command: str, options: dict, first_files: Iterable
 def record(cache: ProofCache, command: str, options: dict, first_files: Iterable[str], files: Iterable[str],
            stdout: str, stderr: str, status: int, extra: Optional[dict] = None) -> None:
     """Keep a run's output, with the files it read and their hashes (and ``extra``)."""
+    first_files = list(first_files)
     key = run_key(command, options, first_files)
     if key is None:
         return
-    cache.put("run", key, dict(extra or {}, files=file_state(files), stdout=stdout, stderr=stderr, status=status))
+    cache.put("run", key, dict(extra or {}, files=file_state(files), spelled=first_files, stdout=stdout, stderr=stderr,
+                               status=status))
 
 
 #: the settings of ``check`` and ``obligations`` when no option gives others
@@ -267,7 +279,7 @@ def obligation_verdicts(cache: ProofCache, theory: str) -> Optional[list[dict]]:
     for json_mode in (False, True):
         options = {"task": None, "bound": 20, "progress": False, "settings": DEFAULT_SETTINGS,
                    "json": json_mode, "theory": os.path.realpath(theory)}
-        hit = replay(cache, "obligations", options, [theory])
+        hit = replay(cache, "obligations", options, [theory], output=False)
         if hit is not None and isinstance(hit.get("verdicts"), list):
             return hit["verdicts"]
     return None
