@@ -46,6 +46,10 @@ SOLVING = {"check", "explain", "goals", "verify", "obligations", "modular"}
 STOP_WITHIN = 1.5
 
 
+#: the signal the running command's :class:`SignalGuard` received (None: none)
+_SIGNALLED: Optional[int] = None
+
+
 class Interrupted(KeyboardInterrupt):
     """SIGINT or SIGTERM arrived: the run stops and exits 128 + the signal."""
 
@@ -105,6 +109,8 @@ class SignalGuard:
             import z3  # the command imports it anyway; its Ctrl-C handler must be off before any query
 
             z3.set_param("ctrl_c", False)
+        global _SIGNALLED
+        _SIGNALLED = None
         self.read_fd, self.write_fd = os.pipe()
         os.set_blocking(self.write_fd, False)
         self.old_handlers = {s: signal.getsignal(s) for s in self.SIGNALS}
@@ -126,8 +132,10 @@ class SignalGuard:
         os.close(self.write_fd)
 
     def _handler(self, signum, frame) -> None:
+        global _SIGNALLED
         if self.signum is None:
             self.signum = signum
+            _SIGNALLED = signum
         _interrupt_solver()
         raise Interrupted(self.signum)
 
@@ -414,12 +422,18 @@ def _run(mod, args, out: "Output") -> int:
     except RuntimeEvalError as exc:
         _report(out, [exc.diagnostic()], "runtime")
         return EXIT_FAILED
-    except TrProofsError as exc:
-        _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
-        return EXIT_FAILED
     except (BrokenPipeError, OutputUnwritable, Interrupted):
         raise
-    except Exception as exc:  # a bug in tr-proofs, never a verdict
+    except Exception as exc:
+        # After SIGINT or SIGTERM, whatever the run raised is the interrupt's:
+        # the handler's Interrupted may come back wrapped (ctypes turns one
+        # raised while it converts a foreign call's argument into an
+        # ArgumentError) or as what it broke (Z3's "canceled").
+        if _SIGNALLED is not None:
+            raise Interrupted(_SIGNALLED) from exc
+        if isinstance(exc, TrProofsError):
+            _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
+            return EXIT_FAILED
         import os
         import traceback
 

@@ -1,4 +1,4 @@
-"""Adversarial review, session 6 (found on d7fbdcf, fixed in tr_proofs/cache): the caches on disk (the proof cache's run
+"""Adversarial review, session 6 (the first three found on d7fbdcf, fixed in tr_proofs/cache): the caches on disk (the proof cache's run
 level, the syntax trees of parsed files, the parser's tables, the compiled
 dataclass code) must never give back what the files no longer say."""
 
@@ -78,3 +78,61 @@ def test_a_replayed_error_names_the_script_as_this_run_spells_it(tmp_path, cli):
     assert again.returncode == 1
     located = [line for line in (again.stdout + again.stderr).splitlines() if ": error:" in line]
     assert located and all(line.startswith(os.path.join("sub", "s.trp") + ":") for line in located), located
+
+
+# the same theory with a system assumption that carries x' to the next x:
+# with (bx) x = 1 the regression of rule 2 is refuted at once, with x = 7 the
+# sensor assertion (seen) makes rule 1 active after b() and no lasso refutes it
+CARRY = "assume (carry) system: forall K. G(x' = K => X(x = K))\n"
+BX_SEVEN = "assume (bx) action: do b() |- x = 7\n"
+
+
+def test_obligations_after_a_retargeted_symlinked_import_are_not_replayed(tmp_path, cli):
+    import json
+
+    (tmp_path / "main.tr").write_text(MAIN.replace('import "bx.tr"', CARRY + 'import "bx.tr"'), encoding="utf-8")
+    (tmp_path / "bx_one.tr").write_text(BX_TRUE, encoding="utf-8")
+    (tmp_path / "bx_seven.tr").write_text(BX_SEVEN, encoding="utf-8")
+    os.symlink("bx_one.tr", tmp_path / "bx.tr")
+    env = _cached_env(tmp_path)
+
+    def statuses(*extra):
+        ran = cli("obligations", tmp_path / "main.tr", "--json", "--jobs", "1", *extra, env=env)
+        assert ran.returncode in (0, 1), ran.stderr
+        return {o["id"]: o["status"] for o in json.loads(ran.stdout)["obligations"]}
+
+    before = statuses()
+    os.unlink(tmp_path / "bx.tr")
+    os.symlink("bx_seven.tr", tmp_path / "bx.tr")
+    fresh = statuses("--no-cache")
+    assert fresh != before  # the retargeted import changes a verdict
+    assert statuses() == fresh
+
+
+def test_an_import_two_levels_down_edited_in_place_is_read_again(tmp_path, monkeypatch):
+    """The kept syntax trees are keyed by text: an edit of the same size that
+    keeps the modification time, two imports down, and a symlink retargeted
+    under the same name are both seen (held on main d7fbdcf)."""
+    from tr_proofs.lang.printer import print_formula
+    from tr_proofs.logic.theory import load_theory
+
+    monkeypatch.setenv("TR_PROOFS_CACHE_DIR", str(tmp_path / "cache"))
+    (tmp_path / "main.tr").write_text(MAIN.replace('import "bx.tr"', 'import "mid.tr"'), encoding="utf-8")
+    (tmp_path / "mid.tr").write_text('import "bx.tr"\n', encoding="utf-8")
+    bx = tmp_path / "bx.tr"
+    bx.write_text(BX_TRUE, encoding="utf-8")
+
+    def bx_formula():
+        (a,) = [a for a in load_theory(str(tmp_path / "main.tr")).assumptions if a.tag == "(bx)"]
+        return print_formula(a.formula)
+
+    assert "x = 1" in bx_formula()
+    stat = os.stat(bx)
+    bx.write_text(BX_TRUE.replace("x = 1", "x = 3"), encoding="utf-8")  # the same size
+    os.utime(bx, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert os.stat(bx).st_size == stat.st_size
+    assert "x = 3" in bx_formula()
+    (tmp_path / "bx_seven.tr").write_text(BX_SEVEN, encoding="utf-8")
+    os.unlink(bx)
+    os.symlink("bx_seven.tr", bx)
+    assert "x = 7" in bx_formula()
