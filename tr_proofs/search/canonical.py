@@ -127,19 +127,16 @@ def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: 
     """The preferences of the module docstring, in ``search`` (which asserts
     the lasso query ``lq``), decoded and confirmed; or None.  ``flags``: the
     percept flags of k states, if made before."""
-    if not search.start():
-        return None
     states = [enc.state(i) for i in range(k)]
     flags = flags or _Flags(enc, k)
-    search.fewest(flags.flags, flags)
+    if not search.least(flags):
+        return None
     for _, lit in lq.loop.targets:
         if search.prefer(lit):
             break
     for f in flags.negations:
         search.prefer(f)
-    for st in states:
-        for choices in st.choices.values():
-            search.first([ch.sel for ch in choices if ch.sel is not None])
+    search.first_each([[ch.sel for ch in choices if ch.sel is not None] for st in states for choices in st.choices.values()])
     for st in states:
         for name, var in enc.theory.env.items():
             info = enc.sorts.info(var.type)
@@ -159,6 +156,11 @@ def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: 
     if confirm(enc, decoded, prop).ok:
         return decoded
     return None
+
+
+#: the bounds on the number of percept facts :meth:`_ModelSearch.least`
+#: tries before it asks for any model (the least is a few facts in practice)
+LEAST_TRIED = 8
 
 
 class _ModelSearch:
@@ -182,7 +184,28 @@ class _ModelSearch:
         return True
 
     def holds(self, c: z3.BoolRef) -> bool:
-        return z3.is_true(self.model.eval(c, model_completion=True))
+        """Whether the current model makes ``c`` true (asked through the C
+        API: the Python API's ``eval`` and ``is_true`` were a tenth of a
+        search that asks it for every flag)."""
+        if type(c) is not z3.BoolRef:
+            return z3.is_true(self.model.eval(c, model_completion=True))
+        ref = self.model.ctx.ref()
+        out = (z3.Ast * 1)()
+        if not z3.Z3_model_eval(ref, self.model.model, c.as_ast(), True, out):
+            return False
+        return z3.Z3_get_bool_value(ref, out[0]) == z3.Z3_L_TRUE
+
+    def _keep_if_sat(self, c: z3.BoolRef) -> z3.CheckSatResult:
+        """Check with ``c`` asserted in a scope of its own: kept (and the
+        model taken) if satisfiable, else the scope popped.  Z3's answer."""
+        self.solver.push()
+        self.solver.add(c)
+        r = self.solver.check()
+        if r == z3.sat:
+            self.model = self.solver.model()
+        else:
+            self.solver.pop()
+        return r
 
     def prefer(self, c: z3.BoolRef) -> bool:
         """Keep ``c`` if some model of everything kept so far satisfies it."""
@@ -192,13 +215,39 @@ class _ModelSearch:
             return True
         if time.perf_counter() > self.deadline:
             return False
-        self.solver.push()
-        self.solver.add(c)
-        if self.solver.check() == z3.sat:
-            self.model = self.solver.model()
-            return True
-        self.solver.pop()
-        return False
+        return self._keep_if_sat(c) == z3.sat
+
+    def least(self, made: Optional[_Flags], tried: int = LEAST_TRIED) -> bool:
+        """The first model, with the least number of true flags of ``made``
+        kept (what :meth:`fewest` keeps after :meth:`start`), or False when
+        the query has no model.
+
+        From below: at most 0 true flags, at most 1, … up to ``tried``; the
+        first satisfiable bound is the least, and its model the first one.
+        (A search from the first model's count down asks Z3 for one model
+        with fewer flags after another, each as hard as an unconstrained
+        check, and then the same last unsat question; a small bound is a
+        strong constraint, and the least is a few facts in practice.)  Past
+        ``tried``, or when Z3 gives no answer, a plain check, and the rest
+        of the bounds up to its model's count, as :meth:`fewest` would."""
+        if made is None or not made.flags:
+            return self.start()
+        m = 0
+        while m <= tried and time.perf_counter() <= self.deadline:
+            r = self._keep_if_sat(made.at_most(m))
+            if r == z3.sat:
+                return True
+            if r != z3.unsat:
+                break
+            m += 1
+        if not self.start():
+            return False
+        n = self._count(made.count)
+        while m < n and not self.prefer(made.at_most(m)):
+            m += 1
+        # keep the minimum found for the preferences that follow
+        self.prefer(made.at_most(min(m, n)))
+        return True
 
     def fewest(self, flags: list[z3.BoolRef], made: Optional[_Flags] = None) -> None:
         """Lower the number of true ``flags`` while the query stays satisfiable
@@ -248,6 +297,43 @@ class _ModelSearch:
             self.solver.add(options[end])
             return end
         return None
+
+    def first_each(self, groups: list[list[z3.BoolRef]]) -> list[Optional[int]]:
+        """``first`` of each group of options in turn (what it keeps and
+        returns), in fewer checks: one check whether some model of
+        everything kept satisfies, for some group, one of the options before
+        the one the current model satisfies.  Unsat (the common case: the
+        model already has each group's first possible option) settles every
+        group at once, since each later ``first`` would ask the same
+        question under more constraints; sat splits the groups in two halves,
+        settled in turn."""
+        if not groups:
+            return []
+        ends = [next((n for n, c in enumerate(g) if self.holds(c)), len(g)) for g in groups]
+        earlier = [z3.Or(*g[:e]) for g, e in zip(groups, ends) if e > 0]
+        if len(groups) > 1 and earlier:
+            if time.perf_counter() > self.deadline:
+                r = z3.unsat  # first keeps the current model's option once the budget is spent
+            else:
+                self.solver.push()
+                self.solver.add(z3.Or(*earlier))
+                r = self.solver.check()
+                self.solver.pop()
+            if r == z3.sat:
+                half = len(groups) // 2
+                return self.first_each(groups[:half]) + self.first_each(groups[half:])
+            if r != z3.unsat:
+                return [self.first(g) for g in groups]
+        elif len(groups) == 1:
+            return [self.first(groups[0])]
+        out: list[Optional[int]] = []
+        for g, e in zip(groups, ends):
+            if e < len(g):
+                self.solver.add(g[e])
+                out.append(e)
+            else:
+                out.append(None)
+        return out
 
     def _some(self, options: list[z3.BoolRef]) -> Optional[int]:
         """Whether some model of everything kept satisfies one of ``options``:
