@@ -66,7 +66,7 @@ from ..program.modes import ground_action_violations
 from ..report.trace import replay
 from ..runtime.terms import same_value
 from ..search.canonical import CanonicalBases, canonical_counterexample, theory_numbers
-from ..verify import LIVENESS_AFTER, verify_property
+from ..verify import LIVENESS_AFTER, VerifyResult, verify_property
 from .generate import Obligation
 from .reach import physics_reach
 
@@ -106,11 +106,28 @@ class Workspace:
         prop = L.Always(L.Not(L.Active(ob.call_term, ob.rule)))
         r = self._never_active.get(prop)
         if r is None:
-            # without fair-cycle freedom, which a search to DEAD_BOUND would try
+            # a live rule is most often active on a lasso of one state: one
+            # check in a kept solver shows it (what verify would find first,
+            # after a state validity that fails); else verify, without
+            # fair-cycle freedom, which a search to DEAD_BOUND would try
             # last, at length: the whole bound tries it after DEAD_BOUND too
-            r = self._never_active[prop] = _verify(prop, self, bound=min(self.bound, DEAD_BOUND), liveness=False)
+            r = self._never_active[prop] = (self._active_at_once(prop)
+                                            or _verify(prop, self, bound=min(self.bound, DEAD_BOUND), liveness=False))
         # a copy: the caller may extend the notes
         return dataclasses.replace(r, notes=list(r.notes))
+
+    def _active_at_once(self, prop: L.Formula) -> Optional[VerifyResult]:
+        """``prop`` refuted by a confirmed lasso of one state (verify's
+        answer when it finds one at bound 1), or None."""
+        start = time.perf_counter()
+        try:
+            found = self.canonical().some_lasso(prop, 1)
+        except UnsupportedError:
+            return None  # verify reports it
+        if found is None:
+            return None
+        return VerifyResult("refuted", f"bounded model checking (lasso of {n_states(1)})", time.perf_counter() - start,
+                            min(self.bound, DEAD_BOUND), counterexample=found)
 
     def canonical(self) -> CanonicalBases:
         """The kept solvers of the canonical counterexamples (one per number
@@ -227,6 +244,18 @@ def _from_verify(ob: Obligation, ws: Workspace, r, notes: Optional[list[str]] = 
 def _canonical(ws: Workspace, prop: L.Formula, found):
     return canonical_counterexample(ws.encoding(), prop, found, settings=ws.settings, numbers=ws.numbers(),
                                     bases=ws.canonical())
+
+
+def _canonical_of_one_state(ws: Workspace, prop: L.Formula):
+    """The canonical lasso of one state that violates ``prop``, confirmed, or
+    None.  Where verify would refute ``prop`` at bound 1, its lasso is
+    replaced by this one (:func:`_from_verify`): asked first, it saves
+    verify's own search, decoding and confirmation of a lasso that is not
+    reported."""
+    try:
+        return ws.canonical().lasso(prop, 1, numbers=ws.numbers())
+    except UnsupportedError:
+        return None  # verify reports it
 
 
 def _by_verify(ob: Obligation, ws: Workspace) -> Outcome:
@@ -348,7 +377,11 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     if thm is not None:
         reaches = physics_reach(ws.kernel, ob.call_term, ob.rule, thm, ws.settings)  # reporting only
         return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm, reaches=reaches)
-    # 3. a counterexample
+    # 3. a counterexample: the canonical lasso of one state, where there is
+    # one (what verify's lasso of one state is replaced by), else verify's search
+    cex = _canonical_of_one_state(ws, ob.formula)
+    if cex is not None:
+        return Outcome("refuted", f"bounded model checking (lasso of {n_states(1)})", counterexample=cex)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)

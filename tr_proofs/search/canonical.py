@@ -106,6 +106,30 @@ class CanonicalBases:
         finally:
             solver.pop(solver.num_scopes() - scopes)
 
+    def some_lasso(self, prop: L.Formula, k: int):
+        """Some lasso of k states that violates ``prop`` and that the
+        reference semantics confirms: the first model of the kept solver of
+        k (one check), decoded; or None (no such lasso, Z3 gave no answer,
+        an irrational value, or the decoded trace does not re-check).  Which
+        lasso it is depends on what the solver was asked before: for a
+        caller that needs only that one exists, and its length."""
+        te, base, solver, _ = self._base(k)
+        goal, rigid, weakened = te.lasso_goal(prop, base)
+        lq = LassoQuery(base.query, base.loop, k, rigid, list(base.weakened) + weakened)
+        scopes = solver.num_scopes()
+        solver.push()
+        try:
+            solver.add(goal)
+            if solver.check() != z3.sat:
+                return None
+            try:
+                decoded = decode_lasso(self.enc, lq, solver.model())
+            except UnsupportedError:
+                return None
+            return decoded if confirm(self.enc, decoded, prop).ok else None
+        finally:
+            solver.pop(solver.num_scopes() - scopes)
+
 
 class _Flags:
     """The percept flags of the first k states (a fact present, a slot
