@@ -74,6 +74,20 @@ def _is_true(c) -> bool:
     return z3.is_true(c)
 
 
+def true_in(model: z3.ModelRef, c) -> bool:
+    """``z3.is_true(model.eval(c, model_completion=True))``, a Boolean term
+    evaluated through the C API (the Python API's ``eval`` and ``is_true``
+    were most of the time of decoding a lasso, which asks it for every
+    percept fact of every state)."""
+    if type(c) is not z3.BoolRef or type(model) is not z3.ModelRef or c.ctx is not model.ctx:
+        return z3.is_true(model.eval(c, model_completion=True))
+    ref = model.ctx.ref()
+    out = (z3.Ast * 1)()
+    if not z3.Z3_model_eval(ref, model.model, c.as_ast(), True, out):
+        return False
+    return z3.Z3_get_bool_value(ref, out[0]) == z3.Z3_L_TRUE
+
+
 @dataclass
 class Verdict:
     status: str  # "unsat" | "sat" | "unknown"

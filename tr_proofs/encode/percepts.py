@@ -28,6 +28,7 @@ from ..program.model import Program
 from ..lang.printer import print_term, print_type
 from ..runtime.terms import term_key
 from .sorts import Sorts
+from ..solver import true_in
 from .symbolic import FALSE, TRUE, PerceptSource, SVal, ZVal, conj, terms_equal
 
 # the most instances (facts of one symbolic state) a percept with finite
@@ -267,12 +268,12 @@ class StatePercepts(PerceptSource):
         """The facts present in ``model``, in a fixed order."""
         facts: list[A.Term] = []
         for (name, inst), var in self.present.items():
-            if z3.is_true(model.eval(var, model_completion=True)):
+            if true_in(model, var):
                 facts.append(A.Compound(name, inst) if inst or self.table.layouts[name].types else A.Compound(name, ()))
         for name, rows in self.slots.items():
             seen = []
             for flag, vals in rows:
-                if z3.is_true(model.eval(flag, model_completion=True)):
+                if true_in(model, flag):
                     args = tuple(self.table.sorts.decode(model.eval(v.expr, model_completion=True), v.type) for v in vals)
                     fact = A.Compound(name, args)
                     if not any(terms_equal(fact, f) for f in seen):

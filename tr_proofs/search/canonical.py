@@ -25,7 +25,7 @@ from ..diagnostics import UnsupportedError
 from ..encode.bmc import LassoQuery, TraceEncoder
 from ..lang import ast as A
 from ..lang import formula as L
-from ..solver import SolverQuery, SolverSettings, new_solver
+from ..solver import SolverQuery, SolverSettings, new_solver, true_in
 from .decode import confirm, decode_lasso
 
 
@@ -219,22 +219,22 @@ class _ModelSearch:
         return True
 
     def holds(self, c: z3.BoolRef) -> bool:
-        """Whether the current model makes ``c`` true (asked through the C
-        API: the Python API's ``eval`` and ``is_true`` were a tenth of a
-        search that asks it for every flag)."""
-        if type(c) is not z3.BoolRef:
-            return z3.is_true(self.model.eval(c, model_completion=True))
-        ref = self.model.ctx.ref()
-        out = (z3.Ast * 1)()
-        if not z3.Z3_model_eval(ref, self.model.model, c.as_ast(), True, out):
-            return False
-        return z3.Z3_get_bool_value(ref, out[0]) == z3.Z3_L_TRUE
+        return true_in(self.model, c)
+
+    def _add(self, c: z3.BoolRef) -> None:
+        """Assert ``c`` (a Boolean term of the solver's context straight
+        through the C API: the Python API's ``add`` was most of the time of
+        keeping a few hundred preferences the model already satisfies)."""
+        if type(c) is z3.BoolRef and c.ctx is self.solver.ctx:
+            z3.Z3_solver_assert(c.ctx_ref(), self.solver.solver, c.as_ast())
+        else:
+            self.solver.add(c)
 
     def _keep_if_sat(self, c: z3.BoolRef) -> z3.CheckSatResult:
         """Check with ``c`` asserted in a scope of its own: kept (and the
         model taken) if satisfiable, else the scope popped.  Z3's answer."""
         self.solver.push()
-        self.solver.add(c)
+        self._add(c)
         r = self.solver.check()
         if r == z3.sat:
             self.model = self.solver.model()
@@ -246,7 +246,7 @@ class _ModelSearch:
         """Keep ``c`` if some model of everything kept so far satisfies it."""
         if self.holds(c):
             # the current model already satisfies it: keep it without a check
-            self.solver.add(c)
+            self._add(c)
             return True
         if time.perf_counter() > self.deadline:
             return False
@@ -329,7 +329,7 @@ class _ModelSearch:
                 return next((n for n, c in enumerate(options[:end]) if self.prefer(c)), None)
             end = found  # the current model satisfies options[found]
         if end < len(options):
-            self.solver.add(options[end])
+            self._add(options[end])
             return end
         return None
 
@@ -364,7 +364,7 @@ class _ModelSearch:
         out: list[Optional[int]] = []
         for g, e in zip(groups, ends):
             if e < len(g):
-                self.solver.add(g[e])
+                self._add(g[e])
                 out.append(e)
             else:
                 out.append(None)

@@ -47,6 +47,7 @@ from ..logic.semantics import LassoTrace, TraceSemantics, TraceState, value_equa
 from ..encode.program import SymbolicItem, value_key
 from ..encode.state import TheoryEncoding
 from ..encode.symbolic import ZVal
+from ..solver import true_in
 
 
 @dataclass
@@ -73,16 +74,16 @@ def decode_states(enc: TheoryEncoding, model: z3.ModelRef, n: int) -> tuple[list
         for inst in enc.instances:
             for schema in enc.schemas[inst.key]:
                 act = st.active[(inst.key, schema.index)]
-                if not z3.is_true(model.eval(act, model_completion=True)):
+                if not true_in(model, act):
                     continue
                 fired.append((inst.text, schema.index))  # as written; compared by value below
                 for ch in st.choices[(inst.key, schema.index)]:
                     # only a rule with several possible actions depends on which
                     # solution comes first; its chosen one is put first
-                    if ch.sel is None or not z3.is_true(model.eval(ch.sel, model_completion=True)):
+                    if ch.sel is None or not true_in(model, ch.sel):
                         continue
                     for sol in ch.solutions:
-                        if z3.is_true(model.eval(sol.constraint, model_completion=True)):
+                        if true_in(model, sol.constraint):
                             for name, vals in sol.support:
                                 args = tuple(_support_value(model, v, enc) for v in vals)
                                 fact = A.Compound(name, args)
@@ -106,11 +107,11 @@ def _by_arrival(facts: list, percepts, model: z3.ModelRef, enc: TheoryEncoding) 
         keyed = []
         if layout.mode == "instances":
             for pos, inst in enumerate(layout.instances):
-                if z3.is_true(model.eval(percepts.present[(name, inst)], model_completion=True)):
+                if true_in(model, percepts.present[(name, inst)]):
                     keyed.append((model.eval(percepts.rank(name, pos), model_completion=True).as_long(), pos, A.Compound(name, inst)))
         else:
             for pos, (flag, vals) in enumerate(percepts.slots[name]):
-                if z3.is_true(model.eval(flag, model_completion=True)):
+                if true_in(model, flag):
                     args = tuple(_support_value(model, v, enc) for v in vals)
                     keyed.append((model.eval(percepts.rank(name, pos), model_completion=True).as_long(), pos, A.Compound(name, args)))
         order: list = []
