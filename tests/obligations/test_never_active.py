@@ -39,11 +39,23 @@ def test_a_rule_is_asked_once_whether_it_is_dead(paper, monkeypatch):
 
     monkeypatch.setattr(D, "verify_property", counting)
     ws = D.Workspace(theory, theory.task)
+    at_once = ws._active_at_once
+
+    def one_state(prop):
+        found = at_once(prop)
+        asked.append((prop, "one state" if found is not None else "one state, then verify"))
+        return found
+
+    monkeypatch.setattr(ws, "_active_at_once", one_state)
     both = [ob for ob in obs if ob.kind in ("live_rule", "regression")]
     shared = {ob.id: D.discharge_obligation(ob, ws) for ob in both}
     rules = {(ob.call, ob.rule) for ob in both}
-    # once per rule, to bound 3; none of the paper's rules needs the whole bound
-    assert len(asked) == len(rules) and {bound for _, bound in asked} == {3}
+    # once per rule: a lasso of one state, else verify to bound 3; none of the
+    # paper's rules needs the whole bound
+    assert len({prop for prop, _ in asked}) == len(rules)
+    assert sum(how == "one state, then verify" for _, how in asked) == sum(how == 3 for _, how in asked)
+    assert {how for _, how in asked} <= {"one state", "one state, then verify", 3}
+    assert any(how == "one state" for _, how in asked)
     monkeypatch.setattr(D, "verify_property", verify)
     for ob in both:
         alone = D.discharge_obligation(ob, D.Workspace(theory, theory.task))
@@ -63,6 +75,7 @@ def test_an_undecided_rule_is_searched_to_the_whole_bound(paper, monkeypatch):
 
     verify = D.verify_property
     monkeypatch.setattr(D, "verify_property", undecided)
+    monkeypatch.setattr(ws, "_active_at_once", lambda prop: None)  # as for a rule with no lasso of one state
     out = D.discharge_obligation(ob, ws)
     assert bounds == [3, 20]
     assert out.status == "proved"  # the whole search found the witness
