@@ -239,6 +239,40 @@ def work_units(obs: list[Obligation]) -> list[list[int]]:
     return units
 
 
+#: the relative cost of a work unit by the kinds of its obligations, the
+#: longest first (the tower builder's: a live rule and its regression about
+#: ten times a completeness, which is ten times a ground action's mode
+#: check); the vacuity obligation first of all, since its refutation ends the run
+_COST = {"vacuity": 100, "regression": 10, "progress": 10, "goal": 10, "invariant": 10, "live_rule": 5,
+         "completeness": 1, "ground_action": 0}
+
+#: mode checks (milliseconds each) sent to a worker together, not one by one
+STATIC_BATCH = 32
+
+
+def submission_order(obs: list[Obligation], units: list[list[int]]) -> list[list[int]]:
+    """The work units in the order the pool is given them: the costliest
+    first (:data:`_COST`), so that the last ones, which a worker may end on
+    alone while the other waits, are short; the ground actions' mode checks
+    in batches of :data:`STATIC_BATCH`, one message each.  Results are
+    reported in generation order whatever this order is."""
+    cost = lambda unit: sum(_COST.get(obs[n].kind, 10) for n in unit)  # noqa: E731
+    ordered = sorted(units, key=lambda unit: -cost(unit))  # stable: generation order among equals
+    out: list[list[int]] = []
+    static: list[int] = []
+    for unit in ordered:
+        if cost(unit) == 0:
+            static.extend(unit)
+            if len(static) == STATIC_BATCH:
+                out.append(static)
+                static = []
+        else:
+            out.append(unit)
+    if static:
+        out.append(static)
+    return out
+
+
 def _task(theory: Theory, task_text: str) -> A.Term:
     from ..syntax.parser import parse_term
 
@@ -269,7 +303,8 @@ def run_obligations(theory: Theory, task: A.Term, *, bound: int = 20,
         ctx, init, initargs = _pool_context(theory, task, obs, ws, bound, settings, progress)
         try:
             with _Pool(max_workers=min(jobs, len(obs)), mp_context=ctx, initializer=init, initargs=initargs) as pool:
-                futures = {pool.submit(_work, tuple(obs[n].id for n in unit)): unit for unit in work_units(obs)}
+                futures = {pool.submit(_work, tuple(obs[n].id for n in unit)): unit
+                           for unit in submission_order(obs, work_units(obs))}
                 for fut in as_completed(futures):
                     if fut.cancelled():
                         continue
