@@ -13,12 +13,16 @@ completeness   state validity (one symbolic state) first; a countermodel of a
                then proved only with a second theorem, ``G ¬raises(C)``, by
                state validity or k-induction
 live_rule      search for a lasso on which the rule is active (a witness the
-               kernel re-checks); if instead G ¬active is proved, the rule is dead
+               kernel re-checks): first one of one state, by one check in the
+               kept solver of one state (most live rules have one, and verify's
+               state validity, which it would try first, fails on them), then
+               verify; if instead G ¬active is proved, the rule is dead
 regression     a dead rule regresses vacuously (kernel rule *vacuous*); otherwise
                the paper's argument through a physics assumption (kernel rule
                *physics progress*), then bounded model checking for a
-               counterexample; unknown says which of the three was tried and why
-               each failed
+               counterexample (first the canonical lasso of one state, which is
+               what verify's lasso of one state would be replaced by); unknown
+               says which of the three was tried and why each failed
 goal           F active(T, 1) by the paper's argument for R = ¬active(T, 1)
                (physics progress, then kernel rule *eventually*), else bounded
                model checking for a counterexample
@@ -40,6 +44,12 @@ and it is the same whatever else the solver was asked before (the same with
 ``--jobs 1`` and ``--jobs 8``).  The canonical lasso is re-checked by the
 reference semantics like any other; if it does not re-check, the lasso found
 first is reported.
+
+A lasso of one state asked for before verify (a live rule's witness, a
+regression's counterexample) is reported only when the reference semantics
+confirms it, as verify's are; where verify would have found a first lasso
+of one state that does not re-check (or has an irrational value) and gone on
+to longer ones, the confirmed one of one state is reported instead.
 """
 
 from __future__ import annotations
