@@ -1,17 +1,19 @@
 """Canonical counterexamples searched in a kept solver per number of states
 (tr_proofs/search/canonical.py, CanonicalBases): each search sees exactly
 its own lasso query, so it finds the canonical lasso a fresh solver finds,
-whatever was searched before in the same solver."""
+whatever was searched before in the same solver; ``some_lasso``'s one check
+is made in a scope of its own too."""
 
 from __future__ import annotations
 
 import pytest
 
-from catalogue import NEAR, PAPER
+from catalogue import NEAR, PAPER, TASK
 from tr_proofs.kernel.theory import KernelTheory
 from tr_proofs.lang import formula as L
 from tr_proofs.logic.theory import load_theory
 from tr_proofs.search.canonical import CanonicalBases, canonical_lasso, theory_numbers
+from tr_proofs.search.decode import confirm
 from tr_proofs.solver import SolverSettings
 from tr_proofs.syntax.parser import parse_term
 
@@ -57,3 +59,30 @@ def test_a_search_with_no_lasso_leaves_nothing_for_the_next(paper):
     assert after is not None and after.trace == _fresh(enc, numbers, prop, 1).trace
     base_solver = bases._bases[1][2]
     assert base_solver.num_scopes() == 0
+
+
+TRUE_CLAIM = _regression(TASK, 4)  # the paper's argument proves it: no lasso violates it
+FALSE_CLAIM = _regression(TASK, 2)
+
+
+def test_a_false_claim_is_still_refuted_after_a_true_one(paper):
+    _, enc, _ = paper
+    bases = CanonicalBases(enc, SETTINGS)
+    assert bases.some_lasso(TRUE_CLAIM, 1) is None
+    found = bases.some_lasso(FALSE_CLAIM, 1)
+    assert found is not None and len(found.trace.states) == 1
+    assert confirm(enc, found, FALSE_CLAIM).ok
+    assert bases.some_lasso(TRUE_CLAIM, 1) is None
+    assert bases._bases[1][2].num_scopes() == 0
+
+
+def test_canonical_lassos_after_it_are_a_fresh_solvers(paper):
+    _, enc, numbers = paper
+    bases = CanonicalBases(enc, SETTINGS)
+    for claim in (TRUE_CLAIM, FALSE_CLAIM, _regression(NEAR, 2)):
+        bases.some_lasso(claim, 1)
+    for prop in (FALSE_CLAIM, _regression(NEAR, 2)):
+        kept = bases.lasso(prop, 1, numbers=numbers, budget=60.0)
+        fresh = _fresh(enc, numbers, prop, 1)
+        assert kept is not None and fresh is not None
+        assert (kept.trace, kept.rigid) == (fresh.trace, fresh.rigid)

@@ -16,8 +16,9 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import time
+from contextlib import contextmanager
 from fractions import Fraction
-from typing import Optional
+from typing import Iterator, Optional
 
 import z3
 
@@ -92,8 +93,11 @@ class CanonicalBases:
             base = self._bases[k] = (te, lq, solver, _Flags(self.enc, k))
         return base
 
-    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0):
-        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k."""
+    @contextmanager
+    def _scope(self, prop: L.Formula, k: int) -> Iterator[tuple[LassoQuery, z3.Solver, "_Flags"]]:
+        """The kept solver of k with ``prop``'s goal asserted in a scope of
+        its own (the lasso query of ``prop``), every scope opened inside
+        popped when it is left."""
         te, base, solver, flags = self._base(k)
         goal, rigid, weakened = te.lasso_goal(prop, base)
         lq = LassoQuery(base.query, base.loop, k, rigid, list(base.weakened) + weakened)
@@ -101,10 +105,15 @@ class CanonicalBases:
         solver.push()
         try:
             solver.add(goal)
-            search = _ModelSearch(None, self.settings, budget, solver)
-            return _canonical(self.enc, lq, search, prop, k, numbers, flags)
+            yield lq, solver, flags
         finally:
             solver.pop(solver.num_scopes() - scopes)
+
+    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0):
+        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k."""
+        with self._scope(prop, k) as (lq, solver, flags):
+            search = _ModelSearch(None, self.settings, budget, solver)
+            return _canonical(self.enc, lq, search, prop, k, numbers, flags)
 
     def some_lasso(self, prop: L.Formula, k: int):
         """Some lasso of k states that violates ``prop`` and that the
@@ -117,13 +126,7 @@ class CanonicalBases:
         A lasso with at most :data:`LEAST_TRIED` percept facts is asked for
         first (a check about a third quicker than an unconstrained one where
         there is such a lasso, as in practice there is), then any lasso."""
-        te, base, solver, flags = self._base(k)
-        goal, rigid, weakened = te.lasso_goal(prop, base)
-        lq = LassoQuery(base.query, base.loop, k, rigid, list(base.weakened) + weakened)
-        scopes = solver.num_scopes()
-        solver.push()
-        try:
-            solver.add(goal)
+        with self._scope(prop, k) as (lq, solver, flags):
             found = False
             if flags.flags:
                 solver.push()
@@ -138,8 +141,6 @@ class CanonicalBases:
             except UnsupportedError:
                 return None
             return decoded if confirm(self.enc, decoded, prop).ok else None
-        finally:
-            solver.pop(solver.num_scopes() - scopes)
 
 
 class _Flags:
