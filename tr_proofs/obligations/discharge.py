@@ -20,9 +20,10 @@ live_rule      search for a lasso on which the rule is active (a witness the
 regression     a dead rule regresses vacuously (kernel rule *vacuous*); otherwise
                the paper's argument through a physics assumption (kernel rule
                *physics progress*), then bounded model checking for a
-               counterexample (first the canonical lasso of one state, which is
-               what verify's lasso of one state would be replaced by); unknown
-               says which of the three was tried and why each failed
+               counterexample (first, where the rule is active on a lasso of
+               one state, the canonical lasso of one state, which is what
+               verify's lasso of one state would be replaced by); unknown says
+               which of the three was tried and why each failed
 goal           F active(T, 1) by the paper's argument for R = ¬active(T, 1)
                (physics progress, then kernel rule *eventually*), else bounded
                model checking for a counterexample
@@ -387,11 +388,14 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     if thm is not None:
         reaches = physics_reach(ws.kernel, ob.call_term, ob.rule, thm, ws.settings)  # reporting only
         return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm, reaches=reaches)
-    # 3. a counterexample: the canonical lasso of one state, where there is
-    # one (what verify's lasso of one state is replaced by), else verify's search
-    cex = _canonical_of_one_state(ws, ob.formula)
-    if cex is not None:
-        return Outcome("refuted", f"bounded model checking (lasso of {n_states(1)})", counterexample=cex)
+    # 3. a counterexample: the canonical lasso of one state (what verify's
+    # lasso of one state is replaced by), asked where the rule is active on a
+    # lasso of one state: that lasso keeps it active forever, so violates the
+    # regression, and verify would stop at bound 1; else verify's search
+    if dead.status == "refuted" and len(dead.counterexample.trace.states) == 1:
+        cex = _canonical_of_one_state(ws, ob.formula)
+        if cex is not None:
+            return Outcome("refuted", f"bounded model checking (lasso of {n_states(1)})", counterexample=cex)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)
