@@ -83,3 +83,22 @@ def test_first_each_with_no_allowed_option_keeps_none_for_that_group():
     assert s.start()
     assert s.first_each([[x == 1, x == 2], [y == 1, y == 3, y == 2]]) == [None, 1]
     assert s.model.eval(y).as_long() == 3
+
+
+def test_least_not_known_to_have_a_model_keeps_the_same_bound():
+    fs = [z3.Bool(f"k{i}") for i in range(12)]
+    for need in (0, 2, canonical.LEAST_TRIED, canonical.LEAST_TRIED + 2):
+        a, b = _search(*_constraints(fs, need)), _search(*_constraints(fs, need))
+        assert a.least(_Made(fs), known=False) and b.least(_Made(fs))
+        assert _true(a, fs) == _true(b, fs) == need
+    assert not _search(fs[0], z3.Not(fs[0])).least(_Made(fs), known=False)
+
+
+def test_a_query_without_a_model_costs_two_checks_when_not_known_to_have_one():
+    fs = [z3.Bool(f"n{i}") for i in range(4)]
+    s = _search(fs[0], z3.Not(fs[0]))
+    checks = []
+    check = s.solver.check
+    s.solver.check = lambda *a: checks.append(1) or check(*a)
+    assert not s.least(_Made(fs), known=False)
+    assert len(checks) == 2

@@ -305,7 +305,7 @@ def _without_run_time_errors(ob: Obligation, ws: Workspace, out: Outcome, sites)
     for k in range(1, min(ws.bound, 3) + 1):
         if cex is not None:
             break
-        cex = ws.canonical().lasso(prop, k, numbers=ws.numbers())
+        cex = ws.canonical().lasso(prop, k, numbers=ws.numbers(), known=False)
     if cex is not None:
         note = _error_note(ws, ob, cex)
         return Outcome("refuted", "bounded model checking: a run that stops with a run-time error", counterexample=cex,

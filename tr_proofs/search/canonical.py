@@ -109,11 +109,13 @@ class CanonicalBases:
         finally:
             solver.pop(solver.num_scopes() - scopes)
 
-    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0):
-        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k."""
+    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0, known: bool = True):
+        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k.
+        ``known``: the caller has a lasso of k states (else one that may not
+        exist costs two checks, :meth:`_ModelSearch.least`)."""
         with self._scope(prop, k) as (lq, solver, flags):
             search = _ModelSearch(None, self.settings, budget, solver)
-            return _canonical(self.enc, lq, search, prop, k, numbers, flags)
+            return _canonical(self.enc, lq, search, prop, k, numbers, flags, known)
 
     def some_lasso(self, prop: L.Formula, k: int):
         """Some lasso of k states that violates ``prop`` and that the
@@ -159,13 +161,13 @@ class _Flags:
 
 
 def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: int, numbers: list[Fraction],
-               flags: Optional[_Flags] = None):
+               flags: Optional[_Flags] = None, known: bool = True):
     """The preferences of the module docstring, in ``search`` (which asserts
     the lasso query ``lq``), decoded and confirmed; or None.  ``flags``: the
     percept flags of k states, if made before."""
     states = [enc.state(i) for i in range(k)]
     flags = flags or _Flags(enc, k)
-    if not search.least(flags):
+    if not search.least(flags, known=known):
         return None
     for _, lit in lq.loop.targets:
         if search.prefer(lit):
@@ -253,7 +255,7 @@ class _ModelSearch:
             return False
         return self._keep_if_sat(c) == z3.sat
 
-    def least(self, made: Optional[_Flags], tried: int = LEAST_TRIED) -> bool:
+    def least(self, made: Optional[_Flags], tried: int = LEAST_TRIED, known: bool = True) -> bool:
         """The first model, with the least number of true flags of ``made``
         kept (what :meth:`fewest` keeps after :meth:`start`), or False when
         the query has no model.
@@ -265,10 +267,18 @@ class _ModelSearch:
         check, and then the same last unsat question; a small bound is a
         strong constraint, and the least is a few facts in practice.)  Past
         ``tried``, or when Z3 gives no answer, a plain check, and the rest
-        of the bounds up to its model's count, as :meth:`fewest` would."""
+        of the bounds up to its model's count, as :meth:`fewest` would.
+        Unless ``known`` (the caller knows that the query has a model), one
+        check with at most ``tried`` true flags comes first."""
         if made is None or not made.flags:
             return self.start()
         m = 0
+        if not known:
+            # one check whether there is a lasso within the bounds tried, so
+            # that a query without one costs two checks, not one per bound;
+            # kept if so (the bounds below are stronger)
+            if self._keep_if_sat(made.at_most(tried)) == z3.unsat:
+                m = tried + 1
         while m <= tried and time.perf_counter() <= self.deadline:
             r = self._keep_if_sat(made.at_most(m))
             if r == z3.sat:
