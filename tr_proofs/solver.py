@@ -74,6 +74,16 @@ def _is_true(c) -> bool:
     return z3.is_true(c)
 
 
+def add_term(solver: z3.Solver, c) -> None:
+    """``solver.add(c)``, a Boolean term of the solver's context straight
+    through the C API (``Z3_solver_assert``), without the Python API's
+    coercions, which were most of the time of asserting many small terms."""
+    if type(c) is z3.BoolRef and c.ctx is solver.ctx:
+        z3.Z3_solver_assert(c.ctx_ref(), solver.solver, c.as_ast())
+    else:
+        solver.add(c)
+
+
 def true_in(model: z3.ModelRef, c) -> bool:
     """``z3.is_true(model.eval(c, model_completion=True))``, a Boolean term
     evaluated through the C API (the Python API's ``eval`` and ``is_true``
@@ -145,10 +155,7 @@ class Tracked:
         return view
 
     def add(self, c: z3.BoolRef) -> None:
-        if type(c) is z3.BoolRef and c.ctx is self.solver.ctx:
-            z3.Z3_solver_assert(c.ctx_ref(), self.solver.solver, c.as_ast())
-        else:
-            self.solver.add(c)
+        add_term(self.solver, c)
 
     def track(self, label: str, c: z3.BoolRef, *, drop_true: bool = True) -> None:
         """Assert ``c`` under the literal of ``label`` (a true ``c`` is dropped

@@ -26,7 +26,7 @@ from ..diagnostics import UnsupportedError
 from ..encode.bmc import LassoQuery, TraceEncoder
 from ..lang import ast as A
 from ..lang import formula as L
-from ..solver import SolverQuery, SolverSettings, new_solver, true_in
+from ..solver import SolverQuery, SolverSettings, add_term, new_solver, true_in
 from .decode import confirm, decode_lasso
 
 
@@ -225,13 +225,9 @@ class _ModelSearch:
         return true_in(self.model, c)
 
     def _add(self, c: z3.BoolRef) -> None:
-        """Assert ``c`` (a Boolean term of the solver's context straight
-        through the C API: the Python API's ``add`` was most of the time of
-        keeping a few hundred preferences the model already satisfies)."""
-        if type(c) is z3.BoolRef and c.ctx is self.solver.ctx:
-            z3.Z3_solver_assert(c.ctx_ref(), self.solver.solver, c.as_ast())
-        else:
-            self.solver.add(c)
+        # through the C API: the Python API's add was most of the time of
+        # keeping a few hundred preferences the model already satisfies
+        add_term(self.solver, c)
 
     def _keep_if_sat(self, c: z3.BoolRef) -> z3.CheckSatResult:
         """Check with ``c`` asserted in a scope of its own: kept (and the
