@@ -13,12 +13,17 @@ completeness   state validity (one symbolic state) first; a countermodel of a
                then proved only with a second theorem, ``G ¬raises(C)``, by
                state validity or k-induction
 live_rule      search for a lasso on which the rule is active (a witness the
-               kernel re-checks); if instead G ¬active is proved, the rule is dead
+               kernel re-checks): first one of one state, by one check in the
+               kept solver of one state (most live rules have one, and verify's
+               state validity, which it would try first, fails on them), then
+               verify; if instead G ¬active is proved, the rule is dead
 regression     a dead rule regresses vacuously (kernel rule *vacuous*); otherwise
                the paper's argument through a physics assumption (kernel rule
                *physics progress*), then bounded model checking for a
-               counterexample; unknown says which of the three was tried and why
-               each failed
+               counterexample (first, where the rule is active on a lasso of
+               one state, the canonical lasso of one state, which is what
+               verify's lasso of one state would be replaced by); unknown says
+               which of the three was tried and why each failed
 goal           F active(T, 1) by the paper's argument for R = ¬active(T, 1)
                (physics progress, then kernel rule *eventually*), else bounded
                model checking for a counterexample
@@ -40,6 +45,12 @@ and it is the same whatever else the solver was asked before (the same with
 ``--jobs 1`` and ``--jobs 8``).  The canonical lasso is re-checked by the
 reference semantics like any other; if it does not re-check, the lasso found
 first is reported.
+
+A lasso of one state asked for before verify (a live rule's witness, a
+regression's counterexample) is reported only when the reference semantics
+confirms it, as verify's are; where verify would have found a first lasso
+of one state that does not re-check (or has an irrational value) and gone on
+to longer ones, the confirmed one of one state is reported instead.
 """
 
 from __future__ import annotations
@@ -66,7 +77,7 @@ from ..program.modes import ground_action_violations
 from ..report.trace import replay
 from ..runtime.terms import same_value
 from ..search.canonical import CanonicalBases, canonical_counterexample, theory_numbers
-from ..verify import LIVENESS_AFTER, verify_property
+from ..verify import LIVENESS_AFTER, VerifyResult, verify_property
 from .generate import Obligation
 from .reach import physics_reach
 
@@ -106,11 +117,28 @@ class Workspace:
         prop = L.Always(L.Not(L.Active(ob.call_term, ob.rule)))
         r = self._never_active.get(prop)
         if r is None:
-            # without fair-cycle freedom, which a search to DEAD_BOUND would try
+            # a live rule is most often active on a lasso of one state: one
+            # check in a kept solver shows it (what verify would find first,
+            # after a state validity that fails); else verify, without
+            # fair-cycle freedom, which a search to DEAD_BOUND would try
             # last, at length: the whole bound tries it after DEAD_BOUND too
-            r = self._never_active[prop] = _verify(prop, self, bound=min(self.bound, DEAD_BOUND), liveness=False)
+            r = self._never_active[prop] = (self._active_at_once(prop)
+                                            or _verify(prop, self, bound=min(self.bound, DEAD_BOUND), liveness=False))
         # a copy: the caller may extend the notes
         return dataclasses.replace(r, notes=list(r.notes))
+
+    def _active_at_once(self, prop: L.Formula) -> Optional[VerifyResult]:
+        """``prop`` refuted by a confirmed lasso of one state (verify's
+        answer when it finds one at bound 1), or None."""
+        start = time.perf_counter()
+        try:
+            found = self.canonical().some_lasso(prop, 1)
+        except UnsupportedError:
+            return None  # verify reports it
+        if found is None:
+            return None
+        return VerifyResult("refuted", f"bounded model checking (lasso of {n_states(1)})", time.perf_counter() - start,
+                            min(self.bound, DEAD_BOUND), counterexample=found)
 
     def canonical(self) -> CanonicalBases:
         """The kept solvers of the canonical counterexamples (one per number
@@ -229,6 +257,18 @@ def _canonical(ws: Workspace, prop: L.Formula, found):
                                     bases=ws.canonical())
 
 
+def _canonical_of_one_state(ws: Workspace, prop: L.Formula):
+    """The canonical lasso of one state that violates ``prop``, confirmed, or
+    None.  Where verify would refute ``prop`` at bound 1, its lasso is
+    replaced by this one (:func:`_from_verify`): asked first, it saves
+    verify's own search, decoding and confirmation of a lasso that is not
+    reported."""
+    try:
+        return ws.canonical().lasso(prop, 1, numbers=ws.numbers())
+    except UnsupportedError:
+        return None  # verify reports it
+
+
 def _by_verify(ob: Obligation, ws: Workspace) -> Outcome:
     # the obligations' bel queries are the program's own guards, already
     # surveyed by the shared encoding
@@ -265,7 +305,7 @@ def _without_run_time_errors(ob: Obligation, ws: Workspace, out: Outcome, sites)
     for k in range(1, min(ws.bound, 3) + 1):
         if cex is not None:
             break
-        cex = ws.canonical().lasso(prop, k, numbers=ws.numbers())
+        cex = ws.canonical().lasso(prop, k, numbers=ws.numbers(), known=False)
     if cex is not None:
         note = _error_note(ws, ob, cex)
         return Outcome("refuted", "bounded model checking: a run that stops with a run-time error", counterexample=cex,
@@ -348,7 +388,14 @@ def _regression(ob: Obligation, ws: Workspace) -> Outcome:
     if thm is not None:
         reaches = physics_reach(ws.kernel, ob.call_term, ob.rule, thm, ws.settings)  # reporting only
         return Outcome("proved", thm.rule, labels=thm.labels, theorem=thm, reaches=reaches)
-    # 3. a counterexample
+    # 3. a counterexample: the canonical lasso of one state (what verify's
+    # lasso of one state is replaced by), asked where the rule is active on a
+    # lasso of one state: that lasso keeps it active forever, so violates the
+    # regression, and verify would stop at bound 1; else verify's search
+    if dead.status == "refuted" and len(dead.counterexample.trace.states) == 1:
+        cex = _canonical_of_one_state(ws, ob.formula)
+        if cex is not None:
+            return Outcome("refuted", f"bounded model checking (lasso of {n_states(1)})", counterexample=cex)
     r = _verify(ob.formula, ws)
     if r.status != "unknown":
         return _from_verify(ob, ws, r)

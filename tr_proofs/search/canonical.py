@@ -16,8 +16,9 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import time
+from contextlib import contextmanager
 from fractions import Fraction
-from typing import Optional
+from typing import Iterator, Optional
 
 import z3
 
@@ -25,7 +26,7 @@ from ..diagnostics import UnsupportedError
 from ..encode.bmc import LassoQuery, TraceEncoder
 from ..lang import ast as A
 from ..lang import formula as L
-from ..solver import SolverQuery, SolverSettings, new_solver
+from ..solver import SolverQuery, SolverSettings, add_term, new_solver, true_in
 from .decode import confirm, decode_lasso
 
 
@@ -92,8 +93,11 @@ class CanonicalBases:
             base = self._bases[k] = (te, lq, solver, _Flags(self.enc, k))
         return base
 
-    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0):
-        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k."""
+    @contextmanager
+    def _scope(self, prop: L.Formula, k: int) -> Iterator[tuple[LassoQuery, z3.Solver, "_Flags"]]:
+        """The kept solver of k with ``prop``'s goal asserted in a scope of
+        its own (the lasso query of ``prop``), every scope opened inside
+        popped when it is left."""
         te, base, solver, flags = self._base(k)
         goal, rigid, weakened = te.lasso_goal(prop, base)
         lq = LassoQuery(base.query, base.loop, k, rigid, list(base.weakened) + weakened)
@@ -101,10 +105,44 @@ class CanonicalBases:
         solver.push()
         try:
             solver.add(goal)
-            search = _ModelSearch(None, self.settings, budget, solver)
-            return _canonical(self.enc, lq, search, prop, k, numbers, flags)
+            yield lq, solver, flags
         finally:
             solver.pop(solver.num_scopes() - scopes)
+
+    def lasso(self, prop: L.Formula, k: int, *, numbers: list[Fraction], budget: float = 5.0, known: bool = True):
+        """:func:`canonical_lasso` of ``prop`` and k, in the kept solver of k.
+        ``known``: the caller has a lasso of k states (else one that may not
+        exist costs two checks, :meth:`_ModelSearch.least`)."""
+        with self._scope(prop, k) as (lq, solver, flags):
+            search = _ModelSearch(None, self.settings, budget, solver)
+            return _canonical(self.enc, lq, search, prop, k, numbers, flags, known)
+
+    def some_lasso(self, prop: L.Formula, k: int):
+        """Some lasso of k states that violates ``prop`` and that the
+        reference semantics confirms: the first model of the kept solver of
+        k (one check), decoded; or None (no such lasso, Z3 gave no answer,
+        an irrational value, or the decoded trace does not re-check).  Which
+        lasso it is depends on what the solver was asked before: for a
+        caller that needs only that one exists, and its length.
+
+        A lasso with at most :data:`LEAST_TRIED` percept facts is asked for
+        first (a check about a third quicker than an unconstrained one where
+        there is such a lasso, as in practice there is), then any lasso."""
+        with self._scope(prop, k) as (lq, solver, flags):
+            found = False
+            if flags.flags:
+                solver.push()
+                solver.add(flags.at_most(LEAST_TRIED))
+                found = solver.check() == z3.sat
+                if not found:
+                    solver.pop()
+            if not found and solver.check() != z3.sat:
+                return None
+            try:
+                decoded = decode_lasso(self.enc, lq, solver.model())
+            except UnsupportedError:
+                return None
+            return decoded if confirm(self.enc, decoded, prop).ok else None
 
 
 class _Flags:
@@ -123,23 +161,20 @@ class _Flags:
 
 
 def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: int, numbers: list[Fraction],
-               flags: Optional[_Flags] = None):
+               flags: Optional[_Flags] = None, known: bool = True):
     """The preferences of the module docstring, in ``search`` (which asserts
     the lasso query ``lq``), decoded and confirmed; or None.  ``flags``: the
     percept flags of k states, if made before."""
-    if not search.start():
-        return None
     states = [enc.state(i) for i in range(k)]
     flags = flags or _Flags(enc, k)
-    search.fewest(flags.flags, flags)
+    if not search.least(flags, known=known):
+        return None
     for _, lit in lq.loop.targets:
         if search.prefer(lit):
             break
     for f in flags.negations:
         search.prefer(f)
-    for st in states:
-        for choices in st.choices.values():
-            search.first([ch.sel for ch in choices if ch.sel is not None])
+    search.first_each([[ch.sel for ch in choices if ch.sel is not None] for st in states for choices in st.choices.values()])
     for st in states:
         for name, var in enc.theory.env.items():
             info = enc.sorts.info(var.type)
@@ -159,6 +194,11 @@ def _canonical(enc, lq: LassoQuery, search: "_ModelSearch", prop: L.Formula, k: 
     if confirm(enc, decoded, prop).ok:
         return decoded
     return None
+
+
+#: the bounds on the number of percept facts :meth:`_ModelSearch.least`
+#: tries before it asks for any model (the least is a few facts in practice)
+LEAST_TRIED = 8
 
 
 class _ModelSearch:
@@ -182,23 +222,74 @@ class _ModelSearch:
         return True
 
     def holds(self, c: z3.BoolRef) -> bool:
-        return z3.is_true(self.model.eval(c, model_completion=True))
+        return true_in(self.model, c)
+
+    def _add(self, c: z3.BoolRef) -> None:
+        # through the C API: the Python API's add was most of the time of
+        # keeping a few hundred preferences the model already satisfies
+        add_term(self.solver, c)
+
+    def _keep_if_sat(self, c: z3.BoolRef) -> z3.CheckSatResult:
+        """Check with ``c`` asserted in a scope of its own: kept (and the
+        model taken) if satisfiable, else the scope popped.  Z3's answer."""
+        self.solver.push()
+        self._add(c)
+        r = self.solver.check()
+        if r == z3.sat:
+            self.model = self.solver.model()
+        else:
+            self.solver.pop()
+        return r
 
     def prefer(self, c: z3.BoolRef) -> bool:
         """Keep ``c`` if some model of everything kept so far satisfies it."""
         if self.holds(c):
             # the current model already satisfies it: keep it without a check
-            self.solver.add(c)
+            self._add(c)
             return True
         if time.perf_counter() > self.deadline:
             return False
-        self.solver.push()
-        self.solver.add(c)
-        if self.solver.check() == z3.sat:
-            self.model = self.solver.model()
-            return True
-        self.solver.pop()
-        return False
+        return self._keep_if_sat(c) == z3.sat
+
+    def least(self, made: Optional[_Flags], tried: int = LEAST_TRIED, known: bool = True) -> bool:
+        """The first model, with the least number of true flags of ``made``
+        kept (what :meth:`fewest` keeps after :meth:`start`), or False when
+        the query has no model.
+
+        From below: at most 0 true flags, at most 1, … up to ``tried``; the
+        first satisfiable bound is the least, and its model the first one.
+        (A search from the first model's count down asks Z3 for one model
+        with fewer flags after another, each as hard as an unconstrained
+        check, and then the same last unsat question; a small bound is a
+        strong constraint, and the least is a few facts in practice.)  Past
+        ``tried``, or when Z3 gives no answer, a plain check, and the rest
+        of the bounds up to its model's count, as :meth:`fewest` would.
+        Unless ``known`` (the caller knows that the query has a model), one
+        check with at most ``tried`` true flags comes first."""
+        if made is None or not made.flags:
+            return self.start()
+        m = 0
+        if not known:
+            # one check whether there is a lasso within the bounds tried, so
+            # that a query without one costs two checks, not one per bound;
+            # kept if so (the bounds below are stronger)
+            if self._keep_if_sat(made.at_most(tried)) == z3.unsat:
+                m = tried + 1
+        while m <= tried and time.perf_counter() <= self.deadline:
+            r = self._keep_if_sat(made.at_most(m))
+            if r == z3.sat:
+                return True
+            if r != z3.unsat:
+                break
+            m += 1
+        if not self.start():
+            return False
+        n = self._count(made.count)
+        while m < n and not self.prefer(made.at_most(m)):
+            m += 1
+        # keep the minimum found for the preferences that follow
+        self.prefer(made.at_most(min(m, n)))
+        return True
 
     def fewest(self, flags: list[z3.BoolRef], made: Optional[_Flags] = None) -> None:
         """Lower the number of true ``flags`` while the query stays satisfiable
@@ -245,9 +336,46 @@ class _ModelSearch:
                 return next((n for n, c in enumerate(options[:end]) if self.prefer(c)), None)
             end = found  # the current model satisfies options[found]
         if end < len(options):
-            self.solver.add(options[end])
+            self._add(options[end])
             return end
         return None
+
+    def first_each(self, groups: list[list[z3.BoolRef]]) -> list[Optional[int]]:
+        """``first`` of each group of options in turn (what it keeps and
+        returns), in fewer checks: one check whether some model of
+        everything kept satisfies, for some group, one of the options before
+        the one the current model satisfies.  Unsat (the common case: the
+        model already has each group's first possible option) settles every
+        group at once, since each later ``first`` would ask the same
+        question under more constraints; sat splits the groups in two halves,
+        settled in turn."""
+        if not groups:
+            return []
+        ends = [next((n for n, c in enumerate(g) if self.holds(c)), len(g)) for g in groups]
+        earlier = [z3.Or(*g[:e]) for g, e in zip(groups, ends) if e > 0]
+        if len(groups) > 1 and earlier:
+            if time.perf_counter() > self.deadline:
+                r = z3.unsat  # first keeps the current model's option once the budget is spent
+            else:
+                self.solver.push()
+                self.solver.add(z3.Or(*earlier))
+                r = self.solver.check()
+                self.solver.pop()
+            if r == z3.sat:
+                half = len(groups) // 2
+                return self.first_each(groups[:half]) + self.first_each(groups[half:])
+            if r != z3.unsat:
+                return [self.first(g) for g in groups]
+        elif len(groups) == 1:
+            return [self.first(groups[0])]
+        out: list[Optional[int]] = []
+        for g, e in zip(groups, ends):
+            if e < len(g):
+                self._add(g[e])
+                out.append(e)
+            else:
+                out.append(None)
+        return out
 
     def _some(self, options: list[z3.BoolRef]) -> Optional[int]:
         """Whether some model of everything kept satisfies one of ``options``:
