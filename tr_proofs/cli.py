@@ -439,5 +439,44 @@ def _report(out: Output, diagnostics: list[Diagnostic], kind: str) -> None:
         out.json({"error": kind, "diagnostics": [d.to_json() for d in diagnostics]})
 
 
+def console(argv: Optional[Sequence[str]] = None) -> None:
+    """The ``tr-prove`` process (the console script and ``python -m
+    tr_proofs.cli``): :func:`main`, then out of the interpreter at once.
+
+    An ordinary exit tears the interpreter down object by object: every Z3
+    term of the run (a ctypes call each), Z3's context, the syntax trees;
+    a few tens of milliseconds of every run (a tenth of the paper's proof,
+    cold), none of which changes anything printed or written: every output
+    file is closed by then (tr_proofs/files.py).  So the exit handlers run
+    (the class-code table's save, lang/classcode.py, and any a tool such as
+    coverage registered), the standard streams are flushed, and the process
+    ends with :func:`os._exit`.  Whenever that is not plainly safe, the
+    ordinary exit: a thread that is not a daemon still running (the
+    interpreter would wait for it), a stream that fails to flush (the
+    interpreter reports it), no ``atexit._run_exitfuncs``.  ``main`` called
+    in a process (the tests, an editor) exits nothing."""
+    import atexit
+
+    status = main(argv)
+    run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if run_exit_handlers is None or any(t.is_alive() and not t.daemon for t in threading.enumerate()
+                                        if t is not threading.main_thread()):
+        raise SystemExit(status)
+    try:
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+    except (OSError, ValueError):
+        raise SystemExit(status) from None
+    run_exit_handlers()
+    try:
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+    except (OSError, ValueError):
+        raise SystemExit(status) from None
+    os._exit(status)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    console()

@@ -79,13 +79,15 @@ def settings_from(args):
 
 
 def task_from(args, theory):
-    from ..program.check import check_ground_call
-    from ..syntax.parser import parse_term
-
     if args.task is None:
         if theory.task is None:
             raise InputError.at(None, f"{theory.path} has no task", "add `task CALL` to the theory or give --task CALL")
         return theory.task
+    # the parser (and lark) only for a --task to parse: the theory's own task
+    # comes with its tree, which may have been read back without them
+    from ..program.check import check_ground_call
+    from ..syntax.parser import parse_term
+
     task = parse_term(args.task, "--task")
     sink = DiagnosticSink()
     check_ground_call(theory.program, task, sink, what="task")
