@@ -453,14 +453,16 @@ def console(argv: Optional[Sequence[str]] = None) -> None:
     ends with :func:`os._exit`.  Whenever that is not plainly safe, the
     ordinary exit: a thread that is not a daemon still running (the
     interpreter would wait for it), a stream that fails to flush (the
-    interpreter reports it), no ``atexit._run_exitfuncs``.  ``main`` called
-    in a process (the tests, an editor) exits nothing."""
+    interpreter reports it), a profiler or tracer on (``python -m cProfile
+    -m tr_proofs.cli``: it reports after the run), no
+    ``atexit._run_exitfuncs``.  ``main`` called in a process (the tests, an
+    editor) exits nothing."""
     import atexit
 
     status = main(argv)
     run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
-    if run_exit_handlers is None or any(t.is_alive() and not t.daemon for t in threading.enumerate()
-                                        if t is not threading.main_thread()):
+    if (run_exit_handlers is None or sys.getprofile() is not None or sys.gettrace() is not None
+            or any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())):
         raise SystemExit(status)
     try:
         for stream in (sys.stdout, sys.stderr):

@@ -114,3 +114,27 @@ def write_checked(path: str, fmt: bytes, key: str, payload: bytes) -> None:
                 os.unlink(tmp)
             except OSError:
                 pass
+
+
+def prune(directory: str, prefix: str, keep: int) -> None:
+    """Remove the least recently used (by modification time) of the files
+    ``PREFIX*.bin`` in ``directory`` past the ``keep`` newest."""
+    try:
+        names = [n for n in os.listdir(directory) if n.startswith(prefix) and n.endswith(".bin")]
+    except OSError:
+        return
+    if len(names) <= keep:
+        return
+    dated = []
+    for name in names:
+        full = os.path.join(directory, name)
+        try:
+            dated.append((os.stat(full).st_mtime_ns, full))
+        except OSError:
+            continue
+    dated.sort()
+    for _, full in dated[: len(dated) - keep]:
+        try:
+            os.unlink(full)
+        except OSError:
+            pass

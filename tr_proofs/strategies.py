@@ -36,6 +36,7 @@ from .lang import formula as L
 from .lang.printer import print_formula
 from .logic.theory import Theory
 from .report.progress_notes import physics_attempt_note, stronger_antecedent_note  # the kernel's reasons in the theory's terms
+from .search import witnesses
 from .search.decode import decode_lasso
 from .search.explicit import explicit_oracle
 from .solver import SolverSettings, decide
@@ -223,6 +224,14 @@ def vacuity(kt: KernelTheory, *, bound: int, settings: SolverSettings) -> Outcom
     """The vacuity obligation in ``kt``: a consistent lasso (the witness), or a
     prefix that no trace has; raises the UnsupportedError that keeps the
     theory from being encoded."""
+    # a lasso kept from an earlier search (search/witnesses.py) goes to the
+    # kernel's witness rule first: accepted, it is the proof, and the
+    # encoding is not even built; rejected (stale), the search runs
+    found = witnesses.kept(kt, bound, settings)
+    if found is not None:
+        thm = witness(kt, found[1], None, "a consistent infinite trace")
+        if isinstance(thm, Theorem):
+            return Outcome("proved", f"witness (a consistent lasso of {n_states(found[0])})", theorem=thm)
     enc = kt.encoding()
     te = TraceEncoder(enc)
     notes: list[str] = []
@@ -236,6 +245,7 @@ def vacuity(kt: KernelTheory, *, bound: int, settings: SolverSettings) -> Outcom
             decoded = decode_lasso(enc, lq, v.model)
             thm = witness(kt, decoded.trace, None, "a consistent infinite trace")
             if isinstance(thm, Theorem):
+                witnesses.keep(kt, bound, settings, k, decoded.trace)
                 return Outcome("proved", f"witness (a consistent lasso of {n_states(k)})", theorem=thm)
             return Outcome("unknown", "witness", notes=[thm.reason])
         if v.status == "unknown":

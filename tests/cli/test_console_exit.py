@@ -77,3 +77,11 @@ def test_python_m_and_the_console_script_use_it():
     done = subprocess.run([sys.executable, "-m", "tr_proofs.cli", "lint", "theories/no-such.tr"], cwd=REPO,
                           capture_output=True, text=True, timeout=120, env=_env())
     assert done.returncode == 2 and "error" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_under_a_profiler_the_ordinary_exit_lets_it_report():
+    # python -m cProfile -m tr_proofs.cli prints its table after the run returns
+    done = subprocess.run([sys.executable, "-m", "cProfile", "-m", "tr_proofs.cli", "--help"], cwd=REPO,
+                          capture_output=True, text=True, timeout=120, env=_env())
+    assert done.returncode == 0
+    assert "usage: tr-prove" in done.stdout and "function calls" in done.stdout

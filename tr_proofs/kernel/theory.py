@@ -84,6 +84,11 @@ class KernelTheory:
             self._problem = None
         return self
 
+    @property
+    def formulas(self) -> tuple[L.Formula, ...]:
+        """The formulas encoded besides the theory's own (:meth:`encode`)."""
+        return self._formulas
+
     def encoding(self):
         """The encoding of this theory and task; raises the UnsupportedError
         that keeps it from being built."""

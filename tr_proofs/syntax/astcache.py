@@ -46,7 +46,7 @@ import pickle
 import sys
 from typing import Callable, TypeVar
 
-from ..diskcache import cache_dir, read_pickled, write_checked
+from ..diskcache import cache_dir, prune, read_pickled, write_checked
 from ..lang import ast as A
 from .sources import read_module_source
 
@@ -162,30 +162,7 @@ def _save(where: str, key: str, tree) -> None:
     except Exception:  # something in the tree does not pickle: no entry, the tree built serves
         return
     write_checked(where, FORMAT, key, payload)
-    _prune(os.path.dirname(where))
-
-
-def _prune(directory: str) -> None:
-    """Remove the least recently used entries past :data:`MAX_ENTRIES`."""
-    try:
-        names = [n for n in os.listdir(directory) if n.startswith("ast-") and n.endswith(".bin")]
-        if len(names) <= MAX_ENTRIES:
-            return
-        dated = []
-        for name in names:
-            full = os.path.join(directory, name)
-            try:
-                dated.append((os.stat(full).st_mtime_ns, full))
-            except OSError:
-                continue
-        dated.sort()
-        for _, full in dated[: len(dated) - MAX_ENTRIES]:
-            try:
-                os.unlink(full)
-            except OSError:
-                pass
-    except OSError:
-        pass
+    prune(os.path.dirname(where), "ast-", MAX_ENTRIES)
 
 
 def parse_module_file(path: str) -> A.Module:
