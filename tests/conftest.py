@@ -21,6 +21,7 @@ os.environ["TR_PROOFS_NO_CACHE"] = "1"
 # instead of compiling every module from source again: a machine that sets
 # PYTHONDONTWRITEBYTECODE (this one does) would make each of them pay that
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+from cache_isolation import private_cache_dir  # noqa: E402,F401  the suite's own cache directory, not ~/.cache/tr-proofs
 
 
 @pytest.fixture
