@@ -199,6 +199,10 @@ def _pool_context(theory: Theory, task: A.Term, obs: list[Obligation], ws, bound
             ws.encoding()  # built once here, inherited by every worker
         except UnsupportedError:  # the construct it cannot encode is each obligation's to report
             pass
+        # what each worker would import for the report of its first refuted
+        # obligation (report/trace.py replays it): imported once, here
+        from ..runtime import percepts, simulate  # noqa: F401
+
         _FORK["shared"] = (theory, task, obs, ws)
         # a worker flushes its copy of the standard streams when it ends:
         # nothing written before the fork may be left in them to come out twice
