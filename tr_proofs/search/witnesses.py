@@ -66,13 +66,19 @@ def code_state() -> str:
     and ``.lark`` file of the package (read once per process; a stat each,
     not a read: the entry is re-checked by the kernel whatever this says)."""
     h = hashlib.sha256()
-    for directory, subdirs, files in os.walk(_PACKAGE):
-        subdirs[:] = sorted(d for d in subdirs if d != "__pycache__")
-        for name in sorted(files):
-            if name.endswith((".py", ".lark")):
-                path = os.path.join(directory, name)
-                st = os.stat(path)
-                h.update(f"{os.path.relpath(path, _PACKAGE)}\0{st.st_size}\0{st.st_mtime_ns}\0".encode("utf-8"))
+
+    def walk(directory: str, rel: str) -> None:
+        with os.scandir(directory) as it:
+            entries = sorted(it, key=lambda e: e.name)
+        for e in entries:
+            if e.is_dir(follow_symlinks=False):
+                if e.name != "__pycache__":
+                    walk(e.path, rel + e.name + "/")
+            elif e.name.endswith((".py", ".lark")):
+                st = e.stat()
+                h.update(f"{rel}{e.name}\0{st.st_size}\0{st.st_mtime_ns}\0".encode("utf-8"))
+
+    walk(_PACKAGE, "")
     return h.hexdigest()
 
 
@@ -97,20 +103,17 @@ def _common(kt, bound: int, settings: SolverSettings) -> list[str]:
     return parts
 
 
-def entry_key(kt, bound: int, settings: SolverSettings) -> str:
-    """The key of the witness of ``kt``'s vacuity check: :func:`_common` and
+def entry(kt, bound: int, settings: SolverSettings) -> tuple[str, str]:
+    """Where the witness of ``kt``'s vacuity check is kept, and its key.  The
+    file is named by :func:`_common` alone (one per theory path, task and
+    settings, not text, so an edited theory replaces its entry); the key adds
     every module's path and text."""
     parts = _common(kt, bound, settings)
+    where = os.path.join(cache_dir(), f"{_PREFIX}{_digest(parts)}.bin")
     for module in kt.theory.modules:
         parts.append(module.path)
         parts.append(module.span.source.text if module.span is not None else "")
-    return _digest(parts)
-
-
-def entry_path(kt, bound: int, settings: SolverSettings) -> str:
-    """Where it is kept: one file per theory path, task and settings (not
-    text), so an edited theory replaces its entry."""
-    return os.path.join(cache_dir(), f"{_PREFIX}{_digest(_common(kt, bound, settings))}.bin")
+    return where, _digest(parts)
 
 
 def kept(kt, bound: int, settings: SolverSettings) -> Optional[tuple[int, LassoTrace]]:
@@ -120,8 +123,8 @@ def kept(kt, bound: int, settings: SolverSettings) -> Optional[tuple[int, LassoT
     gives it to the kernel's rule ``witness``."""
     if not usable(settings):
         return None
-    where = entry_path(kt, bound, settings)
-    payload = read_pickled(where, FORMAT, entry_key(kt, bound, settings))
+    where, key = entry(kt, bound, settings)
+    payload = read_pickled(where, FORMAT, key)
     if not (isinstance(payload, tuple) and len(payload) == 2):
         return None
     k, trace = payload
@@ -142,6 +145,6 @@ def keep(kt, bound: int, settings: SolverSettings, k: int, trace: LassoTrace) ->
         payload = pickle.dumps((k, trace), protocol=pickle.HIGHEST_PROTOCOL)
     except Exception:  # a value that does not pickle: nothing kept, the search runs next time
         return
-    where = entry_path(kt, bound, settings)
-    write_checked(where, FORMAT, entry_key(kt, bound, settings), payload)
+    where, key = entry(kt, bound, settings)
+    write_checked(where, FORMAT, key, payload)
     prune(os.path.dirname(where), _PREFIX, MAX_ENTRIES)
