@@ -3,13 +3,18 @@
     python bench/bench_startup.py [--repeat N] [--checkout DIR] [--before DIR]
 
 Runs, as separate processes of this Python with this checkout first on the
-path, the floor ``python -c "import z3, lark"`` and four commands:
+path, the floor ``python -c "import z3, lark"`` and five commands:
 ``tr-prove proofs/turn_regression.trp`` (the paper's proof) twice, warm (the
 proof cache on, as a user re-running an unchanged script sees it: the cache
 replays the whole run) and cold (``TR_PROOFS_NO_CACHE=1``: the kernel checks
-every step again), ``tr-prove lint theories/bottle_robot.tr`` and ``tr-prove
---help``.  Each is run once to warm up (that also fills the parser-table
-cache and the proof cache), then N times (default 5), the commands taken in
+every step again; the vacuity check's witness lasso, kept by
+search/witnesses.py, is handed to the kernel instead of searched for), the
+same cold with the kept witnesses removed before each run (the search too),
+``tr-prove lint theories/bottle_robot.tr`` and ``tr-prove --help``.  The
+processes keep their caches in a directory of this run's
+(``TR_PROOFS_CACHE_DIR``), removed at the end, not in the user's.  Each
+is run once to warm up (that also fills the parser-table cache and the
+proof cache), then N times (default 5), the commands taken in
 turn within each round, so that a machine whose load changes slows them
 alike.  Prints each median wall time, its ratio to the floor's median and the
 target ratio.  ``--checkout DIR`` times another checkout of tr-proofs instead
@@ -29,6 +34,7 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -44,9 +50,26 @@ CASES = [
     ("tr-prove proofs/turn_regression.trp (warm)", ["-m", "tr_proofs.cli", "proofs/turn_regression.trp"], {}, 3.0),
     ("  the same, cold: TR_PROOFS_NO_CACHE=1", ["-m", "tr_proofs.cli", "proofs/turn_regression.trp"],
      {"TR_PROOFS_NO_CACHE": "1"}, 3.0),
+    ("  the same, cold, no vacuity witness kept", ["-m", "tr_proofs.cli", "proofs/turn_regression.trp"],
+     {"TR_PROOFS_NO_CACHE": "1"}, 3.0),
     ("tr-prove lint theories/bottle_robot.tr", ["-m", "tr_proofs.cli", "lint", "theories/bottle_robot.tr"], {}, 1.5),
     ("tr-prove --help", ["-m", "tr_proofs.cli", "--help"], {}, 1.2),
 ]
+
+
+#: the cases run with the kept vacuity witnesses (search/witnesses.py) removed
+#: first: the kernel checks the same steps, and the vacuity search runs again
+FORGET_WITNESSES = {"  the same, cold, no vacuity witness kept"}
+
+#: the caches of the timed processes (parser tables, trees, witnesses, the
+#: proof cache): a directory of this run's, not the user's
+CACHE_DIR = tempfile.mkdtemp(prefix="tr-proofs-bench-cache-")
+
+
+def forget_witnesses() -> None:
+    for name in os.listdir(CACHE_DIR):
+        if name.startswith("witness-"):
+            os.unlink(os.path.join(CACHE_DIR, name))
 
 
 def _children_cpu() -> float:
@@ -71,6 +94,7 @@ def environment(repo: Path) -> dict:
                PYTHONPYCACHEPREFIX=os.path.join(tempfile.gettempdir(), f"tr-proofs-bench-pycache-{os.getuid()}"))
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     env.pop("TR_PROOFS_NO_CACHE", None)
+    env["TR_PROOFS_CACHE_DIR"] = CACHE_DIR
     return env
 
 
@@ -102,13 +126,18 @@ def main(argv=None) -> int:
     envs = {repo: environment(repo) for repo in repos}
 
     for repo in repos:  # warm-up: disk caches, the parser-table cache, the proof cache
-        for _, cmd, extra, _ in CASES:
+        for label, cmd, extra, _ in CASES:
+            if label in FORGET_WITNESSES:
+                forget_witnesses()
             run_once(cmd, dict(envs[repo], **extra), repo)
     times = {repo: {label: [] for label, _, _, _ in CASES} for repo in repos}
     for _ in range(args.repeat):
         for label, cmd, extra, _ in CASES:
             for repo in repos:
+                if label in FORGET_WITNESSES:
+                    forget_witnesses()
                 times[repo][label].append(run_once(cmd, dict(envs[repo], **extra), repo))
+    shutil.rmtree(CACHE_DIR, ignore_errors=True)
 
     for i, repo in enumerate(repos):
         if len(repos) > 1:
