@@ -13,6 +13,7 @@ interrupted by SIGINT (Ctrl-C), 143 by SIGTERM.
 from __future__ import annotations
 
 import argparse
+import atexit
 import codecs
 import importlib
 import json
@@ -445,39 +446,40 @@ def console(argv: Optional[Sequence[str]] = None) -> None:
 
     An ordinary exit tears the interpreter down object by object: every Z3
     term of the run (a ctypes call each), Z3's context, the syntax trees;
-    a few tens of milliseconds of every run (a tenth of the paper's proof,
-    cold), none of which changes anything printed or written: every output
-    file is closed by then (tr_proofs/files.py).  So the exit handlers run
-    (the class-code table's save, lang/classcode.py, and any a tool such as
-    coverage registered), the standard streams are flushed, and the process
-    ends with :func:`os._exit`.  Whenever that is not plainly safe, the
-    ordinary exit: a thread that is not a daemon still running (the
-    interpreter would wait for it), a stream that fails to flush (the
-    interpreter reports it), a profiler or tracer on (``python -m cProfile
-    -m tr_proofs.cli``: it reports after the run), no
+    some tens of milliseconds of every run (about 15% of the CPU time of the
+    paper's proof checked cold), none of which changes anything printed or
+    written: every output file is closed by then (tr_proofs/files.py).  So
+    the exit handlers run (the class-code table's save, lang/classcode.py,
+    and any a tool such as coverage registered), the standard streams are
+    flushed, and the process ends with :func:`os._exit`.  Whenever that is
+    not plainly safe, the ordinary exit: a thread that is not a daemon still
+    running (the interpreter would wait for it), a stream that fails to
+    flush (the interpreter reports it), a profiler or tracer on (``python -m
+    cProfile -m tr_proofs.cli``: it reports after the run), no
     ``atexit._run_exitfuncs``.  ``main`` called in a process (the tests, an
     editor) exits nothing."""
-    import atexit
-
     status = main(argv)
     run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
     if (run_exit_handlers is None or sys.getprofile() is not None or sys.gettrace() is not None
             or any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread())):
         raise SystemExit(status)
-    try:
-        for stream in (sys.stdout, sys.stderr):
-            if stream is not None:
-                stream.flush()
-    except (OSError, ValueError):
-        raise SystemExit(status) from None
-    run_exit_handlers()
-    try:
-        for stream in (sys.stdout, sys.stderr):
-            if stream is not None:
-                stream.flush()
-    except (OSError, ValueError):
-        raise SystemExit(status) from None
+    if not _flushed():
+        raise SystemExit(status)
+    run_exit_handlers()  # they may write too
+    if not _flushed():
+        raise SystemExit(status)
     os._exit(status)
+
+
+def _flushed() -> bool:
+    """Whether standard output and error flushed without an error."""
+    try:
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+    except (OSError, ValueError):
+        return False
+    return True
 
 
 if __name__ == "__main__":
