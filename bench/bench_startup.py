@@ -62,14 +62,16 @@ CASES = [
 FORGET_WITNESSES = {"  the same, cold, no vacuity witness kept"}
 
 #: the caches of the timed processes (parser tables, trees, witnesses, the
-#: proof cache): a directory of this run's, not the user's
+#: proof cache): a directory of this run's, not the user's, with one folder
+#: per checkout (removing one checkout's witnesses leaves the other's)
 CACHE_DIR = tempfile.mkdtemp(prefix="tr-proofs-bench-cache-")
 
 
-def forget_witnesses() -> None:
-    for name in os.listdir(CACHE_DIR):
+def forget_witnesses(env: dict) -> None:
+    directory = env["TR_PROOFS_CACHE_DIR"]
+    for name in os.listdir(directory) if os.path.isdir(directory) else ():
         if name.startswith("witness-"):
-            os.unlink(os.path.join(CACHE_DIR, name))
+            os.unlink(os.path.join(directory, name))
 
 
 def _children_cpu() -> float:
@@ -94,7 +96,7 @@ def environment(repo: Path) -> dict:
                PYTHONPYCACHEPREFIX=os.path.join(tempfile.gettempdir(), f"tr-proofs-bench-pycache-{os.getuid()}"))
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     env.pop("TR_PROOFS_NO_CACHE", None)
-    env["TR_PROOFS_CACHE_DIR"] = CACHE_DIR
+    env["TR_PROOFS_CACHE_DIR"] = os.path.join(CACHE_DIR, str(abs(hash(str(repo)))))
     return env
 
 
@@ -128,14 +130,14 @@ def main(argv=None) -> int:
     for repo in repos:  # warm-up: disk caches, the parser-table cache, the proof cache
         for label, cmd, extra, _ in CASES:
             if label in FORGET_WITNESSES:
-                forget_witnesses()
+                forget_witnesses(envs[repo])
             run_once(cmd, dict(envs[repo], **extra), repo)
     times = {repo: {label: [] for label, _, _, _ in CASES} for repo in repos}
     for _ in range(args.repeat):
         for label, cmd, extra, _ in CASES:
             for repo in repos:
                 if label in FORGET_WITNESSES:
-                    forget_witnesses()
+                    forget_witnesses(envs[repo])
                 times[repo][label].append(run_once(cmd, dict(envs[repo], **extra), repo))
     shutil.rmtree(CACHE_DIR, ignore_errors=True)
 
