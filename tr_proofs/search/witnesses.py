@@ -15,9 +15,9 @@ found (and its number of states, which the verdict's method names), and
 :func:`~tr_proofs.strategies.vacuity` hands a kept lasso to the same kernel
 rule first.  A lasso the kernel accepts is a proof whoever proposed it; one
 it rejects (a stale or tampered entry) is dropped and the search runs as if
-nothing were kept.  So an entry can make the check cheaper (about a fifth of
-a cold ``tr-prove proofs/turn_regression.trp``: the encoding, the query and
-the decoding), never make it say "proved" for a theory with no consistent
+nothing were kept.  So an entry can make the check cheaper (a tenth of the
+CPU time of a cold ``tr-prove proofs/turn_regression.trp``: the encoding,
+the query and the decoding; ``bench/bench_startup.py``), never make it say "proved" for a theory with no consistent
 trace.  It is not a verdict cache: the kernel checks the witness in every
 process, and ``TR_PROOFS_NO_CACHE`` (which turns the proof cache off) leaves
 this on, as it leaves the kept syntax trees.
