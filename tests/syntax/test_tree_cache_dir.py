@@ -9,11 +9,15 @@ from pathlib import Path
 
 from tr_proofs.syntax import astcache
 
+#: what a test module that copies the environment at import (for the
+#: processes it starts, as tests/editor/test_server.py does) sees
+AT_IMPORT = os.environ.get("TR_PROOFS_CACHE_DIR")
+
 THEORY = "percept p()\ndurative go()\ntel t()\nt() {\n    p() ~> ()\n    true ~> go()\n}\ntask t()\n"
 
 
 def test_the_suite_runs_with_a_cache_directory_of_its_own(private_cache_dir):
-    assert os.environ["TR_PROOFS_CACHE_DIR"] == str(private_cache_dir)
+    assert os.environ["TR_PROOFS_CACHE_DIR"] == str(private_cache_dir) == AT_IMPORT
     home = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tr-proofs"
     assert not Path(private_cache_dir).resolve().is_relative_to(home.resolve())
 
