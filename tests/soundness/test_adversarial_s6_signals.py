@@ -18,8 +18,6 @@ import ctypes
 import os
 import signal
 
-import pytest
-
 from tests.conftest import THEORIES
 
 
@@ -36,6 +34,7 @@ class _ArgumentThatIsInterrupted:
 
 
 def test_an_interrupt_inside_a_foreign_call_is_an_interrupt(cli, monkeypatch):
+    from tr_proofs import cli as cli_module
     from tr_proofs.commands import lint
 
     libc_abs = ctypes.CDLL(None).abs
@@ -46,6 +45,9 @@ def test_an_interrupt_inside_a_foreign_call_is_an_interrupt(cli, monkeypatch):
         return libc_abs(-3)
 
     monkeypatch.setattr(lint, "run", run)
+    # the handler would also interrupt Z3's context, which stays cancelled in
+    # this test process for every later test (a real run ends here)
+    monkeypatch.setattr(cli_module, "_interrupt_solver", lambda: None)
     ran = cli("lint", THEORIES / "bottle_robot.tr")
     assert "internal error" not in ran.stderr, ran.stderr
     assert "interrupted by SIGINT" in ran.stderr
