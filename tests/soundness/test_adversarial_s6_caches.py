@@ -1,0 +1,57 @@
+"""Adversarial review, session 6: the caches on disk (the proof cache's run
+level, the syntax trees of parsed files, the parser's tables, the compiled
+dataclass code) must never give back what the files no longer say."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+# tests/data/two_rules.tr without its action assumption (bx), which the
+# imported file gives: with x = 1, `G x' = 1` holds; with x = 2 it does not
+PROGRAM = (REPO / "tests" / "data" / "two_rules.tr").read_text(encoding="utf-8")
+MAIN = PROGRAM.replace("assume (bx) action: do b() |- x = 1\n", "").replace("task t()", 'import "bx.tr"\ntask t()')
+BX_TRUE = "assume (bx) action: do b() |- x = 1\n"
+BX_FALSE = "assume (bx) action: do b() |- x = 2\n"
+
+SCRIPT = """\
+theory "main.tr"
+
+theorem always_one: G x' = 1
+proof
+  fix i
+  have acts: (do a() or do b()) at i by (Action)
+  show x' = 1 at i by (ax), (bx)
+qed
+"""
+
+
+def _cached_env(tmp_path: Path) -> dict:
+    return {"TR_PROOFS_NO_CACHE": None, "TR_PROOFS_CACHE_DIR": tmp_path / "cache",
+            "XDG_CACHE_HOME": tmp_path / "xdg"}
+
+
+@pytest.mark.xfail(strict=True, reason="main d7fbdcf: the proof cache's run level records an imported file by its "
+                   "real path, so retargeting a symlinked import leaves every recorded hash as it was and the old "
+                   "run (a false 'proved') is replayed")
+def test_a_retargeted_symlinked_import_is_not_replayed(tmp_path, cli):
+    assert "assume (bx)" not in MAIN
+    (tmp_path / "main.tr").write_text(MAIN, encoding="utf-8")
+    (tmp_path / "bx_true.tr").write_text(BX_TRUE, encoding="utf-8")
+    (tmp_path / "bx_false.tr").write_text(BX_FALSE, encoding="utf-8")
+    os.symlink("bx_true.tr", tmp_path / "bx.tr")
+    (tmp_path / "s.trp").write_text(SCRIPT, encoding="utf-8")
+    env = _cached_env(tmp_path)
+    first = cli("check", tmp_path / "s.trp", env=env)
+    assert first.returncode == 0, first.stdout + first.stderr
+    # the same file name now leads to the false assumption
+    os.unlink(tmp_path / "bx.tr")
+    os.symlink("bx_false.tr", tmp_path / "bx.tr")
+    fresh = cli("check", "--no-cache", tmp_path / "s.trp", env=env)
+    assert fresh.returncode == 1, fresh.stdout + fresh.stderr
+    again = cli("check", tmp_path / "s.trp", env=env)
+    assert again.returncode == 1, again.stdout + again.stderr
