@@ -55,3 +55,32 @@ def test_a_retargeted_symlinked_import_is_not_replayed(tmp_path, cli):
     assert fresh.returncode == 1, fresh.stdout + fresh.stderr
     again = cli("check", tmp_path / "s.trp", env=env)
     assert again.returncode == 1, again.stdout + again.stderr
+
+
+WRONG = """\
+theory "t.tr"
+
+theorem wrong: G x' = 2
+proof
+  fix i
+  have acts: (do a() or do b()) at i by (Action)
+  show x' = 2 at i by (ax), (bx)
+qed
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="main d7fbdcf: the run level keys a run by the script's real path but replays "
+                   "its output text, whose FILE:LINE:COL locations name the script as the first run spelled it "
+                   "(relative to that run's working directory)")
+def test_a_replayed_error_names_the_script_as_this_run_spells_it(tmp_path, cli):
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "t.tr").write_text(PROGRAM, encoding="utf-8")
+    (sub / "s.trp").write_text(WRONG, encoding="utf-8")
+    env = _cached_env(tmp_path)
+    first = cli("check", "s.trp", env=env, cwd=sub)
+    assert first.returncode == 1 and "s.trp:7:20: error:" in first.stdout + first.stderr
+    again = cli("check", os.path.join("sub", "s.trp"), env=env, cwd=tmp_path)
+    assert again.returncode == 1
+    located = [line for line in (again.stdout + again.stderr).splitlines() if ": error:" in line]
+    assert located and all(line.startswith(os.path.join("sub", "s.trp") + ":") for line in located), located
