@@ -84,3 +84,34 @@ def test_a_replayed_error_names_the_script_as_this_run_spells_it(tmp_path, cli):
     assert again.returncode == 1
     located = [line for line in (again.stdout + again.stderr).splitlines() if ": error:" in line]
     assert located and all(line.startswith(os.path.join("sub", "s.trp") + ":") for line in located), located
+
+
+# the same theory with a system assumption that carries x' to the next x:
+# with (bx) x = 1 the regression of rule 2 is refuted at once, with x = 7 the
+# sensor assertion (seen) makes rule 1 active after b() and no lasso refutes it
+CARRY = "assume (carry) system: forall K. G(x' = K => X(x = K))\n"
+BX_SEVEN = "assume (bx) action: do b() |- x = 7\n"
+
+
+@pytest.mark.xfail(strict=True, reason="main d7fbdcf: as for check, the obligations run level replays the verdicts of "
+                   "the file a symlinked import used to name (a stale refutation)")
+def test_obligations_after_a_retargeted_symlinked_import_are_not_replayed(tmp_path, cli):
+    import json
+
+    (tmp_path / "main.tr").write_text(MAIN.replace('import "bx.tr"', CARRY + 'import "bx.tr"'), encoding="utf-8")
+    (tmp_path / "bx_one.tr").write_text(BX_TRUE, encoding="utf-8")
+    (tmp_path / "bx_seven.tr").write_text(BX_SEVEN, encoding="utf-8")
+    os.symlink("bx_one.tr", tmp_path / "bx.tr")
+    env = _cached_env(tmp_path)
+
+    def statuses(*extra):
+        ran = cli("obligations", tmp_path / "main.tr", "--json", "--jobs", "1", *extra, env=env)
+        assert ran.returncode in (0, 1), ran.stderr
+        return {o["id"]: o["status"] for o in json.loads(ran.stdout)["obligations"]}
+
+    before = statuses()
+    os.unlink(tmp_path / "bx.tr")
+    os.symlink("bx_seven.tr", tmp_path / "bx.tr")
+    fresh = statuses("--no-cache")
+    assert fresh != before  # the retargeted import changes a verdict
+    assert statuses() == fresh
