@@ -115,3 +115,32 @@ def test_obligations_after_a_retargeted_symlinked_import_are_not_replayed(tmp_pa
     fresh = statuses("--no-cache")
     assert fresh != before  # the retargeted import changes a verdict
     assert statuses() == fresh
+
+
+def test_an_import_two_levels_down_edited_in_place_is_read_again(tmp_path, monkeypatch):
+    """The kept syntax trees are keyed by text: an edit of the same size that
+    keeps the modification time, two imports down, and a symlink retargeted
+    under the same name are both seen (held on main d7fbdcf)."""
+    from tr_proofs.lang.printer import print_formula
+    from tr_proofs.logic.theory import load_theory
+
+    monkeypatch.setenv("TR_PROOFS_CACHE_DIR", str(tmp_path / "cache"))
+    (tmp_path / "main.tr").write_text(MAIN.replace('import "bx.tr"', 'import "mid.tr"'), encoding="utf-8")
+    (tmp_path / "mid.tr").write_text('import "bx.tr"\n', encoding="utf-8")
+    bx = tmp_path / "bx.tr"
+    bx.write_text(BX_TRUE, encoding="utf-8")
+
+    def bx_formula():
+        (a,) = [a for a in load_theory(str(tmp_path / "main.tr")).assumptions if a.tag == "(bx)"]
+        return print_formula(a.formula)
+
+    assert "x = 1" in bx_formula()
+    stat = os.stat(bx)
+    bx.write_text(BX_TRUE.replace("x = 1", "x = 3"), encoding="utf-8")  # the same size
+    os.utime(bx, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert os.stat(bx).st_size == stat.st_size
+    assert "x = 3" in bx_formula()
+    (tmp_path / "bx_seven.tr").write_text(BX_SEVEN, encoding="utf-8")
+    os.unlink(bx)
+    os.symlink("bx_seven.tr", bx)
+    assert "x = 7" in bx_formula()
