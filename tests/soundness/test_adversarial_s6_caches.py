@@ -18,16 +18,19 @@ MAIN = PROGRAM.replace("assume (bx) action: do b() |- x = 1\n", "").replace("tas
 BX_TRUE = "assume (bx) action: do b() |- x = 1\n"
 BX_FALSE = "assume (bx) action: do b() |- x = 2\n"
 
-SCRIPT = """\
-theory "main.tr"
 
-theorem always_one: G x' = 1
-proof
-  fix i
-  have acts: (do a() or do b()) at i by (Action)
-  show x' = 1 at i by (ax), (bx)
-qed
-"""
+
+def _script(theory: str, value: int) -> str:
+    """A proof script of `G x' = VALUE` from the actions' assertions (ax), (bx)."""
+    return (f'theory "{theory}"\n\ntheorem always_{value}: G x\' = {value}\nproof\n  fix i\n'
+            f"  have acts: (do a() or do b()) at i by (Action)\n  show x' = {value} at i by (ax), (bx)\nqed\n")
+
+
+def _point(link: Path, target: str) -> None:
+    """Make the symlink ``link`` name ``target`` (made or retargeted)."""
+    if os.path.lexists(link):
+        os.unlink(link)
+    os.symlink(target, link)
 
 
 def _cached_env(tmp_path: Path) -> dict:
@@ -43,30 +46,17 @@ def test_a_retargeted_symlinked_import_is_not_replayed(tmp_path, cli):
     (tmp_path / "main.tr").write_text(MAIN, encoding="utf-8")
     (tmp_path / "bx_true.tr").write_text(BX_TRUE, encoding="utf-8")
     (tmp_path / "bx_false.tr").write_text(BX_FALSE, encoding="utf-8")
-    os.symlink("bx_true.tr", tmp_path / "bx.tr")
-    (tmp_path / "s.trp").write_text(SCRIPT, encoding="utf-8")
+    _point(tmp_path / "bx.tr", "bx_true.tr")
+    (tmp_path / "s.trp").write_text(_script("main.tr", 1), encoding="utf-8")
     env = _cached_env(tmp_path)
     first = cli("check", tmp_path / "s.trp", env=env)
     assert first.returncode == 0, first.stdout + first.stderr
     # the same file name now leads to the false assumption
-    os.unlink(tmp_path / "bx.tr")
-    os.symlink("bx_false.tr", tmp_path / "bx.tr")
+    _point(tmp_path / "bx.tr", "bx_false.tr")
     fresh = cli("check", "--no-cache", tmp_path / "s.trp", env=env)
     assert fresh.returncode == 1, fresh.stdout + fresh.stderr
     again = cli("check", tmp_path / "s.trp", env=env)
     assert again.returncode == 1, again.stdout + again.stderr
-
-
-WRONG = """\
-theory "t.tr"
-
-theorem wrong: G x' = 2
-proof
-  fix i
-  have acts: (do a() or do b()) at i by (Action)
-  show x' = 2 at i by (ax), (bx)
-qed
-"""
 
 
 @pytest.mark.xfail(strict=True, reason="main d7fbdcf: the run level keys a run by the script's real path but replays "
@@ -76,7 +66,7 @@ def test_a_replayed_error_names_the_script_as_this_run_spells_it(tmp_path, cli):
     sub = tmp_path / "sub"
     sub.mkdir()
     (sub / "t.tr").write_text(PROGRAM, encoding="utf-8")
-    (sub / "s.trp").write_text(WRONG, encoding="utf-8")
+    (sub / "s.trp").write_text(_script("t.tr", 2), encoding="utf-8")
     env = _cached_env(tmp_path)
     first = cli("check", "s.trp", env=env, cwd=sub)
     assert first.returncode == 1 and "s.trp:7:20: error:" in first.stdout + first.stderr
@@ -101,7 +91,7 @@ def test_obligations_after_a_retargeted_symlinked_import_are_not_replayed(tmp_pa
     (tmp_path / "main.tr").write_text(MAIN.replace('import "bx.tr"', CARRY + 'import "bx.tr"'), encoding="utf-8")
     (tmp_path / "bx_one.tr").write_text(BX_TRUE, encoding="utf-8")
     (tmp_path / "bx_seven.tr").write_text(BX_SEVEN, encoding="utf-8")
-    os.symlink("bx_one.tr", tmp_path / "bx.tr")
+    _point(tmp_path / "bx.tr", "bx_one.tr")
     env = _cached_env(tmp_path)
 
     def statuses(*extra):
@@ -110,8 +100,7 @@ def test_obligations_after_a_retargeted_symlinked_import_are_not_replayed(tmp_pa
         return {o["id"]: o["status"] for o in json.loads(ran.stdout)["obligations"]}
 
     before = statuses()
-    os.unlink(tmp_path / "bx.tr")
-    os.symlink("bx_seven.tr", tmp_path / "bx.tr")
+    _point(tmp_path / "bx.tr", "bx_seven.tr")
     fresh = statuses("--no-cache")
     assert fresh != before  # the retargeted import changes a verdict
     assert statuses() == fresh
@@ -141,6 +130,5 @@ def test_an_import_two_levels_down_edited_in_place_is_read_again(tmp_path, monke
     assert os.stat(bx).st_size == stat.st_size
     assert "x = 3" in bx_formula()
     (tmp_path / "bx_seven.tr").write_text(BX_SEVEN, encoding="utf-8")
-    os.unlink(bx)
-    os.symlink("bx_seven.tr", bx)
+    _point(bx, "bx_seven.tr")
     assert "x = 7" in bx_formula()
