@@ -18,6 +18,7 @@ rigid quantifiers) is the reference code itself.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass, field
 from typing import Iterator, Optional
@@ -118,6 +119,14 @@ class StateSpace:
             for args in itertools.product(*domains):
                 self.instances.append(A.Compound(name, tuple(args)))
         self._per_state: dict[tuple, tuple[bool, bool]] = {}
+        # the theory with its sensor and action assertions only: what local()
+        # asks of one state (the system and physics assumptions are LTL
+        # formulas over the whole lasso, and were evaluated on every
+        # one-state lasso for nothing); its memo is its own, since the
+        # reference semantics' candidate numbers come from the assumptions
+        self._local_theory = dataclasses.replace(
+            theory, assumptions=[a for a in theory.assumptions if a.kind in ("sensor", "action")])
+        self._local_memo: dict = {}
         self._consistent: Optional[list[TraceState]] = None
         self._violating: dict = {}
 
@@ -169,8 +178,9 @@ class StateSpace:
         semantics on the one-state lasso."""
         key = _state_key(st)
         if key not in self._per_state:
-            per_state = {a.tag for a in self.theory.assumptions if a.kind in ("sensor", "action")} | {"(frame)"}
-            bad = {v.label for v in self.semantics(LassoTrace((st,), 0)).violations()}
+            per_state = {a.tag for a in self._local_theory.assumptions} | {"(frame)"}
+            one = SharedSemantics(self._local_theory, self.task, LassoTrace((st,), 0), self._local_memo)
+            bad = {v.label for v in one.violations()}
             self._per_state[key] = (not (bad & per_state), "(init)" not in bad)
         return self._per_state[key]
 
