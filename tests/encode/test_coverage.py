@@ -11,11 +11,13 @@ import pytest
 
 from encoder_coverage import NOT_DRAWN, NOT_ENCODED, case_trees, drawn_constructs, encoder_constructs, sample_cases
 
-BATCH = 100
+BATCH = 25
 # batches are drawn until every construct has been seen: a rare construct (a string
-# literal is about one batch in six without one) must not fail the test because the
-# installed hypothesis draws a different sequence for the same seed
-SEEDS = tuple(range(12))
+# literal is about one batch of 100 in six without one) must not fail the test because
+# the installed hypothesis draws a different sequence for the same seed.  Small
+# batches stop soon after the last construct is seen (100 cases today, against 300
+# in batches of 100); up to 1,200 cases are drawn before a construct is called missing
+SEEDS = tuple(range(48))
 
 
 @pytest.mark.slow
