@@ -227,7 +227,9 @@ class StateSpace:
 
     def _violates(self, trace: LassoTrace, prop: Optional[L.Formula]) -> bool:
         sem = self.semantics(trace)
-        return not sem.violations() and (prop is None or not sem.holds(prop))
+        # the property first: most lassos satisfy it, and then whether they
+        # are consistent (every assumption, on the whole lasso) is not asked
+        return (prop is None or not sem.holds(prop)) and not sem.violations()
 
 
 # ------------------------------------------------------------ one step
