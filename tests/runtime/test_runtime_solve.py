@@ -272,10 +272,10 @@ def test_corpus_stack_and_tower_relations(corpus_dir):
 
 def test_runaway_recursion_ends_at_the_step_limit():
     prog = program("rel loop(?int)\nloop(X) <= loop(X)\nrel count(!int)\ncount(N) <= count(N + 1)")
-    solver = Solver(prog, step_limit=20_000)
+    solver = Solver(prog, step_limit=2_000)
     for query in ("loop(1)", "count(0)"):
         # the limit ends the search (how fast is bench/'s concern, not a timed assert)
-        with pytest.raises(RuntimeEvalError, match="did not finish within 20000 steps"):
+        with pytest.raises(RuntimeEvalError, match="did not finish within 2000 steps"):
             first(prog, query, solver=solver)
 
 
