@@ -111,15 +111,16 @@ def test_obligations_with_proofs_counts_the_ranked_theorem_and_only_it(tmp_path,
     near = _theorem("near", "G(active(p(1), 2) & true => F not (active(p(1), 2) & true))",
                     "ranked progress modes do wb(); do wa()")
 
-    def method(body):
+    def method(*bodies):
         for old in tmp_path.glob("*.trp"):
             old.unlink()
-        _script(tmp_path, _toy.ONCE, body)
+        for n, body in enumerate(bodies):
+            _script(tmp_path, _toy.ONCE, body, f"s{n}")
         main(["obligations", "toy.tr", "--proofs", ".", "--json"])
         rows = json.loads(capsys.readouterr().out)["obligations"]
         (row,) = [r for r in rows if r["id"] == "regression:p(1)#2"]
         return row["method"]
 
-    assert method(good).startswith("proof script ./s.trp")
-    assert "proof script" not in method(increasing)
-    assert "proof script" not in method(near)
+    assert method(good).startswith("proof script ./s0.trp")
+    # both scripts in one run: either one counted would name itself here
+    assert "proof script" not in method(increasing, near)
