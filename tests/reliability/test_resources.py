@@ -122,7 +122,7 @@ def test_a_regression_left_unknown_by_a_timeout_reports_the_bound_reached(capsys
     # rule 2 is active only where Z3 must factor the product: it runs out at
     # lassos of 1 state, so no bound was searched through, let alone bound 3
     theory = write(tmp_path, "factor.tr", FACTOR)
-    ran = in_process(capsys, "obligations", theory, "--timeout", "0.5", "--bound", "3", "--json")
+    ran = in_process(capsys, "obligations", theory, "--timeout", "0.1", "--bound", "3", "--json")
     (reg,) = [o for o in json.loads(ran.out)["obligations"] if o["kind"] == "regression" and o["rule"] == 2]
     assert reg["status"] == "unknown", reg
     assert not any("up to bound 3" in n for n in reg["notes"]), reg["notes"]
