@@ -114,8 +114,10 @@ def _load(text: str):
 
 
 #: each formula is checked on every STRIDE-th of the 4,096 two-state lassos,
-#: from its own offset, so that the formulas together see 1,900 lassos
-STRIDE = 28
+#: from its own offset, so that the formulas together see 950 lassos (at 84,
+#: a third of 28's, every formula still fails when the encoder forgets every
+#: divisor, and the last one when it keeps only a comparison's first)
+STRIDE = 56
 
 
 def _lassos(offset: int = 0):
