@@ -78,7 +78,7 @@ def test_after_a_timeout_the_bound_reached_is_reported(capsys, tmp_path):
     theory = tmp_path / "factor.tr"
     theory.write_text(FACTORING, encoding="utf-8")
     ran = in_process(capsys, "verify", theory, "--ltl", "G(not (a > 1 & b > 1 & a * b = 999999999989 * 1000000000039))",
-                     "--timeout", "0.5", "--bound", "3", "--no-physics", "--json")
+                     "--timeout", "0.1", "--bound", "3", "--no-physics", "--json")
     assert ran.code == 1
     doc = json.loads(ran.out)
     assert doc["status"] == "unknown"
