@@ -206,3 +206,18 @@ def test_every_lasso_that_satisfies_a_formula_satisfies_its_prefix_encoding(f, l
         s = z3.Solver()
         s.add(encode_prefix(f, n, lambda a, p: z3.BoolVal(values[at(p)][a.name]), later))
         assert s.check() == z3.sat, f"{f} holds on {lasso} {values}, but its prefix of {n} positions is called impossible"
+
+
+# An iff is possible after the prefix also where neither side is: here
+# X(F lit <=> F(lit & not lit)) is X G not lit, which a trace that never sees
+# lit meets.  The property test above draws any valuation for a position after
+# the prefix, where both sides of such an iff are possible separately, so only
+# a theory whose later states cannot meet one side tells the two cases apart.
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_an_iff_of_two_unmet_eventualities_leaves_the_prefix_possible(tmp_path, k):
+    from tr_proofs.kernel.rules import Failure, inconsistent_prefix
+    from tr_proofs.kernel.theory import KernelTheory
+
+    theory = load_theory(str(_write(tmp_path, PROGRAM + "assume (s) system: X(F lit <=> F (lit & not lit))\n")))
+    result = inconsistent_prefix(KernelTheory.load(theory), k)
+    assert isinstance(result, Failure), f"a prefix of {k} states called impossible: {result}"
