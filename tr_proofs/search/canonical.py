@@ -1,7 +1,7 @@
 """Canonical counterexamples: among the lassos of one length that violate a
 property, the one with the fewest percept facts, then the earliest loop start,
-then the lexicographically least facts, choices and environment values (0 and
-the theory's own numbers first).
+then the lexicographically least facts, choices and environment values (0,
+then the theory's own numbers and their negations, smallest magnitude first).
 
 So a counterexample is small, and it is the same whatever else the solver was
 asked before (the same with ``--jobs 1`` and ``--jobs 8``).  Untrusted search:
@@ -426,7 +426,11 @@ def _candidates(enc, info, numbers: list[Fraction]) -> list[z3.ExprRef]:
 
 
 def theory_numbers(theory, limit: int = 16) -> list[Fraction]:
-    """0 and the numbers written in the theory's modules, smallest magnitude first."""
+    """0 and the numbers written in the theory's modules and their negations,
+    the ``limit`` smallest magnitudes, the positive one first.  (A negation, because a
+    value the theory bounds by a number from the other side, ``v < 0`` beside
+    a ``0.25``, would otherwise take its value from Z3's model, which depends on
+    what the process asked before: ``-0.25`` in one run, ``-1`` in another.)"""
     found: set[Fraction] = {Fraction(0)}
     seen: set[int] = set()
     stack: list = [theory.modules]
@@ -444,4 +448,5 @@ def theory_numbers(theory, limit: int = 16) -> list[Fraction]:
             stack.extend(x)
         elif dataclasses.is_dataclass(x) and not isinstance(x, type):
             stack.extend(getattr(x, f.name) for f in dataclasses.fields(x) if f.name not in ("span", "meta", "source"))
-    return sorted(found, key=lambda v: (abs(v), v < 0))[:limit]
+    magnitudes = sorted({abs(v) for v in found})[:limit]
+    return [v for m in magnitudes for v in ((m,) if m == 0 else (m, -m))]
