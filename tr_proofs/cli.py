@@ -47,10 +47,6 @@ SOLVING = {"check", "explain", "goals", "verify", "obligations", "modular"}
 STOP_WITHIN = 1.5
 
 
-#: the signal the running command's :class:`SignalGuard` received (None: none)
-_SIGNALLED: Optional[int] = None
-
-
 class Interrupted(KeyboardInterrupt):
     """SIGINT or SIGTERM arrived: the run stops and exits 128 + the signal."""
 
@@ -110,8 +106,6 @@ class SignalGuard:
             import z3  # the command imports it anyway; its Ctrl-C handler must be off before any query
 
             z3.set_param("ctrl_c", False)
-        global _SIGNALLED
-        _SIGNALLED = None
         self.read_fd, self.write_fd = os.pipe()
         os.set_blocking(self.write_fd, False)
         self.old_handlers = {s: signal.getsignal(s) for s in self.SIGNALS}
@@ -133,10 +127,8 @@ class SignalGuard:
         os.close(self.write_fd)
 
     def _handler(self, signum, frame) -> None:
-        global _SIGNALLED
         if self.signum is None:
             self.signum = signum
-            _SIGNALLED = signum
         _interrupt_solver()
         raise Interrupted(self.signum)
 
@@ -382,7 +374,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     guard = SignalGuard(out, args.command in SOLVING)
     try:
         with guard:
-            status = _run(mod, args, out)
+            status = _run(mod, args, out, guard)
             out.stdout.flush()
             return status
     except OutputUnwritable as exc:
@@ -411,7 +403,7 @@ def _quiet_stdout() -> None:
         pass
 
 
-def _run(mod, args, out: "Output") -> int:
+def _run(mod, args, out: "Output", guard: SignalGuard) -> int:
     try:
         return int(mod.run(args, out))
     except InputError as exc:
@@ -430,8 +422,8 @@ def _run(mod, args, out: "Output") -> int:
         # the handler's Interrupted may come back wrapped (ctypes turns one
         # raised while it converts a foreign call's argument into an
         # ArgumentError) or as what it broke (Z3's "canceled").
-        if _SIGNALLED is not None:
-            raise Interrupted(_SIGNALLED) from exc
+        if guard.signum is not None:
+            raise Interrupted(guard.signum) from exc
         if isinstance(exc, TrProofsError):
             _report(out, [Diagnostic("error", f"internal error: {exc}")], "internal")
             return EXIT_FAILED
