@@ -94,7 +94,8 @@ def true_in(model: z3.ModelRef, c) -> bool:
     ref = model.ctx.ref()
     out = (z3.Ast * 1)()
     if not z3.Z3_model_eval(ref, model.model, c.as_ast(), True, out):
-        return False
+        # as model.eval: a term the model cannot evaluate is an error, not false
+        raise z3.Z3Exception("failed to evaluate expression in the model")
     return z3.Z3_get_bool_value(ref, out[0]) == z3.Z3_L_TRUE
 
 

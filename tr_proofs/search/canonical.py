@@ -429,7 +429,7 @@ def theory_numbers(theory, limit: int = 16) -> list[Fraction]:
     """0 and the numbers written in the theory's modules and their negations,
     the ``limit`` smallest magnitudes, the positive one first.  (A negation, because a
     value the theory bounds by a number from the other side, ``v < 0`` beside
-    a ``0.25``, would otherwise take its value from Z3's model, which depends on
+    a ``0.5``, would otherwise take its value from Z3's model, which depends on
     what the process asked before: ``-0.25`` in one run, ``-1`` in another.)"""
     found: set[Fraction] = {Fraction(0)}
     seen: set[int] = set()
